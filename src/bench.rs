@@ -1,0 +1,74 @@
+//! Throughput measurement of noisy rollouts (used by `bodygen bench` and the
+//! criterion benches): many independent rollouts from one start state, each
+//! driven by its own reproducible random controls.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::dynamics::{Data, step};
+use crate::error::Error;
+use crate::model::Model;
+
+/// What a throughput run measured.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Throughput {
+    /// Rollouts run.
+    pub rollouts: usize,
+    /// Steps per rollout.
+    pub horizon: usize,
+    /// Worker threads.
+    pub threads: usize,
+    /// Whether contacts were on.
+    pub contacts: bool,
+    /// Wall-clock seconds for all rollouts.
+    pub seconds: f64,
+    /// Physics steps per second (rollouts × horizon / seconds).
+    pub steps_per_second: f64,
+}
+
+/// A uniform number in [-1, 1) from a 64-bit key (SplitMix64 finaliser).
+fn uniform(key: u64) -> f64 {
+    let mut z = key.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
+/// Runs one rollout of `horizon` steps from `start` with controls drawn
+/// uniformly from each motor's ctrlrange (or [-1, 1]) by `(seed, rollout, step)`.
+pub fn rollout(model: &Model, start: &Data, horizon: usize, seed: u64, index: u64) -> Result<Data, Error> {
+    let mut d = start.clone();
+    for t in 0..horizon as u64 {
+        for (a, act) in model.actuators.iter().enumerate() {
+            let (lo, hi) = act.ctrlrange.unwrap_or((-1.0, 1.0));
+            let key = seed ^ (index << 40) ^ (t << 8) ^ a as u64;
+            d.ctrl[a] = lo + (uniform(key) + 1.0) / 2.0 * (hi - lo);
+        }
+        step(model, &mut d)?;
+    }
+    Ok(d)
+}
+
+/// Runs `rollouts` rollouts on `threads` threads and times them.
+pub fn cpu_throughput(model: &Model, rollouts: usize, horizon: usize, threads: usize, seed: u64) -> Result<Throughput, Error> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| Error::Usage(format!("cannot start {threads} threads: {e}")))?;
+    let start = Data::new(model);
+    let t0 = Instant::now();
+    pool.install(|| {
+        (0..rollouts as u64).into_par_iter().try_for_each(|i| rollout(model, &start, horizon, seed, i).map(|_| ()))
+    })?;
+    let seconds = t0.elapsed().as_secs_f64();
+    Ok(Throughput {
+        rollouts,
+        horizon,
+        threads: threads.max(1),
+        contacts: model.options.contact,
+        seconds,
+        steps_per_second: (rollouts * horizon) as f64 / seconds,
+    })
+}

@@ -1,0 +1,68 @@
+//! The library's one error type. Every variant says what went wrong and where
+//! (file, line, element, step), and, where there is one, what to do about it.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in bodygen, from a malformed MJCF file to a
+/// simulation that blew up.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A problem in an MJCF file, located at a line and column (1-based).
+    #[error("{}:{line}:{column}: {message}", file.display())]
+    Mjcf {
+        /// The file (or `<string>` for in-memory input).
+        file: PathBuf,
+        /// 1-based line.
+        line: u32,
+        /// 1-based column.
+        column: u32,
+        /// What is wrong and what to do.
+        message: String,
+    },
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A problem in a CSV input, located at a 1-based line.
+    #[error("{}:{line}: {message}", file.display())]
+    Csv {
+        /// The file.
+        file: PathBuf,
+        /// 1-based line (the header is line 1).
+        line: u64,
+        /// What is wrong and what to do.
+        message: String,
+    },
+    /// A model or scene is valid MJCF but cannot be used the way it was asked.
+    #[error("{0}")]
+    Model(String),
+    /// The simulation produced a non-finite state.
+    #[error("simulation diverged at step {step} (t = {time:.4} s): {what}; lower the timestep or the actuator forces")]
+    Diverged {
+        /// The step (0-based) whose result was not finite.
+        step: u64,
+        /// Simulated time in seconds when it happened.
+        time: f64,
+        /// Which quantity was not finite.
+        what: String,
+    },
+    /// A command-line argument that cannot be used.
+    #[error("{0}")]
+    Usage(String),
+}
+
+/// Shorthand for results with [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// Wraps an I/O error with the path it concerns.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+}

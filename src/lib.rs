@@ -1,0 +1,22 @@
+//! bodygen: infers which object a person is reaching for from the 3D motion
+//! of their body, by simulating their body planning a reach to every
+//! candidate target and comparing the simulated reaches with the observed one
+//! (the BodyGen model), beside three heuristic rivals.
+//!
+//! Data flow (see the README and `design.md`):
+//! [`mjcf`] loads bodies and scenes → [`model::Model`] → [`dynamics`] (the f64
+//! CPU reference) and the GPU kernels; [`scene`] composes an actor with an
+//! environment and its 18 targets; [`report`] draws them.
+#![forbid(unsafe_code)]
+
+pub mod bench;
+pub mod cli;
+pub mod dynamics;
+pub mod error;
+pub mod mjcf;
+pub mod model;
+pub mod report;
+pub mod scene;
+pub mod trajectory;
+
+pub use error::{Error, Result};

@@ -1,0 +1,4 @@
+//! Pictures and tables for people to check: scene layouts now, posteriors and
+//! experiment summaries later.
+
+pub mod scene_view;

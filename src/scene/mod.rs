@@ -1,0 +1,158 @@
+//! Scenes: an actor (a complete MJCF body model) placed in an environment (an
+//! MJCF world of static boxes and target sites). The same loader serves the
+//! CLI, the tests and the benches.
+//!
+//! # World frame (all built-in environments)
+//! Metres; z up, the floor at z = 0; the table top is centred on the z axis
+//! with its surface at z = 0.75. The standing actor starts behind the table's
+//! near edge, facing +y; +x is the actor's right.
+//!
+//! # Target numbering
+//! 18 targets in 3 rows × 6 columns on the table: `id = 6·row + column + 1`,
+//! row 0 nearest the standing actor (smallest y), column 0 leftmost (smallest
+//! x). Sites `target_1` … `target_18` in the environment MJCF.
+//!
+//! # Placement
+//! The environment's site `actor_start` gives the floor position and heading of
+//! the actor's root bodies (its `platform`). If the environment has a site
+//! `actor_seat`, the actor sits: its `torso` body is lowered so that the torso's
+//! lowest geom (the pelvis) rests 5 mm above the seat.
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::dynamics::Data;
+use crate::error::Error;
+use crate::mjcf;
+use crate::model::Model;
+
+/// Number of targets on the table.
+pub const TARGET_COUNT: usize = 18;
+
+/// Built-in actors: name and MJCF text (embedded, so the binary needs no files).
+pub const ACTORS: [(&str, &str); 2] = [
+    ("male", include_str!("../../scenes/actors/male.xml")),
+    ("female", include_str!("../../scenes/actors/female.xml")),
+];
+
+/// Built-in environments: name and MJCF text.
+pub const ENVIRONMENTS: [(&str, &str); 3] = [
+    ("standing", include_str!("../../scenes/environments/standing.xml")),
+    ("sitting", include_str!("../../scenes/environments/sitting.xml")),
+    ("obstacle", include_str!("../../scenes/environments/obstacle.xml")),
+];
+
+/// Clearance between the pelvis and the seat when sitting, m.
+const SEAT_CLEARANCE: f64 = 0.005;
+
+/// An actor in an environment, compiled to one model.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The environment's name (`standing`, … or the file stem).
+    pub environment: String,
+    /// The actor's name (`male`, … or the file stem).
+    pub actor: String,
+    /// Actor and world together.
+    pub model: Model,
+    /// Target positions (world, m), index `id − 1`.
+    pub targets: [DVec3; TARGET_COUNT],
+}
+
+/// Loads a built-in MJCF by name, or a file by path.
+fn load_named(kind: &str, name_or_path: &str, builtins: &[(&str, &str)]) -> Result<(String, Model), Error> {
+    if let Some((name, text)) = builtins.iter().find(|(n, _)| *n == name_or_path) {
+        let file = PathBuf::from(format!("scenes/{kind}s/{name}.xml"));
+        return Ok((name.to_string(), mjcf::load_str(text, &file)?));
+    }
+    let path = Path::new(name_or_path);
+    if !path.exists() {
+        let names: Vec<&str> = builtins.iter().map(|(n, _)| *n).collect();
+        return Err(Error::Usage(format!(
+            "no {kind} called \"{name_or_path}\": give one of {} or the path of an MJCF file",
+            names.join(", ")
+        )));
+    }
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    Ok((stem, mjcf::load(path)?))
+}
+
+impl Scene {
+    /// Loads `actor` (a built-in name or an MJCF path) into `environment` (likewise).
+    pub fn load(environment: &str, actor: &str) -> Result<Scene, Error> {
+        let (env_name, env) = load_named("environment", environment, &ENVIRONMENTS)?;
+        let (actor_name, actor_model) = load_named("actor", actor, &ACTORS)?;
+        Self::compose(env_name, &env, actor_name, actor_model)
+    }
+
+    /// Places `actor` in `env` (see the module docs for the rules).
+    pub fn compose(environment: String, env: &Model, actor: String, mut model: Model) -> Result<Scene, Error> {
+        if env.bodies.len() > 1 {
+            return Err(Error::Model(format!(
+                "environment \"{environment}\" has bodies ({}); an environment holds only static geoms and sites in <worldbody>",
+                env.bodies[1].name
+            )));
+        }
+        let site = |name: &str| env.sites.iter().find(|s| s.name == name);
+        let start = site("actor_start").ok_or_else(|| {
+            Error::Model(format!("environment \"{environment}\" has no site \"actor_start\" for the actor's start"))
+        })?;
+        let mut targets = [DVec3::ZERO; TARGET_COUNT];
+        for (i, t) in targets.iter_mut().enumerate() {
+            let name = format!("target_{}", i + 1);
+            *t = site(&name)
+                .ok_or_else(|| Error::Model(format!("environment \"{environment}\" has no site \"{name}\"")))?
+                .pos;
+        }
+        // Static world parts come first, as MuJoCo numbers world geoms and sites first.
+        let world_geoms = env.geoms.clone();
+        let world_sites: Vec<_> = env.sites.clone();
+        model.geoms.splice(0..0, world_geoms);
+        model.sites.splice(0..0, world_sites);
+        for b in 1..model.bodies.len() {
+            if model.bodies[b].parent == 0 {
+                let body = &mut model.bodies[b];
+                body.pos = start.pos + start.quat * body.pos;
+                body.quat = start.quat * body.quat;
+            }
+        }
+        if let Some(seat) = site("actor_seat") {
+            let torso = model
+                .body_id("torso")
+                .ok_or_else(|| Error::Model(format!("actor \"{actor}\" has no body \"torso\" to seat")))?;
+            let data = Data::new(&model);
+            let lowest = model
+                .geoms
+                .iter()
+                .enumerate()
+                .filter(|(_, g)| g.body == torso)
+                .map(|(i, g)| data.geom_xpos[i].z - geom_vertical_extent(g, &data.geom_xmat[i]))
+                .reduce(f64::min)
+                .ok_or_else(|| Error::Model(format!("actor \"{actor}\" has no geoms on its torso to seat")))?;
+            let drop = lowest - (seat.pos.z + SEAT_CLEARANCE);
+            let body = &mut model.bodies[torso];
+            // The torso hangs from the platform, whose frame only yaws: lowering in
+            // the world is lowering in the parent frame.
+            body.pos.z -= drop;
+        }
+        model.name = format!("{actor}-{environment}");
+        model.options.contact = env.options.contact && model.options.contact;
+        model.refresh_contact_pairs();
+        Ok(Scene { environment, actor, model, targets })
+    }
+}
+
+/// Half the vertical extent of a geom in its current orientation, m.
+fn geom_vertical_extent(g: &crate::model::Geom, rot: &glam::DMat3) -> f64 {
+    use crate::model::GeomShape;
+    match g.shape {
+        GeomShape::Sphere { radius } => radius,
+        GeomShape::Capsule { radius, half_length } => radius + (rot.z_axis.z * half_length).abs(),
+        GeomShape::Cylinder { radius, half_length } => {
+            (rot.z_axis.z * half_length).abs() + radius * (1.0 - rot.z_axis.z * rot.z_axis.z).max(0.0).sqrt()
+        }
+        GeomShape::Box { half_size } => {
+            (rot.x_axis.z * half_size.x).abs() + (rot.y_axis.z * half_size.y).abs() + (rot.z_axis.z * half_size.z).abs()
+        }
+    }
+}

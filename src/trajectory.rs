@@ -1,0 +1,106 @@
+//! The CSV formats of `bodygen simulate`: controls in, trajectories out.
+//!
+//! Controls: a header row of actuator names; row k holds the controls applied
+//! during step k. Trajectory: header `step,time,<joint>…,<joint>.v…,<site>.x,
+//! <site>.y,<site>.z…` (joints and sites in MJCF order); row 0 the initial
+//! state, row k the state after k steps. Numbers are written in Rust's
+//! shortest round-trip form, so nothing is lost in the file.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::dynamics::Data;
+use crate::error::Error;
+use crate::model::Model;
+
+/// A control sequence: `rows[k][a]` is actuator `a`'s control during step k.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Controls {
+    /// One row per step, one value per model actuator (model order).
+    pub rows: Vec<Vec<f64>>,
+    /// Actuators the file did not name (held at zero).
+    pub missing: Vec<String>,
+}
+
+/// Reads a controls CSV for `model`. Every column must name one of the
+/// model's actuators; actuators without a column are held at zero (and listed
+/// in [`Controls::missing`]); every value must be a finite number.
+pub fn read_controls(path: &Path, model: &Model) -> Result<Controls, Error> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    parse_controls(file, path, model)
+}
+
+/// [`read_controls`] from any reader; `path` names it in errors.
+pub fn parse_controls(reader: impl std::io::Read, path: &Path, model: &Model) -> Result<Controls, Error> {
+    let err = |line: u64, message: String| Error::Csv { file: path.to_path_buf(), line, message };
+    let mut rdr = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(reader);
+    let header = rdr.headers().map_err(|e| err(1, format!("cannot read the header: {e}")))?.clone();
+    let mut columns = Vec::with_capacity(header.len());
+    for name in header.iter() {
+        let a = model.actuator_id(name).ok_or_else(|| {
+            let known: Vec<&str> = model.actuators.iter().map(|a| a.name.as_str()).collect();
+            err(1, format!("column \"{name}\" is not an actuator of the model (actuators: {})", known.join(", ")))
+        })?;
+        if columns.contains(&a) {
+            return Err(err(1, format!("actuator \"{name}\" has two columns")));
+        }
+        columns.push(a);
+    }
+    let missing = (0..model.nu()).filter(|a| !columns.contains(a)).map(|a| model.actuators[a].name.clone()).collect();
+    let mut rows = Vec::new();
+    for (k, record) in rdr.records().enumerate() {
+        let line = k as u64 + 2;
+        let record = record.map_err(|e| err(line, format!("{e}")))?;
+        if record.len() != columns.len() {
+            return Err(err(line, format!("{} values for {} columns", record.len(), columns.len())));
+        }
+        let mut row = vec![0.0; model.nu()];
+        for (field, &a) in record.iter().zip(&columns) {
+            let x: f64 = field.parse().map_err(|_| err(line, format!("\"{field}\" is not a number")))?;
+            if !x.is_finite() {
+                return Err(err(line, format!("control {} is {x}; controls must be finite", model.actuators[a].name)));
+            }
+            row[a] = x;
+        }
+        rows.push(row);
+    }
+    Ok(Controls { rows, missing })
+}
+
+/// Writes trajectory rows as they are simulated (so a failure keeps the rows before it).
+pub struct TrajectoryWriter<W: Write> {
+    out: csv::Writer<W>,
+}
+
+impl<W: Write> TrajectoryWriter<W> {
+    /// Writes the header for `model`.
+    pub fn new(out: W, model: &Model) -> Result<Self, csv::Error> {
+        let mut out = csv::Writer::from_writer(out);
+        let mut header = vec!["step".to_string(), "time".to_string()];
+        header.extend(model.joints.iter().map(|j| j.name.clone()));
+        header.extend(model.joints.iter().map(|j| format!("{}.v", j.name)));
+        for s in &model.sites {
+            for axis in ["x", "y", "z"] {
+                header.push(format!("{}.{axis}", s.name));
+            }
+        }
+        out.write_record(&header)?;
+        Ok(TrajectoryWriter { out })
+    }
+
+    /// Writes the state in `d` as one row.
+    pub fn row(&mut self, d: &Data) -> Result<(), csv::Error> {
+        let mut rec = vec![d.steps.to_string(), d.time.to_string()];
+        rec.extend(d.qpos.iter().map(f64::to_string));
+        rec.extend(d.qvel.iter().map(f64::to_string));
+        for p in &d.site_xpos {
+            rec.extend([p.x.to_string(), p.y.to_string(), p.z.to_string()]);
+        }
+        self.out.write_record(&rec)
+    }
+
+    /// Flushes buffered rows.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
