@@ -93,3 +93,8 @@ fn male_actor_matches_mujoco() {
 fn female_actor_matches_mujoco() {
     check("female", "scenes/actors/female.xml");
 }
+
+#[test]
+fn option_flags_slide_ref_and_gear_forms_match_mujoco() {
+    check("flags", "kernels-tests/models/flags.xml");
+}

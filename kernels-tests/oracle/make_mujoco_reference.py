@@ -25,12 +25,13 @@ OUT = Path(__file__).resolve().parent
 MODELS = {
     "chain": ROOT / "kernels-tests/models/chain.xml",
     "frames": ROOT / "kernels-tests/models/frames.xml",
+    "flags": ROOT / "kernels-tests/models/flags.xml",
     "male": ROOT / "scenes/actors/male.xml",
     "female": ROOT / "scenes/actors/female.xml",
 }
 # Control amplitude per model: large enough to move every joint and hit the
 # clamps, small enough that the actors stay inside their joint ranges.
-AMPLITUDE = {"chain": 1.6, "frames": 1.5, "male": 0.12, "female": 0.12}
+AMPLITUDE = {"flags": 2.5, "chain": 1.6, "frames": 1.5, "male": 0.12, "female": 0.12}
 
 
 def smooth_controls(rng, steps, nu, amplitude):

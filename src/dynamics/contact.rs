@@ -7,6 +7,14 @@
 //! overlap is `radius − signed distance`. The force
 //! `F = max(0, k·depth + c·d(depth)/dt)` acts along the box's outward normal
 //! at the middle of the overlap, pushing the two bodies apart.
+//!
+//! The spring and damper are integrated *linearly implicitly* (as MuJoCo
+//! treats joint damping): with `J` the contact's normal Jacobian row, the step
+//! solves `(M + h·D + (k·h² + c·h)·JᵀJ)·qacc = f + Jᵀ·(F − k·h·J·q̇)`, the
+//! first-order prediction of the force at the end of the step. That keeps stiff
+//! contacts stable at MuJoCo's 2 ms timestep, so a hand driven by the whole
+//! body's strength sinks millimetres, not centimetres, and cannot tunnel
+//! through a 1 cm panel.
 
 use glam::{DMat3, DVec3};
 
@@ -19,7 +27,7 @@ use crate::model::{GeomShape, Model};
 const SEGMENT_SEARCH_ITERATIONS: usize = 40;
 
 /// One active contact.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Contact {
     /// The sphere or capsule.
     pub geom: usize,
@@ -33,6 +41,9 @@ pub struct Contact {
     pub depth: f64,
     /// Normal force magnitude, N (non-negative).
     pub force: f64,
+    /// The normal Jacobian row: `J·q̇` is the primitive's separating speed
+    /// from the box along `normal`, m/s.
+    pub jacobian: Vec<f64>,
 }
 
 /// Signed distance from `p` to a box (negative inside) and the outward unit
@@ -117,17 +128,21 @@ pub fn contact_forces(model: &Model, d: &mut Data) {
         let v_box = d.cvel[boxg.body].point_velocity(point);
         let depth_rate = -normal.dot(v_prim - v_box);
         let force = (o.contact_stiffness * depth + o.contact_damping * depth_rate).max(0.0);
-        d.contacts.push(Contact { geom: gp, box_geom: gb, point, normal, depth, force });
         if force == 0.0 {
             continue;
         }
-        let on_prim = Force::at_point(normal * force, point);
+        let unit = Force::at_point(normal, point);
+        let mut jacobian = vec![0.0; model.nv()];
         for j in model.dof_chain(prim.body) {
-            d.qfrc_contact[j] += d.cdof[j].dot(on_prim);
+            jacobian[j] += d.cdof[j].dot(unit);
         }
         for j in model.dof_chain(boxg.body) {
-            d.qfrc_contact[j] -= d.cdof[j].dot(on_prim);
+            jacobian[j] -= d.cdof[j].dot(unit);
         }
+        for (f, jj) in d.qfrc_contact.iter_mut().zip(&jacobian) {
+            *f += jj * force;
+        }
+        d.contacts.push(Contact { geom: gp, box_geom: gb, point, normal, depth, force, jacobian });
     }
 }
 

@@ -16,7 +16,8 @@
 //!   vectors ([`spatial`]). Armature is added to the mass matrix diagonal.
 //! - MuJoCo's Euler step: `qacc = (M + h·D)⁻¹ f` with `D` the joint damping
 //!   (implicit in damping, when `eulerdamp` is on and some joint is damped),
-//!   `f = spring + damper + actuator + limit + contact − bias`; then
+//!   `f = spring + damper + actuator + limit + contact − bias` (contacts add
+//!   their own implicit terms, see [`contact`]); then
 //!   `qvel += h·qacc`, `qpos += h·qvel`.
 //! - Motors: ctrl clamped to ctrlrange, force clamped to forcerange, times gear.
 //!
@@ -30,9 +31,10 @@
 //!   `M_jj`.
 //! - **Contacts** ([`contact`]): frictionless normal springs between a sphere
 //!   or capsule and a box, `F = max(0, k·depth + c·depth_rate)` (defaults
-//!   k = 3·10⁴ N/m, c = 150 N·s/m), applied at the middle of the overlap along
-//!   the box's outward normal; one contact point per pair. With contacts and
-//!   limits untouched, the trajectory is MuJoCo's to rounding.
+//!   k = 2·10⁵ N/m, c = 1500 N·s/m), applied at the middle of the overlap along
+//!   the box's outward normal; one contact point per pair; spring and damper
+//!   integrated linearly implicitly. With contacts and limits untouched, the
+//!   trajectory is MuJoCo's to rounding.
 
 pub mod contact;
 pub mod energy;
@@ -188,12 +190,20 @@ pub fn step(model: &Model, d: &mut Data) -> Result<(), Error> {
         });
     }
     let h = model.options.timestep;
-    let (mut m, f) = forward(model, d);
+    let (mut m, mut f) = forward(model, d);
     let implicit = model.options.euler_damp && model.joints.iter().any(|j| j.damping > 0.0);
     if implicit {
         for (j, joint) in model.joints.iter().enumerate() {
             m[(j, j)] += h * joint.damping;
         }
+    }
+    // Contact springs and dampers, linearly implicit (see [`contact`]).
+    let (k, c) = (model.options.contact_stiffness, model.options.contact_damping);
+    for contact in &d.contacts {
+        let jac = nalgebra::DVector::from_column_slice(&contact.jacobian);
+        let separating_speed: f64 = jac.iter().zip(&d.qvel).map(|(a, v)| a * v).sum();
+        m.ger(k * h * h + c * h, &jac, &jac, 1.0);
+        f.axpy(-k * h * separating_speed, &jac, 1.0);
     }
     let qacc = match m.cholesky() {
         Some(c) => c.solve(&f),
@@ -201,6 +211,12 @@ pub fn step(model: &Model, d: &mut Data) -> Result<(), Error> {
             return Err(Error::Diverged { step: d.steps, time: d.time, what: "the mass matrix is not positive definite".into() });
         }
     };
+    // Report each contact's force at the end of the step, as the implicit step applied it.
+    for contact in &mut d.contacts {
+        let jv: f64 = contact.jacobian.iter().zip(&d.qvel).map(|(a, v)| a * v).sum();
+        let ja: f64 = contact.jacobian.iter().zip(qacc.iter()).map(|(a, v)| a * v).sum();
+        contact.force = (contact.force - k * h * jv - (k * h * h + c * h) * ja).max(0.0);
+    }
     for j in 0..model.nv() {
         d.qacc[j] = qacc[j];
         d.qvel[j] += h * qacc[j];

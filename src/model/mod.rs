@@ -46,8 +46,8 @@ impl Default for Options {
             limit: true,
             gravity_enabled: true,
             euler_damp: true,
-            contact_stiffness: 3.0e4,
-            contact_damping: 150.0,
+            contact_stiffness: 2.0e5,
+            contact_damping: 1500.0,
             // MuJoCo's default solref (timeconst 0.02 s, damping ratio 1):
             // k = 1/timeconst², b = 2/timeconst.
             limit_stiffness: 2500.0,
