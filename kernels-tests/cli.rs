@@ -1,1 +1,222 @@
-//! placeholder
+//! The `bodygen` binary as a user runs it: simulate (formats, errors, partial
+//! output), scene pictures, bench JSON and the demo.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bodygen(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bodygen"))
+        .args(args)
+        .output()
+        .expect("run bodygen")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bodygen-cli-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf8 path")
+}
+
+#[test]
+fn simulate_writes_mujocos_trajectory() {
+    let dir = temp_dir("simulate");
+    let out = dir.join("t.csv");
+    let model = root().join("kernels-tests/models/flags.xml");
+    let ctrl = root().join("kernels-tests/oracle/flags.ctrl.csv");
+    let o = bodygen(&[
+        "simulate",
+        "--model",
+        s(&model),
+        "--ctrl",
+        s(&ctrl),
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ours = std::fs::read_to_string(&out).expect("output");
+    let theirs = std::fs::read_to_string(root().join("kernels-tests/oracle/flags.traj.csv"))
+        .expect("reference");
+    let (ours, theirs): (Vec<&str>, Vec<&str>) = (ours.lines().collect(), theirs.lines().collect());
+    assert_eq!(ours[0], theirs[0], "header");
+    assert_eq!(
+        ours[0],
+        "step,time,rail,hinge,rail.v,hinge.v,top.x,top.y,top.z"
+    );
+    assert_eq!(ours.len(), theirs.len());
+    for (a, b) in ours.iter().zip(&theirs).skip(1) {
+        let a: Vec<f64> = a.split(',').map(|x| x.parse().expect("number")).collect();
+        let b: Vec<f64> = b.split(',').map(|x| x.parse().expect("number")).collect();
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-9),
+            "{a:?} vs {b:?}"
+        );
+    }
+}
+
+#[test]
+fn simulate_names_the_bad_line_of_a_controls_file() {
+    let dir = temp_dir("badctrl");
+    let model = root().join("kernels-tests/models/flags.xml");
+    let cases = [
+        (
+            "push,twist\n1,2\n1,oops\n",
+            "bad.csv:3",
+            "\"oops\" is not a number",
+        ),
+        (
+            "push,shove\n1,2\n",
+            "bad.csv:1",
+            "\"shove\" is not an actuator",
+        ),
+        ("push,twist\n1,NaN\n", "bad.csv:2", "must be finite"),
+        ("push,twist\n1\n", "bad.csv:2", ""),
+    ];
+    for (text, place, needle) in cases {
+        let ctrl = dir.join("bad.csv");
+        std::fs::write(&ctrl, text).expect("write");
+        let o = bodygen(&[
+            "simulate",
+            "--model",
+            s(&model),
+            "--ctrl",
+            s(&ctrl),
+            "--out",
+            s(&dir.join("t.csv")),
+        ]);
+        assert!(!o.status.success());
+        let e = stderr(&o);
+        assert!(e.contains(place) && e.contains(needle), "{text:?}: {e}");
+    }
+    let o = bodygen(&[
+        "simulate",
+        "--model",
+        "no/such.xml",
+        "--ctrl",
+        "c.csv",
+        "--out",
+        "t.csv",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("no/such.xml"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn simulate_keeps_the_rows_before_a_divergence() {
+    let dir = temp_dir("diverge");
+    let model = dir.join("m.xml");
+    std::fs::write(
+        &model,
+        r#"<mujoco><option timestep="0.01"/><worldbody><body><joint name="j" stiffness="1e12"/>
+           <geom size="0.1" pos="0.2 0 0"/></body></worldbody>
+           <actuator><motor name="m" joint="j"/></actuator></mujoco>"#,
+    )
+    .expect("write");
+    let ctrl = dir.join("c.csv");
+    std::fs::write(&ctrl, format!("m\n{}", "1\n".repeat(2000))).expect("write");
+    let out = dir.join("t.csv");
+    let o = bodygen(&[
+        "simulate",
+        "--model",
+        s(&model),
+        "--ctrl",
+        s(&ctrl),
+        "--out",
+        s(&out),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("diverged"), "{}", stderr(&o));
+    let rows = std::fs::read_to_string(&out)
+        .expect("partial output")
+        .lines()
+        .count();
+    assert!(rows > 2 && rows < 2002, "{rows} rows kept");
+}
+
+#[test]
+fn scene_draws_every_target_and_both_views() {
+    let dir = temp_dir("scene");
+    for env in ["standing", "sitting", "obstacle"] {
+        let out = dir.join(format!("{env}.svg"));
+        let o = bodygen(&[
+            "scene",
+            "--scene",
+            env,
+            "--actor",
+            "female",
+            "--out",
+            s(&out),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let svg = std::fs::read_to_string(&out).expect("svg");
+        assert!(svg.starts_with("<svg") && svg.contains("top view") && svg.contains("side view"));
+        // Each target is numbered once (in the top view).
+        for id in 1..=18 {
+            assert!(
+                svg.contains(&format!(">\n{id}\n</text>")),
+                "{env}: target {id}"
+            );
+        }
+    }
+    let o = bodygen(&["scene", "--scene", "moon", "--out", s(&dir.join("x.svg"))]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("standing, sitting, obstacle"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn bench_prints_one_json_line() {
+    let o = bodygen(&[
+        "bench",
+        "--backend",
+        "cpu",
+        "--rollouts",
+        "8",
+        "--horizon",
+        "20",
+        "--no-contacts",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let line = String::from_utf8_lossy(&o.stdout);
+    let v: serde_json::Value = serde_json::from_str(line.trim()).expect("json");
+    for key in [
+        "adapter",
+        "backend",
+        "rollouts",
+        "horizon",
+        "contacts",
+        "steps_per_second",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key} in {line}");
+    }
+    assert_eq!(v["rollouts"], 8);
+    assert_eq!(v["contacts"], false);
+    assert!(v["steps_per_second"].as_f64().unwrap_or(0.0) > 0.0);
+}
+
+#[test]
+fn demo_writes_a_report() {
+    let dir = temp_dir("demo");
+    let o = bodygen(&["demo", "--out", s(&dir)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(dir.join("report.md")).expect("report");
+    assert_eq!(report.lines().count(), 2 + 6, "{report}");
+    assert!(dir.join("obstacle-male.svg").exists());
+}

@@ -12,7 +12,9 @@ const TABLE_TOP: f64 = 0.75;
 /// Sets named joints and recomputes the frames.
 fn pose(model: &Model, d: &mut Data, joints: &[(&str, f64)]) {
     for (name, q) in joints {
-        d.qpos[model.joint_id(name).unwrap_or_else(|| panic!("no joint {name}"))] = *q;
+        d.qpos[model
+            .joint_id(name)
+            .unwrap_or_else(|| panic!("no joint {name}"))] = *q;
     }
     kinematics(model, d);
 }
@@ -30,7 +32,13 @@ fn full_push(model: &Model, d: &mut Data, site: usize, direction: DVec3) {
         kinematics(model, &mut probe);
         let gain = (probe.site_xpos[site] - here).dot(direction) * act.gear.signum();
         let (lo, hi) = act.ctrlrange.unwrap_or((-1.0, 1.0));
-        d.ctrl[a] = if gain > 0.0 { hi } else if gain < 0.0 { lo } else { 0.0 };
+        d.ctrl[a] = if gain > 0.0 {
+            hi
+        } else if gain < 0.0 {
+            lo
+        } else {
+            0.0
+        };
     }
 }
 
@@ -43,11 +51,25 @@ fn wrist_pressed_onto_the_table_stays_within_a_centimetre_of_the_surface() {
         let mut d = Data::new(model);
         // Close to the table, leaning over it, the right hand above the near targets.
         // (Closer than platform_y = 0.28 and the legs would touch the table's edge.)
-        pose(model, &mut d, &[("platform_y", 0.28), ("torso_lean_forward", 0.45), ("shoulder_flex_r", 1.1)]);
+        pose(
+            model,
+            &mut d,
+            &[
+                ("platform_y", 0.28),
+                ("torso_lean_forward", 0.45),
+                ("shoulder_flex_r", 1.1),
+            ],
+        );
         forward(model, &mut d);
-        assert!(d.contacts.is_empty(), "{actor}: nothing touches at the start");
+        assert!(
+            d.contacts.is_empty(),
+            "{actor}: nothing touches at the start"
+        );
         let start = d.site_xpos[wrist];
-        assert!(start.z > TABLE_TOP && start.y > -0.25, "{actor}: the wrist starts above the table: {start}");
+        assert!(
+            start.z > TABLE_TOP && start.y > -0.25,
+            "{actor}: the wrist starts above the table: {start}"
+        );
         let mut lowest = f64::INFINITY;
         let mut deepest: f64 = 0.0;
         let mut force_at_end = 0.0;
@@ -64,10 +86,21 @@ fn wrist_pressed_onto_the_table_stays_within_a_centimetre_of_the_surface() {
                 force_at_end = d.contact_force();
             }
         }
-        eprintln!("{actor}: wrist lowest at z = {lowest:.4} m, deepest overlap {deepest:.4} m, final force {force_at_end:.0} N");
-        assert!(force_at_end > 50.0, "{actor}: the hand ends pressed on the table ({force_at_end} N)");
-        assert!(lowest > TABLE_TOP - 0.01, "{actor}: the wrist sank to {lowest} m");
-        assert!(deepest < 0.01, "{actor}: a geom sank {deepest} m into the table");
+        eprintln!(
+            "{actor}: wrist lowest at z = {lowest:.4} m, deepest overlap {deepest:.4} m, final force {force_at_end:.0} N"
+        );
+        assert!(
+            force_at_end > 50.0,
+            "{actor}: the hand ends pressed on the table ({force_at_end} N)"
+        );
+        assert!(
+            lowest > TABLE_TOP - 0.01,
+            "{actor}: the wrist sank to {lowest} m"
+        );
+        assert!(
+            deepest < 0.01,
+            "{actor}: a geom sank {deepest} m into the table"
+        );
     }
 }
 
@@ -79,14 +112,36 @@ fn arm_driven_at_full_torque_toward_the_panel_does_not_pass_through_it() {
         let scene = Scene::load("obstacle", actor).expect("scene");
         let model = &scene.model;
         let wrist = model.site_id("wrist_r").expect("wrist");
-        let hand = model.geoms.iter().position(|g| g.name == "hand_r").expect("hand");
+        let hand = model
+            .geoms
+            .iter()
+            .position(|g| g.name == "hand_r")
+            .expect("hand");
         let mut d = Data::new(model);
-        pose(model, &mut d, &[("platform_y", 0.1), ("torso_lean_forward", 0.45), ("shoulder_flex_r", 1.2)]);
+        pose(
+            model,
+            &mut d,
+            &[
+                ("platform_y", 0.1),
+                ("torso_lean_forward", 0.45),
+                ("shoulder_flex_r", 1.2),
+            ],
+        );
         forward(model, &mut d);
-        let touching: Vec<&str> = d.contacts.iter().map(|c| model.geoms[c.geom].name.as_str()).collect();
-        assert!(touching.is_empty(), "{actor}: nothing touches at the start, but {touching:?} do");
+        let touching: Vec<&str> = d
+            .contacts
+            .iter()
+            .map(|c| model.geoms[c.geom].name.as_str())
+            .collect();
+        assert!(
+            touching.is_empty(),
+            "{actor}: nothing touches at the start, but {touching:?} do"
+        );
         let start = d.site_xpos[wrist];
-        assert!(start.y < PANEL_Y && start.z < PANEL_TOP, "{actor}: the wrist starts in front of the panel: {start}");
+        assert!(
+            start.y < PANEL_Y && start.z < PANEL_TOP,
+            "{actor}: the wrist starts in front of the panel: {start}"
+        );
         let mut peak: f64 = 0.0;
         let tracked = |d: &Data| [d.site_xpos[wrist], d.geom_xpos[hand]];
         let mut before = tracked(&d);
@@ -104,14 +159,20 @@ fn arm_driven_at_full_torque_toward_the_panel_does_not_pass_through_it() {
             for (a, b) in before.iter().zip(&now) {
                 if (a.y - PANEL_Y) * (b.y - PANEL_Y) < 0.0 {
                     let z = a.z + (b.z - a.z) * (PANEL_Y - a.y) / (b.y - a.y);
-                    assert!(z > PANEL_TOP, "{actor}: crossed the panel's plane at z = {z} m, below its top");
+                    assert!(
+                        z > PANEL_TOP,
+                        "{actor}: crossed the panel's plane at z = {z} m, below its top"
+                    );
                     crossed_over += 1;
                 }
             }
             before = now;
         }
         eprintln!("{actor}: went over the panel {crossed_over} time(s)");
-        eprintln!("{actor}: peak contact force {peak:.0} N, wrist ends at {}", d.site_xpos[wrist]);
+        eprintln!(
+            "{actor}: peak contact force {peak:.0} N, wrist ends at {}",
+            d.site_xpos[wrist]
+        );
         assert!(peak > 20.0, "{actor}: the arm reached the panel ({peak} N)");
     }
 }

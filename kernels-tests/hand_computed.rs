@@ -42,7 +42,10 @@ fn pendulum_small_angle_period() {
     }
     let period = (crossings[5] - crossings[0]) / 5.0;
     // Amplitude 0.02 rad lengthens the period by θ²/16 = 2.5e-5; the step adds O(h²).
-    assert!((period / expected - 1.0).abs() < 1e-3, "period {period} s, expected {expected} s");
+    assert!(
+        (period / expected - 1.0).abs() < 1e-3,
+        "period {period} s, expected {expected} s"
+    );
 }
 
 #[test]
@@ -75,7 +78,10 @@ fn undamped_chain_conserves_energy() {
         worst = worst.max((energy::total(&model, &mut d) - e0).abs());
     }
     assert!(d.time > 9.99);
-    assert!(worst < 0.01 * scale, "energy drifted by {worst} J of {scale} J");
+    assert!(
+        worst < 0.01 * scale,
+        "energy drifted by {worst} J of {scale} J"
+    );
 }
 
 #[test]
@@ -114,6 +120,11 @@ fn limit_penalty_holds_a_constant_push_at_the_predicted_depth() {
     let m_jj = 1.0 * 0.2 * 0.2 + 0.01;
     let r = 2.0 / (m_jj * model.options.limit_stiffness);
     let upper = 30f64.to_radians();
-    assert!((d.qpos[0] - (upper + r)).abs() < 1e-6, "q = {}, expected {}", d.qpos[0], upper + r);
+    assert!(
+        (d.qpos[0] - (upper + r)).abs() < 1e-6,
+        "q = {}, expected {}",
+        d.qpos[0],
+        upper + r
+    );
     assert!(d.qvel[0].abs() < 1e-6);
 }

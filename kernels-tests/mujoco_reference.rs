@@ -22,11 +22,22 @@ struct Reference {
 }
 
 fn read_reference(path: &Path) -> Reference {
-    let mut rdr = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let header = rdr.headers().expect("header").iter().map(str::to_string).collect();
+    let mut rdr =
+        csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let header = rdr
+        .headers()
+        .expect("header")
+        .iter()
+        .map(str::to_string)
+        .collect();
     let rows = rdr
         .records()
-        .map(|r| r.expect("row").iter().map(|x| x.parse::<f64>().expect("number")).collect())
+        .map(|r| {
+            r.expect("row")
+                .iter()
+                .map(|x| x.parse::<f64>().expect("number"))
+                .collect()
+        })
         .collect();
     Reference { header, rows }
 }
@@ -36,15 +47,26 @@ fn check(name: &str, model_path: &str) {
     let mut model = mjcf::load(&model_path).unwrap_or_else(|e| panic!("{e}"));
     model.options.contact = false;
     let oracle = root().join("kernels-tests/oracle");
-    let controls = read_controls(&oracle.join(format!("{name}.ctrl.csv")), &model).expect("controls");
-    assert!(controls.missing.is_empty(), "{name}: controls for every actuator");
+    let controls =
+        read_controls(&oracle.join(format!("{name}.ctrl.csv")), &model).expect("controls");
+    assert!(
+        controls.missing.is_empty(),
+        "{name}: controls for every actuator"
+    );
     let reference = read_reference(&oracle.join(format!("{name}.traj.csv")));
 
     // Same header: joints and sites in MuJoCo's order.
     let mut header = Vec::new();
-    TrajectoryWriter::new(&mut header, &model).expect("header").flush().expect("flush");
+    TrajectoryWriter::new(&mut header, &model)
+        .expect("header")
+        .flush()
+        .expect("flush");
     let header = String::from_utf8(header).expect("utf8");
-    assert_eq!(header.trim().split(',').collect::<Vec<_>>(), reference.header, "{name}: column order");
+    assert_eq!(
+        header.trim().split(',').collect::<Vec<_>>(),
+        reference.header,
+        "{name}: column order"
+    );
 
     let nv = model.nv();
     let mut d = Data::new(&model);
@@ -63,14 +85,27 @@ fn check(name: &str, model_path: &str) {
         }
         for (s, p) in d.site_xpos.iter().enumerate() {
             let r = &row[2 + 2 * nv + 3 * s..2 + 2 * nv + 3 * s + 3];
-            let err = (p.x - r[0]).abs().max((p.y - r[1]).abs()).max((p.z - r[2]).abs());
-            assert!(err < TOLERANCE, "{name}: site {} off by {err:e} at step {k}", model.sites[s].name);
+            let err = (p.x - r[0])
+                .abs()
+                .max((p.y - r[1]).abs())
+                .max((p.z - r[2]).abs());
+            assert!(
+                err < TOLERANCE,
+                "{name}: site {} off by {err:e} at step {k}",
+                model.sites[s].name
+            );
         }
     }
     let (err, k, i) = worst;
     let column = &reference.header[2 + i];
-    eprintln!("{name}: worst |Δ| = {err:.2e} ({column} at step {k} of {})", reference.rows.len() - 1);
-    assert!(err < TOLERANCE, "{name}: {column} differs from MuJoCo by {err:e} at step {k}");
+    eprintln!(
+        "{name}: worst |Δ| = {err:.2e} ({column} at step {k} of {})",
+        reference.rows.len() - 1
+    );
+    assert!(
+        err < TOLERANCE,
+        "{name}: {column} differs from MuJoCo by {err:e} at step {k}"
+    );
     assert_eq!(reference.rows.len(), controls.rows.len() + 1);
 }
 

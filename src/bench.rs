@@ -38,7 +38,13 @@ fn uniform(key: u64) -> f64 {
 
 /// Runs one rollout of `horizon` steps from `start` with controls drawn
 /// uniformly from each motor's ctrlrange (or [-1, 1]) by `(seed, rollout, step)`.
-pub fn rollout(model: &Model, start: &Data, horizon: usize, seed: u64, index: u64) -> Result<Data, Error> {
+pub fn rollout(
+    model: &Model,
+    start: &Data,
+    horizon: usize,
+    seed: u64,
+    index: u64,
+) -> Result<Data, Error> {
     let mut d = start.clone();
     for t in 0..horizon as u64 {
         for (a, act) in model.actuators.iter().enumerate() {
@@ -52,7 +58,13 @@ pub fn rollout(model: &Model, start: &Data, horizon: usize, seed: u64, index: u6
 }
 
 /// Runs `rollouts` rollouts on `threads` threads and times them.
-pub fn cpu_throughput(model: &Model, rollouts: usize, horizon: usize, threads: usize, seed: u64) -> Result<Throughput, Error> {
+pub fn cpu_throughput(
+    model: &Model,
+    rollouts: usize,
+    horizon: usize,
+    threads: usize,
+    seed: u64,
+) -> Result<Throughput, Error> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()
@@ -60,7 +72,9 @@ pub fn cpu_throughput(model: &Model, rollouts: usize, horizon: usize, threads: u
     let start = Data::new(model);
     let t0 = Instant::now();
     pool.install(|| {
-        (0..rollouts as u64).into_par_iter().try_for_each(|i| rollout(model, &start, horizon, seed, i).map(|_| ()))
+        (0..rollouts as u64)
+            .into_par_iter()
+            .try_for_each(|i| rollout(model, &start, horizon, seed, i).map(|_| ()))
     })?;
     let seconds = t0.elapsed().as_secs_f64();
     Ok(Throughput {

@@ -43,7 +43,9 @@ pub enum Error {
     #[error("{0}")]
     Model(String),
     /// The simulation produced a non-finite state.
-    #[error("simulation diverged at step {step} (t = {time:.4} s): {what}; lower the timestep or the actuator forces")]
+    #[error(
+        "simulation diverged at step {step} (t = {time:.4} s): {what}; lower the timestep or the actuator forces"
+    )]
     Diverged {
         /// The step (0-based) whose result was not finite.
         step: u64,
@@ -63,6 +65,9 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 impl Error {
     /// Wraps an I/O error with the path it concerns.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io { path: path.into(), source }
+        Error::Io {
+            path: path.into(),
+            source,
+        }
     }
 }

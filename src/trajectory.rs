@@ -31,34 +31,68 @@ pub fn read_controls(path: &Path, model: &Model) -> Result<Controls, Error> {
 }
 
 /// [`read_controls`] from any reader; `path` names it in errors.
-pub fn parse_controls(reader: impl std::io::Read, path: &Path, model: &Model) -> Result<Controls, Error> {
-    let err = |line: u64, message: String| Error::Csv { file: path.to_path_buf(), line, message };
-    let mut rdr = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(reader);
-    let header = rdr.headers().map_err(|e| err(1, format!("cannot read the header: {e}")))?.clone();
+pub fn parse_controls(
+    reader: impl std::io::Read,
+    path: &Path,
+    model: &Model,
+) -> Result<Controls, Error> {
+    let err = |line: u64, message: String| Error::Csv {
+        file: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+    let header = rdr
+        .headers()
+        .map_err(|e| err(1, format!("cannot read the header: {e}")))?
+        .clone();
     let mut columns = Vec::with_capacity(header.len());
     for name in header.iter() {
         let a = model.actuator_id(name).ok_or_else(|| {
             let known: Vec<&str> = model.actuators.iter().map(|a| a.name.as_str()).collect();
-            err(1, format!("column \"{name}\" is not an actuator of the model (actuators: {})", known.join(", ")))
+            err(
+                1,
+                format!(
+                    "column \"{name}\" is not an actuator of the model (actuators: {})",
+                    known.join(", ")
+                ),
+            )
         })?;
         if columns.contains(&a) {
             return Err(err(1, format!("actuator \"{name}\" has two columns")));
         }
         columns.push(a);
     }
-    let missing = (0..model.nu()).filter(|a| !columns.contains(a)).map(|a| model.actuators[a].name.clone()).collect();
+    let missing = (0..model.nu())
+        .filter(|a| !columns.contains(a))
+        .map(|a| model.actuators[a].name.clone())
+        .collect();
     let mut rows = Vec::new();
     for (k, record) in rdr.records().enumerate() {
         let line = k as u64 + 2;
         let record = record.map_err(|e| err(line, format!("{e}")))?;
         if record.len() != columns.len() {
-            return Err(err(line, format!("{} values for {} columns", record.len(), columns.len())));
+            return Err(err(
+                line,
+                format!("{} values for {} columns", record.len(), columns.len()),
+            ));
         }
         let mut row = vec![0.0; model.nu()];
         for (field, &a) in record.iter().zip(&columns) {
-            let x: f64 = field.parse().map_err(|_| err(line, format!("\"{field}\" is not a number")))?;
+            let x: f64 = field
+                .parse()
+                .map_err(|_| err(line, format!("\"{field}\" is not a number")))?;
             if !x.is_finite() {
-                return Err(err(line, format!("control {} is {x}; controls must be finite", model.actuators[a].name)));
+                return Err(err(
+                    line,
+                    format!(
+                        "control {} is {x}; controls must be finite",
+                        model.actuators[a].name
+                    ),
+                ));
             }
             row[a] = x;
         }

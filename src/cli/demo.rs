@@ -11,8 +11,12 @@ use crate::report::scene_view::scene_svg;
 use crate::scene::{ACTORS, ENVIRONMENTS, Scene};
 
 /// Controls of the scripted reach: raise the right arm forward, extend the elbow, lean a little.
-const REACH: [(&str, f64); 4] =
-    [("shoulder_flex_r", 0.6), ("elbow_r", -0.1), ("torso_lean_forward", 0.3), ("shoulder_abduct_r", 0.05)];
+const REACH: [(&str, f64); 4] = [
+    ("shoulder_flex_r", 0.2),
+    ("elbow_r", 0.1),
+    ("torso_lean_forward", 0.3),
+    ("shoulder_abduct_r", 0.05),
+];
 
 /// Runs the demo into `out`.
 pub fn run(out: &Path) -> Result<(), Error> {
@@ -27,7 +31,9 @@ pub fn run(out: &Path) -> Result<(), Error> {
             let mut d = Data::new(model);
             let svg_path = out.join(format!("{env}-{actor}.svg"));
             super::write_file(&svg_path, scene_svg(&scene, &d).as_bytes())?;
-            let wrist = model.site_id("wrist_r").ok_or_else(|| Error::Model(format!("{actor} has no site wrist_r")))?;
+            let wrist = model
+                .site_id("wrist_r")
+                .ok_or_else(|| Error::Model(format!("{actor} has no site wrist_r")))?;
             let start = d.site_xpos[wrist];
             for (name, u) in REACH {
                 if let Some(a) = model.actuator_id(name) {
@@ -41,7 +47,10 @@ pub fn run(out: &Path) -> Result<(), Error> {
                 peak = peak.max(d.contact_force());
             }
             let end = d.site_xpos[wrist];
-            super::write_file(&out.join(format!("{env}-{actor}-reach.svg")), scene_svg(&scene, &d).as_bytes())?;
+            super::write_file(
+                &out.join(format!("{env}-{actor}-reach.svg")),
+                scene_svg(&scene, &d).as_bytes(),
+            )?;
             let _ = writeln!(
                 table,
                 "| {env} | {actor} | {} | {:.1} | ({:.2}, {:.2}, {:.2}) | ({:.2}, {:.2}, {:.2}) | {:.1} |",
@@ -59,6 +68,9 @@ pub fn run(out: &Path) -> Result<(), Error> {
     }
     super::write_file(&out.join("report.md"), table.as_bytes())?;
     print!("{table}");
-    eprintln!("wrote {}/report.md and the scene pictures beside it", out.display());
+    eprintln!(
+        "wrote {}/report.md and the scene pictures beside it",
+        out.display()
+    );
     Ok(())
 }

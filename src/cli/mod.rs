@@ -113,12 +113,31 @@ fn run(cli: Cli) -> Result<(), Error> {
         Command::Scene { scene, actor, out } => {
             let scene = Scene::load(&scene, &actor)?;
             let data = Data::new(&scene.model);
-            write_file(&out, report::scene_view::scene_svg(&scene, &data).as_bytes())?;
-            eprintln!("wrote {} ({} in {})", out.display(), scene.actor, scene.environment);
+            write_file(
+                &out,
+                report::scene_view::scene_svg(&scene, &data).as_bytes(),
+            )?;
+            eprintln!(
+                "wrote {} ({} in {})",
+                out.display(),
+                scene.actor,
+                scene.environment
+            );
             Ok(())
         }
         Command::Simulate { model, ctrl, out } => simulate(&model, &ctrl, &out),
-        Command::Bench { backend: Backend::Cpu, scene, actor, model, rollouts, horizon, no_contacts, threads, seed, json } => {
+        Command::Bench {
+            backend: Backend::Cpu,
+            scene,
+            actor,
+            model,
+            rollouts,
+            horizon,
+            no_contacts,
+            threads,
+            seed,
+            json,
+        } => {
             let mut m = match model {
                 Some(path) => mjcf::load(&path)?,
                 None => Scene::load(&scene, &actor)?.model,
@@ -126,7 +145,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             if no_contacts {
                 m.options.contact = false;
             }
-            let threads = threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let threads = threads
+                .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let t = bench::cpu_throughput(&m, rollouts, horizon, threads, seed)?;
             if json {
                 let line = serde_json::json!({
@@ -175,25 +195,39 @@ fn simulate(model_path: &Path, ctrl: &Path, out: &Path) -> Result<(), Error> {
     }
     let controls = read_controls(ctrl, &model)?;
     if !controls.missing.is_empty() {
-        eprintln!("note: {} has no column for {}; held at zero", ctrl.display(), controls.missing.join(", "));
+        eprintln!(
+            "note: {} has no column for {}; held at zero",
+            ctrl.display(),
+            controls.missing.join(", ")
+        );
     }
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
     let file = std::fs::File::create(out).map_err(|e| Error::io(out, e))?;
     let csv_err = |e: csv::Error| Error::io(out, std::io::Error::other(e));
-    let mut writer = TrajectoryWriter::new(std::io::BufWriter::new(file), &model).map_err(csv_err)?;
+    let mut writer =
+        TrajectoryWriter::new(std::io::BufWriter::new(file), &model).map_err(csv_err)?;
     let mut d = Data::new(&model);
     writer.row(&d).map_err(csv_err)?;
     for row in &controls.rows {
         d.ctrl.copy_from_slice(row);
         if let Err(e) = step(&model, &mut d) {
             writer.flush().map_err(|e| Error::io(out, e))?;
-            return Err(Error::Model(format!("{e}; the {} rows before it are in {}", d.steps + 1, out.display())));
+            return Err(Error::Model(format!(
+                "{e}; the {} rows before it are in {}",
+                d.steps + 1,
+                out.display()
+            )));
         }
         writer.row(&d).map_err(csv_err)?;
     }
     writer.flush().map_err(|e| Error::io(out, e))?;
-    eprintln!("wrote {} ({} steps of {} s)", out.display(), controls.rows.len(), model.options.timestep);
+    eprintln!(
+        "wrote {} ({} steps of {} s)",
+        out.display(),
+        controls.rows.len(),
+        model.options.timestep
+    );
     Ok(())
 }

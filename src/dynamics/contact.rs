@@ -72,7 +72,13 @@ pub fn box_signed_distance(p: DVec3, center: DVec3, rot: DMat3, half: DVec3) -> 
 }
 
 /// The point of segment `a`–`b` with the smallest signed distance to the box.
-pub fn deepest_point_on_segment(a: DVec3, b: DVec3, center: DVec3, rot: DMat3, half: DVec3) -> DVec3 {
+pub fn deepest_point_on_segment(
+    a: DVec3,
+    b: DVec3,
+    center: DVec3,
+    rot: DMat3,
+    half: DVec3,
+) -> DVec3 {
     if (b - a).length_squared() == 0.0 {
         return a;
     }
@@ -98,7 +104,10 @@ pub fn deepest_point_on_segment(a: DVec3, b: DVec3, center: DVec3, rot: DMat3, h
         }
     }
     // The ends are candidates too: the minimum may sit exactly on one.
-    let t = [0.0, 1.0, (lo + hi) / 2.0].into_iter().min_by(|&s, &t| f(s).total_cmp(&f(t))).unwrap_or(0.5);
+    let t = [0.0, 1.0, (lo + hi) / 2.0]
+        .into_iter()
+        .min_by(|&s, &t| f(s).total_cmp(&f(t)))
+        .unwrap_or(0.5);
     a + (b - a) * t
 }
 
@@ -108,10 +117,15 @@ pub fn contact_forces(model: &Model, d: &mut Data) {
     let o = &model.options;
     for &(gp, gb) in &model.contact_pairs {
         let (prim, boxg) = (&model.geoms[gp], &model.geoms[gb]);
-        let GeomShape::Box { half_size } = boxg.shape else { continue };
+        let GeomShape::Box { half_size } = boxg.shape else {
+            continue;
+        };
         let (radius, half_length) = match prim.shape {
             GeomShape::Sphere { radius } => (radius, 0.0),
-            GeomShape::Capsule { radius, half_length } => (radius, half_length),
+            GeomShape::Capsule {
+                radius,
+                half_length,
+            } => (radius, half_length),
             _ => continue,
         };
         let axis = d.geom_xmat[gp].z_axis * half_length;
@@ -142,7 +156,15 @@ pub fn contact_forces(model: &Model, d: &mut Data) {
         for (f, jj) in d.qfrc_contact.iter_mut().zip(&jacobian) {
             *f += jj * force;
         }
-        d.contacts.push(Contact { geom: gp, box_geom: gb, point, normal, depth, force, jacobian });
+        d.contacts.push(Contact {
+            geom: gp,
+            box_geom: gb,
+            point,
+            normal,
+            depth,
+            force,
+            jacobian,
+        });
     }
 }
 
@@ -156,7 +178,10 @@ mod tests {
         let (d, n) = box_signed_distance(DVec3::new(0.0, 0.0, 3.0), c, r, h);
         assert!((d - 2.0).abs() < 1e-15 && n == DVec3::Z);
         let (d, n) = box_signed_distance(DVec3::new(2.0, 2.0, 0.0), c, r, h);
-        assert!((d - 2f64.sqrt()).abs() < 1e-15 && (n - DVec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-15);
+        assert!(
+            (d - 2f64.sqrt()).abs() < 1e-15
+                && (n - DVec3::new(1.0, 1.0, 0.0).normalize()).length() < 1e-15
+        );
         let (d, n) = box_signed_distance(DVec3::new(0.2, -0.9, 0.0), c, r, h);
         assert!((d + 0.1).abs() < 1e-15 && n == -DVec3::Y);
     }

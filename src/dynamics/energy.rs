@@ -14,8 +14,17 @@ pub fn kinetic(model: &Model, d: &Data) -> f64 {
 /// Gravitational plus spring potential energy, J (zero at the world origin and
 /// at the springs' rest positions).
 pub fn potential(model: &Model, d: &Data) -> f64 {
-    let g = if model.options.gravity_enabled { model.options.gravity } else { glam::DVec3::ZERO };
-    let gravity: f64 = model.bodies.iter().enumerate().map(|(b, body)| -body.mass * g.dot(d.xipos[b])).sum();
+    let g = if model.options.gravity_enabled {
+        model.options.gravity
+    } else {
+        glam::DVec3::ZERO
+    };
+    let gravity: f64 = model
+        .bodies
+        .iter()
+        .enumerate()
+        .map(|(b, body)| -body.mass * g.dot(d.xipos[b]))
+        .sum();
     let springs: f64 = model
         .joints
         .iter()

@@ -47,11 +47,21 @@ pub fn mass_matrix(model: &Model, d: &Data) -> DMatrix<f64> {
 /// kinematics and velocities).
 pub fn bias_forces(model: &Model, d: &mut Data) {
     let o = &model.options;
-    let g = if o.gravity_enabled { o.gravity } else { glam::DVec3::ZERO };
+    let g = if o.gravity_enabled {
+        o.gravity
+    } else {
+        glam::DVec3::ZERO
+    };
     let inertias = body_inertias(model, d);
     let nb = model.bodies.len();
     // Gravity as an upward acceleration of the world.
-    let mut acc = vec![Motion { w: glam::DVec3::ZERO, v: -g }; nb];
+    let mut acc = vec![
+        Motion {
+            w: glam::DVec3::ZERO,
+            v: -g
+        };
+        nb
+    ];
     let mut force = vec![Force::ZERO; nb];
     for b in 1..nb {
         let body = &model.bodies[b];

@@ -30,8 +30,14 @@ pub fn kinematics(model: &Model, d: &mut Data) {
             d.xanchor[j] = xanchor;
             d.xaxis[j] = xaxis;
             d.cdof[j] = match joint.kind {
-                JointKind::Slide => Motion { w: glam::DVec3::ZERO, v: xaxis },
-                JointKind::Hinge => Motion { w: xaxis, v: xanchor.cross(xaxis) },
+                JointKind::Slide => Motion {
+                    w: glam::DVec3::ZERO,
+                    v: xaxis,
+                },
+                JointKind::Hinge => Motion {
+                    w: xaxis,
+                    v: xanchor.cross(xaxis),
+                },
             };
         }
         let xquat = xquat.normalize();

@@ -12,7 +12,9 @@ use crate::model::Model;
 pub fn limit_forces(model: &Model, d: &mut Data, m: &DMatrix<f64>) {
     let (k, b) = (model.options.limit_stiffness, model.options.limit_damping);
     for (j, joint) in model.joints.iter().enumerate() {
-        let Some((lo, hi)) = joint.range else { continue };
+        let Some((lo, hi)) = joint.range else {
+            continue;
+        };
         let q = d.qpos[j];
         let push = |r: f64| -m[(j, j)] * (k * r + b * d.qvel[j]);
         d.qfrc_limit[j] = if q < lo {

@@ -157,7 +157,8 @@ pub fn forward(model: &Model, d: &mut Data) -> (DMatrix<f64>, DVector<f64>) {
     let m = mass_matrix(model, d);
     bias_forces(model, d);
     for (j, joint) in model.joints.iter().enumerate() {
-        d.qfrc_passive[j] = -joint.stiffness * (d.qpos[j] - joint.springref) - joint.damping * d.qvel[j];
+        d.qfrc_passive[j] =
+            -joint.stiffness * (d.qpos[j] - joint.springref) - joint.damping * d.qvel[j];
         d.qfrc_actuator[j] = 0.0;
         d.qfrc_limit[j] = 0.0;
         d.qfrc_contact[j] = 0.0;
@@ -174,7 +175,8 @@ pub fn forward(model: &Model, d: &mut Data) -> (DMatrix<f64>, DVector<f64>) {
     }
     let nv = model.nv();
     let f = DVector::from_fn(nv, |j, _| {
-        d.qfrc_passive[j] + d.qfrc_actuator[j] + d.qfrc_limit[j] + d.qfrc_contact[j] - d.qfrc_bias[j]
+        d.qfrc_passive[j] + d.qfrc_actuator[j] + d.qfrc_limit[j] + d.qfrc_contact[j]
+            - d.qfrc_bias[j]
     });
     (m, f)
 }
@@ -186,7 +188,10 @@ pub fn step(model: &Model, d: &mut Data) -> Result<(), Error> {
         return Err(Error::Diverged {
             step: d.steps,
             time: d.time,
-            what: format!("control of actuator \"{}\" is {}", model.actuators[a].name, d.ctrl[a]),
+            what: format!(
+                "control of actuator \"{}\" is {}",
+                model.actuators[a].name, d.ctrl[a]
+            ),
         });
     }
     let h = model.options.timestep;
@@ -198,7 +203,10 @@ pub fn step(model: &Model, d: &mut Data) -> Result<(), Error> {
         }
     }
     // Contact springs and dampers, linearly implicit (see [`contact`]).
-    let (k, c) = (model.options.contact_stiffness, model.options.contact_damping);
+    let (k, c) = (
+        model.options.contact_stiffness,
+        model.options.contact_damping,
+    );
     for contact in &d.contacts {
         let jac = nalgebra::DVector::from_column_slice(&contact.jacobian);
         let separating_speed: f64 = jac.iter().zip(&d.qvel).map(|(a, v)| a * v).sum();
@@ -208,13 +216,27 @@ pub fn step(model: &Model, d: &mut Data) -> Result<(), Error> {
     let qacc = match m.cholesky() {
         Some(c) => c.solve(&f),
         None => {
-            return Err(Error::Diverged { step: d.steps, time: d.time, what: "the mass matrix is not positive definite".into() });
+            return Err(Error::Diverged {
+                step: d.steps,
+                time: d.time,
+                what: "the mass matrix is not positive definite".into(),
+            });
         }
     };
     // Report each contact's force at the end of the step, as the implicit step applied it.
     for contact in &mut d.contacts {
-        let jv: f64 = contact.jacobian.iter().zip(&d.qvel).map(|(a, v)| a * v).sum();
-        let ja: f64 = contact.jacobian.iter().zip(qacc.iter()).map(|(a, v)| a * v).sum();
+        let jv: f64 = contact
+            .jacobian
+            .iter()
+            .zip(&d.qvel)
+            .map(|(a, v)| a * v)
+            .sum();
+        let ja: f64 = contact
+            .jacobian
+            .iter()
+            .zip(qacc.iter())
+            .map(|(a, v)| a * v)
+            .sum();
         contact.force = (contact.force - k * h * jv - (k * h * h + c * h) * ja).max(0.0);
     }
     for j in 0..model.nv() {
@@ -228,7 +250,10 @@ pub fn step(model: &Model, d: &mut Data) -> Result<(), Error> {
         return Err(Error::Diverged {
             step: d.steps - 1,
             time: d.time,
-            what: format!("joint \"{}\" has qpos {} and qvel {}", model.joints[j].name, d.qpos[j], d.qvel[j]),
+            what: format!(
+                "joint \"{}\" has qpos {} and qvel {}",
+                model.joints[j].name, d.qpos[j], d.qvel[j]
+            ),
         });
     }
     kinematics(model, d);

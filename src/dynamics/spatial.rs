@@ -27,21 +27,33 @@ pub struct Force {
 
 impl Motion {
     /// The zero motion.
-    pub const ZERO: Motion = Motion { w: DVec3::ZERO, v: DVec3::ZERO };
+    pub const ZERO: Motion = Motion {
+        w: DVec3::ZERO,
+        v: DVec3::ZERO,
+    };
 
     /// `self + s·other`.
     pub fn add_scaled(self, other: Motion, s: f64) -> Motion {
-        Motion { w: self.w + other.w * s, v: self.v + other.v * s }
+        Motion {
+            w: self.w + other.w * s,
+            v: self.v + other.v * s,
+        }
     }
 
     /// Motion cross product `self ×ₘ m` (the rate of change of `m` carried by `self`).
     pub fn cross_motion(self, m: Motion) -> Motion {
-        Motion { w: self.w.cross(m.w), v: self.w.cross(m.v) + self.v.cross(m.w) }
+        Motion {
+            w: self.w.cross(m.w),
+            v: self.w.cross(m.v) + self.v.cross(m.w),
+        }
     }
 
     /// Force cross product `self ×f f`.
     pub fn cross_force(self, f: Force) -> Force {
-        Force { n: self.w.cross(f.n) + self.v.cross(f.f), f: self.w.cross(f.f) }
+        Force {
+            n: self.w.cross(f.n) + self.v.cross(f.f),
+            f: self.w.cross(f.f),
+        }
     }
 
     /// Power pairing `self · f`.
@@ -57,7 +69,10 @@ impl Motion {
 
 impl Force {
     /// The zero force.
-    pub const ZERO: Force = Force { n: DVec3::ZERO, f: DVec3::ZERO };
+    pub const ZERO: Force = Force {
+        n: DVec3::ZERO,
+        f: DVec3::ZERO,
+    };
 
     /// A pure force `f` acting at the point `p`.
     pub fn at_point(f: DVec3, p: DVec3) -> Force {
@@ -68,7 +83,10 @@ impl Force {
 impl std::ops::Add for Force {
     type Output = Force;
     fn add(self, o: Force) -> Force {
-        Force { n: self.n + o.n, f: self.f + o.f }
+        Force {
+            n: self.n + o.n,
+            f: self.f + o.f,
+        }
     }
 }
 
@@ -94,13 +112,21 @@ pub struct SpatialInertia {
 impl SpatialInertia {
     /// From mass, world centre of mass and world-axes inertia about the centre.
     pub fn from_body(mass: f64, com: DVec3, inertia_com: DMat3) -> Self {
-        let shift = DMat3::from_diagonal(DVec3::splat(com.dot(com))) - crate::mjcf::frames::outer(com, com);
-        SpatialInertia { m: mass, h: com * mass, i: inertia_com + shift * mass }
+        let shift =
+            DMat3::from_diagonal(DVec3::splat(com.dot(com))) - crate::mjcf::frames::outer(com, com);
+        SpatialInertia {
+            m: mass,
+            h: com * mass,
+            i: inertia_com + shift * mass,
+        }
     }
 
     /// The momentum `I·m` of motion `m`.
     pub fn apply(&self, m: Motion) -> Force {
-        Force { n: self.i * m.w + self.h.cross(m.v), f: m.v * self.m - self.h.cross(m.w) }
+        Force {
+            n: self.i * m.w + self.h.cross(m.v),
+            f: m.v * self.m - self.h.cross(m.w),
+        }
     }
 }
 

@@ -40,7 +40,12 @@ impl<'a> Source<'a> {
     /// An error located at byte offset `pos`.
     pub fn error_at(&self, pos: usize, message: impl Into<String>) -> Error {
         let p = self.doc.text_pos_at(pos);
-        Error::Mjcf { file: self.file.to_path_buf(), line: p.row, column: p.col, message: message.into() }
+        Error::Mjcf {
+            file: self.file.to_path_buf(),
+            line: p.row,
+            column: p.col,
+            message: message.into(),
+        }
     }
 
     /// An error located at an element.
@@ -77,14 +82,24 @@ impl<'c, 'a> Element<'c, 'a> {
                     ),
                 ));
             }
-            own.insert(name, Attr { value: a.value(), pos: a.range().start, name });
+            own.insert(
+                name,
+                Attr {
+                    value: a.value(),
+                    pos: a.range().start,
+                    name,
+                },
+            );
         }
         Ok(Element { own, class })
     }
 
     /// The attribute from the element, else from its default class.
     pub fn get(&self, name: &str) -> Option<Attr<'a>> {
-        self.own.get(name).copied().or_else(|| self.class.and_then(|c| c.get(name).copied()))
+        self.own
+            .get(name)
+            .copied()
+            .or_else(|| self.class.and_then(|c| c.get(name).copied()))
     }
 
     /// The attribute from the element only (no defaults).
@@ -101,25 +116,49 @@ pub fn numbers(src: &Source<'_>, a: Attr<'_>, min: usize, max: usize) -> Result<
         if out.len() >= max.min(MAX_NUMBERS) {
             return Err(src.error_at(
                 a.pos,
-                format!("attribute '{}' has more than {max} numbers: \"{}\"", a.name, clip(a.value)),
+                format!(
+                    "attribute '{}' has more than {max} numbers: \"{}\"",
+                    a.name,
+                    clip(a.value)
+                ),
             ));
         }
         let x: f64 = token.parse().map_err(|_| {
-            src.error_at(a.pos, format!("attribute '{}': \"{}\" is not a number", a.name, clip(token)))
+            src.error_at(
+                a.pos,
+                format!(
+                    "attribute '{}': \"{}\" is not a number",
+                    a.name,
+                    clip(token)
+                ),
+            )
         })?;
         if !x.is_finite() {
             return Err(src.error_at(
                 a.pos,
-                format!("attribute '{}': \"{}\" is not a finite number", a.name, clip(token)),
+                format!(
+                    "attribute '{}': \"{}\" is not a finite number",
+                    a.name,
+                    clip(token)
+                ),
             ));
         }
         out.push(x);
     }
     if out.len() < min {
-        let expect = if min == max { format!("{min}") } else { format!("{min} to {max}") };
+        let expect = if min == max {
+            format!("{min}")
+        } else {
+            format!("{min} to {max}")
+        };
         return Err(src.error_at(
             a.pos,
-            format!("attribute '{}' needs {expect} numbers, got {}: \"{}\"", a.name, out.len(), clip(a.value)),
+            format!(
+                "attribute '{}' needs {expect} numbers, got {}: \"{}\"",
+                a.name,
+                out.len(),
+                clip(a.value)
+            ),
         ));
     }
     Ok(out)
@@ -146,22 +185,43 @@ pub fn vec3(src: &Source<'_>, a: Attr<'_>) -> Result<DVec3, Error> {
 /// A non-negative integer (contype, conaffinity).
 pub fn bits(src: &Source<'_>, a: Attr<'_>) -> Result<u32, Error> {
     a.value.trim().parse().map_err(|_| {
-        src.error_at(a.pos, format!("attribute '{}': \"{}\" is not a non-negative integer", a.name, clip(a.value)))
+        src.error_at(
+            a.pos,
+            format!(
+                "attribute '{}': \"{}\" is not a non-negative integer",
+                a.name,
+                clip(a.value)
+            ),
+        )
     })
 }
 
 /// One of a fixed set of keywords.
 pub fn keyword<'k>(src: &Source<'_>, a: Attr<'_>, choices: &[&'k str]) -> Result<&'k str, Error> {
-    choices.iter().copied().find(|c| *c == a.value.trim()).ok_or_else(|| {
-        src.error_at(
-            a.pos,
-            format!("attribute '{}': \"{}\" is not one of {}", a.name, clip(a.value), choices.join(", ")),
-        )
-    })
+    choices
+        .iter()
+        .copied()
+        .find(|c| *c == a.value.trim())
+        .ok_or_else(|| {
+            src.error_at(
+                a.pos,
+                format!(
+                    "attribute '{}': \"{}\" is not one of {}",
+                    a.name,
+                    clip(a.value),
+                    choices.join(", ")
+                ),
+            )
+        })
 }
 
 /// MJCF's tri-state `true | false | auto`, resolved against whether a range was given.
-pub fn limited(src: &Source<'_>, a: Option<Attr<'_>>, has_range: bool, autolimits: bool) -> Result<bool, Error> {
+pub fn limited(
+    src: &Source<'_>,
+    a: Option<Attr<'_>>,
+    has_range: bool,
+    autolimits: bool,
+) -> Result<bool, Error> {
     match a {
         None => Ok(has_range && autolimits),
         Some(a) => Ok(match keyword(src, a, &["true", "false", "auto"])? {

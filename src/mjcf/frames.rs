@@ -31,7 +31,11 @@ pub fn euler(angles: [f64; 3], seq: [u8; 3]) -> DQuat {
             _ => DVec3::Z,
         };
         let r = DQuat::from_axis_angle(unit, angle);
-        q = if axis.is_ascii_lowercase() { q * r } else { r * q };
+        q = if axis.is_ascii_lowercase() {
+            q * r
+        } else {
+            r * q
+        };
     }
     q
 }
@@ -47,7 +51,11 @@ pub fn z_axis(z: DVec3) -> Option<DQuat> {
     let s = cross.length();
     if s < 1e-10 {
         // Parallel or anti-parallel to +z.
-        return Some(if z.z < 0.0 { DQuat::from_xyzw(1.0, 0.0, 0.0, 0.0) } else { DQuat::IDENTITY });
+        return Some(if z.z < 0.0 {
+            DQuat::from_xyzw(1.0, 0.0, 0.0, 0.0)
+        } else {
+            DQuat::IDENTITY
+        });
     }
     let angle = s.atan2(z.z);
     Some(DQuat::from_axis_angle(cross / s, angle))
@@ -75,11 +83,15 @@ pub fn volume(shape: &GeomShape) -> f64 {
     use std::f64::consts::PI;
     match *shape {
         GeomShape::Sphere { radius } => 4.0 / 3.0 * PI * radius.powi(3),
-        GeomShape::Capsule { radius, half_length } => {
-            PI * radius * radius * 2.0 * half_length + 4.0 / 3.0 * PI * radius.powi(3)
-        }
+        GeomShape::Capsule {
+            radius,
+            half_length,
+        } => PI * radius * radius * 2.0 * half_length + 4.0 / 3.0 * PI * radius.powi(3),
         GeomShape::Box { half_size } => 8.0 * half_size.x * half_size.y * half_size.z,
-        GeomShape::Cylinder { radius, half_length } => PI * radius * radius * 2.0 * half_length,
+        GeomShape::Cylinder {
+            radius,
+            half_length,
+        } => PI * radius * radius * 2.0 * half_length,
     }
 }
 
@@ -88,7 +100,10 @@ pub fn volume(shape: &GeomShape) -> f64 {
 pub fn principal_inertia(shape: &GeomShape, mass: f64) -> DVec3 {
     match *shape {
         GeomShape::Sphere { radius } => DVec3::splat(0.4 * mass * radius * radius),
-        GeomShape::Capsule { radius, half_length } => {
+        GeomShape::Capsule {
+            radius,
+            half_length,
+        } => {
             // A cylinder plus two hemispheres, each hemisphere's inertia moved
             // from its own centre of mass (3r/8 from its base) to the capsule's.
             let r = radius;
@@ -107,7 +122,10 @@ pub fn principal_inertia(shape: &GeomShape, mass: f64) -> DVec3 {
             mass / 3.0 * (s.x * s.x + s.z * s.z),
             mass / 3.0 * (s.x * s.x + s.y * s.y),
         ),
-        GeomShape::Cylinder { radius, half_length } => {
+        GeomShape::Cylinder {
+            radius,
+            half_length,
+        } => {
             let h = 2.0 * half_length;
             let transverse = mass * (3.0 * radius * radius + h * h) / 12.0;
             DVec3::new(transverse, transverse, mass * radius * radius / 2.0)
@@ -129,7 +147,11 @@ pub struct MassProperties {
 impl Default for MassProperties {
     /// Nothing: zero mass and zero inertia (glam's `DMat3::default()` is the identity).
     fn default() -> Self {
-        MassProperties { mass: 0.0, com: DVec3::ZERO, inertia: DMat3::ZERO }
+        MassProperties {
+            mass: 0.0,
+            com: DVec3::ZERO,
+            inertia: DMat3::ZERO,
+        }
     }
 }
 
@@ -138,7 +160,11 @@ impl MassProperties {
     /// along the axes of `frame`.
     pub fn from_principal(mass: f64, com: DVec3, frame: DQuat, principal: DVec3) -> Self {
         let r = DMat3::from_quat(frame);
-        MassProperties { mass, com, inertia: r * DMat3::from_diagonal(principal) * r.transpose() }
+        MassProperties {
+            mass,
+            com,
+            inertia: r * DMat3::from_diagonal(principal) * r.transpose(),
+        }
     }
 
     /// The combined mass properties of `self` and `other` (parallel-axis theorem).
@@ -152,7 +178,11 @@ impl MassProperties {
             let d = p.com - com;
             p.inertia + (DMat3::from_diagonal(DVec3::splat(d.dot(d))) - outer(d, d)) * p.mass
         };
-        MassProperties { mass, com, inertia: shift(&self) + shift(&other) }
+        MassProperties {
+            mass,
+            com,
+            inertia: shift(&self) + shift(&other),
+        }
     }
 }
 
@@ -168,7 +198,10 @@ mod tests {
     #[test]
     fn capsule_inertia_matches_mujoco_compiler() {
         // Values printed by MuJoCo 4.0.1 for size="0.05 0.2", density 1000.
-        let shape = GeomShape::Capsule { radius: 0.05, half_length: 0.2 };
+        let shape = GeomShape::Capsule {
+            radius: 0.05,
+            half_length: 0.2,
+        };
         let mass = 1000.0 * volume(&shape);
         assert!((mass - 3.665_191_429_188_092).abs() < 1e-12);
         let i = principal_inertia(&shape, mass);
@@ -180,10 +213,14 @@ mod tests {
     fn euler_sequences_compose_like_mujoco() {
         let a = [0.3, -0.2, 0.5];
         let intrinsic = euler(a, *b"xyz");
-        let by_hand = DQuat::from_rotation_x(0.3) * DQuat::from_rotation_y(-0.2) * DQuat::from_rotation_z(0.5);
+        let by_hand = DQuat::from_rotation_x(0.3)
+            * DQuat::from_rotation_y(-0.2)
+            * DQuat::from_rotation_z(0.5);
         assert!(intrinsic.abs_diff_eq(by_hand, 1e-14));
         let extrinsic = euler(a, *b"XYZ");
-        let by_hand = DQuat::from_rotation_z(0.5) * DQuat::from_rotation_y(-0.2) * DQuat::from_rotation_x(0.3);
+        let by_hand = DQuat::from_rotation_z(0.5)
+            * DQuat::from_rotation_y(-0.2)
+            * DQuat::from_rotation_x(0.3);
         assert!(extrinsic.abs_diff_eq(by_hand, 1e-14));
     }
 
@@ -196,8 +233,16 @@ mod tests {
 
     #[test]
     fn combining_two_point_masses_gives_the_dumbbell_inertia() {
-        let a = MassProperties { mass: 1.0, com: DVec3::new(-1.0, 0.0, 0.0), inertia: DMat3::ZERO };
-        let b = MassProperties { mass: 1.0, com: DVec3::new(1.0, 0.0, 0.0), inertia: DMat3::ZERO };
+        let a = MassProperties {
+            mass: 1.0,
+            com: DVec3::new(-1.0, 0.0, 0.0),
+            inertia: DMat3::ZERO,
+        };
+        let b = MassProperties {
+            mass: 1.0,
+            com: DVec3::new(1.0, 0.0, 0.0),
+            inertia: DMat3::ZERO,
+        };
         let c = a.combine(b);
         assert_eq!(c.com, DVec3::ZERO);
         assert!((c.inertia.y_axis.y - 2.0).abs() < 1e-15 && c.inertia.x_axis.x.abs() < 1e-15);

@@ -33,15 +33,17 @@ mod attrs;
 pub mod frames;
 
 use std::collections::HashMap;
-use std::rc::Rc;
 use std::path::Path;
+use std::rc::Rc;
 
 use glam::{DMat3, DQuat, DVec3};
 use roxmltree::{Document, Node, ParsingOptions};
 
 use crate::error::Error;
 use crate::model::{Actuator, Body, Geom, GeomShape, Joint, JointKind, Model, Options, Site};
-use attrs::{Attr, ClassAttrs, Element, Source, bits, fixed, keyword, limited, numbers, scalar, vec3};
+use attrs::{
+    Attr, ClassAttrs, Element, Source, bits, fixed, keyword, limited, numbers, scalar, vec3,
+};
 use frames::MassProperties;
 
 /// Deepest accepted body nesting: keeps recursion bounded on hostile input.
@@ -52,21 +54,84 @@ const MAX_FILE_BYTES: usize = 16 << 20;
 const MAX_NODES: u32 = 200_000;
 
 const ORIENTATION: [&str; 5] = ["quat", "euler", "axisangle", "xyaxes", "zaxis"];
-const BODY_ATTRS: &[&str] = &["name", "childclass", "pos", "quat", "euler", "axisangle", "xyaxes", "zaxis"];
-const INERTIAL_ATTRS: &[&str] =
-    &["pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "mass", "diaginertia", "fullinertia"];
+const BODY_ATTRS: &[&str] = &[
+    "name",
+    "childclass",
+    "pos",
+    "quat",
+    "euler",
+    "axisangle",
+    "xyaxes",
+    "zaxis",
+];
+const INERTIAL_ATTRS: &[&str] = &[
+    "pos",
+    "quat",
+    "euler",
+    "axisangle",
+    "xyaxes",
+    "zaxis",
+    "mass",
+    "diaginertia",
+    "fullinertia",
+];
 const JOINT_ATTRS: &[&str] = &[
-    "name", "class", "type", "pos", "axis", "range", "limited", "damping", "stiffness", "springref",
-    "armature", "ref",
+    "name",
+    "class",
+    "type",
+    "pos",
+    "axis",
+    "range",
+    "limited",
+    "damping",
+    "stiffness",
+    "springref",
+    "armature",
+    "ref",
 ];
 const GEOM_ATTRS: &[&str] = &[
-    "name", "class", "type", "size", "fromto", "pos", "quat", "euler", "axisangle", "xyaxes", "zaxis",
-    "mass", "density", "contype", "conaffinity", "rgba", "group",
+    "name",
+    "class",
+    "type",
+    "size",
+    "fromto",
+    "pos",
+    "quat",
+    "euler",
+    "axisangle",
+    "xyaxes",
+    "zaxis",
+    "mass",
+    "density",
+    "contype",
+    "conaffinity",
+    "rgba",
+    "group",
 ];
-const SITE_ATTRS: &[&str] =
-    &["name", "class", "type", "size", "pos", "quat", "euler", "axisangle", "xyaxes", "zaxis", "rgba", "group"];
-const MOTOR_ATTRS: &[&str] =
-    &["name", "class", "joint", "gear", "ctrlrange", "ctrllimited", "forcerange", "forcelimited"];
+const SITE_ATTRS: &[&str] = &[
+    "name",
+    "class",
+    "type",
+    "size",
+    "pos",
+    "quat",
+    "euler",
+    "axisangle",
+    "xyaxes",
+    "zaxis",
+    "rgba",
+    "group",
+];
+const MOTOR_ATTRS: &[&str] = &[
+    "name",
+    "class",
+    "joint",
+    "gear",
+    "ctrlrange",
+    "ctrllimited",
+    "forcerange",
+    "forcelimited",
+];
 
 /// Loads and compiles an MJCF file.
 pub fn load(path: &Path) -> Result<Model, Error> {
@@ -75,21 +140,41 @@ pub fn load(path: &Path) -> Result<Model, Error> {
         file: path.to_path_buf(),
         line: 1,
         column: 1,
-        message: format!("the file is not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+        message: format!(
+            "the file is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ),
     })?;
     load_str(&text, path)
 }
 
 /// Compiles MJCF text; `file` is only used to name the source in errors.
 pub fn load_str(text: &str, file: &Path) -> Result<Model, Error> {
-    let fail = |message: String| Error::Mjcf { file: file.to_path_buf(), line: 1, column: 1, message };
+    let fail = |message: String| Error::Mjcf {
+        file: file.to_path_buf(),
+        line: 1,
+        column: 1,
+        message,
+    };
     if text.len() > MAX_FILE_BYTES {
-        return Err(fail(format!("the file is {} bytes; bodygen reads MJCF of at most {MAX_FILE_BYTES}", text.len())));
+        return Err(fail(format!(
+            "the file is {} bytes; bodygen reads MJCF of at most {MAX_FILE_BYTES}",
+            text.len()
+        )));
     }
-    let options = ParsingOptions { allow_dtd: false, nodes_limit: MAX_NODES, ..ParsingOptions::default() };
+    let options = ParsingOptions {
+        allow_dtd: false,
+        nodes_limit: MAX_NODES,
+        ..ParsingOptions::default()
+    };
     let doc = Document::parse_with_options(text, options).map_err(|e| {
         let p = e.pos();
-        Error::Mjcf { file: file.to_path_buf(), line: p.row, column: p.col, message: format!("malformed XML: {e}") }
+        Error::Mjcf {
+            file: file.to_path_buf(),
+            line: p.row,
+            column: p.col,
+            message: format!("malformed XML: {e}"),
+        }
     })?;
     let src = Source { file, doc: &doc };
     Compiler::new(&src)?.compile()
@@ -128,7 +213,10 @@ impl<'s, 'a> Compiler<'s, 'a> {
         if root.tag_name().name() != "mujoco" {
             return Err(src.error(
                 root,
-                format!("the root element is <{}>; an MJCF file starts with <mujoco>", root.tag_name().name()),
+                format!(
+                    "the root element is <{}>; an MJCF file starts with <mujoco>",
+                    root.tag_name().name()
+                ),
             ));
         }
         Ok(Compiler {
@@ -159,10 +247,16 @@ impl<'s, 'a> Compiler<'s, 'a> {
     fn compile(mut self) -> Result<Model, Error> {
         let src = self.src;
         let root = Element::new(src, self.root, &["model"], None)?;
-        self.model.name = root.get("model").map(|a| a.value.to_string()).unwrap_or_default();
+        self.model.name = root
+            .get("model")
+            .map(|a| a.value.to_string())
+            .unwrap_or_default();
         let children: Vec<Node> = self.root.children().filter(|n| n.is_element()).collect();
         // The compiler settings apply to the whole file wherever they appear.
-        for n in children.iter().filter(|n| n.tag_name().name() == "compiler") {
+        for n in children
+            .iter()
+            .filter(|n| n.tag_name().name() == "compiler")
+        {
             self.compiler(*n)?;
         }
         let mut worldbodies = Vec::new();
@@ -204,14 +298,20 @@ impl<'s, 'a> Compiler<'s, 'a> {
         no_children(src, n)?;
         let e = Element::new(src, n, &["angle", "eulerseq", "autolimits"], None)?;
         if let Some(a) = e.get("angle") {
-            self.angle_scale =
-                if keyword(src, a, &["degree", "radian"])? == "degree" { std::f64::consts::PI / 180.0 } else { 1.0 };
+            self.angle_scale = if keyword(src, a, &["degree", "radian"])? == "degree" {
+                std::f64::consts::PI / 180.0
+            } else {
+                1.0
+            };
         }
         if let Some(a) = e.get("eulerseq") {
             let s = a.value.trim().as_bytes();
             let ok = s.len() == 3 && s.iter().all(|c| b"xyzXYZ".contains(c));
             if !ok {
-                return Err(src.error_at(a.pos, "eulerseq needs three letters from x, y, z, X, Y, Z, e.g. \"xyz\""));
+                return Err(src.error_at(
+                    a.pos,
+                    "eulerseq needs three letters from x, y, z, X, Y, Z, e.g. \"xyz\"",
+                ));
             }
             self.eulerseq = [s[0], s[1], s[2]];
         }
@@ -238,13 +338,22 @@ impl<'s, 'a> Compiler<'s, 'a> {
             if a.value.trim() != "Euler" {
                 return Err(src.error_at(
                     a.pos,
-                    format!("integrator \"{}\" is not supported; bodygen steps with MuJoCo's Euler", a.value),
+                    format!(
+                        "integrator \"{}\" is not supported; bodygen steps with MuJoCo's Euler",
+                        a.value
+                    ),
                 ));
             }
         }
         for c in n.children().filter(|c| c.is_element()) {
             if c.tag_name().name() != "flag" {
-                return Err(src.error(c, format!("<{}> inside <option> is outside the subset; only <flag>", c.tag_name().name())));
+                return Err(src.error(
+                    c,
+                    format!(
+                        "<{}> inside <option> is outside the subset; only <flag>",
+                        c.tag_name().name()
+                    ),
+                ));
             }
             no_children(src, c)?;
             let f = Element::new(src, c, &["contact", "limit", "gravity", "eulerdamp"], None)?;
@@ -267,12 +376,22 @@ impl<'s, 'a> Compiler<'s, 'a> {
         Element::new(src, n, &[], None)?;
         for c in n.children().filter(|c| c.is_element()) {
             if c.tag_name().name() != "numeric" {
-                return Err(src.error(c, format!("<{}> inside <custom> is outside the subset; only <numeric>", c.tag_name().name())));
+                return Err(src.error(
+                    c,
+                    format!(
+                        "<{}> inside <custom> is outside the subset; only <numeric>",
+                        c.tag_name().name()
+                    ),
+                ));
             }
             no_children(src, c)?;
             let e = Element::new(src, c, &["name", "data"], None)?;
-            let name = e.get("name").ok_or_else(|| src.error(c, "<numeric> needs a name"))?;
-            let data = e.get("data").ok_or_else(|| src.error(c, "<numeric> needs data"))?;
+            let name = e
+                .get("name")
+                .ok_or_else(|| src.error(c, "<numeric> needs a name"))?;
+            let data = e
+                .get("data")
+                .ok_or_else(|| src.error(c, "<numeric> needs data"))?;
             let value = scalar(src, data)?;
             let o = &mut self.model.options;
             let slot = match name.value {
@@ -309,7 +428,10 @@ impl<'s, 'a> Compiler<'s, 'a> {
         if self.defaults.classes.contains_key(name) {
             return Err(src.error(n, format!("default class \"{name}\" is defined twice")));
         }
-        let mut class = parent.and_then(|p| self.defaults.classes.get(p)).cloned().unwrap_or_default();
+        let mut class = parent
+            .and_then(|p| self.defaults.classes.get(p))
+            .cloned()
+            .unwrap_or_default();
         let mut nested = Vec::new();
         for c in n.children().filter(|c| c.is_element()) {
             let tag = c.tag_name().name();
@@ -330,7 +452,11 @@ impl<'s, 'a> Compiler<'s, 'a> {
                 }
             };
             no_children(src, c)?;
-            let allowed: Vec<&str> = allowed.iter().copied().filter(|a| *a != "name" && *a != "class").collect();
+            let allowed: Vec<&str> = allowed
+                .iter()
+                .copied()
+                .filter(|a| *a != "name" && *a != "class")
+                .collect();
             let d = Element::new(src, c, &allowed, None)?;
             for a in allowed {
                 if let Some(v) = d.own(a) {
@@ -363,7 +489,9 @@ impl<'s, 'a> Compiler<'s, 'a> {
         match defaults.classes.get(name) {
             Some(c) => Ok(Some(c)),
             None if name == "main" => Ok(None),
-            None => Err(self.src.error(n, format!("default class \"{name}\" is not defined"))),
+            None => Err(self
+                .src
+                .error(n, format!("default class \"{name}\" is not defined"))),
         }
     }
 
@@ -413,7 +541,13 @@ impl<'s, 'a> Compiler<'s, 'a> {
                     self.inertial(c, body)?;
                 }
                 "joint" | "inertial" => {
-                    return Err(src.error(c, format!("<{}> cannot be in <worldbody>; put it in a <body>", c.tag_name().name())));
+                    return Err(src.error(
+                        c,
+                        format!(
+                            "<{}> cannot be in <worldbody>; put it in a <body>",
+                            c.tag_name().name()
+                        ),
+                    ));
                 }
                 "freejoint" => {
                     return Err(src.error(c, "<freejoint> is outside the subset: bodygen models are trees of hinge and slide joints"));
@@ -435,24 +569,45 @@ impl<'s, 'a> Compiler<'s, 'a> {
         Ok(())
     }
 
-    fn body(&mut self, n: Node<'a, 'a>, parent: usize, childclass: Option<&'a str>, depth: usize) -> Result<(), Error> {
+    fn body(
+        &mut self,
+        n: Node<'a, 'a>,
+        parent: usize,
+        childclass: Option<&'a str>,
+        depth: usize,
+    ) -> Result<(), Error> {
         let src = self.src;
         if depth > MAX_BODY_DEPTH {
-            return Err(src.error(n, format!("bodies are nested more than {MAX_BODY_DEPTH} deep")));
+            return Err(src.error(
+                n,
+                format!("bodies are nested more than {MAX_BODY_DEPTH} deep"),
+            ));
         }
         let e = Element::new(src, n, BODY_ATTRS, None)?;
         let id = self.model.bodies.len();
-        let name = self.unique_name(&e, "body", id, self.model.bodies.iter().map(|b| b.name.as_str()))?;
+        let name = self.unique_name(
+            &e,
+            "body",
+            id,
+            self.model.bodies.iter().map(|b| b.name.as_str()),
+        )?;
         let childclass = match e.get("childclass") {
             Some(a) => {
                 if !self.defaults.classes.contains_key(a.value) {
-                    return Err(src.error_at(a.pos, format!("childclass \"{}\" is not a defined default class", a.value)));
+                    return Err(src.error_at(
+                        a.pos,
+                        format!("childclass \"{}\" is not a defined default class", a.value),
+                    ));
                 }
                 Some(a.value)
             }
             None => childclass,
         };
-        let pos = e.get("pos").map(|a| vec3(src, a)).transpose()?.unwrap_or(DVec3::ZERO);
+        let pos = e
+            .get("pos")
+            .map(|a| vec3(src, a))
+            .transpose()?
+            .unwrap_or(DVec3::ZERO);
         let quat = self.orientation(&e)?;
         self.model.bodies.push(Body {
             name,
@@ -476,13 +631,20 @@ impl<'s, 'a> Compiler<'s, 'a> {
         index: usize,
         existing: impl Iterator<Item = &'n str>,
     ) -> Result<String, Error> {
-        let Some(a) = e.own("name") else { return Ok(format!("{kind}{index}")) };
+        let Some(a) = e.own("name") else {
+            return Ok(format!("{kind}{index}"));
+        };
         let name = a.value.trim();
         if name.is_empty() {
-            return Err(self.src.error_at(a.pos, format!("the {kind} name is empty")));
+            return Err(self
+                .src
+                .error_at(a.pos, format!("the {kind} name is empty")));
         }
         if existing.into_iter().any(|n| n == name) {
-            return Err(self.src.error_at(a.pos, format!("there are two {kind}s called \"{name}\"; names must be unique")));
+            return Err(self.src.error_at(
+                a.pos,
+                format!("there are two {kind}s called \"{name}\"; names must be unique"),
+            ));
         }
         Ok(name.to_string())
     }
@@ -494,25 +656,43 @@ impl<'s, 'a> Compiler<'s, 'a> {
         if given.len() > 1 {
             return Err(src.error_at(
                 given[1].pos,
-                format!("both '{}' and '{}' give the orientation; keep one", given[0].name, given[1].name),
+                format!(
+                    "both '{}' and '{}' give the orientation; keep one",
+                    given[0].name, given[1].name
+                ),
             ));
         }
-        let Some(a) = given.first().copied() else { return Ok(DQuat::IDENTITY) };
-        let degenerate = || src.error_at(a.pos, format!("'{}' does not describe a rotation (zero-length vector)", a.name));
+        let Some(a) = given.first().copied() else {
+            return Ok(DQuat::IDENTITY);
+        };
+        let degenerate = || {
+            src.error_at(
+                a.pos,
+                format!(
+                    "'{}' does not describe a rotation (zero-length vector)",
+                    a.name
+                ),
+            )
+        };
         match a.name {
             "quat" => frames::quat_wxyz(fixed::<4>(src, a)?).ok_or_else(degenerate),
             "axisangle" => {
                 let [x, y, z, angle] = fixed::<4>(src, a)?;
-                frames::axis_angle(DVec3::new(x, y, z), angle * self.angle_scale).ok_or_else(degenerate)
+                frames::axis_angle(DVec3::new(x, y, z), angle * self.angle_scale)
+                    .ok_or_else(degenerate)
             }
             "euler" => {
                 let v = fixed::<3>(src, a)?;
-                Ok(frames::euler(v.map(|x| x * self.angle_scale), self.eulerseq))
+                Ok(frames::euler(
+                    v.map(|x| x * self.angle_scale),
+                    self.eulerseq,
+                ))
             }
             "zaxis" => frames::z_axis(vec3(src, a)?).ok_or_else(degenerate),
             _ => {
                 let v = fixed::<6>(src, a)?;
-                frames::xy_axes(DVec3::new(v[0], v[1], v[2]), DVec3::new(v[3], v[4], v[5])).ok_or_else(degenerate)
+                frames::xy_axes(DVec3::new(v[0], v[1], v[2]), DVec3::new(v[3], v[4], v[5]))
+                    .ok_or_else(degenerate)
             }
         }
     }
@@ -521,8 +701,14 @@ impl<'s, 'a> Compiler<'s, 'a> {
         let src = self.src;
         no_children(src, n)?;
         let e = Element::new(src, n, INERTIAL_ATTRS, None)?;
-        let pos = e.get("pos").map(|a| vec3(src, a)).transpose()?.unwrap_or(DVec3::ZERO);
-        let mass_attr = e.get("mass").ok_or_else(|| src.error(n, "<inertial> needs a mass (kg)"))?;
+        let pos = e
+            .get("pos")
+            .map(|a| vec3(src, a))
+            .transpose()?
+            .unwrap_or(DVec3::ZERO);
+        let mass_attr = e
+            .get("mass")
+            .ok_or_else(|| src.error(n, "<inertial> needs a mass (kg)"))?;
         let mass = scalar(src, mass_attr)?;
         if mass < 0.0 {
             return Err(src.error_at(mass_attr.pos, "mass must not be negative"));
@@ -535,14 +721,20 @@ impl<'s, 'a> Compiler<'s, 'a> {
                     return Err(src.error_at(a.pos, "diaginertia must not be negative"));
                 }
                 if d.x + d.y < d.z || d.y + d.z < d.x || d.x + d.z < d.y {
-                    return Err(src.error_at(a.pos, "diaginertia violates the triangle inequality (A + B >= C)"));
+                    return Err(src.error_at(
+                        a.pos,
+                        "diaginertia violates the triangle inequality (A + B >= C)",
+                    ));
                 }
                 let r = DMat3::from_quat(frame);
                 r * DMat3::from_diagonal(d) * r.transpose()
             }
             (None, Some(a)) => {
                 if ORIENTATION.iter().any(|k| e.get(k).is_some()) {
-                    return Err(src.error_at(a.pos, "fullinertia is given in the body frame; remove the inertial's orientation"));
+                    return Err(src.error_at(
+                        a.pos,
+                        "fullinertia is given in the body frame; remove the inertial's orientation",
+                    ));
                 }
                 let [xx, yy, zz, xy, xz, yz] = fixed::<6>(src, a)?;
                 let m = DMat3::from_cols_array(&[xx, xy, xz, xy, yy, yz, xz, yz, zz]);
@@ -551,21 +743,39 @@ impl<'s, 'a> Compiler<'s, 'a> {
                 }
                 m
             }
-            (Some(a), Some(_)) => return Err(src.error_at(a.pos, "give diaginertia or fullinertia, not both")),
-            (None, None) => return Err(src.error(n, "<inertial> needs diaginertia or fullinertia (kg·m²)")),
+            (Some(a), Some(_)) => {
+                return Err(src.error_at(a.pos, "give diaginertia or fullinertia, not both"));
+            }
+            (None, None) => {
+                return Err(src.error(n, "<inertial> needs diaginertia or fullinertia (kg·m²)"));
+            }
         };
-        self.explicit_inertia[body] = Some(MassProperties { mass, com: pos, inertia });
+        self.explicit_inertia[body] = Some(MassProperties {
+            mass,
+            com: pos,
+            inertia,
+        });
         Ok(())
     }
 
-    fn joint(&mut self, n: Node<'a, 'a>, body: usize, childclass: Option<&'a str>) -> Result<(), Error> {
+    fn joint(
+        &mut self,
+        n: Node<'a, 'a>,
+        body: usize,
+        childclass: Option<&'a str>,
+    ) -> Result<(), Error> {
         let src = self.src;
         no_children(src, n)?;
         let defaults = Rc::clone(&self.defaults);
         let class = self.class_of(&defaults, n, childclass)?.map(|c| &c.joint);
         let e = Element::new(src, n, JOINT_ATTRS, class)?;
         let id = self.model.joints.len();
-        let name = self.unique_name(&e, "joint", id, self.model.joints.iter().map(|j| j.name.as_str()))?;
+        let name = self.unique_name(
+            &e,
+            "joint",
+            id,
+            self.model.joints.iter().map(|j| j.name.as_str()),
+        )?;
         let kind = match e.get("type").map(|a| (a, a.value.trim())) {
             None | Some((_, "hinge")) => JointKind::Hinge,
             Some((_, "slide")) => JointKind::Slide,
@@ -577,9 +787,16 @@ impl<'s, 'a> Compiler<'s, 'a> {
             }
         };
         // Hinge angles are in the compiler's unit; slide positions in metres.
-        let scale = if kind == JointKind::Hinge { self.angle_scale } else { 1.0 };
+        let scale = if kind == JointKind::Hinge {
+            self.angle_scale
+        } else {
+            1.0
+        };
         let num = |k: &str, default: f64| -> Result<f64, Error> {
-            e.get(k).map(|a| scalar(src, a)).transpose().map(|v| v.unwrap_or(default))
+            e.get(k)
+                .map(|a| scalar(src, a))
+                .transpose()
+                .map(|v| v.unwrap_or(default))
         };
         let nonneg = |k: &str| -> Result<f64, Error> {
             let v = num(k, 0.0)?;
@@ -588,7 +805,11 @@ impl<'s, 'a> Compiler<'s, 'a> {
                 _ => Ok(v),
             }
         };
-        let pos = e.get("pos").map(|a| vec3(src, a)).transpose()?.unwrap_or(DVec3::ZERO);
+        let pos = e
+            .get("pos")
+            .map(|a| vec3(src, a))
+            .transpose()?
+            .unwrap_or(DVec3::ZERO);
         let axis = match e.get("axis") {
             Some(a) => {
                 let v = vec3(src, a)?;
@@ -602,10 +823,14 @@ impl<'s, 'a> Compiler<'s, 'a> {
         let range_attr = e.get("range");
         let range = range_attr.map(|a| fixed::<2>(src, a)).transpose()?;
         let range = if limited(src, e.get("limited"), range.is_some(), self.autolimits)? {
-            let [lo, hi] = range.ok_or_else(|| src.error(n, "the joint is limited but has no range"))?;
+            let [lo, hi] =
+                range.ok_or_else(|| src.error(n, "the joint is limited but has no range"))?;
             if lo >= hi {
                 let pos = range_attr.map(|a| a.pos).unwrap_or(n.range().start);
-                return Err(src.error_at(pos, format!("the joint range [{lo}, {hi}] is empty; give lower < upper")));
+                return Err(src.error_at(
+                    pos,
+                    format!("the joint range [{lo}, {hi}] is empty; give lower < upper"),
+                ));
             }
             Some((lo * scale, hi * scale))
         } else {
@@ -627,14 +852,24 @@ impl<'s, 'a> Compiler<'s, 'a> {
         Ok(())
     }
 
-    fn geom(&mut self, n: Node<'a, 'a>, body: usize, childclass: Option<&'a str>) -> Result<(), Error> {
+    fn geom(
+        &mut self,
+        n: Node<'a, 'a>,
+        body: usize,
+        childclass: Option<&'a str>,
+    ) -> Result<(), Error> {
         let src = self.src;
         no_children(src, n)?;
         let defaults = Rc::clone(&self.defaults);
         let class = self.class_of(&defaults, n, childclass)?.map(|c| &c.geom);
         let e = Element::new(src, n, GEOM_ATTRS, class)?;
         let id = self.model.geoms.len();
-        let name = self.unique_name(&e, "geom", id, self.model.geoms.iter().map(|g| g.name.as_str()))?;
+        let name = self.unique_name(
+            &e,
+            "geom",
+            id,
+            self.model.geoms.iter().map(|g| g.name.as_str()),
+        )?;
         let type_attr = e.get("type");
         let kind = match type_attr {
             Some(a) => keyword(src, a, &["sphere", "capsule", "box", "cylinder"]).map_err(|_| {
@@ -646,9 +881,19 @@ impl<'s, 'a> Compiler<'s, 'a> {
             None => "sphere",
         };
         let size_attr = e.get("size");
-        let size = size_attr.map(|a| numbers(src, a, 1, 3)).transpose()?.unwrap_or_default();
-        let fromto = e.get("fromto").map(|a| fixed::<6>(src, a).map(|v| (a, v))).transpose()?;
-        let mut pos = e.get("pos").map(|a| vec3(src, a)).transpose()?.unwrap_or(DVec3::ZERO);
+        let size = size_attr
+            .map(|a| numbers(src, a, 1, 3))
+            .transpose()?
+            .unwrap_or_default();
+        let fromto = e
+            .get("fromto")
+            .map(|a| fixed::<6>(src, a).map(|v| (a, v)))
+            .transpose()?;
+        let mut pos = e
+            .get("pos")
+            .map(|a| vec3(src, a))
+            .transpose()?
+            .unwrap_or(DVec3::ZERO);
         let mut quat = self.orientation(&e)?;
         let need = |k: usize, what: &str| -> Result<f64, Error> {
             let v = size.get(k).copied().ok_or_else(|| {
@@ -657,14 +902,20 @@ impl<'s, 'a> Compiler<'s, 'a> {
             })?;
             if v <= 0.0 {
                 let at = size_attr.map(|a| a.pos).unwrap_or(n.range().start);
-                return Err(src.error_at(at, format!("a {kind} geom's size ({what}) must be positive")));
+                return Err(src.error_at(
+                    at,
+                    format!("a {kind} geom's size ({what}) must be positive"),
+                ));
             }
             Ok(v)
         };
         let mut half_length_from_fromto = None;
         if let Some((a, v)) = fromto {
             if kind != "capsule" && kind != "cylinder" {
-                return Err(src.error_at(a.pos, "fromto is only supported for capsule and cylinder geoms"));
+                return Err(src.error_at(
+                    a.pos,
+                    "fromto is only supported for capsule and cylinder geoms",
+                ));
             }
             let from = DVec3::new(v[0], v[1], v[2]);
             let to = DVec3::new(v[3], v[4], v[5]);
@@ -677,9 +928,15 @@ impl<'s, 'a> Compiler<'s, 'a> {
             half_length_from_fromto = Some(d.length() / 2.0);
         }
         let shape = match kind {
-            "sphere" => GeomShape::Sphere { radius: need(0, "radius")? },
+            "sphere" => GeomShape::Sphere {
+                radius: need(0, "radius")?,
+            },
             "box" => GeomShape::Box {
-                half_size: DVec3::new(need(0, "three half-sizes")?, need(1, "three half-sizes")?, need(2, "three half-sizes")?),
+                half_size: DVec3::new(
+                    need(0, "three half-sizes")?,
+                    need(1, "three half-sizes")?,
+                    need(2, "three half-sizes")?,
+                ),
             },
             _ => {
                 let radius = need(0, "radius")?;
@@ -688,9 +945,15 @@ impl<'s, 'a> Compiler<'s, 'a> {
                     None => need(1, "radius and half-length (or fromto)")?,
                 };
                 if kind == "capsule" {
-                    GeomShape::Capsule { radius, half_length }
+                    GeomShape::Capsule {
+                        radius,
+                        half_length,
+                    }
                 } else {
-                    GeomShape::Cylinder { radius, half_length }
+                    GeomShape::Cylinder {
+                        radius,
+                        half_length,
+                    }
                 }
             }
         };
@@ -711,8 +974,16 @@ impl<'s, 'a> Compiler<'s, 'a> {
             }
             (None, None) => 1000.0 * frames::volume(&shape),
         };
-        let contype = e.get("contype").map(|a| bits(src, a)).transpose()?.unwrap_or(1);
-        let conaffinity = e.get("conaffinity").map(|a| bits(src, a)).transpose()?.unwrap_or(1);
+        let contype = e
+            .get("contype")
+            .map(|a| bits(src, a))
+            .transpose()?
+            .unwrap_or(1);
+        let conaffinity = e
+            .get("conaffinity")
+            .map(|a| bits(src, a))
+            .transpose()?
+            .unwrap_or(1);
         let rgba = match e.get("rgba") {
             Some(a) => fixed::<4>(src, a)?.map(|x| x as f32),
             None => [0.5, 0.5, 0.5, 1.0],
@@ -720,22 +991,53 @@ impl<'s, 'a> Compiler<'s, 'a> {
         if let Some(a) = e.get("group") {
             bits(src, a)?;
         }
-        let part = MassProperties::from_principal(mass, pos, quat, frames::principal_inertia(&shape, mass));
+        let part = MassProperties::from_principal(
+            mass,
+            pos,
+            quat,
+            frames::principal_inertia(&shape, mass),
+        );
+        if !part.mass.is_finite() || !part.inertia.is_finite() {
+            return Err(src.error(n, format!("the {kind} geom's mass or inertia overflows (mass {mass} kg); check its size and density")));
+        }
         self.geom_mass[body] = self.geom_mass[body].combine(part);
-        self.model.geoms.push(Geom { name, body, shape, pos, quat, contype, conaffinity, rgba });
+        self.model.geoms.push(Geom {
+            name,
+            body,
+            shape,
+            pos,
+            quat,
+            contype,
+            conaffinity,
+            rgba,
+        });
         Ok(())
     }
 
-    fn site(&mut self, n: Node<'a, 'a>, body: usize, childclass: Option<&'a str>) -> Result<(), Error> {
+    fn site(
+        &mut self,
+        n: Node<'a, 'a>,
+        body: usize,
+        childclass: Option<&'a str>,
+    ) -> Result<(), Error> {
         let src = self.src;
         no_children(src, n)?;
         let defaults = Rc::clone(&self.defaults);
         let class = self.class_of(&defaults, n, childclass)?.map(|c| &c.site);
         let e = Element::new(src, n, SITE_ATTRS, class)?;
         let id = self.model.sites.len();
-        let name = self.unique_name(&e, "site", id, self.model.sites.iter().map(|s| s.name.as_str()))?;
+        let name = self.unique_name(
+            &e,
+            "site",
+            id,
+            self.model.sites.iter().map(|s| s.name.as_str()),
+        )?;
         if let Some(a) = e.get("type") {
-            keyword(src, a, &["sphere", "capsule", "box", "cylinder", "ellipsoid"])?;
+            keyword(
+                src,
+                a,
+                &["sphere", "capsule", "box", "cylinder", "ellipsoid"],
+            )?;
         }
         if let Some(a) = e.get("size") {
             numbers(src, a, 1, 3)?;
@@ -746,9 +1048,18 @@ impl<'s, 'a> Compiler<'s, 'a> {
         if let Some(a) = e.get("group") {
             bits(src, a)?;
         }
-        let pos = e.get("pos").map(|a| vec3(src, a)).transpose()?.unwrap_or(DVec3::ZERO);
+        let pos = e
+            .get("pos")
+            .map(|a| vec3(src, a))
+            .transpose()?
+            .unwrap_or(DVec3::ZERO);
         let quat = self.orientation(&e)?;
-        self.model.sites.push(Site { name, body, pos, quat });
+        self.model.sites.push(Site {
+            name,
+            body,
+            pos,
+            quat,
+        });
         Ok(())
     }
 
@@ -759,7 +1070,10 @@ impl<'s, 'a> Compiler<'s, 'a> {
             if c.tag_name().name() != "motor" {
                 return Err(src.error(
                     c,
-                    format!("actuator <{}> is outside the subset; bodygen has <motor> actuators", c.tag_name().name()),
+                    format!(
+                        "actuator <{}> is outside the subset; bodygen has <motor> actuators",
+                        c.tag_name().name()
+                    ),
                 ));
             }
             no_children(src, c)?;
@@ -767,8 +1081,15 @@ impl<'s, 'a> Compiler<'s, 'a> {
             let class = self.class_of(&defaults, c, None)?.map(|k| &k.motor);
             let e = Element::new(src, c, MOTOR_ATTRS, class)?;
             let id = self.model.actuators.len();
-            let name = self.unique_name(&e, "actuator", id, self.model.actuators.iter().map(|a| a.name.as_str()))?;
-            let joint_attr = e.get("joint").ok_or_else(|| src.error(c, "the motor needs joint=\"…\" naming the joint it drives"))?;
+            let name = self.unique_name(
+                &e,
+                "actuator",
+                id,
+                self.model.actuators.iter().map(|a| a.name.as_str()),
+            )?;
+            let joint_attr = e.get("joint").ok_or_else(|| {
+                src.error(c, "the motor needs joint=\"…\" naming the joint it drives")
+            })?;
             let joint = self.model.joint_id(joint_attr.value.trim()).ok_or_else(|| {
                 let known: Vec<&str> = self.model.joints.iter().map(|j| j.name.as_str()).collect();
                 src.error_at(
@@ -790,16 +1111,26 @@ impl<'s, 'a> Compiler<'s, 'a> {
                 if !limited(src, e.get(flag), v.is_some(), self.autolimits)? {
                     return Ok(None);
                 }
-                let [lo, hi] = v.ok_or_else(|| src.error(c, format!("{flag} is true but there is no {key}")))?;
+                let [lo, hi] =
+                    v.ok_or_else(|| src.error(c, format!("{flag} is true but there is no {key}")))?;
                 if lo >= hi {
                     let at = attr.map(|a| a.pos).unwrap_or(c.range().start);
-                    return Err(src.error_at(at, format!("{key} [{lo}, {hi}] is empty; give lower < upper")));
+                    return Err(src.error_at(
+                        at,
+                        format!("{key} [{lo}, {hi}] is empty; give lower < upper"),
+                    ));
                 }
                 Ok(Some((lo, hi)))
             };
             let ctrlrange = range("ctrlrange", "ctrllimited")?;
             let forcerange = range("forcerange", "forcelimited")?;
-            self.model.actuators.push(Actuator { name, joint, gear, ctrlrange, forcerange });
+            self.model.actuators.push(Actuator {
+                name,
+                joint,
+                gear,
+                ctrlrange,
+                forcerange,
+            });
         }
         Ok(())
     }
@@ -834,7 +1165,11 @@ fn no_children(src: &Source<'_>, n: Node<'_, '_>) -> Result<(), Error> {
     match n.children().find(|c| c.is_element()) {
         Some(c) => Err(src.error(
             c,
-            format!("<{}> inside <{}> is outside the subset; remove it", c.tag_name().name(), n.tag_name().name()),
+            format!(
+                "<{}> inside <{}> is outside the subset; remove it",
+                c.tag_name().name(),
+                n.tag_name().name()
+            ),
         )),
         None => Ok(()),
     }
@@ -854,11 +1189,23 @@ pub(crate) fn check_mass_matrix(model: &Model) -> Result<(), Error> {
     let mut data = crate::dynamics::Data::new(model);
     crate::dynamics::kinematics(model, &mut data);
     let m = crate::dynamics::mass_matrix(model, &data);
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(Error::Model(
+            "the model's mass matrix is not finite: check the masses, sizes and positions".into(),
+        ));
+    }
     if m.clone().cholesky().is_none() || (0..model.nv()).any(|i| m[(i, i)] <= 1e-12) {
-        let bad: Vec<&str> = (0..model.nv()).filter(|&i| m[(i, i)] <= 1e-12).map(|i| model.joints[i].name.as_str()).collect();
+        let bad: Vec<&str> = (0..model.nv())
+            .filter(|&i| m[(i, i)] <= 1e-12)
+            .map(|i| model.joints[i].name.as_str())
+            .collect();
         return Err(Error::Model(format!(
             "the model's mass matrix is singular{}: give the moving bodies mass (an <inertial> or geoms) or the joints armature",
-            if bad.is_empty() { String::new() } else { format!(" (joints that move no inertia: {})", bad.join(", ")) }
+            if bad.is_empty() {
+                String::new()
+            } else {
+                format!(" (joints that move no inertia: {})", bad.join(", "))
+            }
         )));
     }
     Ok(())

@@ -9,7 +9,6 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
-
 /// Simulation options from `<option>` and the bodygen-specific contact and
 /// limit parameters (from `<custom><numeric name="bodygen_…">`).
 #[derive(Clone, Debug, PartialEq)]
@@ -313,43 +312,53 @@ impl Model {
     /// different bodies, and not parent and child. Pairs of other shapes whose
     /// masks match are not collided by bodygen; they are listed in the warnings.
     pub fn refresh_contact_pairs(&mut self) {
-    let model = self;
-    let geoms = &model.geoms;
-    let mut pairs = Vec::new();
-    let mut skipped = Vec::new();
-    for i in 0..geoms.len() {
-        for j in i + 1..geoms.len() {
-            let (a, b) = (&geoms[i], &geoms[j]);
-            let masks = (a.contype & b.conaffinity) != 0 || (b.contype & a.conaffinity) != 0;
-            let (ba, bb) = (a.body, b.body);
-            let related = ba == bb
-                || (model.bodies[ba].parent == bb && bb != 0)
-                || (model.bodies[bb].parent == ba && ba != 0);
-            let both_static = ba == 0 && bb == 0;
-            if !masks || related || both_static {
-                continue;
-            }
-            let is_primitive = |g: &Geom| matches!(g.shape, GeomShape::Sphere { .. } | GeomShape::Capsule { .. });
-            let is_box = |g: &Geom| matches!(g.shape, GeomShape::Box { .. });
-            if is_primitive(a) && is_box(b) {
-                pairs.push((i, j));
-            } else if is_primitive(b) && is_box(a) {
-                pairs.push((j, i));
-            } else {
-                skipped.push(format!("{}–{} ({}–{})", a.name, b.name, a.shape.type_name(), b.shape.type_name()));
+        let model = self;
+        let geoms = &model.geoms;
+        let mut pairs = Vec::new();
+        let mut skipped = Vec::new();
+        for i in 0..geoms.len() {
+            for j in i + 1..geoms.len() {
+                let (a, b) = (&geoms[i], &geoms[j]);
+                let masks = (a.contype & b.conaffinity) != 0 || (b.contype & a.conaffinity) != 0;
+                let (ba, bb) = (a.body, b.body);
+                let related = ba == bb
+                    || (model.bodies[ba].parent == bb && bb != 0)
+                    || (model.bodies[bb].parent == ba && ba != 0);
+                let both_static = ba == 0 && bb == 0;
+                if !masks || related || both_static {
+                    continue;
+                }
+                let is_primitive = |g: &Geom| {
+                    matches!(
+                        g.shape,
+                        GeomShape::Sphere { .. } | GeomShape::Capsule { .. }
+                    )
+                };
+                let is_box = |g: &Geom| matches!(g.shape, GeomShape::Box { .. });
+                if is_primitive(a) && is_box(b) {
+                    pairs.push((i, j));
+                } else if is_primitive(b) && is_box(a) {
+                    pairs.push((j, i));
+                } else {
+                    skipped.push(format!(
+                        "{}–{} ({}–{})",
+                        a.name,
+                        b.name,
+                        a.shape.type_name(),
+                        b.shape.type_name()
+                    ));
+                }
             }
         }
-    }
-    if !skipped.is_empty() {
-        model.warnings.retain(|w| !w.contains("geom pair(s)"));
-        model.warnings.push(format!(
+        if !skipped.is_empty() {
+            model.warnings.retain(|w| !w.contains("geom pair(s)"));
+            model.warnings.push(format!(
             "{} geom pair(s) have matching contact masks but bodygen only collides spheres and capsules with boxes; \
              they will pass through each other: {}",
             skipped.len(),
             skipped.iter().take(8).cloned().collect::<Vec<_>>().join(", ")
         ));
+        }
+        model.contact_pairs = pairs;
     }
-    model.contact_pairs = pairs;
-}
-
 }

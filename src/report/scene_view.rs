@@ -23,12 +23,26 @@ struct View {
     axes: &'static str,
 }
 
-const TOP: View = View { right: DVec3::X, up: DVec3::Y, title: "top view", axes: "x → right, y → up" };
-const SIDE: View = View { right: DVec3::Y, up: DVec3::Z, title: "side view (from +x)", axes: "y → right, z → up" };
+const TOP: View = View {
+    right: DVec3::X,
+    up: DVec3::Y,
+    title: "top view",
+    axes: "x → right, y → up",
+};
+const SIDE: View = View {
+    right: DVec3::Y,
+    up: DVec3::Z,
+    title: "side view (from +x)",
+    axes: "y → right, z → up",
+};
 
 /// The picture's extent in a view, metres: (min, max) corners.
 fn bounds(view: View) -> (DVec2, DVec2) {
-    if view.up == DVec3::Z { (DVec2::new(-1.3, 0.0), DVec2::new(1.3, 2.0)) } else { (DVec2::new(-1.3, -1.3), DVec2::new(1.5, 0.9)) }
+    if view.up == DVec3::Z {
+        (DVec2::new(-1.3, 0.0), DVec2::new(1.3, 2.0))
+    } else {
+        (DVec2::new(-1.3, -1.3), DVec2::new(1.5, 0.9))
+    }
 }
 
 fn project(view: View, p: DVec3) -> DVec2 {
@@ -37,7 +51,10 @@ fn project(view: View, p: DVec3) -> DVec2 {
 
 fn colour(rgba: [f32; 4]) -> (String, f32) {
     let c = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
-    (format!("#{:02x}{:02x}{:02x}", c(rgba[0]), c(rgba[1]), c(rgba[2])), rgba[3].clamp(0.0, 1.0))
+    (
+        format!("#{:02x}{:02x}{:02x}", c(rgba[0]), c(rgba[1]), c(rgba[2])),
+        rgba[3].clamp(0.0, 1.0),
+    )
 }
 
 /// Draws one view into a group placed at `origin` (pixels).
@@ -45,7 +62,12 @@ fn draw_view(scene: &Scene, data: &Data, view: View, origin: DVec2) -> Group {
     let (lo, hi) = bounds(view);
     let size = (hi - lo) * SCALE;
     // World metres to pixels in this panel (SVG's y grows downwards).
-    let px = |p: DVec2| DVec2::new(origin.x + (p.x - lo.x) * SCALE, origin.y + (hi.y - p.y) * SCALE);
+    let px = |p: DVec2| {
+        DVec2::new(
+            origin.x + (p.x - lo.x) * SCALE,
+            origin.y + (hi.y - p.y) * SCALE,
+        )
+    };
     let mut g = Group::new().add(
         Rectangle::new()
             .set("x", origin.x)
@@ -65,7 +87,14 @@ fn draw_view(scene: &Scene, data: &Data, view: View, origin: DVec2) -> Group {
     if view.up == DVec3::Z {
         let a = px(DVec2::new(lo.x, 0.0));
         let b = px(DVec2::new(hi.x, 0.0));
-        g = g.add(Line::new().set("x1", a.x).set("y1", a.y).set("x2", b.x).set("y2", b.y).set("stroke", "#444"));
+        g = g.add(
+            Line::new()
+                .set("x1", a.x)
+                .set("y1", a.y)
+                .set("x2", b.x)
+                .set("y2", b.y)
+                .set("stroke", "#444"),
+        );
     }
     let model = &scene.model;
     // World boxes first, then the actor above them.
@@ -76,7 +105,14 @@ fn draw_view(scene: &Scene, data: &Data, view: View, origin: DVec2) -> Group {
     }
     for (i, t) in scene.targets.iter().enumerate() {
         let c = px(project(view, *t));
-        g = g.add(Circle::new().set("cx", c.x).set("cy", c.y).set("r", 7).set("fill", "#d33").set("fill-opacity", 0.85));
+        g = g.add(
+            Circle::new()
+                .set("cx", c.x)
+                .set("cy", c.y)
+                .set("r", 7)
+                .set("fill", "#d33")
+                .set("fill-opacity", 0.85),
+        );
         if view.up != DVec3::Z {
             g = g.add(
                 Text::new(format!("{}", i + 1))
@@ -92,25 +128,60 @@ fn draw_view(scene: &Scene, data: &Data, view: View, origin: DVec2) -> Group {
     for (s, site) in model.sites.iter().enumerate() {
         if site.name.starts_with("wrist") || site.name == "head" {
             let c = px(project(view, data.site_xpos[s]));
-            g = g.add(Circle::new().set("cx", c.x).set("cy", c.y).set("r", 4).set("fill", "#124").set("stroke", "white"));
+            g = g.add(
+                Circle::new()
+                    .set("cx", c.x)
+                    .set("cy", c.y)
+                    .set("r", 4)
+                    .set("fill", "#124")
+                    .set("stroke", "white"),
+            );
         }
     }
     // A 0.5 m scale bar.
     let a = px(lo + DVec2::new(0.1, 0.08));
     let b = px(lo + DVec2::new(0.6, 0.08));
-    g.add(Line::new().set("x1", a.x).set("y1", a.y).set("x2", b.x).set("y2", b.y).set("stroke", "black").set("stroke-width", 3))
-        .add(Text::new("0.5 m").set("x", a.x).set("y", a.y - 6.0).set("font-size", 12).set("font-family", "sans-serif"))
+    g.add(
+        Line::new()
+            .set("x1", a.x)
+            .set("y1", a.y)
+            .set("x2", b.x)
+            .set("y2", b.y)
+            .set("stroke", "black")
+            .set("stroke-width", 3),
+    )
+    .add(
+        Text::new("0.5 m")
+            .set("x", a.x)
+            .set("y", a.y - 6.0)
+            .set("font-size", 12)
+            .set("font-family", "sans-serif"),
+    )
 }
 
-fn draw_geom(model: &Model, data: &Data, i: usize, view: View, px: &dyn Fn(DVec2) -> DVec2) -> Group {
+fn draw_geom(
+    model: &Model,
+    data: &Data,
+    i: usize,
+    view: View,
+    px: &dyn Fn(DVec2) -> DVec2,
+) -> Group {
     let geom = &model.geoms[i];
     let (fill, opacity) = colour(geom.rgba);
     let (c, rot) = (data.geom_xpos[i], data.geom_xmat[i]);
     let g = Group::new();
     match geom.shape {
         GeomShape::Box { half_size } => {
-            let hull = convex_hull(box_corners(c, rot, half_size).into_iter().map(|p| px(project(view, p))).collect());
-            let points: Vec<String> = hull.iter().map(|p| format!("{:.1},{:.1}", p.x, p.y)).collect();
+            let hull = convex_hull(
+                box_corners(c, rot, half_size)
+                    .into_iter()
+                    .map(|p| px(project(view, p)))
+                    .collect(),
+            );
+            let points: Vec<String> = hull
+                .iter()
+                .map(|p| format!("{:.1},{:.1}", p.x, p.y))
+                .collect();
             g.add(
                 Polygon::new()
                     .set("points", points.join(" "))
@@ -122,12 +193,30 @@ fn draw_geom(model: &Model, data: &Data, i: usize, view: View, px: &dyn Fn(DVec2
         }
         GeomShape::Sphere { radius } => {
             let p = px(project(view, c));
-            g.add(Circle::new().set("cx", p.x).set("cy", p.y).set("r", radius * SCALE).set("fill", fill).set("fill-opacity", opacity))
+            g.add(
+                Circle::new()
+                    .set("cx", p.x)
+                    .set("cy", p.y)
+                    .set("r", radius * SCALE)
+                    .set("fill", fill)
+                    .set("fill-opacity", opacity),
+            )
         }
-        GeomShape::Capsule { radius, half_length } | GeomShape::Cylinder { radius, half_length } => {
+        GeomShape::Capsule {
+            radius,
+            half_length,
+        }
+        | GeomShape::Cylinder {
+            radius,
+            half_length,
+        } => {
             let a = px(project(view, c - rot.z_axis * half_length));
             let b = px(project(view, c + rot.z_axis * half_length));
-            let cap = if matches!(geom.shape, GeomShape::Capsule { .. }) { "round" } else { "butt" };
+            let cap = if matches!(geom.shape, GeomShape::Capsule { .. }) {
+                "round"
+            } else {
+                "butt"
+            };
             g.add(
                 Line::new()
                     .set("x1", a.x)
@@ -162,9 +251,15 @@ fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
     let mut hull: Vec<DVec2> = Vec::new();
     for pass in 0..2 {
         let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 { Box::new(pts.iter()) } else { Box::new(pts.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
         for &p in iter {
-            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
                 hull.pop();
             }
             hull.push(p);
@@ -193,9 +288,19 @@ pub fn scene_svg(scene: &Scene, data: &Data) -> String {
         .set("viewBox", (0, 0, width, height))
         .set("width", width)
         .set("height", height)
-        .add(Rectangle::new().set("width", "100%").set("height", "100%").set("fill", "white"))
+        .add(
+            Rectangle::new()
+                .set("width", "100%")
+                .set("height", "100%")
+                .set("fill", "white"),
+        )
         .add(draw_view(scene, data, TOP, DVec2::new(MARGIN, MARGIN)))
-        .add(draw_view(scene, data, SIDE, DVec2::new(MARGIN * 2.0 + top_size.x, MARGIN)))
+        .add(draw_view(
+            scene,
+            data,
+            SIDE,
+            DVec2::new(MARGIN * 2.0 + top_size.x, MARGIN),
+        ))
         .add(
             Text::new(caption)
                 .set("x", MARGIN)

@@ -38,9 +38,18 @@ pub const ACTORS: [(&str, &str); 2] = [
 
 /// Built-in environments: name and MJCF text.
 pub const ENVIRONMENTS: [(&str, &str); 3] = [
-    ("standing", include_str!("../../scenes/environments/standing.xml")),
-    ("sitting", include_str!("../../scenes/environments/sitting.xml")),
-    ("obstacle", include_str!("../../scenes/environments/obstacle.xml")),
+    (
+        "standing",
+        include_str!("../../scenes/environments/standing.xml"),
+    ),
+    (
+        "sitting",
+        include_str!("../../scenes/environments/sitting.xml"),
+    ),
+    (
+        "obstacle",
+        include_str!("../../scenes/environments/obstacle.xml"),
+    ),
 ];
 
 /// Clearance between the pelvis and the seat when sitting, m.
@@ -60,7 +69,11 @@ pub struct Scene {
 }
 
 /// Loads a built-in MJCF by name, or a file by path.
-fn load_named(kind: &str, name_or_path: &str, builtins: &[(&str, &str)]) -> Result<(String, Model), Error> {
+fn load_named(
+    kind: &str,
+    name_or_path: &str,
+    builtins: &[(&str, &str)],
+) -> Result<(String, Model), Error> {
     if let Some((name, text)) = builtins.iter().find(|(n, _)| *n == name_or_path) {
         let file = PathBuf::from(format!("scenes/{kind}s/{name}.xml"));
         return Ok((name.to_string(), mjcf::load_str(text, &file)?));
@@ -73,7 +86,10 @@ fn load_named(kind: &str, name_or_path: &str, builtins: &[(&str, &str)]) -> Resu
             names.join(", ")
         )));
     }
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     Ok((stem, mjcf::load(path)?))
 }
 
@@ -86,7 +102,12 @@ impl Scene {
     }
 
     /// Places `actor` in `env` (see the module docs for the rules).
-    pub fn compose(environment: String, env: &Model, actor: String, mut model: Model) -> Result<Scene, Error> {
+    pub fn compose(
+        environment: String,
+        env: &Model,
+        actor: String,
+        mut model: Model,
+    ) -> Result<Scene, Error> {
         if env.bodies.len() > 1 {
             return Err(Error::Model(format!(
                 "environment \"{environment}\" has bodies ({}); an environment holds only static geoms and sites in <worldbody>",
@@ -95,13 +116,19 @@ impl Scene {
         }
         let site = |name: &str| env.sites.iter().find(|s| s.name == name);
         let start = site("actor_start").ok_or_else(|| {
-            Error::Model(format!("environment \"{environment}\" has no site \"actor_start\" for the actor's start"))
+            Error::Model(format!(
+                "environment \"{environment}\" has no site \"actor_start\" for the actor's start"
+            ))
         })?;
         let mut targets = [DVec3::ZERO; TARGET_COUNT];
         for (i, t) in targets.iter_mut().enumerate() {
             let name = format!("target_{}", i + 1);
             *t = site(&name)
-                .ok_or_else(|| Error::Model(format!("environment \"{environment}\" has no site \"{name}\"")))?
+                .ok_or_else(|| {
+                    Error::Model(format!(
+                        "environment \"{environment}\" has no site \"{name}\""
+                    ))
+                })?
                 .pos;
         }
         // Static world parts come first, as MuJoCo numbers world geoms and sites first.
@@ -117,9 +144,9 @@ impl Scene {
             }
         }
         if let Some(seat) = site("actor_seat") {
-            let torso = model
-                .body_id("torso")
-                .ok_or_else(|| Error::Model(format!("actor \"{actor}\" has no body \"torso\" to seat")))?;
+            let torso = model.body_id("torso").ok_or_else(|| {
+                Error::Model(format!("actor \"{actor}\" has no body \"torso\" to seat"))
+            })?;
             let data = Data::new(&model);
             let lowest = model
                 .geoms
@@ -128,7 +155,11 @@ impl Scene {
                 .filter(|(_, g)| g.body == torso)
                 .map(|(i, g)| data.geom_xpos[i].z - geom_vertical_extent(g, &data.geom_xmat[i]))
                 .reduce(f64::min)
-                .ok_or_else(|| Error::Model(format!("actor \"{actor}\" has no geoms on its torso to seat")))?;
+                .ok_or_else(|| {
+                    Error::Model(format!(
+                        "actor \"{actor}\" has no geoms on its torso to seat"
+                    ))
+                })?;
             let drop = lowest - (seat.pos.z + SEAT_CLEARANCE);
             let body = &mut model.bodies[torso];
             // The torso hangs from the platform, whose frame only yaws: lowering in
@@ -138,7 +169,12 @@ impl Scene {
         model.name = format!("{actor}-{environment}");
         model.options.contact = env.options.contact && model.options.contact;
         model.refresh_contact_pairs();
-        Ok(Scene { environment, actor, model, targets })
+        Ok(Scene {
+            environment,
+            actor,
+            model,
+            targets,
+        })
     }
 }
 
@@ -147,12 +183,21 @@ fn geom_vertical_extent(g: &crate::model::Geom, rot: &glam::DMat3) -> f64 {
     use crate::model::GeomShape;
     match g.shape {
         GeomShape::Sphere { radius } => radius,
-        GeomShape::Capsule { radius, half_length } => radius + (rot.z_axis.z * half_length).abs(),
-        GeomShape::Cylinder { radius, half_length } => {
-            (rot.z_axis.z * half_length).abs() + radius * (1.0 - rot.z_axis.z * rot.z_axis.z).max(0.0).sqrt()
+        GeomShape::Capsule {
+            radius,
+            half_length,
+        } => radius + (rot.z_axis.z * half_length).abs(),
+        GeomShape::Cylinder {
+            radius,
+            half_length,
+        } => {
+            (rot.z_axis.z * half_length).abs()
+                + radius * (1.0 - rot.z_axis.z * rot.z_axis.z).max(0.0).sqrt()
         }
         GeomShape::Box { half_size } => {
-            (rot.x_axis.z * half_size.x).abs() + (rot.y_axis.z * half_size.y).abs() + (rot.z_axis.z * half_size.z).abs()
+            (rot.x_axis.z * half_size.x).abs()
+                + (rot.y_axis.z * half_size.y).abs()
+                + (rot.z_axis.z * half_size.z).abs()
         }
     }
 }
