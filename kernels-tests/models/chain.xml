@@ -2,7 +2,7 @@
      euler/quat/axisangle bodies, geom-derived inertia (all four shapes, fromto,
      geom mass and density), an explicit fullinertia, two joints in one body
      (slide then hinge), damping, springs with springref, armature, ref, and
-     motors whose controls and forces get clamped. -->
+     motors whose controls and forces get clamped; a group-6 geom adds no mass. -->
 <mujoco model="chain">
   <compiler angle="degree"/>
   <option timestep="0.002" gravity="0 0 -9.81"/>
@@ -20,6 +20,7 @@
       <joint name="j1" type="hinge" axis="0 1 0.2" ref="5"/>
       <geom name="g1" type="capsule" fromto="0 0 0 0.3 0 -0.1" size="0.04"/>
       <geom name="g1b" type="sphere" pos="0.3 0 -0.1" size="0.06" mass="0.3"/>
+      <geom name="decor" type="sphere" size="0.2" group="6" contype="0" conaffinity="0"/>
       <site name="tip1" pos="0.3 0 -0.1"/>
       <body name="link2" pos="0.3 0 -0.1" quat="0.9 0.1 -0.3 0.2">
         <joint name="s2" type="slide" axis="1 0 0" stiffness="20" springref="0.05" damping="0.5"/>

@@ -988,9 +988,8 @@ impl<'s, 'a> Compiler<'s, 'a> {
             Some(a) => fixed::<4>(src, a)?.map(|x| x as f32),
             None => [0.5, 0.5, 0.5, 1.0],
         };
-        if let Some(a) = e.get("group") {
-            bits(src, a)?;
-        }
+        // MuJoCo's default inertiagrouprange is 0–5: geoms of higher groups add no mass.
+        let group = e.get("group").map(|a| bits(src, a)).transpose()?.unwrap_or(0);
         let part = MassProperties::from_principal(
             mass,
             pos,
@@ -1000,7 +999,9 @@ impl<'s, 'a> Compiler<'s, 'a> {
         if !part.mass.is_finite() || !part.inertia.is_finite() {
             return Err(src.error(n, format!("the {kind} geom's mass or inertia overflows (mass {mass} kg); check its size and density")));
         }
-        self.geom_mass[body] = self.geom_mass[body].combine(part);
+        if group <= 5 {
+            self.geom_mass[body] = self.geom_mass[body].combine(part);
+        }
         self.model.geoms.push(Geom {
             name,
             body,
