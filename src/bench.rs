@@ -13,6 +13,10 @@ use crate::model::Model;
 /// What a throughput run measured.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Throughput {
+    /// The adapter (or `cpu-reference-f64`).
+    pub adapter: String,
+    /// `cpu` or `gpu`.
+    pub backend: String,
     /// Rollouts run.
     pub rollouts: usize,
     /// Steps per rollout.
@@ -78,9 +82,70 @@ pub fn cpu_throughput(
     })?;
     let seconds = t0.elapsed().as_secs_f64();
     Ok(Throughput {
+        adapter: "cpu-reference-f64".into(),
+        backend: "cpu".into(),
         rollouts,
         horizon,
         threads: threads.max(1),
+        contacts: model.options.contact,
+        seconds,
+        steps_per_second: (rollouts * horizon) as f64 / seconds,
+    })
+}
+
+/// Runs `rollouts` noisy rollouts of `horizon` steps toward one goal on the
+/// device (median of `repeats` timed runs after a warm-up), with costs.
+pub fn gpu_throughput(
+    ctx: &crate::gpu::context::GpuContext,
+    model: &Model,
+    goal: glam::DVec3,
+    rollouts: usize,
+    horizon: usize,
+    repeats: usize,
+    seed: u32,
+) -> Result<Throughput, Error> {
+    use crate::gpu::rollout::{RolloutBatch, RolloutKernel, RolloutSetup};
+    let setup = RolloutSetup::new(model, &vec![0.3; model.nu()], 0.75)?;
+    let kernel = RolloutKernel::new(ctx, &setup)?;
+    let start = Data::new(model);
+    let batch = RolloutBatch {
+        starts: start
+            .qpos
+            .iter()
+            .chain(&start.qvel)
+            .map(|&x| x as f32)
+            .collect(),
+        goals: vec![[goal.x as f32, goal.y as f32, goal.z as f32, 0.0]],
+        nominal: vec![0.0; horizon * model.nu()],
+        samples: u32::try_from(rollouts)
+            .map_err(|_| Error::Usage(format!("{rollouts} rollouts is too many")))?,
+        horizon: horizon as u32,
+        seed,
+        weights: [1.0, 0.5, 0.01, 0.001],
+        path_sample: None,
+        final_states: false,
+    };
+    kernel.run(ctx, &setup, &batch, None)?;
+    let mut times = Vec::new();
+    for _ in 0..repeats.max(1) {
+        let t0 = Instant::now();
+        let out = kernel.run(ctx, &setup, &batch, None)?;
+        times.push(t0.elapsed().as_secs_f64());
+        if let Some(i) = out.costs.iter().position(|c| !c.is_finite()) {
+            return Err(Error::Gpu(format!(
+                "kernel rollout: rollout {i} has cost {}",
+                out.costs[i]
+            )));
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let seconds = times[times.len() / 2];
+    Ok(Throughput {
+        adapter: crate::gpu::context::describe(&ctx.info),
+        backend: "gpu".into(),
+        rollouts,
+        horizon,
+        threads: 0,
         contacts: model.options.contact,
         seconds,
         steps_per_second: (rollouts * horizon) as f64 / seconds,

@@ -54,6 +54,10 @@ pub enum Error {
         /// Which quantity was not finite.
         what: String,
     },
+    /// No usable GPU adapter, a device that was lost, or a kernel that failed
+    /// validation; the message names the adapter or kernel and the fix.
+    #[error("{0}")]
+    Gpu(String),
     /// A command-line argument that cannot be used.
     #[error("{0}")]
     Usage(String),

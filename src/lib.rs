@@ -13,6 +13,7 @@ pub mod bench;
 pub mod cli;
 pub mod dynamics;
 pub mod error;
+pub mod gpu;
 pub mod mjcf;
 pub mod model;
 pub mod report;

@@ -53,6 +53,8 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Lists the GPU adapters wgpu finds, best first (the first is the one used).
+    Adapters,
     /// Measures physics steps per second of noisy rollouts.
     Bench {
         /// Which simulator.
@@ -85,6 +87,18 @@ enum Command {
         /// Print one JSON line instead of a sentence.
         #[arg(long)]
         json: bool,
+        /// GPU adapter: a substring of its name (default: WGPU_ADAPTER_NAME, else the best).
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Measure over batch sizes (256 × 4ᵏ up to --max-rollouts) and horizons; print the table.
+        #[arg(long)]
+        sweep: bool,
+        /// Largest batch of the sweep (default: 65536 on a software adapter, 1048576 otherwise).
+        #[arg(long)]
+        max_rollouts: Option<usize>,
+        /// With --sweep: draw steps/s against batch size to this SVG.
+        #[arg(long)]
+        svg: Option<PathBuf>,
     },
 }
 
@@ -93,6 +107,8 @@ enum Command {
 enum Backend {
     /// The f64 CPU reference, one rollout per thread.
     Cpu,
+    /// The WGSL rollout kernel on a wgpu adapter.
+    Gpu,
 }
 
 /// Parses the command line, runs it, and turns errors into a message and exit code 1.
@@ -126,8 +142,25 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Simulate { model, ctrl, out } => simulate(&model, &ctrl, &out),
+        Command::Adapters => {
+            let found =
+                crate::gpu::context::adapters(&crate::gpu::context::AdapterRequest::default())?;
+            if found.is_empty() {
+                return Err(Error::Gpu(
+                    "no adapters: install mesa-vulkan-drivers (lavapipe) or a GPU driver".into(),
+                ));
+            }
+            for (i, a) in found.iter().enumerate() {
+                println!(
+                    "{}{}",
+                    if i == 0 { "* " } else { "  " },
+                    crate::gpu::context::describe(&a.get_info())
+                );
+            }
+            Ok(())
+        }
         Command::Bench {
-            backend: Backend::Cpu,
+            backend,
             scene,
             actor,
             model,
@@ -137,21 +170,82 @@ fn run(cli: Cli) -> Result<(), Error> {
             threads,
             seed,
             json,
+            adapter,
+            sweep,
+            max_rollouts,
+            svg,
         } => {
-            let mut m = match model {
-                Some(path) => mjcf::load(&path)?,
-                None => Scene::load(&scene, &actor)?.model,
+            let (mut m, goal) = match model {
+                Some(path) => (mjcf::load(&path)?, glam::DVec3::new(0.0, 0.0, 1.0)),
+                None => {
+                    let s = Scene::load(&scene, &actor)?;
+                    let goal = s.targets[0];
+                    (s.model, goal)
+                }
             };
             if no_contacts {
                 m.options.contact = false;
             }
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-            let t = bench::cpu_throughput(&m, rollouts, horizon, threads, seed)?;
+            let ctx = match backend {
+                Backend::Gpu => {
+                    let request = crate::gpu::context::AdapterRequest {
+                        name: adapter,
+                        backends: None,
+                    };
+                    let ctx = crate::gpu::context::GpuContext::new(&request)?;
+                    eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
+                    Some(ctx)
+                }
+                Backend::Cpu => None,
+            };
+            let measure = |n: usize, h: usize| match &ctx {
+                Some(ctx) => bench::gpu_throughput(ctx, &m, goal, n, h, 3, seed as u32),
+                None => bench::cpu_throughput(&m, n, h, threads, seed),
+            };
+            if sweep {
+                let software = ctx
+                    .as_ref()
+                    .is_none_or(|c| c.info.device_type == wgpu::DeviceType::Cpu);
+                let max = max_rollouts.unwrap_or(if software { 65_536 } else { 1 << 20 });
+                let mut table = Vec::new();
+                let mut n = 256;
+                while n <= max {
+                    table.push(measure(n, horizon)?);
+                    n *= 4;
+                }
+                let by_batch = table.clone();
+                for h in [10, 30, 100] {
+                    if h != horizon {
+                        table.push(measure(4096.min(max), h)?);
+                    }
+                }
+                println!(
+                    "{:>10} {:>8} {:>16} {:>10}",
+                    "rollouts", "horizon", "steps/s", "seconds"
+                );
+                for t in &table {
+                    println!(
+                        "{:>10} {:>8} {:>16.0} {:>10.4}",
+                        t.rollouts, t.horizon, t.steps_per_second, t.seconds
+                    );
+                }
+                if let (Some(path), Some(first)) = (svg, by_batch.first()) {
+                    let title = format!("{} — {}, horizon {horizon}", first.adapter, m.name);
+                    write_file(
+                        &path,
+                        report::throughput::sweep_svg(&title, &by_batch).as_bytes(),
+                    )?;
+                    eprintln!("wrote {}", path.display());
+                }
+                return Ok(());
+            }
+            let t = measure(rollouts, horizon)?;
             if json {
                 let line = serde_json::json!({
-                    "adapter": "cpu-reference-f64",
-                    "backend": "cpu",
+                    "adapter": t.adapter,
+                    "backend": t.backend,
                     "model": m.name,
                     "rollouts": t.rollouts,
                     "horizon": t.horizon,
@@ -163,11 +257,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                 println!("{line}");
             } else {
                 println!(
-                    "cpu reference, {}: {} rollouts × {} steps on {} thread(s), contacts {}: {:.0} steps/s ({:.3} s)",
+                    "{} ({}), {}: {} rollouts × {} steps, contacts {}: {:.0} steps/s ({:.3} s)",
+                    t.backend,
+                    t.adapter,
                     m.name,
                     t.rollouts,
                     t.horizon,
-                    t.threads,
                     if t.contacts { "on" } else { "off" },
                     t.steps_per_second,
                     t.seconds

@@ -989,7 +989,11 @@ impl<'s, 'a> Compiler<'s, 'a> {
             None => [0.5, 0.5, 0.5, 1.0],
         };
         // MuJoCo's default inertiagrouprange is 0–5: geoms of higher groups add no mass.
-        let group = e.get("group").map(|a| bits(src, a)).transpose()?.unwrap_or(0);
+        let group = e
+            .get("group")
+            .map(|a| bits(src, a))
+            .transpose()?
+            .unwrap_or(0);
         let part = MassProperties::from_principal(
             mass,
             pos,

@@ -2,3 +2,4 @@
 //! experiment summaries later.
 
 pub mod scene_view;
+pub mod throughput;

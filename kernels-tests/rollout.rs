@@ -1,0 +1,187 @@
+//! The rollout kernel on the device against its CPU mirror (same seeded
+//! inputs, awkward sizes, outputs NaN-filled beforehand), the mirror against
+//! the f64 CPU reference, and batch splitting.
+//!
+//! These run on whatever adapter `GpuContext` picks (lavapipe in CI). To skip
+//! them, set `BODYGEN_SKIP_GPU_TESTS=1`; without that, no adapter is a failure.
+
+use bodygen::dynamics::{Data, step};
+use bodygen::gpu::context::{AdapterRequest, GpuContext};
+use bodygen::gpu::rollout::{RolloutBatch, RolloutKernel, RolloutOutput, RolloutSetup};
+use bodygen::model::Model;
+use bodygen::scene::Scene;
+
+fn device() -> Option<GpuContext> {
+    if std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
+        return None;
+    }
+    match GpuContext::new(&AdapterRequest::default()) {
+        Ok(ctx) => Some(ctx),
+        Err(e) => panic!("{e} (set BODYGEN_SKIP_GPU_TESTS=1 to skip the GPU tests)"),
+    }
+}
+
+/// Two start states (rest, and leaning with the arms moving) × 3 goals × 7
+/// samples × 30 steps: 42 rollouts, not a multiple of the workgroup.
+fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
+    let nv = model.nv();
+    let mut starts = Vec::new();
+    let rest = Data::new(model);
+    starts.extend(rest.qpos.iter().chain(&rest.qvel).map(|&x| x as f32));
+    let mut moving = rest.clone();
+    for (name, q, v) in [
+        ("torso_lean_forward", 0.3, 0.2),
+        ("shoulder_flex_r", 0.6, 1.0),
+        ("elbow_l", 0.5, -0.5),
+    ] {
+        let j = model.joint_id(name).expect("joint");
+        moving.qpos[j] = q;
+        moving.qvel[j] = v;
+    }
+    starts.extend(moving.qpos.iter().chain(&moving.qvel).map(|&x| x as f32));
+    assert_eq!(starts.len(), 2 * 2 * nv);
+    let goals: Vec<[f32; 4]> = [0, 8, 15]
+        .iter()
+        .map(|&i| targets[i].as_vec3().extend(0.0).to_array())
+        .collect();
+    let (horizon, nu) = (30usize, model.nu());
+    let nominal = (0..2 * goals.len() * horizon * nu)
+        .map(|i| (i as f32 * 0.37).sin() * 0.4)
+        .collect();
+    RolloutBatch {
+        starts,
+        goals,
+        nominal,
+        samples: 7,
+        horizon: horizon as u32,
+        seed: 1234,
+        weights: [1.0, 0.5, 0.01, 0.001],
+        path_sample: Some(0),
+        final_states: true,
+    }
+}
+
+fn setup(env: &str) -> (Scene, RolloutSetup) {
+    let scene = Scene::load(env, "male").expect("scene");
+    let noise = vec![0.3; scene.model.nu()];
+    let setup = RolloutSetup::new(&scene.model, &noise, 0.75).expect("setup");
+    (scene, setup)
+}
+
+#[track_caller]
+fn close(what: &str, gpu: &[f32], cpu: &[f32], rel: f32, abs: f32) {
+    assert_eq!(gpu.len(), cpu.len(), "{what}: lengths");
+    for (i, (g, c)) in gpu.iter().zip(cpu).enumerate() {
+        assert!(
+            g.is_finite() && c.is_finite(),
+            "{what}[{i}]: gpu {g}, mirror {c} (not written?)"
+        );
+        let tol = abs.max(rel * c.abs());
+        assert!(
+            (g - c).abs() <= tol,
+            "{what}[{i}]: gpu {g} vs mirror {c} (tolerance {tol})"
+        );
+    }
+}
+
+#[test]
+fn kernel_matches_its_cpu_mirror() {
+    let Some(ctx) = device() else { return };
+    eprintln!("adapter: {}", bodygen::gpu::context::describe(&ctx.info));
+    for env in ["standing", "obstacle"] {
+        let (scene, setup) = setup(env);
+        let batch = batch(&scene.model, &scene.targets);
+        let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
+        let gpu = kernel
+            .run(&ctx, &setup, &batch, None)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let cpu = setup.mirror(&batch, u32::MAX).expect("mirror");
+        close(&format!("{env} costs"), &gpu.costs, &cpu.costs, 1e-4, 1e-4);
+        close(
+            &format!("{env} final states"),
+            &gpu.finals,
+            &cpu.finals,
+            0.0,
+            1e-3,
+        );
+        close(
+            &format!("{env} wrist paths"),
+            &gpu.paths,
+            &cpu.paths,
+            0.0,
+            1e-3,
+        );
+    }
+}
+
+#[test]
+fn split_dispatches_give_the_same_results() {
+    let Some(ctx) = device() else { return };
+    let (scene, setup) = setup("standing");
+    let batch = batch(&scene.model, &scene.targets);
+    let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
+    let whole: RolloutOutput = kernel.run(&ctx, &setup, &batch, None).expect("whole");
+    for per in [1, 5, 17, 41] {
+        let split = kernel.run(&ctx, &setup, &batch, Some(per)).expect("split");
+        assert_eq!(whole, split, "{per} rollouts per dispatch");
+    }
+    assert_eq!(
+        setup.mirror(&batch, 5).expect("mirror"),
+        setup.mirror(&batch, u32::MAX).expect("mirror")
+    );
+}
+
+#[test]
+fn mirror_follows_the_f64_reference() {
+    // The noise-free sample with the nominal controls is the reference's trajectory, in f32.
+    for env in ["standing", "obstacle"] {
+        let (scene, setup) = setup(env);
+        let model = &scene.model;
+        let batch = batch(model, &scene.targets);
+        let out = setup.mirror(&batch, u32::MAX).expect("mirror");
+        let (nv, nu, h) = (model.nv(), model.nu(), batch.horizon as usize);
+        for item in 0..2 {
+            for goal in 0..batch.goals.len() {
+                let mut d = Data::new(model);
+                for j in 0..nv {
+                    d.qpos[j] = f64::from(batch.starts[item * 2 * nv + j]);
+                    d.qvel[j] = f64::from(batch.starts[item * 2 * nv + nv + j]);
+                }
+                let pair = item * batch.goals.len() + goal;
+                let wrist = model.site_id("wrist_r").expect("wrist");
+                for t in 0..h {
+                    for a in 0..nu {
+                        d.ctrl[a] = f64::from(batch.nominal[(pair * h + t) * nu + a]);
+                    }
+                    step(model, &mut d).expect("step");
+                    let p = &out.paths[(pair * h + t) * 6..(pair * h + t) * 6 + 3];
+                    let w = d.site_xpos[wrist];
+                    let err =
+                        (w - glam::DVec3::new(p[0].into(), p[1].into(), p[2].into())).length();
+                    assert!(
+                        err < 1e-3,
+                        "{env} item {item} goal {goal} step {t}: wrist off by {err} m"
+                    );
+                }
+                let r = pair * batch.samples as usize;
+                let fin = &out.finals[r * 2 * nv..(r + 1) * 2 * nv];
+                for j in 0..nv {
+                    let (q, v) = (f64::from(fin[j]), f64::from(fin[nv + j]));
+                    assert!(
+                        (q - d.qpos[j]).abs() < 1e-3,
+                        "{env}: {} {q} vs {}",
+                        model.joints[j].name,
+                        d.qpos[j]
+                    );
+                    assert!(
+                        (v - d.qvel[j]).abs() < 2e-2,
+                        "{env}: {}.v {v} vs {}",
+                        model.joints[j].name,
+                        d.qvel[j]
+                    );
+                }
+            }
+        }
+    }
+}

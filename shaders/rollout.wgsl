@@ -1,0 +1,455 @@
+// Noisy rollouts of the actor's articulated dynamics with cost accumulation:
+// one invocation steps one rollout (start state × goal × sample) through the
+// whole horizon. The dynamics follow the f64 CPU reference (src/dynamics) in
+// f32: MuJoCo's kinematics, CRBA mass matrix, RNEA bias forces, springs,
+// implicit joint damping, clamped motors, limit penalties, linearly implicit
+// penalty contacts, Cholesky solve, semi-implicit Euler.
+// CPU mirror: src/gpu/mirror/rollout.rs (same structure, same names).
+
+#import shared/types.wgsl
+#import shared/math.wgsl
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> model: GpuModel;
+// Goal positions (xyz), one per goal.
+@group(0) @binding(2) var<storage, read> goals: array<vec4<f32>>;
+// Start states: per item, nv positions then nv velocities.
+@group(0) @binding(3) var<storage, read> starts: array<f32>;
+// Nominal controls: per (item, goal), horizon × nu.
+@group(0) @binding(4) var<storage, read> nominal: array<f32>;
+// Per rollout of this dispatch: the summed cost.
+@group(0) @binding(5) var<storage, read_write> costs: array<f32>;
+// Per (item, goal): horizon × (right wrist xyz, left wrist xyz) of sample `path_sample`.
+@group(0) @binding(6) var<storage, read_write> paths: array<f32>;
+// Per rollout of this dispatch (when FLAG_FINAL_STATES): nv positions, nv velocities.
+@group(0) @binding(7) var<storage, read_write> finals: array<f32>;
+
+var<private> qpos: array<f32, MAX_DOF>;
+var<private> qvel: array<f32, MAX_DOF>;
+var<private> qfrc: array<f32, MAX_DOF>;
+var<private> jac: array<f32, MAX_DOF>;
+var<private> mass: array<f32, 256>; // MAX_DOF², row-major
+var<private> xpos: array<vec3<f32>, MAX_BODY>;
+var<private> xquat: array<vec4<f32>, MAX_BODY>;
+var<private> xmat: array<mat3x3<f32>, MAX_BODY>;
+var<private> xipos: array<vec3<f32>, MAX_BODY>;
+var<private> cdof_w: array<vec3<f32>, MAX_DOF>;
+var<private> cdof_v: array<vec3<f32>, MAX_DOF>;
+var<private> cdot_w: array<vec3<f32>, MAX_DOF>;
+var<private> cdot_v: array<vec3<f32>, MAX_DOF>;
+var<private> cvel_w: array<vec3<f32>, MAX_BODY>;
+var<private> cvel_v: array<vec3<f32>, MAX_BODY>;
+// Spatial inertias about the origin (composite in the mass matrix pass).
+var<private> in_m: array<f32, MAX_BODY>;
+var<private> in_h: array<vec3<f32>, MAX_BODY>;
+var<private> in_i: array<mat3x3<f32>, MAX_BODY>;
+// Body accelerations and forces of the Newton–Euler pass.
+var<private> acc_w: array<vec3<f32>, MAX_BODY>;
+var<private> acc_v: array<vec3<f32>, MAX_BODY>;
+var<private> frc_n: array<vec3<f32>, MAX_BODY>;
+var<private> frc_f: array<vec3<f32>, MAX_BODY>;
+
+fn outer(a: vec3<f32>, b: vec3<f32>) -> mat3x3<f32> {
+    return mat3x3<f32>(a * b.x, a * b.y, a * b.z);
+}
+
+fn kinematics() {
+    xpos[0] = vec3<f32>(0.0);
+    xquat[0] = vec4<f32>(0.0, 0.0, 0.0, 1.0);
+    xmat[0] = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
+    for (var b = 1u; b < params.nbody; b++) {
+        let body = model.bodies[b];
+        let p = body.topo.x;
+        var pos = xpos[p] + xmat[p] * body.pos_mass.xyz;
+        var quat = quat_mul(xquat[p], body.quat);
+        for (var j = body.topo.y; j < body.topo.y + body.topo.z; j++) {
+            let joint = model.joints[j];
+            let axis = quat_rotate(quat, joint.axis.xyz);
+            let anchor = quat_rotate(quat, joint.pos.xyz) + pos;
+            let offset = qpos[j] - joint.params.z;
+            if joint.topo.x == 1u {
+                pos += axis * offset;
+                cdof_w[j] = vec3<f32>(0.0);
+                cdof_v[j] = axis;
+            } else {
+                quat = quat_mul(quat, quat_axis_angle(joint.axis.xyz, offset));
+                pos = anchor - quat_rotate(quat, joint.pos.xyz);
+                cdof_w[j] = axis;
+                cdof_v[j] = cross(anchor, axis);
+            }
+        }
+        quat = normalize(quat);
+        xpos[b] = pos;
+        xquat[b] = quat;
+        xmat[b] = quat_to_mat(quat);
+        xipos[b] = pos + xmat[b] * body.com.xyz;
+    }
+}
+
+fn velocities() {
+    cvel_w[0] = vec3<f32>(0.0);
+    cvel_v[0] = vec3<f32>(0.0);
+    for (var b = 1u; b < params.nbody; b++) {
+        let body = model.bodies[b];
+        var w = cvel_w[body.topo.x];
+        var v = cvel_v[body.topo.x];
+        for (var j = body.topo.y; j < body.topo.y + body.topo.z; j++) {
+            // d(cdof)/dt = v ×ₘ cdof, with v the frame before joint j moves.
+            cdot_w[j] = cross(w, cdof_w[j]);
+            cdot_v[j] = cross(w, cdof_v[j]) + cross(v, cdof_w[j]);
+            w += cdof_w[j] * qvel[j];
+            v += cdof_v[j] * qvel[j];
+        }
+        cvel_w[b] = w;
+        cvel_v[b] = v;
+    }
+}
+
+// Body b's own spatial inertia about the origin into slot b.
+fn body_inertia(b: u32) {
+    let body = model.bodies[b];
+    let m = body.pos_mass.w;
+    let r = xmat[b];
+    let local = mat3x3<f32>(body.inertia0.xyz, body.inertia1.xyz, body.inertia2.xyz);
+    let c = xipos[b];
+    let shift = mat3x3<f32>(vec3<f32>(dot(c, c), 0.0, 0.0), vec3<f32>(0.0, dot(c, c), 0.0), vec3<f32>(0.0, 0.0, dot(c, c))) - outer(c, c);
+    in_m[b] = m;
+    in_h[b] = c * m;
+    in_i[b] = r * local * transpose(r) + shift * m;
+}
+
+// Needs the bodies' own inertias in slots in_* (left there by bias_forces);
+// turns them into composite inertias.
+fn mass_matrix() {
+    let nv = params.nv;
+    for (var r = 0u; r < nv; r++) {
+        for (var s = 0u; s < nv; s++) {
+            mass[r * MAX_DOF + s] = 0.0;
+        }
+    }
+    for (var b = params.nbody - 1u; b >= 1u; b--) {
+        let p = model.bodies[b].topo.x;
+        if p != 0u {
+            in_m[p] += in_m[b];
+            in_h[p] += in_h[b];
+            in_i[p] += in_i[b];
+        }
+    }
+    for (var i = 0u; i < nv; i++) {
+        let b = model.joints[i].topo.y;
+        // F = I·cdof_i
+        let f_n = in_i[b] * cdof_w[i] + cross(in_h[b], cdof_v[i]);
+        let ff = cdof_v[i] * in_m[b] - cross(in_h[b], cdof_w[i]);
+        mass[i * MAX_DOF + i] = dot(cdof_w[i], f_n) + dot(cdof_v[i], ff) + model.joints[i].params.y;
+        var k = model.joints[i].topo.z;
+        while k != NONE {
+            let mik = dot(cdof_w[k], f_n) + dot(cdof_v[k], ff);
+            mass[i * MAX_DOF + k] = mik;
+            mass[k * MAX_DOF + i] = mik;
+            k = model.joints[k].topo.z;
+        }
+    }
+}
+
+// qfrc = −bias (Coriolis, centrifugal, gravity); leaves each body's own inertia in in_*.
+fn bias_forces() {
+    acc_w[0] = vec3<f32>(0.0);
+    acc_v[0] = -params.gravity.xyz;
+    for (var b = 1u; b < params.nbody; b++) {
+        let body = model.bodies[b];
+        var aw = acc_w[body.topo.x];
+        var av = acc_v[body.topo.x];
+        for (var j = body.topo.y; j < body.topo.y + body.topo.z; j++) {
+            aw += cdot_w[j] * qvel[j];
+            av += cdot_v[j] * qvel[j];
+        }
+        acc_w[b] = aw;
+        acc_v[b] = av;
+        body_inertia(b);
+        let w = cvel_w[b];
+        let v = cvel_v[b];
+        // I·a + v ×f (I·v)
+        let ia_n = in_i[b] * aw + cross(in_h[b], av);
+        let ia_f = av * in_m[b] - cross(in_h[b], aw);
+        let iv_n = in_i[b] * w + cross(in_h[b], v);
+        let iv_f = v * in_m[b] - cross(in_h[b], w);
+        frc_n[b] = ia_n + cross(w, iv_n) + cross(v, iv_f);
+        frc_f[b] = ia_f + cross(w, iv_f);
+    }
+    for (var b = params.nbody - 1u; b >= 1u; b--) {
+        let p = model.bodies[b].topo.x;
+        if p != 0u {
+            frc_n[p] += frc_n[b];
+            frc_f[p] += frc_f[b];
+        }
+    }
+    for (var j = 0u; j < params.nv; j++) {
+        let b = model.joints[j].topo.y;
+        qfrc[j] = -(dot(cdof_w[j], frc_n[b]) + dot(cdof_v[j], frc_f[b]));
+    }
+}
+
+// Signed distance from p to a box and the outward normal; in xyzw.
+fn box_distance(p: vec3<f32>, center: vec3<f32>, rot: mat3x3<f32>, half: vec3<f32>) -> vec4<f32> {
+    let local = transpose(rot) * (p - center);
+    let q = abs(local) - half;
+    let outside = max(q, vec3<f32>(0.0));
+    let len = length(outside);
+    if len > 0.0 {
+        return vec4<f32>(rot * (outside * sign(local) / len), len);
+    }
+    var n = vec3<f32>(0.0);
+    var d = q.x;
+    if q.x >= q.y && q.x >= q.z {
+        n.x = select(-1.0, 1.0, local.x >= 0.0);
+    } else if q.y >= q.z {
+        n.y = select(-1.0, 1.0, local.y >= 0.0);
+        d = q.y;
+    } else {
+        n.z = select(-1.0, 1.0, local.z >= 0.0);
+        d = q.z;
+    }
+    return vec4<f32>(rot * n, d);
+}
+
+fn segment_box_distance(a: vec3<f32>, b: vec3<f32>, t: f32, center: vec3<f32>, rot: mat3x3<f32>, half: vec3<f32>) -> f32 {
+    return box_distance(a + (b - a) * t, center, rot, half).w;
+}
+
+// Golden-section search for the deepest point of segment a–b (24 iterations: 1e-5 of the length).
+fn deepest_t(a: vec3<f32>, b: vec3<f32>, center: vec3<f32>, rot: mat3x3<f32>, half: vec3<f32>) -> f32 {
+    if dot(b - a, b - a) == 0.0 {
+        return 0.0;
+    }
+    let inv_phi = 0.618034;
+    var lo = 0.0;
+    var hi = 1.0;
+    var x1 = hi - inv_phi * (hi - lo);
+    var x2 = lo + inv_phi * (hi - lo);
+    var f1 = segment_box_distance(a, b, x1, center, rot, half);
+    var f2 = segment_box_distance(a, b, x2, center, rot, half);
+    for (var i = 0; i < 24; i++) {
+        if f1 <= f2 {
+            hi = x2; x2 = x1; f2 = f1;
+            x1 = hi - inv_phi * (hi - lo);
+            f1 = segment_box_distance(a, b, x1, center, rot, half);
+        } else {
+            lo = x1; x1 = x2; f1 = f2;
+            x2 = lo + inv_phi * (hi - lo);
+            f2 = segment_box_distance(a, b, x2, center, rot, half);
+        }
+    }
+    var best = 0.5 * (lo + hi);
+    var fbest = segment_box_distance(a, b, best, center, rot, half);
+    let f0 = segment_box_distance(a, b, 0.0, center, rot, half);
+    if f0 < fbest { best = 0.0; fbest = f0; }
+    let fe = segment_box_distance(a, b, 1.0, center, rot, half);
+    if fe < fbest { best = 1.0; }
+    return best;
+}
+
+// Adds the contact forces (and their implicit terms, into the mass matrix);
+// returns the summed normal force, N.
+fn contacts() -> f32 {
+    let h = params.timestep;
+    let k = params.contact_k;
+    let c = params.contact_c;
+    var total = 0.0;
+    for (var i = 0u; i < params.npair; i++) {
+        let pair = model.pairs[i];
+        let pb = pair.topo.x;
+        let bb = pair.topo.y;
+        let center_p = xpos[pb] + xmat[pb] * pair.prim_pos.xyz;
+        let axis = xmat[pb] * pair.prim_axis.xyz * pair.prim_axis.w;
+        let a = center_p - axis;
+        let e = center_p + axis;
+        let center = xpos[bb] + xmat[bb] * pair.box_pos.xyz;
+        let rot = xmat[bb] * mat3x3<f32>(pair.box_rot0.xyz, pair.box_rot1.xyz, pair.box_rot2.xyz);
+        let half = pair.box_half.xyz;
+        let t = deepest_t(a, e, center, rot, half);
+        let p = a + (e - a) * t;
+        let dn = box_distance(p, center, rot, half);
+        let radius = pair.prim_pos.w;
+        let depth = radius - dn.w;
+        if depth <= 0.0 {
+            continue;
+        }
+        let normal = dn.xyz;
+        let point = p - normal * (radius + dn.w) * 0.5;
+        let v_prim = cvel_v[pb] + cross(cvel_w[pb], point);
+        let v_box = cvel_v[bb] + cross(cvel_w[bb], point);
+        let force = max(k * depth - c * dot(normal, v_prim - v_box), 0.0);
+        if force == 0.0 {
+            continue;
+        }
+        total += force;
+        // The normal Jacobian row: unit force along the normal at the point.
+        for (var j = 0u; j < params.nv; j++) {
+            jac[j] = 0.0;
+        }
+        let moment = cross(point, normal);
+        var j = model.bodies[pb].topo.w;
+        while j != NONE {
+            jac[j] += dot(cdof_w[j], moment) + dot(cdof_v[j], normal);
+            j = model.joints[j].topo.z;
+        }
+        j = model.bodies[bb].topo.w;
+        while j != NONE {
+            jac[j] -= dot(cdof_w[j], moment) + dot(cdof_v[j], normal);
+            j = model.joints[j].topo.z;
+        }
+        var separating = 0.0;
+        for (var r = 0u; r < params.nv; r++) {
+            separating += jac[r] * qvel[r];
+        }
+        let explicit_force = force - k * h * separating;
+        let stiff = k * h * h + c * h;
+        for (var r = 0u; r < params.nv; r++) {
+            qfrc[r] += jac[r] * explicit_force;
+            for (var s = 0u; s < params.nv; s++) {
+                mass[r * MAX_DOF + s] += stiff * jac[r] * jac[s];
+            }
+        }
+    }
+    return total;
+}
+
+// Solves mass · x = qfrc in place (x into qfrc) by Cholesky.
+fn solve() {
+    let n = params.nv;
+    for (var j = 0u; j < n; j++) {
+        var d = mass[j * MAX_DOF + j];
+        for (var k = 0u; k < j; k++) {
+            d -= mass[j * MAX_DOF + k] * mass[j * MAX_DOF + k];
+        }
+        let l = sqrt(d);
+        mass[j * MAX_DOF + j] = l;
+        for (var i = j + 1u; i < n; i++) {
+            var s = mass[i * MAX_DOF + j];
+            for (var k = 0u; k < j; k++) {
+                s -= mass[i * MAX_DOF + k] * mass[j * MAX_DOF + k];
+            }
+            mass[i * MAX_DOF + j] = s / l;
+        }
+    }
+    for (var i = 0u; i < n; i++) {
+        var s = qfrc[i];
+        for (var k = 0u; k < i; k++) {
+            s -= mass[i * MAX_DOF + k] * qfrc[k];
+        }
+        qfrc[i] = s / mass[i * MAX_DOF + i];
+    }
+    for (var ii = 0u; ii < n; ii++) {
+        let i = n - 1u - ii;
+        var s = qfrc[i];
+        for (var k = i + 1u; k < n; k++) {
+            s -= mass[k * MAX_DOF + i] * qfrc[k];
+        }
+        qfrc[i] = s / mass[i * MAX_DOF + i];
+    }
+}
+
+fn site(body: u32, pos: vec4<f32>) -> vec3<f32> {
+    return xpos[body] + xmat[body] * pos.xyz;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let local = gid.x;
+    if local >= params.rollout_count {
+        return;
+    }
+    let rollout = params.rollout_offset + local;
+    let nv = params.nv;
+    let nu = params.nu;
+    let sample = rollout % params.samples;
+    let pair_index = rollout / params.samples;
+    let goal = goals[pair_index % params.goals].xyz;
+    let item = pair_index / params.goals;
+    let h = params.timestep;
+    for (var j = 0u; j < nv; j++) {
+        qpos[j] = starts[item * 2u * nv + j];
+        qvel[j] = starts[item * 2u * nv + nv + j];
+    }
+    let noisy = sample != params.path_sample;
+    let record = sample == params.path_sample;
+    var cost = 0.0;
+    // Each step ends with the kinematics of its new state, which the next step starts from.
+    kinematics();
+    for (var t = 0u; t < params.horizon; t++) {
+        velocities();
+        bias_forces();
+        mass_matrix();
+        // Springs and dampers.
+        for (var j = 0u; j < nv; j++) {
+            let joint = model.joints[j];
+            qfrc[j] += -joint.limits.w * (qpos[j] - joint.params.x) - joint.limits.z * qvel[j];
+        }
+        // Motors: nominal plus noise, clamped.
+        var effort = 0.0;
+        let base = (pair_index * params.horizon + t) * nu;
+        for (var a = 0u; a < nu; a++) {
+            let act = model.actuators[a];
+            var u = nominal[base + a];
+            if noisy {
+                u += act.gear_ctrl.w * gaussian(params.seed, rollout, t, a);
+            }
+            if act.topo.y == 1u {
+                u = clamp(u, act.gear_ctrl.y, act.gear_ctrl.z);
+            }
+            effort += u * u;
+            if act.topo.z == 1u {
+                u = clamp(u, act.force.x, act.force.y);
+            }
+            qfrc[act.topo.x] += act.gear_ctrl.x * u;
+        }
+        // Limit penalties, scaled by the joint's own inertia.
+        if (params.flags & FLAG_LIMIT) != 0u {
+            for (var j = 0u; j < nv; j++) {
+                let joint = model.joints[j];
+                if joint.topo.w == 1u {
+                    let m = mass[j * MAX_DOF + j];
+                    if qpos[j] < joint.limits.x {
+                        qfrc[j] += max(-m * (params.limit_k * (qpos[j] - joint.limits.x) + params.limit_b * qvel[j]), 0.0);
+                    } else if qpos[j] > joint.limits.y {
+                        qfrc[j] += min(-m * (params.limit_k * (qpos[j] - joint.limits.y) + params.limit_b * qvel[j]), 0.0);
+                    }
+                }
+            }
+        }
+        if (params.flags & FLAG_EULERDAMP) != 0u {
+            for (var j = 0u; j < nv; j++) {
+                mass[j * MAX_DOF + j] += h * model.joints[j].limits.z;
+            }
+        }
+        var contact = 0.0;
+        if (params.flags & FLAG_CONTACT) != 0u {
+            contact = contacts();
+        }
+        solve();
+        for (var j = 0u; j < nv; j++) {
+            qvel[j] += h * qfrc[j];
+            qpos[j] += h * qvel[j];
+            qfrc[j] = 0.0;
+        }
+        kinematics();
+        let wr = site(params.wrist_r_body, params.wrist_r_pos);
+        let wl = site(params.wrist_l_body, params.wrist_l_pos);
+        let head = site(params.head_body, params.head_pos);
+        let d = min(distance(wr, goal), distance(wl, goal));
+        let w = params.weights;
+        cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact;
+        if record {
+            let at = (pair_index * params.horizon + t) * 6u;
+            paths[at] = wr.x; paths[at + 1u] = wr.y; paths[at + 2u] = wr.z;
+            paths[at + 3u] = wl.x; paths[at + 4u] = wl.y; paths[at + 5u] = wl.z;
+        }
+    }
+    costs[local] = cost;
+    if (params.flags & FLAG_FINAL_STATES) != 0u {
+        for (var j = 0u; j < nv; j++) {
+            finals[local * 2u * nv + j] = qpos[j];
+            finals[local * 2u * nv + nv + j] = qvel[j];
+        }
+    }
+}

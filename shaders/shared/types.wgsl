@@ -1,0 +1,114 @@
+// Structs shared by the kernels and the host.
+// Keep in sync with src/gpu/layout.rs (checked by a test against naga's layout).
+
+const MAX_BODY: u32 = 16u;
+const MAX_DOF: u32 = 16u;
+const MAX_PAIR: u32 = 32u;
+const NONE: u32 = 0xffffffffu;
+
+// Bits of Params.flags.
+const FLAG_CONTACT: u32 = 1u;
+const FLAG_LIMIT: u32 = 2u;
+const FLAG_EULERDAMP: u32 = 4u;
+const FLAG_FINAL_STATES: u32 = 8u;
+
+struct Params {
+    // First global rollout index of this dispatch, and how many it runs.
+    rollout_offset: u32,
+    rollout_count: u32,
+    horizon: u32,
+    // K: rollouts per (start state, goal); rollout r = (item * goals + goal) * samples + sample.
+    samples: u32,
+    goals: u32,
+    nbody: u32,
+    nv: u32,
+    nu: u32,
+    npair: u32,
+    flags: u32,
+    // The sample whose wrist path is recorded (NONE: none); the same sample is noise-free.
+    path_sample: u32,
+    seed: u32,
+    // Bodies of the right wrist, left wrist and head sites.
+    wrist_r_body: u32,
+    wrist_l_body: u32,
+    head_body: u32,
+    _pad0: u32,
+    // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.
+    timestep: f32,
+    contact_k: f32,
+    contact_c: f32,
+    limit_k: f32,
+    limit_b: f32,
+    // Height of the table top, m (for the head-height term).
+    table_height: f32,
+    _pad1: f32,
+    _pad2: f32,
+    gravity: vec4<f32>,
+    // Cost weights: p1 wrist distance, p2 head height, p3 effort, p4 contact force.
+    weights: vec4<f32>,
+    // Site positions in their bodies' frames (w unused).
+    wrist_r_pos: vec4<f32>,
+    wrist_l_pos: vec4<f32>,
+    head_pos: vec4<f32>,
+}
+
+struct GpuBody {
+    // Position in the parent frame (xyz), mass (w).
+    pos_mass: vec4<f32>,
+    // Orientation in the parent frame, quaternion (x, y, z, w).
+    quat: vec4<f32>,
+    // Centre of mass in the body frame (xyz).
+    com: vec4<f32>,
+    // Inertia about the centre of mass, body axes, columns (xyz).
+    inertia0: vec4<f32>,
+    inertia1: vec4<f32>,
+    inertia2: vec4<f32>,
+    // parent, first joint, joint count, last dof on the path to the root (NONE).
+    topo: vec4<u32>,
+}
+
+struct GpuJoint {
+    // Anchor in the body frame (xyz).
+    pos: vec4<f32>,
+    // Unit axis in the body frame (xyz).
+    axis: vec4<f32>,
+    // range lower, range upper, damping, stiffness.
+    limits: vec4<f32>,
+    // springref, armature, qpos0 (ref), unused.
+    params: vec4<f32>,
+    // kind (0 hinge, 1 slide), body, dof parent (NONE), limited (0/1).
+    topo: vec4<u32>,
+}
+
+struct GpuActuator {
+    // gear, ctrl lower, ctrl upper, noise sigma.
+    gear_ctrl: vec4<f32>,
+    // force lower, force upper, unused, unused.
+    force: vec4<f32>,
+    // joint, ctrl limited, force limited, unused.
+    topo: vec4<u32>,
+}
+
+struct GpuContactPair {
+    // Primitive: centre in its body frame (xyz), radius (w).
+    prim_pos: vec4<f32>,
+    // Primitive: segment axis in its body frame (xyz), half length (w).
+    prim_axis: vec4<f32>,
+    // Box: centre in its body frame (xyz).
+    box_pos: vec4<f32>,
+    // Box: rotation in its body frame, columns (xyz).
+    box_rot0: vec4<f32>,
+    box_rot1: vec4<f32>,
+    box_rot2: vec4<f32>,
+    // Box half sizes (xyz).
+    box_half: vec4<f32>,
+    // primitive body, box body, unused, unused.
+    topo: vec4<u32>,
+}
+
+struct GpuModel {
+    bodies: array<GpuBody, MAX_BODY>,
+    joints: array<GpuJoint, MAX_DOF>,
+    actuators: array<GpuActuator, MAX_DOF>,
+    pairs: array<GpuContactPair, MAX_PAIR>,
+}

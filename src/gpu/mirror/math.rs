@@ -1,0 +1,97 @@
+//! Mirror of `shaders/shared/math.wgsl`.
+
+use glam::{Mat3, Vec3, Vec4};
+
+/// Hamilton product of quaternions (x, y, z, w).
+pub fn quat_mul(a: Vec4, b: Vec4) -> Vec4 {
+    Vec4::new(
+        a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+        a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+        a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+        a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+    )
+}
+
+/// Rotates `v` by the unit quaternion `q`.
+pub fn quat_rotate(q: Vec4, v: Vec3) -> Vec3 {
+    let u = q.truncate();
+    let t = 2.0 * u.cross(v);
+    v + q.w * t + u.cross(t)
+}
+
+/// Rotation by `angle` radians about the unit `axis`.
+pub fn quat_axis_angle(axis: Vec3, angle: f32) -> Vec4 {
+    let h = 0.5 * angle;
+    (axis * h.sin()).extend(h.cos())
+}
+
+/// Rotation matrix of a unit quaternion.
+pub fn quat_to_mat(q: Vec4) -> Mat3 {
+    let (x, y, z, w) = (q.x, q.y, q.z, q.w);
+    Mat3::from_cols(
+        Vec3::new(
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y + w * z),
+            2.0 * (x * z - w * y),
+        ),
+        Vec3::new(
+            2.0 * (x * y - w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z + w * x),
+        ),
+        Vec3::new(
+            2.0 * (x * z + w * y),
+            2.0 * (y * z - w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ),
+    )
+}
+
+/// Chris Wellons' lowbias32 integer hash.
+pub fn hash32(v: u32) -> u32 {
+    let mut x = v;
+    x ^= x >> 16;
+    x = x.wrapping_mul(0x7feb_352d);
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x846c_a68b);
+    x ^= x >> 16;
+    x
+}
+
+/// A standard normal sample keyed by (seed, rollout, step, actuator).
+pub fn gaussian(seed: u32, rollout: u32, step: u32, actuator: u32) -> f32 {
+    let key = hash32(seed ^ hash32(rollout ^ hash32(step ^ hash32(actuator))));
+    let u1 = ((key >> 8) as f32 + 0.5) / 16_777_216.0;
+    let u2 = ((hash32(key ^ 0x9e37_79b9) >> 8) as f32 + 0.5) / 16_777_216.0;
+    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gaussian_samples_have_unit_variance_and_no_repeats() {
+        let n = 200_000u32;
+        let xs: Vec<f32> = (0..n).map(|i| gaussian(7, i / 13, i % 13, 3)).collect();
+        let mean = xs.iter().sum::<f32>() / n as f32;
+        let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / n as f32;
+        assert!(
+            mean.abs() < 0.01 && (var - 1.0).abs() < 0.02,
+            "mean {mean}, variance {var}"
+        );
+        assert_ne!(gaussian(7, 1, 2, 3), gaussian(7, 2, 1, 3));
+        assert_ne!(gaussian(7, 1, 2, 3), gaussian(8, 1, 2, 3));
+    }
+
+    #[test]
+    fn quaternion_helpers_agree_with_glam() {
+        let q = glam::Quat::from_euler(glam::EulerRot::XYZ, 0.3, -0.7, 1.1);
+        let v = Vec3::new(0.2, -0.5, 0.9);
+        let qv = Vec4::from(q);
+        assert!((quat_rotate(qv, v) - q * v).length() < 1e-6);
+        assert!((quat_to_mat(qv) * v - q * v).length() < 1e-6);
+        let r = glam::Quat::from_axis_angle(Vec3::Y, 0.4);
+        assert!((quat_mul(qv, Vec4::from(r)) - Vec4::from(q * r)).length() < 1e-6);
+    }
+}

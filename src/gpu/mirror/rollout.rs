@@ -1,0 +1,513 @@
+//! Mirror of `shaders/rollout.wgsl`: the same functions in the same order, in
+//! f32. [`rollout`] runs every invocation of one dispatch.
+
+use glam::{Mat3, Vec3, Vec4};
+
+use super::math::{gaussian, quat_axis_angle, quat_mul, quat_rotate, quat_to_mat};
+use crate::gpu::layout::{
+    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_FINAL_STATES, FLAG_LIMIT, GpuModel, MAX_BODY, MAX_DOF, NONE,
+    Params,
+};
+
+/// The kernel's `var<private>` state of one invocation.
+struct Private {
+    qpos: [f32; MAX_DOF],
+    qvel: [f32; MAX_DOF],
+    qfrc: [f32; MAX_DOF],
+    jac: [f32; MAX_DOF],
+    mass: [f32; MAX_DOF * MAX_DOF],
+    xpos: [Vec3; MAX_BODY],
+    xquat: [Vec4; MAX_BODY],
+    xmat: [Mat3; MAX_BODY],
+    xipos: [Vec3; MAX_BODY],
+    cdof_w: [Vec3; MAX_DOF],
+    cdof_v: [Vec3; MAX_DOF],
+    cdot_w: [Vec3; MAX_DOF],
+    cdot_v: [Vec3; MAX_DOF],
+    cvel_w: [Vec3; MAX_BODY],
+    cvel_v: [Vec3; MAX_BODY],
+    in_m: [f32; MAX_BODY],
+    in_h: [Vec3; MAX_BODY],
+    in_i: [Mat3; MAX_BODY],
+    acc_w: [Vec3; MAX_BODY],
+    acc_v: [Vec3; MAX_BODY],
+    frc_n: [Vec3; MAX_BODY],
+    frc_f: [Vec3; MAX_BODY],
+}
+
+impl Private {
+    fn new() -> Self {
+        Private {
+            qpos: [0.0; MAX_DOF],
+            qvel: [0.0; MAX_DOF],
+            qfrc: [0.0; MAX_DOF],
+            jac: [0.0; MAX_DOF],
+            mass: [0.0; MAX_DOF * MAX_DOF],
+            xpos: [Vec3::ZERO; MAX_BODY],
+            xquat: [Vec4::W; MAX_BODY],
+            xmat: [Mat3::IDENTITY; MAX_BODY],
+            xipos: [Vec3::ZERO; MAX_BODY],
+            cdof_w: [Vec3::ZERO; MAX_DOF],
+            cdof_v: [Vec3::ZERO; MAX_DOF],
+            cdot_w: [Vec3::ZERO; MAX_DOF],
+            cdot_v: [Vec3::ZERO; MAX_DOF],
+            cvel_w: [Vec3::ZERO; MAX_BODY],
+            cvel_v: [Vec3::ZERO; MAX_BODY],
+            in_m: [0.0; MAX_BODY],
+            in_h: [Vec3::ZERO; MAX_BODY],
+            in_i: [Mat3::ZERO; MAX_BODY],
+            acc_w: [Vec3::ZERO; MAX_BODY],
+            acc_v: [Vec3::ZERO; MAX_BODY],
+            frc_n: [Vec3::ZERO; MAX_BODY],
+            frc_f: [Vec3::ZERO; MAX_BODY],
+        }
+    }
+}
+
+/// The read-only bindings.
+struct Bindings<'a> {
+    params: &'a Params,
+    model: &'a GpuModel,
+}
+
+fn xyz(v: [f32; 4]) -> Vec3 {
+    Vec3::new(v[0], v[1], v[2])
+}
+
+fn outer(a: Vec3, b: Vec3) -> Mat3 {
+    Mat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
+fn kinematics(k: &Bindings, s: &mut Private) {
+    s.xpos[0] = Vec3::ZERO;
+    s.xquat[0] = Vec4::new(0.0, 0.0, 0.0, 1.0);
+    s.xmat[0] = Mat3::IDENTITY;
+    for b in 1..k.params.nbody as usize {
+        let body = &k.model.bodies[b];
+        let p = body.topo[0] as usize;
+        let mut pos = s.xpos[p] + s.xmat[p] * xyz(body.pos_mass);
+        let mut quat = quat_mul(s.xquat[p], Vec4::from_array(body.quat));
+        for j in body.topo[1] as usize..(body.topo[1] + body.topo[2]) as usize {
+            let joint = &k.model.joints[j];
+            let axis = quat_rotate(quat, xyz(joint.axis));
+            let anchor = quat_rotate(quat, xyz(joint.pos)) + pos;
+            let offset = s.qpos[j] - joint.params[2];
+            if joint.topo[0] == 1 {
+                pos += axis * offset;
+                s.cdof_w[j] = Vec3::ZERO;
+                s.cdof_v[j] = axis;
+            } else {
+                quat = quat_mul(quat, quat_axis_angle(xyz(joint.axis), offset));
+                pos = anchor - quat_rotate(quat, xyz(joint.pos));
+                s.cdof_w[j] = axis;
+                s.cdof_v[j] = anchor.cross(axis);
+            }
+        }
+        let quat = quat / quat.length();
+        s.xpos[b] = pos;
+        s.xquat[b] = quat;
+        s.xmat[b] = quat_to_mat(quat);
+        s.xipos[b] = pos + s.xmat[b] * xyz(body.com);
+    }
+}
+
+fn velocities(k: &Bindings, s: &mut Private) {
+    s.cvel_w[0] = Vec3::ZERO;
+    s.cvel_v[0] = Vec3::ZERO;
+    for b in 1..k.params.nbody as usize {
+        let body = &k.model.bodies[b];
+        let mut w = s.cvel_w[body.topo[0] as usize];
+        let mut v = s.cvel_v[body.topo[0] as usize];
+        for j in body.topo[1] as usize..(body.topo[1] + body.topo[2]) as usize {
+            s.cdot_w[j] = w.cross(s.cdof_w[j]);
+            s.cdot_v[j] = w.cross(s.cdof_v[j]) + v.cross(s.cdof_w[j]);
+            w += s.cdof_w[j] * s.qvel[j];
+            v += s.cdof_v[j] * s.qvel[j];
+        }
+        s.cvel_w[b] = w;
+        s.cvel_v[b] = v;
+    }
+}
+
+fn body_inertia(k: &Bindings, s: &mut Private, b: usize) {
+    let body = &k.model.bodies[b];
+    let m = body.pos_mass[3];
+    let r = s.xmat[b];
+    let local = Mat3::from_cols(xyz(body.inertia0), xyz(body.inertia1), xyz(body.inertia2));
+    let c = s.xipos[b];
+    let shift = Mat3::from_diagonal(Vec3::splat(c.dot(c))) - outer(c, c);
+    s.in_m[b] = m;
+    s.in_h[b] = c * m;
+    s.in_i[b] = r * local * r.transpose() + shift * m;
+}
+
+/// Needs the bodies' own inertias in `in_*` (left by [`bias_forces`]); makes them composite.
+fn mass_matrix(k: &Bindings, s: &mut Private) {
+    let nv = k.params.nv as usize;
+    for r in 0..nv {
+        for c in 0..nv {
+            s.mass[r * MAX_DOF + c] = 0.0;
+        }
+    }
+    for b in (1..k.params.nbody as usize).rev() {
+        let p = k.model.bodies[b].topo[0] as usize;
+        if p != 0 {
+            s.in_m[p] += s.in_m[b];
+            let h = s.in_h[b];
+            s.in_h[p] += h;
+            let i = s.in_i[b];
+            s.in_i[p] += i;
+        }
+    }
+    for i in 0..nv {
+        let b = k.model.joints[i].topo[1] as usize;
+        let f_n = s.in_i[b] * s.cdof_w[i] + s.in_h[b].cross(s.cdof_v[i]);
+        let ff = s.cdof_v[i] * s.in_m[b] - s.in_h[b].cross(s.cdof_w[i]);
+        s.mass[i * MAX_DOF + i] =
+            s.cdof_w[i].dot(f_n) + s.cdof_v[i].dot(ff) + k.model.joints[i].params[1];
+        let mut kk = k.model.joints[i].topo[2];
+        while kk != NONE {
+            let q = kk as usize;
+            let mik = s.cdof_w[q].dot(f_n) + s.cdof_v[q].dot(ff);
+            s.mass[i * MAX_DOF + q] = mik;
+            s.mass[q * MAX_DOF + i] = mik;
+            kk = k.model.joints[q].topo[2];
+        }
+    }
+}
+
+fn bias_forces(k: &Bindings, s: &mut Private) {
+    s.acc_w[0] = Vec3::ZERO;
+    s.acc_v[0] = -xyz(k.params.gravity);
+    for b in 1..k.params.nbody as usize {
+        let body = &k.model.bodies[b];
+        let mut aw = s.acc_w[body.topo[0] as usize];
+        let mut av = s.acc_v[body.topo[0] as usize];
+        for j in body.topo[1] as usize..(body.topo[1] + body.topo[2]) as usize {
+            aw += s.cdot_w[j] * s.qvel[j];
+            av += s.cdot_v[j] * s.qvel[j];
+        }
+        s.acc_w[b] = aw;
+        s.acc_v[b] = av;
+        body_inertia(k, s, b);
+        let (w, v) = (s.cvel_w[b], s.cvel_v[b]);
+        let ia_n = s.in_i[b] * aw + s.in_h[b].cross(av);
+        let ia_f = av * s.in_m[b] - s.in_h[b].cross(aw);
+        let iv_n = s.in_i[b] * w + s.in_h[b].cross(v);
+        let iv_f = v * s.in_m[b] - s.in_h[b].cross(w);
+        s.frc_n[b] = ia_n + w.cross(iv_n) + v.cross(iv_f);
+        s.frc_f[b] = ia_f + w.cross(iv_f);
+    }
+    for b in (1..k.params.nbody as usize).rev() {
+        let p = k.model.bodies[b].topo[0] as usize;
+        if p != 0 {
+            let (n, f) = (s.frc_n[b], s.frc_f[b]);
+            s.frc_n[p] += n;
+            s.frc_f[p] += f;
+        }
+    }
+    for j in 0..k.params.nv as usize {
+        let b = k.model.joints[j].topo[1] as usize;
+        s.qfrc[j] = -(s.cdof_w[j].dot(s.frc_n[b]) + s.cdof_v[j].dot(s.frc_f[b]));
+    }
+}
+
+fn sign(x: f32) -> f32 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn box_distance(p: Vec3, center: Vec3, rot: Mat3, half: Vec3) -> Vec4 {
+    let local = rot.transpose() * (p - center);
+    let q = local.abs() - half;
+    let outside = q.max(Vec3::ZERO);
+    let len = outside.length();
+    if len > 0.0 {
+        let s = Vec3::new(sign(local.x), sign(local.y), sign(local.z));
+        return (rot * (outside * s / len)).extend(len);
+    }
+    let mut n = Vec3::ZERO;
+    let mut d = q.x;
+    if q.x >= q.y && q.x >= q.z {
+        n.x = if local.x >= 0.0 { 1.0 } else { -1.0 };
+    } else if q.y >= q.z {
+        n.y = if local.y >= 0.0 { 1.0 } else { -1.0 };
+        d = q.y;
+    } else {
+        n.z = if local.z >= 0.0 { 1.0 } else { -1.0 };
+        d = q.z;
+    }
+    (rot * n).extend(d)
+}
+
+fn segment_box_distance(a: Vec3, b: Vec3, t: f32, center: Vec3, rot: Mat3, half: Vec3) -> f32 {
+    box_distance(a + (b - a) * t, center, rot, half).w
+}
+
+fn deepest_t(a: Vec3, b: Vec3, center: Vec3, rot: Mat3, half: Vec3) -> f32 {
+    if (b - a).dot(b - a) == 0.0 {
+        return 0.0;
+    }
+    let inv_phi = 0.618_034_f32;
+    let (mut lo, mut hi) = (0.0_f32, 1.0_f32);
+    let mut x1 = hi - inv_phi * (hi - lo);
+    let mut x2 = lo + inv_phi * (hi - lo);
+    let mut f1 = segment_box_distance(a, b, x1, center, rot, half);
+    let mut f2 = segment_box_distance(a, b, x2, center, rot, half);
+    for _ in 0..24 {
+        if f1 <= f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - inv_phi * (hi - lo);
+            f1 = segment_box_distance(a, b, x1, center, rot, half);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + inv_phi * (hi - lo);
+            f2 = segment_box_distance(a, b, x2, center, rot, half);
+        }
+    }
+    let mut best = 0.5 * (lo + hi);
+    let mut fbest = segment_box_distance(a, b, best, center, rot, half);
+    let f0 = segment_box_distance(a, b, 0.0, center, rot, half);
+    if f0 < fbest {
+        best = 0.0;
+        fbest = f0;
+    }
+    let fe = segment_box_distance(a, b, 1.0, center, rot, half);
+    if fe < fbest {
+        best = 1.0;
+    }
+    best
+}
+
+fn contacts(k: &Bindings, s: &mut Private) -> f32 {
+    let (h, ck, cc) = (k.params.timestep, k.params.contact_k, k.params.contact_c);
+    let nv = k.params.nv as usize;
+    let mut total = 0.0;
+    for i in 0..k.params.npair as usize {
+        let pair = &k.model.pairs[i];
+        let (pb, bb) = (pair.topo[0] as usize, pair.topo[1] as usize);
+        let center_p = s.xpos[pb] + s.xmat[pb] * xyz(pair.prim_pos);
+        let axis = s.xmat[pb] * xyz(pair.prim_axis) * pair.prim_axis[3];
+        let (a, e) = (center_p - axis, center_p + axis);
+        let center = s.xpos[bb] + s.xmat[bb] * xyz(pair.box_pos);
+        let rot = s.xmat[bb]
+            * Mat3::from_cols(xyz(pair.box_rot0), xyz(pair.box_rot1), xyz(pair.box_rot2));
+        let half = xyz(pair.box_half);
+        let t = deepest_t(a, e, center, rot, half);
+        let p = a + (e - a) * t;
+        let dn = box_distance(p, center, rot, half);
+        let radius = pair.prim_pos[3];
+        let depth = radius - dn.w;
+        if depth <= 0.0 {
+            continue;
+        }
+        let normal = dn.truncate();
+        let point = p - normal * (radius + dn.w) * 0.5;
+        let v_prim = s.cvel_v[pb] + s.cvel_w[pb].cross(point);
+        let v_box = s.cvel_v[bb] + s.cvel_w[bb].cross(point);
+        let force = (ck * depth - cc * normal.dot(v_prim - v_box)).max(0.0);
+        if force == 0.0 {
+            continue;
+        }
+        total += force;
+        for j in 0..nv {
+            s.jac[j] = 0.0;
+        }
+        let moment = point.cross(normal);
+        let mut j = k.model.bodies[pb].topo[3];
+        while j != NONE {
+            let q = j as usize;
+            s.jac[q] += s.cdof_w[q].dot(moment) + s.cdof_v[q].dot(normal);
+            j = k.model.joints[q].topo[2];
+        }
+        j = k.model.bodies[bb].topo[3];
+        while j != NONE {
+            let q = j as usize;
+            s.jac[q] -= s.cdof_w[q].dot(moment) + s.cdof_v[q].dot(normal);
+            j = k.model.joints[q].topo[2];
+        }
+        let mut separating = 0.0;
+        for r in 0..nv {
+            separating += s.jac[r] * s.qvel[r];
+        }
+        let explicit_force = force - ck * h * separating;
+        let stiff = ck * h * h + cc * h;
+        for r in 0..nv {
+            s.qfrc[r] += s.jac[r] * explicit_force;
+            for c in 0..nv {
+                s.mass[r * MAX_DOF + c] += stiff * s.jac[r] * s.jac[c];
+            }
+        }
+    }
+    total
+}
+
+fn solve(k: &Bindings, s: &mut Private) {
+    let n = k.params.nv as usize;
+    let m = &mut s.mass;
+    for j in 0..n {
+        let mut d = m[j * MAX_DOF + j];
+        for q in 0..j {
+            d -= m[j * MAX_DOF + q] * m[j * MAX_DOF + q];
+        }
+        let l = d.sqrt();
+        m[j * MAX_DOF + j] = l;
+        for i in j + 1..n {
+            let mut acc = m[i * MAX_DOF + j];
+            for q in 0..j {
+                acc -= m[i * MAX_DOF + q] * m[j * MAX_DOF + q];
+            }
+            m[i * MAX_DOF + j] = acc / l;
+        }
+    }
+    for i in 0..n {
+        let mut acc = s.qfrc[i];
+        for q in 0..i {
+            acc -= m[i * MAX_DOF + q] * s.qfrc[q];
+        }
+        s.qfrc[i] = acc / m[i * MAX_DOF + i];
+    }
+    for ii in 0..n {
+        let i = n - 1 - ii;
+        let mut acc = s.qfrc[i];
+        for q in i + 1..n {
+            acc -= m[q * MAX_DOF + i] * s.qfrc[q];
+        }
+        s.qfrc[i] = acc / m[i * MAX_DOF + i];
+    }
+}
+
+fn site(s: &Private, body: u32, pos: [f32; 4]) -> Vec3 {
+    s.xpos[body as usize] + s.xmat[body as usize] * xyz(pos)
+}
+
+/// The buffers of one dispatch, as the kernel binds them.
+pub struct Buffers<'a> {
+    /// Goal positions (xyz, w unused).
+    pub goals: &'a [[f32; 4]],
+    /// Start states: per item, nv positions then nv velocities.
+    pub starts: &'a [f32],
+    /// Nominal controls: per (item, goal), horizon × nu.
+    pub nominal: &'a [f32],
+    /// Out: per rollout of the dispatch, the summed cost.
+    pub costs: &'a mut [f32],
+    /// Out: per (item, goal), horizon × 6 wrist coordinates of sample `path_sample`.
+    pub paths: &'a mut [f32],
+    /// Out: per rollout of the dispatch (with `FLAG_FINAL_STATES`), the final state.
+    pub finals: &'a mut [f32],
+}
+
+/// Runs every invocation `0..params.rollout_count` of the rollout kernel.
+pub fn rollout(params: &Params, model: &GpuModel, io: &mut Buffers) {
+    let k = Bindings { params, model };
+    let mut s = Private::new();
+    for local in 0..params.rollout_count {
+        main(&k, &mut s, io, local);
+    }
+}
+
+fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
+    let params = k.params;
+    let rollout = params.rollout_offset + local;
+    let (nv, nu) = (params.nv as usize, params.nu as usize);
+    let sample = rollout % params.samples;
+    let pair_index = rollout / params.samples;
+    let goal = xyz(io.goals[(pair_index % params.goals) as usize]);
+    let item = (pair_index / params.goals) as usize;
+    let h = params.timestep;
+    for j in 0..nv {
+        s.qpos[j] = io.starts[item * 2 * nv + j];
+        s.qvel[j] = io.starts[item * 2 * nv + nv + j];
+    }
+    let noisy = sample != params.path_sample;
+    let record = sample == params.path_sample;
+    let mut cost = 0.0_f32;
+    kinematics(k, s);
+    for t in 0..params.horizon {
+        velocities(k, s);
+        bias_forces(k, s);
+        mass_matrix(k, s);
+        for j in 0..nv {
+            let joint = &k.model.joints[j];
+            s.qfrc[j] +=
+                -joint.limits[3] * (s.qpos[j] - joint.params[0]) - joint.limits[2] * s.qvel[j];
+        }
+        let mut effort = 0.0_f32;
+        let base = ((pair_index * params.horizon + t) as usize) * nu;
+        for a in 0..nu {
+            let act = &k.model.actuators[a];
+            let mut u = io.nominal[base + a];
+            if noisy {
+                u += act.gear_ctrl[3] * gaussian(params.seed, rollout, t, a as u32);
+            }
+            if act.topo[1] == 1 {
+                u = u.clamp(act.gear_ctrl[1], act.gear_ctrl[2]);
+            }
+            effort += u * u;
+            if act.topo[2] == 1 {
+                u = u.clamp(act.force[0], act.force[1]);
+            }
+            s.qfrc[act.topo[0] as usize] += act.gear_ctrl[0] * u;
+        }
+        if params.flags & FLAG_LIMIT != 0 {
+            for j in 0..nv {
+                let joint = &k.model.joints[j];
+                if joint.topo[3] == 1 {
+                    let m = s.mass[j * MAX_DOF + j];
+                    if s.qpos[j] < joint.limits[0] {
+                        s.qfrc[j] += (-m
+                            * (params.limit_k * (s.qpos[j] - joint.limits[0])
+                                + params.limit_b * s.qvel[j]))
+                            .max(0.0);
+                    } else if s.qpos[j] > joint.limits[1] {
+                        s.qfrc[j] += (-m
+                            * (params.limit_k * (s.qpos[j] - joint.limits[1])
+                                + params.limit_b * s.qvel[j]))
+                            .min(0.0);
+                    }
+                }
+            }
+        }
+        if params.flags & FLAG_EULERDAMP != 0 {
+            for j in 0..nv {
+                s.mass[j * MAX_DOF + j] += h * k.model.joints[j].limits[2];
+            }
+        }
+        let mut contact = 0.0;
+        if params.flags & FLAG_CONTACT != 0 {
+            contact = contacts(k, s);
+        }
+        solve(k, s);
+        for j in 0..nv {
+            s.qvel[j] += h * s.qfrc[j];
+            s.qpos[j] += h * s.qvel[j];
+            s.qfrc[j] = 0.0;
+        }
+        kinematics(k, s);
+        let wr = site(s, params.wrist_r_body, params.wrist_r_pos);
+        let wl = site(s, params.wrist_l_body, params.wrist_l_pos);
+        let head = site(s, params.head_body, params.head_pos);
+        let d = wr.distance(goal).min(wl.distance(goal));
+        let w = params.weights;
+        cost += w[0] * d - w[1] * (head.z - params.table_height) + w[2] * effort + w[3] * contact;
+        if record {
+            let at = ((pair_index * params.horizon + t) * 6) as usize;
+            io.paths[at..at + 6].copy_from_slice(&[wr.x, wr.y, wr.z, wl.x, wl.y, wl.z]);
+        }
+    }
+    io.costs[local as usize] = cost;
+    if params.flags & FLAG_FINAL_STATES != 0 {
+        let at = local as usize * 2 * nv;
+        io.finals[at..at + nv].copy_from_slice(&s.qpos[..nv]);
+        io.finals[at + nv..at + 2 * nv].copy_from_slice(&s.qvel[..nv]);
+    }
+}

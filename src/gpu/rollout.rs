@@ -1,0 +1,474 @@
+//! The rollout kernel's host: packs a batch of (start state × goal × sample)
+//! noisy rollouts, dispatches `shaders/rollout.wgsl` (splitting batches larger
+//! than the device's limits across dispatches; the noise is keyed by the
+//! global rollout index, so the split changes nothing), and reads back costs,
+//! wrist paths and, on request, final states. The same batch runs on the CPU
+//! mirror with [`RolloutSetup::mirror`].
+
+use wgpu::util::DeviceExt;
+
+use super::context::GpuContext;
+use super::layout::{
+    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_FINAL_STATES, FLAG_LIMIT, GpuModel, NONE, Params, Sizes,
+};
+use super::mirror;
+use crate::error::Error;
+use crate::model::Model;
+
+/// Threads per workgroup (`@workgroup_size` in the kernel).
+const WORKGROUP: u32 = 64;
+
+/// One batch of rollouts: rollout `r = (item · goals + goal) · samples + sample`.
+#[derive(Clone, Debug)]
+pub struct RolloutBatch {
+    /// Start states: per item, nv positions then nv velocities.
+    pub starts: Vec<f32>,
+    /// Goal positions (xyz, w unused), m.
+    pub goals: Vec<[f32; 4]>,
+    /// Nominal controls: per (item, goal), horizon × nu.
+    pub nominal: Vec<f32>,
+    /// Rollouts per (item, goal).
+    pub samples: u32,
+    /// Steps per rollout.
+    pub horizon: u32,
+    /// Seed of the control noise.
+    pub seed: u32,
+    /// Cost weights p1 (wrist distance, per m), p2 (head height, per m),
+    /// p3 (effort, per squared control), p4 (contact, per N), summed over steps.
+    pub weights: [f32; 4],
+    /// The sample that runs noise-free and whose wrist paths are recorded.
+    pub path_sample: Option<u32>,
+    /// Whether to read back every rollout's final state.
+    pub final_states: bool,
+}
+
+/// What a batch produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RolloutOutput {
+    /// Per rollout, the summed cost.
+    pub costs: Vec<f32>,
+    /// Per (item, goal): horizon × (right wrist xyz, left wrist xyz), m (empty without `path_sample`).
+    pub paths: Vec<f32>,
+    /// Per rollout: nv positions then nv velocities (empty unless `final_states`).
+    pub finals: Vec<f32>,
+}
+
+/// A model prepared for the kernel, with the fixed part of its parameters.
+#[derive(Clone, Debug)]
+pub struct RolloutSetup {
+    /// The packed model.
+    pub gpu_model: GpuModel,
+    /// Its sizes.
+    pub sizes: Sizes,
+    /// Parameters that do not change between batches.
+    pub base: Params,
+}
+
+impl RolloutSetup {
+    /// Prepares `model` (which needs sites `wrist_r`, `wrist_l` and `head`);
+    /// `noise` is each actuator's control noise σ; `table_height` in m.
+    pub fn new(model: &Model, noise: &[f64], table_height: f64) -> Result<RolloutSetup, Error> {
+        let (gpu_model, sizes) = GpuModel::from_model(model, noise)?;
+        let site = |name: &str| {
+            let s = model.site_id(name).ok_or_else(|| {
+                Error::Model(format!(
+                    "model {} has no site \"{name}\" for the rollout costs",
+                    model.name
+                ))
+            })?;
+            let site = &model.sites[s];
+            Ok::<_, Error>((
+                site.body as u32,
+                [site.pos.x as f32, site.pos.y as f32, site.pos.z as f32, 0.0],
+            ))
+        };
+        let (wrist_r_body, wrist_r_pos) = site("wrist_r")?;
+        let (wrist_l_body, wrist_l_pos) = site("wrist_l")?;
+        let (head_body, head_pos) = site("head")?;
+        let o = &model.options;
+        let damped = o.euler_damp && model.joints.iter().any(|j| j.damping > 0.0);
+        let flags = if o.contact { FLAG_CONTACT } else { 0 }
+            | if o.limit { FLAG_LIMIT } else { 0 }
+            | if damped { FLAG_EULERDAMP } else { 0 };
+        let g = if o.gravity_enabled {
+            o.gravity
+        } else {
+            glam::DVec3::ZERO
+        };
+        let base = Params {
+            nbody: sizes.nbody as u32,
+            nv: sizes.nv as u32,
+            nu: sizes.nu as u32,
+            npair: sizes.npair as u32,
+            flags,
+            wrist_r_body,
+            wrist_l_body,
+            head_body,
+            timestep: o.timestep as f32,
+            contact_k: o.contact_stiffness as f32,
+            contact_c: o.contact_damping as f32,
+            limit_k: o.limit_stiffness as f32,
+            limit_b: o.limit_damping as f32,
+            table_height: table_height as f32,
+            gravity: [g.x as f32, g.y as f32, g.z as f32, 0.0],
+            wrist_r_pos,
+            wrist_l_pos,
+            head_pos,
+            ..Params::default()
+        };
+        Ok(RolloutSetup {
+            gpu_model,
+            sizes,
+            base,
+        })
+    }
+
+    /// The batch's parameters (offset and count set per dispatch), after checking its sizes.
+    fn params(&self, batch: &RolloutBatch) -> Result<(Params, u32), Error> {
+        let (nv, nu) = (self.sizes.nv, self.sizes.nu);
+        let bad = |what: String| Error::Usage(format!("rollout batch: {what}"));
+        if batch.goals.is_empty() || batch.samples == 0 || batch.horizon == 0 {
+            return Err(bad(
+                "needs at least one goal, one sample and one step".into()
+            ));
+        }
+        if nv == 0 || !batch.starts.len().is_multiple_of(2 * nv) || batch.starts.is_empty() {
+            return Err(bad(format!(
+                "{} start values is not a whole number of {}-value states",
+                batch.starts.len(),
+                2 * nv
+            )));
+        }
+        let items = batch.starts.len() / (2 * nv);
+        let expected = items * batch.goals.len() * batch.horizon as usize * nu;
+        if batch.nominal.len() != expected {
+            return Err(bad(format!(
+                "{} nominal controls, expected {expected}",
+                batch.nominal.len()
+            )));
+        }
+        if let Some(i) = batch
+            .starts
+            .iter()
+            .chain(&batch.nominal)
+            .position(|x| !x.is_finite())
+        {
+            return Err(bad(format!(
+                "value {i} of the start states and controls is not finite"
+            )));
+        }
+        let total = items as u64 * batch.goals.len() as u64 * u64::from(batch.samples);
+        let total = u32::try_from(total)
+            .map_err(|_| bad(format!("{total} rollouts is more than 2³² − 1")))?;
+        let mut p = self.base;
+        p.horizon = batch.horizon;
+        p.samples = batch.samples;
+        p.goals = batch.goals.len() as u32;
+        p.seed = batch.seed;
+        p.weights = batch.weights;
+        p.path_sample = batch.path_sample.unwrap_or(NONE);
+        if batch.final_states {
+            p.flags |= FLAG_FINAL_STATES;
+        }
+        Ok((p, total))
+    }
+
+    fn paths_len(&self, batch: &RolloutBatch) -> usize {
+        let pairs = batch.starts.len() / (2 * self.sizes.nv) * batch.goals.len();
+        if batch.path_sample.is_some() {
+            pairs * batch.horizon as usize * 6
+        } else {
+            0
+        }
+    }
+
+    /// Runs `batch` on the CPU mirror, `per_dispatch` rollouts at a time.
+    pub fn mirror(&self, batch: &RolloutBatch, per_dispatch: u32) -> Result<RolloutOutput, Error> {
+        let (params, total) = self.params(batch)?;
+        let nv = self.sizes.nv;
+        let mut out = RolloutOutput {
+            costs: vec![f32::NAN; total as usize],
+            paths: vec![f32::NAN; self.paths_len(batch)],
+            finals: if batch.final_states {
+                vec![f32::NAN; total as usize * 2 * nv]
+            } else {
+                Vec::new()
+            },
+        };
+        let mut offset = 0;
+        while offset < total {
+            let count = per_dispatch.max(1).min(total - offset);
+            let p = Params {
+                rollout_offset: offset,
+                rollout_count: count,
+                ..params
+            };
+            let (o, c) = (offset as usize, count as usize);
+            let finals: &mut [f32] = if batch.final_states {
+                &mut out.finals[o * 2 * nv..(o + c) * 2 * nv]
+            } else {
+                &mut []
+            };
+            let mut io = mirror::rollout::Buffers {
+                goals: &batch.goals,
+                starts: &batch.starts,
+                nominal: &batch.nominal,
+                costs: &mut out.costs[o..o + c],
+                paths: &mut out.paths,
+                finals,
+            };
+            mirror::rollout::rollout(&p, &self.gpu_model, &mut io);
+            offset += count;
+        }
+        Ok(out)
+    }
+}
+
+/// The rollout kernel on a device, with its model uploaded.
+pub struct RolloutKernel {
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    model: wgpu::Buffer,
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+impl RolloutKernel {
+    /// Compiles the kernel and uploads `setup`'s model.
+    pub fn new(ctx: &GpuContext, setup: &RolloutSetup) -> Result<RolloutKernel, Error> {
+        let source = super::shaders::source("rollout")?;
+        super::shaders::validate("rollout")?;
+        let device = &ctx.device;
+        ctx.checked("rollout", || {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("rollout"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+            let mut entries = vec![wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }];
+            for b in 1..=4 {
+                entries.push(storage_entry(b, true));
+            }
+            for b in 5..=7 {
+                entries.push(storage_entry(b, false));
+            }
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("rollout"),
+                entries: &entries,
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("rollout"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("rollout"),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+            let model = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("rollout model"),
+                contents: bytemuck::bytes_of(&setup.gpu_model),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+            RolloutKernel {
+                pipeline,
+                layout,
+                model,
+            }
+        })
+    }
+
+    /// The most rollouts one dispatch can take on this device.
+    pub fn max_per_dispatch(ctx: &GpuContext, setup: &RolloutSetup, final_states: bool) -> u32 {
+        let by_groups = ctx
+            .limits
+            .max_compute_workgroups_per_dimension
+            .saturating_mul(WORKGROUP);
+        let binding = ctx
+            .limits
+            .max_storage_buffer_binding_size
+            .min(ctx.limits.max_buffer_size);
+        let per_rollout = if final_states {
+            4 * 2 * setup.sizes.nv as u64
+        } else {
+            4
+        };
+        by_groups.min(u32::try_from(binding / per_rollout).unwrap_or(u32::MAX))
+    }
+
+    /// Runs `batch`; `per_dispatch` caps the rollouts per dispatch (the device's limits cap it anyway).
+    pub fn run(
+        &self,
+        ctx: &GpuContext,
+        setup: &RolloutSetup,
+        batch: &RolloutBatch,
+        per_dispatch: Option<u32>,
+    ) -> Result<RolloutOutput, Error> {
+        let (params, total) = setup.params(batch)?;
+        let nv = setup.sizes.nv;
+        let device = &ctx.device;
+        let per = Self::max_per_dispatch(ctx, setup, batch.final_states)
+            .min(per_dispatch.unwrap_or(u32::MAX))
+            .max(1);
+        let per = per.min(total);
+        let paths_len = setup.paths_len(batch);
+        let init = |label: &str, data: &[u8], usage: wgpu::BufferUsages| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: data,
+                usage,
+            })
+        };
+        let nan = |n: usize| vec![f32::NAN; n.max(4)];
+        let storage = wgpu::BufferUsages::STORAGE;
+        let out_usage = storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let finals_per = if batch.final_states {
+            per as usize * 2 * nv
+        } else {
+            0
+        };
+        let (goals, starts, nominal, costs, paths, finals) = ctx.checked("rollout", || {
+            (
+                init("goals", bytemuck::cast_slice(&batch.goals), storage),
+                init("starts", bytemuck::cast_slice(&batch.starts), storage),
+                init("nominal", bytemuck::cast_slice(&batch.nominal), storage),
+                init("costs", bytemuck::cast_slice(&nan(per as usize)), out_usage),
+                init("paths", bytemuck::cast_slice(&nan(paths_len)), out_usage),
+                init("finals", bytemuck::cast_slice(&nan(finals_per)), out_usage),
+            )
+        })?;
+        let mut out = RolloutOutput {
+            costs: Vec::with_capacity(total as usize),
+            paths: Vec::new(),
+            finals: Vec::with_capacity(if batch.final_states {
+                total as usize * 2 * nv
+            } else {
+                0
+            }),
+        };
+        let mut offset = 0;
+        while offset < total {
+            let count = per.min(total - offset);
+            let p = Params {
+                rollout_offset: offset,
+                rollout_count: count,
+                ..params
+            };
+            let uniform = init(
+                "params",
+                bytemuck::bytes_of(&p),
+                wgpu::BufferUsages::UNIFORM,
+            );
+            let bind = ctx.checked("rollout", || {
+                let entries: Vec<wgpu::BindGroupEntry> = [
+                    &uniform,
+                    &self.model,
+                    &goals,
+                    &starts,
+                    &nominal,
+                    &costs,
+                    &paths,
+                    &finals,
+                ]
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("rollout"),
+                    layout: &self.layout,
+                    entries: &entries,
+                })
+            })?;
+            let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("rollout"),
+            });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("rollout"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(count.div_ceil(WORKGROUP), 1, 1);
+            }
+            ctx.checked("rollout", || ctx.queue.submit([encoder.finish()]))?;
+            out.costs.extend(read(ctx, &costs, count as usize)?);
+            if batch.final_states {
+                out.finals
+                    .extend(read(ctx, &finals, count as usize * 2 * nv)?);
+            }
+            offset += count;
+        }
+        if paths_len > 0 {
+            out.paths = read(ctx, &paths, paths_len)?;
+        }
+        Ok(out)
+    }
+}
+
+/// Copies the first `n` floats of `buffer` back to the host.
+fn read(ctx: &GpuContext, buffer: &wgpu::Buffer, n: usize) -> Result<Vec<f32>, Error> {
+    let bytes = (n * 4) as u64;
+    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: bytes.max(4),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("readback"),
+        });
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes);
+    ctx.queue.submit([encoder.finish()]);
+    let slice = staging.slice(..bytes);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    ctx.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| {
+            Error::Gpu(format!(
+                "kernel rollout: waiting for the device failed: {e}"
+            ))
+        })?;
+    rx.recv()
+        .map_err(|_| Error::Gpu("kernel rollout: the readback was dropped".into()))?
+        .map_err(|e| Error::Gpu(format!("kernel rollout: reading results back failed: {e}")))?;
+    let view = slice
+        .get_mapped_range()
+        .map_err(|e| Error::Gpu(format!("kernel rollout: mapping results failed: {e}")))?;
+    let data = bytemuck::cast_slice::<u8, f32>(&view).to_vec();
+    drop(view);
+    staging.unmap();
+    Ok(data)
+}
