@@ -7,7 +7,7 @@
 
 use bodygen::dynamics::{Data, step};
 use bodygen::gpu::context::{AdapterRequest, GpuContext};
-use bodygen::gpu::rollout::{RolloutBatch, RolloutKernel, RolloutOutput, RolloutSetup};
+use bodygen::gpu::rollout::{RolloutBatch, RolloutKernel, RolloutOutput, RolloutSetup, Split};
 use bodygen::model::Model;
 use bodygen::scene::Scene;
 
@@ -96,7 +96,7 @@ fn kernel_matches_its_cpu_mirror() {
         let gpu = kernel
             .run(&ctx, &setup, &batch, None)
             .unwrap_or_else(|e| panic!("{e}"));
-        let cpu = setup.mirror(&batch, u32::MAX).expect("mirror");
+        let cpu = setup.mirror(&batch, Split::WHOLE).expect("mirror");
         close(&format!("{env} costs"), &gpu.costs, &cpu.costs, 1e-4, 1e-4);
         close(
             &format!("{env} final states"),
@@ -116,19 +116,56 @@ fn kernel_matches_its_cpu_mirror() {
 }
 
 #[test]
+fn long_horizons_with_contacts_match_the_mirror() {
+    // Software adapters cap an invocation's loop iterations; the host splits
+    // the horizon so that a long rollout still runs every step.
+    let Some(ctx) = device() else { return };
+    let (scene, setup) = setup("obstacle");
+    let mut batch = batch(&scene.model, &scene.targets);
+    let (nu, h) = (scene.model.nu(), 250usize);
+    batch.starts.truncate(batch.starts.len() / 2);
+    batch.goals.truncate(1);
+    batch.samples = 3;
+    batch.horizon = h as u32;
+    // Full forward lean and shoulder flexion: the hand meets the panel or the table.
+    batch.nominal = (0..h * nu)
+        .map(|i| if i % nu == 3 || i % nu == 5 { 0.8 } else { 0.0 })
+        .collect();
+    let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
+    let gpu = kernel
+        .run(&ctx, &setup, &batch, None)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let cpu = setup.mirror(&batch, Split::WHOLE).expect("mirror");
+    close("long costs", &gpu.costs, &cpu.costs, 1e-3, 1e-3);
+    close("long wrist paths", &gpu.paths, &cpu.paths, 0.0, 5e-3);
+}
+
+#[test]
 fn split_dispatches_give_the_same_results() {
     let Some(ctx) = device() else { return };
     let (scene, setup) = setup("standing");
     let batch = batch(&scene.model, &scene.targets);
     let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
     let whole: RolloutOutput = kernel.run(&ctx, &setup, &batch, None).expect("whole");
-    for per in [1, 5, 17, 41] {
-        let split = kernel.run(&ctx, &setup, &batch, Some(per)).expect("split");
-        assert_eq!(whole, split, "{per} rollouts per dispatch");
+    for (rollouts, steps) in [(1, u32::MAX), (5, 7), (17, 1), (41, 30)] {
+        let split = Split { rollouts, steps };
+        let out = kernel
+            .run(&ctx, &setup, &batch, Some(split))
+            .expect("split");
+        assert_eq!(whole, out, "{split:?}");
     }
+    let mirror = setup.mirror(&batch, Split::WHOLE).expect("mirror");
     assert_eq!(
-        setup.mirror(&batch, 5).expect("mirror"),
-        setup.mirror(&batch, u32::MAX).expect("mirror")
+        setup
+            .mirror(
+                &batch,
+                Split {
+                    rollouts: 5,
+                    steps: 7
+                }
+            )
+            .expect("mirror"),
+        mirror
     );
 }
 
@@ -139,7 +176,7 @@ fn mirror_follows_the_f64_reference() {
         let (scene, setup) = setup(env);
         let model = &scene.model;
         let batch = batch(model, &scene.targets);
-        let out = setup.mirror(&batch, u32::MAX).expect("mirror");
+        let out = setup.mirror(&batch, Split::WHOLE).expect("mirror");
         let (nv, nu, h) = (model.nv(), model.nu(), batch.horizon as usize);
         for item in 0..2 {
             for goal in 0..batch.goals.len() {

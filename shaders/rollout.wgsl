@@ -9,6 +9,13 @@
 #import shared/types.wgsl
 #import shared/math.wgsl
 
+// The model's sizes, fixed when the pipeline is made (equal to NBODY, …)
+// so that every loop has a trip count the shader compiler knows.
+override NBODY: u32 = MAX_BODY;
+override NV: u32 = MAX_DOF;
+override NU: u32 = MAX_DOF;
+override NPAIR: u32 = MAX_PAIR;
+
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> model: GpuModel;
 // Goal positions (xyz), one per goal.
@@ -17,12 +24,12 @@
 @group(0) @binding(3) var<storage, read> starts: array<f32>;
 // Nominal controls: per (item, goal), horizon × nu.
 @group(0) @binding(4) var<storage, read> nominal: array<f32>;
-// Per rollout of this dispatch: the summed cost.
+// Per rollout of this dispatch: the cost summed so far.
 @group(0) @binding(5) var<storage, read_write> costs: array<f32>;
 // Per (item, goal): horizon × (right wrist xyz, left wrist xyz) of sample `path_sample`.
 @group(0) @binding(6) var<storage, read_write> paths: array<f32>;
-// Per rollout of this dispatch (when FLAG_FINAL_STATES): nv positions, nv velocities.
-@group(0) @binding(7) var<storage, read_write> finals: array<f32>;
+// Per rollout of this dispatch: the state reached so far, nv positions then nv velocities.
+@group(0) @binding(7) var<storage, read_write> states: array<f32>;
 
 var<private> qpos: array<f32, MAX_DOF>;
 var<private> qvel: array<f32, MAX_DOF>;
@@ -53,11 +60,12 @@ fn outer(a: vec3<f32>, b: vec3<f32>) -> mat3x3<f32> {
     return mat3x3<f32>(a * b.x, a * b.y, a * b.z);
 }
 
+// specialize: kinematics
 fn kinematics() {
     xpos[0] = vec3<f32>(0.0);
     xquat[0] = vec4<f32>(0.0, 0.0, 0.0, 1.0);
     xmat[0] = mat3x3<f32>(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), vec3<f32>(0.0, 0.0, 1.0));
-    for (var b = 1u; b < params.nbody; b++) {
+    for (var b = 1u; b < NBODY; b++) {
         let body = model.bodies[b];
         let p = body.topo.x;
         var pos = xpos[p] + xmat[p] * body.pos_mass.xyz;
@@ -85,11 +93,13 @@ fn kinematics() {
         xipos[b] = pos + xmat[b] * body.com.xyz;
     }
 }
+// end specialize
 
+// specialize: velocities
 fn velocities() {
     cvel_w[0] = vec3<f32>(0.0);
     cvel_v[0] = vec3<f32>(0.0);
-    for (var b = 1u; b < params.nbody; b++) {
+    for (var b = 1u; b < NBODY; b++) {
         let body = model.bodies[b];
         var w = cvel_w[body.topo.x];
         var v = cvel_v[body.topo.x];
@@ -104,6 +114,7 @@ fn velocities() {
         cvel_v[b] = v;
     }
 }
+// end specialize
 
 // Body b's own spatial inertia about the origin into slot b.
 fn body_inertia(b: u32) {
@@ -118,16 +129,17 @@ fn body_inertia(b: u32) {
     in_i[b] = r * local * transpose(r) + shift * m;
 }
 
+// specialize: mass_matrix
 // Needs the bodies' own inertias in slots in_* (left there by bias_forces);
 // turns them into composite inertias.
 fn mass_matrix() {
-    let nv = params.nv;
+    let nv = NV;
     for (var r = 0u; r < nv; r++) {
         for (var s = 0u; s < nv; s++) {
             mass[r * MAX_DOF + s] = 0.0;
         }
     }
-    for (var b = params.nbody - 1u; b >= 1u; b--) {
+    for (var b = NBODY - 1u; b >= 1u; b--) {
         let p = model.bodies[b].topo.x;
         if p != 0u {
             in_m[p] += in_m[b];
@@ -150,12 +162,14 @@ fn mass_matrix() {
         }
     }
 }
+// end specialize
 
+// specialize: bias_forces
 // qfrc = −bias (Coriolis, centrifugal, gravity); leaves each body's own inertia in in_*.
 fn bias_forces() {
     acc_w[0] = vec3<f32>(0.0);
     acc_v[0] = -params.gravity.xyz;
-    for (var b = 1u; b < params.nbody; b++) {
+    for (var b = 1u; b < NBODY; b++) {
         let body = model.bodies[b];
         var aw = acc_w[body.topo.x];
         var av = acc_v[body.topo.x];
@@ -176,18 +190,72 @@ fn bias_forces() {
         frc_n[b] = ia_n + cross(w, iv_n) + cross(v, iv_f);
         frc_f[b] = ia_f + cross(w, iv_f);
     }
-    for (var b = params.nbody - 1u; b >= 1u; b--) {
+    for (var b = NBODY - 1u; b >= 1u; b--) {
         let p = model.bodies[b].topo.x;
         if p != 0u {
             frc_n[p] += frc_n[b];
             frc_f[p] += frc_f[b];
         }
     }
-    for (var j = 0u; j < params.nv; j++) {
+    for (var j = 0u; j < NV; j++) {
         let b = model.joints[j].topo.y;
         qfrc[j] = -(dot(cdof_w[j], frc_n[b]) + dot(cdof_v[j], frc_f[b]));
     }
 }
+// end specialize
+
+// specialize: forces
+// Springs, dampers, motors (nominal plus noise, clamped), limits and the
+// implicit damping's diagonal; returns the step's control effort Σu².
+fn forces(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32 {
+    let nv = NV;
+    let nu = NU;
+    let h = params.timestep;
+    // Springs and dampers.
+    for (var j = 0u; j < nv; j++) {
+        let joint = model.joints[j];
+        qfrc[j] += -joint.limits.w * (qpos[j] - joint.params.x) - joint.limits.z * qvel[j];
+    }
+    // Motors: nominal plus noise, clamped.
+    var effort = 0.0;
+    let base = (pair_index * params.horizon + t) * NU;
+    for (var a = 0u; a < nu; a++) {
+        let act = model.actuators[a];
+        var u = nominal[base + a];
+        if noisy {
+            u += act.gear_ctrl.w * gaussian(params.seed, rollout, t, a);
+        }
+        if act.topo.y == 1u {
+            u = clamp(u, act.gear_ctrl.y, act.gear_ctrl.z);
+        }
+        effort += u * u;
+        if act.topo.z == 1u {
+            u = clamp(u, act.force.x, act.force.y);
+        }
+        qfrc[act.topo.x] += act.gear_ctrl.x * u;
+    }
+    // Limit penalties, scaled by the joint's own inertia.
+    if (params.flags & FLAG_LIMIT) != 0u {
+        for (var j = 0u; j < nv; j++) {
+            let joint = model.joints[j];
+            if joint.topo.w == 1u {
+                let m = mass[j * MAX_DOF + j];
+                if qpos[j] < joint.limits.x {
+                    qfrc[j] += max(-m * (params.limit_k * (qpos[j] - joint.limits.x) + params.limit_b * qvel[j]), 0.0);
+                } else if qpos[j] > joint.limits.y {
+                    qfrc[j] += min(-m * (params.limit_k * (qpos[j] - joint.limits.y) + params.limit_b * qvel[j]), 0.0);
+                }
+            }
+        }
+    }
+    if (params.flags & FLAG_EULERDAMP) != 0u {
+        for (var j = 0u; j < nv; j++) {
+            mass[j * MAX_DOF + j] += h * model.joints[j].limits.z;
+        }
+    }
+    return effort;
+}
+// end specialize
 
 // Signed distance from p to a box and the outward normal; in xyzw.
 fn box_distance(p: vec3<f32>, center: vec3<f32>, rot: mat3x3<f32>, half: vec3<f32>) -> vec4<f32> {
@@ -248,6 +316,7 @@ fn deepest_t(a: vec3<f32>, b: vec3<f32>, center: vec3<f32>, rot: mat3x3<f32>, ha
     return best;
 }
 
+// specialize: contacts
 // Adds the contact forces (and their implicit terms, into the mass matrix);
 // returns the summed normal force, N.
 fn contacts() -> f32 {
@@ -255,7 +324,7 @@ fn contacts() -> f32 {
     let k = params.contact_k;
     let c = params.contact_c;
     var total = 0.0;
-    for (var i = 0u; i < params.npair; i++) {
+    for (var i = 0u; i < NPAIR; i++) {
         let pair = model.pairs[i];
         let pb = pair.topo.x;
         let bb = pair.topo.y;
@@ -284,7 +353,7 @@ fn contacts() -> f32 {
         }
         total += force;
         // The normal Jacobian row: unit force along the normal at the point.
-        for (var j = 0u; j < params.nv; j++) {
+        for (var j = 0u; j < NV; j++) {
             jac[j] = 0.0;
         }
         let moment = cross(point, normal);
@@ -299,24 +368,26 @@ fn contacts() -> f32 {
             j = model.joints[j].topo.z;
         }
         var separating = 0.0;
-        for (var r = 0u; r < params.nv; r++) {
+        for (var r = 0u; r < NV; r++) {
             separating += jac[r] * qvel[r];
         }
         let explicit_force = force - k * h * separating;
         let stiff = k * h * h + c * h;
-        for (var r = 0u; r < params.nv; r++) {
+        for (var r = 0u; r < NV; r++) {
             qfrc[r] += jac[r] * explicit_force;
-            for (var s = 0u; s < params.nv; s++) {
+            for (var s = 0u; s < NV; s++) {
                 mass[r * MAX_DOF + s] += stiff * jac[r] * jac[s];
             }
         }
     }
     return total;
 }
+// end specialize
 
+// specialize: solve
 // Solves mass · x = qfrc in place (x into qfrc) by Cholesky.
 fn solve() {
-    let n = params.nv;
+    let n = NV;
     for (var j = 0u; j < n; j++) {
         var d = mass[j * MAX_DOF + j];
         for (var k = 0u; k < j; k++) {
@@ -348,10 +419,58 @@ fn solve() {
         qfrc[i] = s / mass[i * MAX_DOF + i];
     }
 }
+// end specialize
 
 fn site(body: u32, pos: vec4<f32>) -> vec3<f32> {
     return xpos[body] + xmat[body] * pos.xyz;
 }
+
+// specialize: site_positions
+// Right wrist, left wrist and head, world coordinates.
+fn site_positions() -> mat3x3<f32> {
+    return mat3x3<f32>(
+        site(params.wrist_r_body, params.wrist_r_pos),
+        site(params.wrist_l_body, params.wrist_l_pos),
+        site(params.head_body, params.head_pos),
+    );
+}
+// end specialize
+
+// specialize: integrate
+// Semi-implicit Euler with the accelerations in qfrc; clears qfrc for the next step.
+fn integrate() {
+    let h = params.timestep;
+    for (var j = 0u; j < NV; j++) {
+        qvel[j] += h * qfrc[j];
+        qpos[j] += h * qvel[j];
+        qfrc[j] = 0.0;
+    }
+}
+// end specialize
+
+// specialize: load_state
+// The state at `at` in the start states (from_starts) or the carried states.
+fn load_state(at: u32, from_starts: bool) {
+    for (var j = 0u; j < NV; j++) {
+        if from_starts {
+            qpos[j] = starts[at + j];
+            qvel[j] = starts[at + NV + j];
+        } else {
+            qpos[j] = states[at + j];
+            qvel[j] = states[at + NV + j];
+        }
+    }
+}
+// end specialize
+
+// specialize: store_state
+fn store_state(at: u32) {
+    for (var j = 0u; j < NV; j++) {
+        states[at + j] = qpos[j];
+        states[at + NV + j] = qvel[j];
+    }
+}
+// end specialize
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -360,82 +479,40 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let rollout = params.rollout_offset + local;
-    let nv = params.nv;
-    let nu = params.nu;
+    let nv = NV;
+    let nu = NU;
     let sample = rollout % params.samples;
     let pair_index = rollout / params.samples;
     let goal = goals[pair_index % params.goals].xyz;
     let item = pair_index / params.goals;
     let h = params.timestep;
-    for (var j = 0u; j < nv; j++) {
-        qpos[j] = starts[item * 2u * nv + j];
-        qvel[j] = starts[item * 2u * nv + nv + j];
+    var cost = 0.0;
+    if params.step_offset == 0u {
+        load_state(item * 2u * nv, true);
+    } else {
+        load_state(local * 2u * nv, false);
+        cost = costs[local];
     }
     let noisy = sample != params.path_sample;
     let record = sample == params.path_sample;
-    var cost = 0.0;
     // Each step ends with the kinematics of its new state, which the next step starts from.
     kinematics();
-    for (var t = 0u; t < params.horizon; t++) {
+    for (var t = params.step_offset; t < params.step_offset + params.steps; t++) {
         velocities();
         bias_forces();
         mass_matrix();
-        // Springs and dampers.
-        for (var j = 0u; j < nv; j++) {
-            let joint = model.joints[j];
-            qfrc[j] += -joint.limits.w * (qpos[j] - joint.params.x) - joint.limits.z * qvel[j];
-        }
-        // Motors: nominal plus noise, clamped.
-        var effort = 0.0;
-        let base = (pair_index * params.horizon + t) * nu;
-        for (var a = 0u; a < nu; a++) {
-            let act = model.actuators[a];
-            var u = nominal[base + a];
-            if noisy {
-                u += act.gear_ctrl.w * gaussian(params.seed, rollout, t, a);
-            }
-            if act.topo.y == 1u {
-                u = clamp(u, act.gear_ctrl.y, act.gear_ctrl.z);
-            }
-            effort += u * u;
-            if act.topo.z == 1u {
-                u = clamp(u, act.force.x, act.force.y);
-            }
-            qfrc[act.topo.x] += act.gear_ctrl.x * u;
-        }
-        // Limit penalties, scaled by the joint's own inertia.
-        if (params.flags & FLAG_LIMIT) != 0u {
-            for (var j = 0u; j < nv; j++) {
-                let joint = model.joints[j];
-                if joint.topo.w == 1u {
-                    let m = mass[j * MAX_DOF + j];
-                    if qpos[j] < joint.limits.x {
-                        qfrc[j] += max(-m * (params.limit_k * (qpos[j] - joint.limits.x) + params.limit_b * qvel[j]), 0.0);
-                    } else if qpos[j] > joint.limits.y {
-                        qfrc[j] += min(-m * (params.limit_k * (qpos[j] - joint.limits.y) + params.limit_b * qvel[j]), 0.0);
-                    }
-                }
-            }
-        }
-        if (params.flags & FLAG_EULERDAMP) != 0u {
-            for (var j = 0u; j < nv; j++) {
-                mass[j * MAX_DOF + j] += h * model.joints[j].limits.z;
-            }
-        }
+        let effort = forces(rollout, pair_index, t, noisy);
         var contact = 0.0;
         if (params.flags & FLAG_CONTACT) != 0u {
             contact = contacts();
         }
         solve();
-        for (var j = 0u; j < nv; j++) {
-            qvel[j] += h * qfrc[j];
-            qpos[j] += h * qvel[j];
-            qfrc[j] = 0.0;
-        }
+        integrate();
         kinematics();
-        let wr = site(params.wrist_r_body, params.wrist_r_pos);
-        let wl = site(params.wrist_l_body, params.wrist_l_pos);
-        let head = site(params.head_body, params.head_pos);
+        let sites = site_positions();
+        let wr = sites[0];
+        let wl = sites[1];
+        let head = sites[2];
         let d = min(distance(wr, goal), distance(wl, goal));
         let w = params.weights;
         cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact;
@@ -446,10 +523,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     costs[local] = cost;
-    if (params.flags & FLAG_FINAL_STATES) != 0u {
-        for (var j = 0u; j < nv; j++) {
-            finals[local * 2u * nv + j] = qpos[j];
-            finals[local * 2u * nv + nv + j] = qvel[j];
-        }
-    }
+    store_state(local * 2u * nv);
 }

@@ -10,7 +10,6 @@ const NONE: u32 = 0xffffffffu;
 const FLAG_CONTACT: u32 = 1u;
 const FLAG_LIMIT: u32 = 2u;
 const FLAG_EULERDAMP: u32 = 4u;
-const FLAG_FINAL_STATES: u32 = 8u;
 
 struct Params {
     // First global rollout index of this dispatch, and how many it runs.
@@ -32,7 +31,14 @@ struct Params {
     wrist_r_body: u32,
     wrist_l_body: u32,
     head_body: u32,
-    _pad0: u32,
+    // This dispatch runs steps [step_offset, step_offset + steps) of the horizon:
+    // a software adapter caps the loop iterations of one invocation (llvmpipe:
+    // 65535 in all), so long horizons run in chunks; state and cost carry over.
+    step_offset: u32,
+    steps: u32,
+    _pad3: u32,
+    _pad4: u32,
+    _pad5: u32,
     // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.
     timestep: f32,
     contact_k: f32,

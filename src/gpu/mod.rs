@@ -10,3 +10,4 @@ pub mod layout;
 pub mod mirror;
 pub mod rollout;
 pub mod shaders;
+pub mod specialize;

@@ -8,9 +8,7 @@
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::layout::{
-    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_FINAL_STATES, FLAG_LIMIT, GpuModel, NONE, Params, Sizes,
-};
+use super::layout::{FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, GpuModel, NONE, Params, Sizes};
 use super::mirror;
 use crate::error::Error;
 use crate::model::Model;
@@ -167,9 +165,6 @@ impl RolloutSetup {
         p.seed = batch.seed;
         p.weights = batch.weights;
         p.path_sample = batch.path_sample.unwrap_or(NONE);
-        if batch.final_states {
-            p.flags |= FLAG_FINAL_STATES;
-        }
         Ok((p, total))
     }
 
@@ -182,46 +177,65 @@ impl RolloutSetup {
         }
     }
 
-    /// Runs `batch` on the CPU mirror, `per_dispatch` rollouts at a time.
-    pub fn mirror(&self, batch: &RolloutBatch, per_dispatch: u32) -> Result<RolloutOutput, Error> {
+    /// Runs `batch` on the CPU mirror, split as the device would be.
+    pub fn mirror(&self, batch: &RolloutBatch, split: Split) -> Result<RolloutOutput, Error> {
         let (params, total) = self.params(batch)?;
         let nv = self.sizes.nv;
         let mut out = RolloutOutput {
             costs: vec![f32::NAN; total as usize],
             paths: vec![f32::NAN; self.paths_len(batch)],
-            finals: if batch.final_states {
-                vec![f32::NAN; total as usize * 2 * nv]
-            } else {
-                Vec::new()
-            },
+            finals: vec![f32::NAN; total as usize * 2 * nv],
         };
-        let mut offset = 0;
-        while offset < total {
-            let count = per_dispatch.max(1).min(total - offset);
-            let p = Params {
-                rollout_offset: offset,
-                rollout_count: count,
-                ..params
-            };
+        for (offset, count) in chunks(total, split.rollouts) {
             let (o, c) = (offset as usize, count as usize);
-            let finals: &mut [f32] = if batch.final_states {
-                &mut out.finals[o * 2 * nv..(o + c) * 2 * nv]
-            } else {
-                &mut []
-            };
-            let mut io = mirror::rollout::Buffers {
-                goals: &batch.goals,
-                starts: &batch.starts,
-                nominal: &batch.nominal,
-                costs: &mut out.costs[o..o + c],
-                paths: &mut out.paths,
-                finals,
-            };
-            mirror::rollout::rollout(&p, &self.gpu_model, &mut io);
-            offset += count;
+            for (step_offset, steps) in chunks(batch.horizon, split.steps) {
+                let p = Params {
+                    rollout_offset: offset,
+                    rollout_count: count,
+                    step_offset,
+                    steps,
+                    ..params
+                };
+                let mut io = mirror::rollout::Buffers {
+                    goals: &batch.goals,
+                    starts: &batch.starts,
+                    nominal: &batch.nominal,
+                    costs: &mut out.costs[o..o + c],
+                    paths: &mut out.paths,
+                    states: &mut out.finals[o * 2 * nv..(o + c) * 2 * nv],
+                };
+                mirror::rollout::rollout(&p, &self.gpu_model, &mut io);
+            }
+        }
+        if !batch.final_states {
+            out.finals.clear();
         }
         Ok(out)
     }
+}
+
+/// How a batch is cut into dispatches: at most `rollouts` rollouts and
+/// `steps` steps of the horizon each.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Split {
+    /// Rollouts per dispatch.
+    pub rollouts: u32,
+    /// Steps per dispatch.
+    pub steps: u32,
+}
+
+impl Split {
+    /// One dispatch for everything.
+    pub const WHOLE: Split = Split {
+        rollouts: u32::MAX,
+        steps: u32::MAX,
+    };
+}
+
+/// `(start, length)` pieces of `0..total`, each at most `size` long.
+fn chunks(total: u32, size: u32) -> impl Iterator<Item = (u32, u32)> {
+    let size = size.max(1);
+    (0..total.div_ceil(size)).map(move |i| (i * size, size.min(total - i * size)))
 }
 
 /// The rollout kernel on a device, with its model uploaded.
@@ -247,8 +261,9 @@ fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
 impl RolloutKernel {
     /// Compiles the kernel and uploads `setup`'s model.
     pub fn new(ctx: &GpuContext, setup: &RolloutSetup) -> Result<RolloutKernel, Error> {
-        let source = super::shaders::source("rollout")?;
         super::shaders::validate("rollout")?;
+        let source = super::specialize::specialize(&super::shaders::source("rollout")?, setup)?;
+        super::shaders::validate_source("rollout (specialised)", &source)?;
         let device = &ctx.device;
         ctx.checked("rollout", || {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -285,7 +300,15 @@ impl RolloutKernel {
                 layout: Some(&pipeline_layout),
                 module: &module,
                 entry_point: Some("main"),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &[
+                        ("NBODY", setup.sizes.nbody as f64),
+                        ("NV", setup.sizes.nv as f64),
+                        ("NU", setup.sizes.nu as f64),
+                        ("NPAIR", setup.sizes.npair as f64),
+                    ],
+                    zero_initialize_workgroup_memory: false,
+                },
                 cache: None,
             });
             let model = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -302,7 +325,7 @@ impl RolloutKernel {
     }
 
     /// The most rollouts one dispatch can take on this device.
-    pub fn max_per_dispatch(ctx: &GpuContext, setup: &RolloutSetup, final_states: bool) -> u32 {
+    pub fn max_rollouts_per_dispatch(ctx: &GpuContext, setup: &RolloutSetup) -> u32 {
         let by_groups = ctx
             .limits
             .max_compute_workgroups_per_dimension
@@ -311,29 +334,46 @@ impl RolloutKernel {
             .limits
             .max_storage_buffer_binding_size
             .min(ctx.limits.max_buffer_size);
-        let per_rollout = if final_states {
-            4 * 2 * setup.sizes.nv as u64
-        } else {
-            4
-        };
+        let per_rollout = 4 * 2 * setup.sizes.nv as u64;
         by_groups.min(u32::try_from(binding / per_rollout).unwrap_or(u32::MAX))
     }
 
-    /// Runs `batch`; `per_dispatch` caps the rollouts per dispatch (the device's limits cap it anyway).
+    /// Steps per dispatch this adapter can run: llvmpipe stops every loop of
+    /// an invocation once all its loops together have iterated 65535 times
+    /// (Mesa's `LP_MAX_TGSI_LOOP_ITERATIONS`). The specialised kernel loops
+    /// once per step and 25 times per contact pair per step (the search along
+    /// a capsule), so there the horizon is cut to stay well inside that;
+    /// elsewhere it runs in one go.
+    pub fn max_steps_per_dispatch(ctx: &GpuContext, setup: &RolloutSetup) -> u32 {
+        let software = ctx.info.driver.to_lowercase().contains("llvmpipe")
+            || ctx.info.name.to_lowercase().contains("llvmpipe");
+        let per_step = 2 + 26 * setup.sizes.npair as u32;
+        if software {
+            (40_000 / per_step).max(1)
+        } else {
+            u32::MAX
+        }
+    }
+
+    /// Runs `batch`; `split` caps the rollouts and steps per dispatch below
+    /// the device's own caps (the results do not depend on it).
     pub fn run(
         &self,
         ctx: &GpuContext,
         setup: &RolloutSetup,
         batch: &RolloutBatch,
-        per_dispatch: Option<u32>,
+        split: Option<Split>,
     ) -> Result<RolloutOutput, Error> {
         let (params, total) = setup.params(batch)?;
         let nv = setup.sizes.nv;
         let device = &ctx.device;
-        let per = Self::max_per_dispatch(ctx, setup, batch.final_states)
-            .min(per_dispatch.unwrap_or(u32::MAX))
+        let split = split.unwrap_or(Split::WHOLE);
+        let per = Self::max_rollouts_per_dispatch(ctx, setup)
+            .min(split.rollouts)
+            .clamp(1, total);
+        let steps = Self::max_steps_per_dispatch(ctx, setup)
+            .min(split.steps)
             .max(1);
-        let per = per.min(total);
         let paths_len = setup.paths_len(batch);
         let init = |label: &str, data: &[u8], usage: wgpu::BufferUsages| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -345,19 +385,18 @@ impl RolloutKernel {
         let nan = |n: usize| vec![f32::NAN; n.max(4)];
         let storage = wgpu::BufferUsages::STORAGE;
         let out_usage = storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-        let finals_per = if batch.final_states {
-            per as usize * 2 * nv
-        } else {
-            0
-        };
-        let (goals, starts, nominal, costs, paths, finals) = ctx.checked("rollout", || {
+        let (goals, starts, nominal, costs, paths, states) = ctx.checked("rollout", || {
             (
                 init("goals", bytemuck::cast_slice(&batch.goals), storage),
                 init("starts", bytemuck::cast_slice(&batch.starts), storage),
                 init("nominal", bytemuck::cast_slice(&batch.nominal), storage),
                 init("costs", bytemuck::cast_slice(&nan(per as usize)), out_usage),
                 init("paths", bytemuck::cast_slice(&nan(paths_len)), out_usage),
-                init("finals", bytemuck::cast_slice(&nan(finals_per)), out_usage),
+                init(
+                    "states",
+                    bytemuck::cast_slice(&nan(per as usize * 2 * nv)),
+                    out_usage,
+                ),
             )
         })?;
         let mut out = RolloutOutput {
@@ -369,62 +408,66 @@ impl RolloutKernel {
                 0
             }),
         };
-        let mut offset = 0;
-        while offset < total {
-            let count = per.min(total - offset);
-            let p = Params {
-                rollout_offset: offset,
-                rollout_count: count,
-                ..params
-            };
-            let uniform = init(
-                "params",
-                bytemuck::bytes_of(&p),
-                wgpu::BufferUsages::UNIFORM,
-            );
-            let bind = ctx.checked("rollout", || {
-                let entries: Vec<wgpu::BindGroupEntry> = [
-                    &uniform,
-                    &self.model,
-                    &goals,
-                    &starts,
-                    &nominal,
-                    &costs,
-                    &paths,
-                    &finals,
-                ]
-                .iter()
-                .enumerate()
-                .map(|(i, b)| wgpu::BindGroupEntry {
-                    binding: i as u32,
-                    resource: b.as_entire_binding(),
-                })
-                .collect();
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("rollout"),
-                    layout: &self.layout,
-                    entries: &entries,
-                })
-            })?;
+        for (offset, count) in chunks(total, per) {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("rollout"),
             });
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("rollout"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &bind, &[]);
-                pass.dispatch_workgroups(count.div_ceil(WORKGROUP), 1, 1);
+            let mut uniforms = Vec::new();
+            for (step_offset, n) in chunks(batch.horizon, steps) {
+                let p = Params {
+                    rollout_offset: offset,
+                    rollout_count: count,
+                    step_offset,
+                    steps: n,
+                    ..params
+                };
+                let uniform = init(
+                    "params",
+                    bytemuck::bytes_of(&p),
+                    wgpu::BufferUsages::UNIFORM,
+                );
+                let bind = ctx.checked("rollout", || {
+                    let buffers = [
+                        &uniform,
+                        &self.model,
+                        &goals,
+                        &starts,
+                        &nominal,
+                        &costs,
+                        &paths,
+                        &states,
+                    ];
+                    let entries: Vec<wgpu::BindGroupEntry> = buffers
+                        .iter()
+                        .enumerate()
+                        .map(|(i, b)| wgpu::BindGroupEntry {
+                            binding: i as u32,
+                            resource: b.as_entire_binding(),
+                        })
+                        .collect();
+                    device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("rollout"),
+                        layout: &self.layout,
+                        entries: &entries,
+                    })
+                })?;
+                {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("rollout"),
+                        timestamp_writes: None,
+                    });
+                    pass.set_pipeline(&self.pipeline);
+                    pass.set_bind_group(0, &bind, &[]);
+                    pass.dispatch_workgroups(count.div_ceil(WORKGROUP), 1, 1);
+                }
+                uniforms.push(uniform);
             }
             ctx.checked("rollout", || ctx.queue.submit([encoder.finish()]))?;
             out.costs.extend(read(ctx, &costs, count as usize)?);
             if batch.final_states {
                 out.finals
-                    .extend(read(ctx, &finals, count as usize * 2 * nv)?);
+                    .extend(read(ctx, &states, count as usize * 2 * nv)?);
             }
-            offset += count;
         }
         if paths_len > 0 {
             out.paths = read(ctx, &paths, paths_len)?;

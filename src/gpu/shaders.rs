@@ -59,7 +59,15 @@ fn inline(file: &str, text: &str, out: &mut String, seen: &mut Vec<String>) -> R
 
 /// Parses and validates a kernel with naga; errors name the kernel, line and column.
 pub fn validate(kernel: &str) -> Result<(naga::Module, naga::valid::ModuleInfo), Error> {
-    let text = source(kernel)?;
+    validate_source(kernel, &source(kernel)?)
+}
+
+/// Parses and validates WGSL `text` (a kernel, perhaps specialised) with naga.
+pub fn validate_source(
+    kernel: &str,
+    text: &str,
+) -> Result<(naga::Module, naga::valid::ModuleInfo), Error> {
+    let text = text.to_string();
     let label = format!("shaders/{kernel}.wgsl (imports inlined)");
     let module = naga::front::wgsl::parse_str(&text).map_err(|e| {
         Error::Gpu(format!(

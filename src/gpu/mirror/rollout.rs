@@ -5,8 +5,7 @@ use glam::{Mat3, Vec3, Vec4};
 
 use super::math::{gaussian, quat_axis_angle, quat_mul, quat_rotate, quat_to_mat};
 use crate::gpu::layout::{
-    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_FINAL_STATES, FLAG_LIMIT, GpuModel, MAX_BODY, MAX_DOF, NONE,
-    Params,
+    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, GpuModel, MAX_BODY, MAX_DOF, NONE, Params,
 };
 
 /// The kernel's `var<private>` state of one invocation.
@@ -398,12 +397,12 @@ pub struct Buffers<'a> {
     pub starts: &'a [f32],
     /// Nominal controls: per (item, goal), horizon × nu.
     pub nominal: &'a [f32],
-    /// Out: per rollout of the dispatch, the summed cost.
+    /// In and out: per rollout of the dispatch, the cost summed so far.
     pub costs: &'a mut [f32],
     /// Out: per (item, goal), horizon × 6 wrist coordinates of sample `path_sample`.
     pub paths: &'a mut [f32],
-    /// Out: per rollout of the dispatch (with `FLAG_FINAL_STATES`), the final state.
-    pub finals: &'a mut [f32],
+    /// In and out: per rollout of the dispatch, the state reached so far.
+    pub states: &'a mut [f32],
 }
 
 /// Runs every invocation `0..params.rollout_count` of the rollout kernel.
@@ -424,15 +423,24 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     let goal = xyz(io.goals[(pair_index % params.goals) as usize]);
     let item = (pair_index / params.goals) as usize;
     let h = params.timestep;
-    for j in 0..nv {
-        s.qpos[j] = io.starts[item * 2 * nv + j];
-        s.qvel[j] = io.starts[item * 2 * nv + nv + j];
+    let l = local as usize;
+    let mut cost = 0.0_f32;
+    if params.step_offset == 0 {
+        for j in 0..nv {
+            s.qpos[j] = io.starts[item * 2 * nv + j];
+            s.qvel[j] = io.starts[item * 2 * nv + nv + j];
+        }
+    } else {
+        for j in 0..nv {
+            s.qpos[j] = io.states[l * 2 * nv + j];
+            s.qvel[j] = io.states[l * 2 * nv + nv + j];
+        }
+        cost = io.costs[l];
     }
     let noisy = sample != params.path_sample;
     let record = sample == params.path_sample;
-    let mut cost = 0.0_f32;
     kinematics(k, s);
-    for t in 0..params.horizon {
+    for t in params.step_offset..params.step_offset + params.steps {
         velocities(k, s);
         bias_forces(k, s);
         mass_matrix(k, s);
@@ -504,10 +512,7 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
             io.paths[at..at + 6].copy_from_slice(&[wr.x, wr.y, wr.z, wl.x, wl.y, wl.z]);
         }
     }
-    io.costs[local as usize] = cost;
-    if params.flags & FLAG_FINAL_STATES != 0 {
-        let at = local as usize * 2 * nv;
-        io.finals[at..at + nv].copy_from_slice(&s.qpos[..nv]);
-        io.finals[at + nv..at + 2 * nv].copy_from_slice(&s.qvel[..nv]);
-    }
+    io.costs[l] = cost;
+    io.states[l * 2 * nv..l * 2 * nv + nv].copy_from_slice(&s.qpos[..nv]);
+    io.states[l * 2 * nv + nv..(l + 1) * 2 * nv].copy_from_slice(&s.qvel[..nv]);
 }
