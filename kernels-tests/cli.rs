@@ -220,3 +220,88 @@ fn demo_writes_a_report() {
     assert_eq!(report.lines().count(), 2 + 6, "{report}");
     assert!(dir.join("obstacle-male.svg").exists());
 }
+
+/// GPU runs of the CLI (lavapipe in CI); `BODYGEN_SKIP_GPU_TESTS=1` skips them.
+fn gpu_tests_skipped() -> bool {
+    let skip = std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1");
+    if skip {
+        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
+    }
+    skip
+}
+
+#[test]
+fn adapters_lists_the_chosen_adapter_first() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let o = bodygen(&["adapters"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.lines().next().is_some_and(|l| l.starts_with("* ")),
+        "{out}"
+    );
+}
+
+#[test]
+fn gpu_bench_prints_one_json_line_and_sweeps() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let o = bodygen(&[
+        "bench",
+        "--backend",
+        "gpu",
+        "--rollouts",
+        "100",
+        "--horizon",
+        "12",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let line = String::from_utf8_lossy(&o.stdout);
+    let v: serde_json::Value = serde_json::from_str(line.trim()).expect("json");
+    assert_eq!(v["backend"], "gpu");
+    assert_eq!(v["contacts"], true);
+    assert!(v["adapter"].as_str().is_some_and(|a| !a.is_empty()));
+    assert!(v["steps_per_second"].as_f64().unwrap_or(0.0) > 0.0);
+    let dir = temp_dir("sweep");
+    let svg = dir.join("sweep.svg");
+    let o = bodygen(&[
+        "bench",
+        "--backend",
+        "gpu",
+        "--no-contacts",
+        "--sweep",
+        "--max-rollouts",
+        "1024",
+        "--horizon",
+        "10",
+        "--svg",
+        s(&svg),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.lines().count() >= 3 && table.contains("steps/s"),
+        "{table}"
+    );
+    assert!(
+        std::fs::read_to_string(&svg)
+            .expect("svg")
+            .contains("rollouts per batch")
+    );
+    let o = bodygen(&[
+        "bench",
+        "--backend",
+        "gpu",
+        "--adapter",
+        "no-such-adapter-name",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("mesa-vulkan-drivers"),
+        "{}",
+        stderr(&o)
+    );
+}

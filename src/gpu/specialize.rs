@@ -593,10 +593,12 @@ mod tests {
         for (env, _) in ENVIRONMENTS {
             for (actor, _) in ACTORS {
                 let scene = Scene::load(env, actor).expect("scene");
-                let setup = RolloutSetup::new(&scene.model, &vec![0.3; scene.model.nu()], 0.75).expect("setup");
+                let setup = RolloutSetup::new(&scene.model, &vec![0.3; scene.model.nu()], 0.75)
+                    .expect("setup");
                 let template = crate::gpu::shaders::source("rollout").expect("source");
                 let text = specialize(&template, &setup).expect("specialise");
-                if let Err(e) = crate::gpu::shaders::validate_source("rollout (specialised)", &text) {
+                if let Err(e) = crate::gpu::shaders::validate_source("rollout (specialised)", &text)
+                {
                     panic!("{env}/{actor}: {e}");
                 }
             }
@@ -608,7 +610,10 @@ mod tests {
         for x in [0.1f32, -2.5, 1e-7, 3.0e8, 0.0, -0.0, 1.0 / 3.0] {
             let text = f(x);
             assert_eq!(text.parse::<f32>().ok(), Some(x), "{text}");
-            assert!(text.contains('.') || text.contains('e'), "{text} must read as a float in WGSL");
+            assert!(
+                text.contains('.') || text.contains('e'),
+                "{text} must read as a float in WGSL"
+            );
         }
     }
 }

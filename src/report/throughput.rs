@@ -36,7 +36,8 @@ pub fn sweep_svg(title: &str, points: &[Throughput]) -> String {
             .set("font-family", "sans-serif")
             .set("text-anchor", anchor.to_string())
     };
-    doc = doc.add(text(w / 2.0, 24.0, title.to_string(), "middle"));
+    let title: String = title.chars().take(90).collect();
+    doc = doc.add(text(w / 2.0, 24.0, title, "middle").set("font-size", 11));
     for d in x0 as i32..=x1 as i32 {
         let x = sx(f64::from(d));
         doc = doc.add(
@@ -67,7 +68,10 @@ pub fn sweep_svg(title: &str, points: &[Throughput]) -> String {
         "rollouts per batch".into(),
         "middle",
     ));
-    doc = doc.add(text(16.0, h / 2.0, "steps/s".into(), "middle"));
+    doc = doc.add(
+        text(16.0, h / 2.0, "steps/s".into(), "middle")
+            .set("transform", format!("rotate(-90 16 {})", h / 2.0)),
+    );
     let pts: Vec<String> = xs
         .iter()
         .zip(&ys)
