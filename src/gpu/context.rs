@@ -29,6 +29,8 @@ pub struct GpuContext {
     pub info: wgpu::AdapterInfo,
     /// The limits the device was created with (the adapter's).
     pub limits: wgpu::Limits,
+    /// Set (with the reason) when the device is lost.
+    lost: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 /// The instance for `request`'s backends.
@@ -119,10 +121,13 @@ impl GpuContext {
         let (device, queue) = pollster::block_on(adapter.request_device(&desc)).map_err(|e| {
             Error::Gpu(format!("adapter {} refused a device: {e}", describe(&info)))
         })?;
-        let lost_name = info.name.clone();
+        let lost = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let flag = std::sync::Arc::clone(&lost);
         device.set_device_lost_callback(move |reason, message| {
-            if reason != wgpu::DeviceLostReason::Destroyed {
-                eprintln!("error: the GPU device {lost_name} was lost ({reason:?}): {message}");
+            if reason != wgpu::DeviceLostReason::Destroyed
+                && let Ok(mut slot) = flag.lock()
+            {
+                *slot = Some(format!("{reason:?}: {message}"));
             }
         });
         Ok(GpuContext {
@@ -130,16 +135,31 @@ impl GpuContext {
             queue,
             info,
             limits,
+            lost,
         })
     }
 
-    /// Runs `f` inside a validation error scope; an error names `kernel`.
+    /// Runs `f` inside a validation error scope; a validation error, or the
+    /// device having been lost, is an error naming `kernel`.
     pub fn checked<T>(&self, kernel: &str, f: impl FnOnce() -> T) -> Result<T, Error> {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let out = f();
-        match pollster::block_on(scope.pop()) {
+        let validation = pollster::block_on(scope.pop());
+        self.alive(kernel)?;
+        match validation {
             None => Ok(out),
             Some(e) => Err(Error::Gpu(format!("kernel {kernel}: {e}"))),
+        }
+    }
+
+    /// An error naming `kernel` if the device has been lost.
+    pub fn alive(&self, kernel: &str) -> Result<(), Error> {
+        match self.lost.lock().ok().and_then(|l| l.clone()) {
+            Some(reason) => Err(Error::Gpu(format!(
+                "kernel {kernel}: the GPU device {} was lost ({reason}); results after it are not valid",
+                self.info.name
+            ))),
+            None => Ok(()),
         }
     }
 }

@@ -504,6 +504,7 @@ fn read(ctx: &GpuContext, buffer: &wgpu::Buffer, n: usize) -> Result<Vec<f32>, E
                 "kernel rollout: waiting for the device failed: {e}"
             ))
         })?;
+    ctx.alive("rollout")?;
     rx.recv()
         .map_err(|_| Error::Gpu("kernel rollout: the readback was dropped".into()))?
         .map_err(|e| Error::Gpu(format!("kernel rollout: reading results back failed: {e}")))?;

@@ -414,96 +414,129 @@ pub fn rollout(params: &Params, model: &GpuModel, io: &mut Buffers) {
     }
 }
 
+/// Springs, dampers, motors (nominal plus noise, clamped), limits and the
+/// implicit damping's diagonal; returns the step's control effort Σu².
+fn forces(
+    k: &Bindings,
+    s: &mut Private,
+    nominal: &[f32],
+    rollout: u32,
+    pair_index: u32,
+    t: u32,
+    noisy: bool,
+) -> f32 {
+    let params = k.params;
+    let (nv, nu) = (params.nv as usize, params.nu as usize);
+    let h = params.timestep;
+    for j in 0..nv {
+        let joint = &k.model.joints[j];
+        s.qfrc[j] += -joint.limits[3] * (s.qpos[j] - joint.params[0]) - joint.limits[2] * s.qvel[j];
+    }
+    let mut effort = 0.0_f32;
+    let base = ((pair_index * params.horizon + t) as usize) * nu;
+    for a in 0..nu {
+        let act = &k.model.actuators[a];
+        let mut u = nominal[base + a];
+        if noisy {
+            u += act.gear_ctrl[3] * gaussian(params.seed, rollout, t, a as u32);
+        }
+        if act.topo[1] == 1 {
+            u = u.clamp(act.gear_ctrl[1], act.gear_ctrl[2]);
+        }
+        effort += u * u;
+        if act.topo[2] == 1 {
+            u = u.clamp(act.force[0], act.force[1]);
+        }
+        s.qfrc[act.topo[0] as usize] += act.gear_ctrl[0] * u;
+    }
+    if params.flags & FLAG_LIMIT != 0 {
+        for j in 0..nv {
+            let joint = &k.model.joints[j];
+            if joint.topo[3] == 1 {
+                let m = s.mass[j * MAX_DOF + j];
+                let push = |r: f32| -m * (params.limit_k * r + params.limit_b * s.qvel[j]);
+                if s.qpos[j] < joint.limits[0] {
+                    s.qfrc[j] += push(s.qpos[j] - joint.limits[0]).max(0.0);
+                } else if s.qpos[j] > joint.limits[1] {
+                    s.qfrc[j] += push(s.qpos[j] - joint.limits[1]).min(0.0);
+                }
+            }
+        }
+    }
+    if params.flags & FLAG_EULERDAMP != 0 {
+        for j in 0..nv {
+            s.mass[j * MAX_DOF + j] += h * k.model.joints[j].limits[2];
+        }
+    }
+    effort
+}
+
+/// Right wrist, left wrist and head, world coordinates.
+fn site_positions(k: &Bindings, s: &Private) -> [Vec3; 3] {
+    let p = k.params;
+    [
+        site(s, p.wrist_r_body, p.wrist_r_pos),
+        site(s, p.wrist_l_body, p.wrist_l_pos),
+        site(s, p.head_body, p.head_pos),
+    ]
+}
+
+/// Semi-implicit Euler with the accelerations in qfrc; clears qfrc for the next step.
+fn integrate(k: &Bindings, s: &mut Private) {
+    let h = k.params.timestep;
+    for j in 0..k.params.nv as usize {
+        s.qvel[j] += h * s.qfrc[j];
+        s.qpos[j] += h * s.qvel[j];
+        s.qfrc[j] = 0.0;
+    }
+}
+
+/// The state at `at` of `from` (start states or carried states).
+fn load_state(k: &Bindings, s: &mut Private, from: &[f32], at: usize) {
+    let nv = k.params.nv as usize;
+    s.qpos[..nv].copy_from_slice(&from[at..at + nv]);
+    s.qvel[..nv].copy_from_slice(&from[at + nv..at + 2 * nv]);
+}
+
+fn store_state(k: &Bindings, s: &Private, to: &mut [f32], at: usize) {
+    let nv = k.params.nv as usize;
+    to[at..at + nv].copy_from_slice(&s.qpos[..nv]);
+    to[at + nv..at + 2 * nv].copy_from_slice(&s.qvel[..nv]);
+}
+
 fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     let params = k.params;
     let rollout = params.rollout_offset + local;
-    let (nv, nu) = (params.nv as usize, params.nu as usize);
+    let nv = params.nv as usize;
     let sample = rollout % params.samples;
     let pair_index = rollout / params.samples;
     let goal = xyz(io.goals[(pair_index % params.goals) as usize]);
     let item = (pair_index / params.goals) as usize;
-    let h = params.timestep;
     let l = local as usize;
     let mut cost = 0.0_f32;
     if params.step_offset == 0 {
-        for j in 0..nv {
-            s.qpos[j] = io.starts[item * 2 * nv + j];
-            s.qvel[j] = io.starts[item * 2 * nv + nv + j];
-        }
+        load_state(k, s, io.starts, item * 2 * nv);
     } else {
-        for j in 0..nv {
-            s.qpos[j] = io.states[l * 2 * nv + j];
-            s.qvel[j] = io.states[l * 2 * nv + nv + j];
-        }
+        load_state(k, s, io.states, l * 2 * nv);
         cost = io.costs[l];
     }
     let noisy = sample != params.path_sample;
     let record = sample == params.path_sample;
+    // Each step ends with the kinematics of its new state, which the next step starts from.
     kinematics(k, s);
     for t in params.step_offset..params.step_offset + params.steps {
         velocities(k, s);
         bias_forces(k, s);
         mass_matrix(k, s);
-        for j in 0..nv {
-            let joint = &k.model.joints[j];
-            s.qfrc[j] +=
-                -joint.limits[3] * (s.qpos[j] - joint.params[0]) - joint.limits[2] * s.qvel[j];
-        }
-        let mut effort = 0.0_f32;
-        let base = ((pair_index * params.horizon + t) as usize) * nu;
-        for a in 0..nu {
-            let act = &k.model.actuators[a];
-            let mut u = io.nominal[base + a];
-            if noisy {
-                u += act.gear_ctrl[3] * gaussian(params.seed, rollout, t, a as u32);
-            }
-            if act.topo[1] == 1 {
-                u = u.clamp(act.gear_ctrl[1], act.gear_ctrl[2]);
-            }
-            effort += u * u;
-            if act.topo[2] == 1 {
-                u = u.clamp(act.force[0], act.force[1]);
-            }
-            s.qfrc[act.topo[0] as usize] += act.gear_ctrl[0] * u;
-        }
-        if params.flags & FLAG_LIMIT != 0 {
-            for j in 0..nv {
-                let joint = &k.model.joints[j];
-                if joint.topo[3] == 1 {
-                    let m = s.mass[j * MAX_DOF + j];
-                    if s.qpos[j] < joint.limits[0] {
-                        s.qfrc[j] += (-m
-                            * (params.limit_k * (s.qpos[j] - joint.limits[0])
-                                + params.limit_b * s.qvel[j]))
-                            .max(0.0);
-                    } else if s.qpos[j] > joint.limits[1] {
-                        s.qfrc[j] += (-m
-                            * (params.limit_k * (s.qpos[j] - joint.limits[1])
-                                + params.limit_b * s.qvel[j]))
-                            .min(0.0);
-                    }
-                }
-            }
-        }
-        if params.flags & FLAG_EULERDAMP != 0 {
-            for j in 0..nv {
-                s.mass[j * MAX_DOF + j] += h * k.model.joints[j].limits[2];
-            }
-        }
+        let effort = forces(k, s, io.nominal, rollout, pair_index, t, noisy);
         let mut contact = 0.0;
         if params.flags & FLAG_CONTACT != 0 {
             contact = contacts(k, s);
         }
         solve(k, s);
-        for j in 0..nv {
-            s.qvel[j] += h * s.qfrc[j];
-            s.qpos[j] += h * s.qvel[j];
-            s.qfrc[j] = 0.0;
-        }
+        integrate(k, s);
         kinematics(k, s);
-        let wr = site(s, params.wrist_r_body, params.wrist_r_pos);
-        let wl = site(s, params.wrist_l_body, params.wrist_l_pos);
-        let head = site(s, params.head_body, params.head_pos);
+        let [wr, wl, head] = site_positions(k, s);
         let d = wr.distance(goal).min(wl.distance(goal));
         let w = params.weights;
         cost += w[0] * d - w[1] * (head.z - params.table_height) + w[2] * effort + w[3] * contact;
@@ -513,6 +546,5 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
         }
     }
     io.costs[l] = cost;
-    io.states[l * 2 * nv..l * 2 * nv + nv].copy_from_slice(&s.qpos[..nv]);
-    io.states[l * 2 * nv + nv..(l + 1) * 2 * nv].copy_from_slice(&s.qvel[..nv]);
+    store_state(k, s, io.states, l * 2 * nv);
 }
