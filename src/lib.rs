@@ -11,9 +11,11 @@
 
 pub mod bench;
 pub mod cli;
+pub mod dtw;
 pub mod dynamics;
 pub mod error;
 pub mod gpu;
+pub mod heuristics;
 pub mod mjcf;
 pub mod model;
 pub mod report;

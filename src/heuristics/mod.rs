@@ -1,0 +1,371 @@
+//! The three heuristic rivals of BodyGen (paper eq. 4–6): target
+//! probabilities from the wrist's position (Distance), from a straight line
+//! fitted to its recent path (LinH), or from a per-axis parabola in time
+//! (ParamH), each extrapolated forward.
+//!
+//! Data flow: observed wrist paths (from IK or keypoints) → **this module** →
+//! log-likelihoods per target → posteriors at the stopping points.
+//!
+//! # Two wrists
+//! All three use the **active wrist**: the one that has travelled farther
+//! (path length) from the first frame up to the stopping point. The other
+//! wrist, at rest, says nothing about the target.
+//!
+//! # Forward extrapolation
+//! - LinH fits a 3-D line to the last `h1` points (least squares: the centroid
+//!   and the principal direction, oriented along the motion) and measures the
+//!   distance from each target to the **forward ray**, which starts at the
+//!   fitted point of the newest sample and points the way the wrist moves
+//!   (a target behind the hand is as far as it is from that start).
+//! - ParamH fits `x(t) = a t² + b t + c` per axis to the last `h2` points
+//!   (time in seconds from the newest sample) and measures the distance to the
+//!   curve for `t ∈ [0, extrapolate]` ahead (default 1 s).
+//! - Each is repeated for the α + 1 windows ending 0, 1, …, α samples before the
+//!   stop; the log-likelihood of a target is `−β · Σ distances`.
+
+use glam::DVec3;
+
+use crate::error::Error;
+
+/// How far ahead ParamH follows its parabola by default, s.
+pub const DEFAULT_EXTRAPOLATION: f64 = 1.0;
+
+/// A ray: origin and unit direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    /// Start, m.
+    pub origin: DVec3,
+    /// Unit direction.
+    pub direction: DVec3,
+}
+
+impl Ray {
+    /// Distance from `p` to the ray (to its origin when `p` is behind it), m.
+    pub fn distance(&self, p: DVec3) -> f64 {
+        let t = (p - self.origin).dot(self.direction).max(0.0);
+        (p - (self.origin + self.direction * t)).length()
+    }
+}
+
+/// The least-squares line through `points` as a forward ray (see the module
+/// docs); `None` if the points do not move (no direction).
+pub fn fit_line(points: &[DVec3]) -> Option<Ray> {
+    let n = points.len();
+    if n < 2 {
+        return None;
+    }
+    let centroid = points.iter().copied().sum::<DVec3>() / n as f64;
+    let mut scatter = nalgebra::Matrix3::<f64>::zeros();
+    for p in points {
+        let d = nalgebra::Vector3::new(p.x - centroid.x, p.y - centroid.y, p.z - centroid.z);
+        scatter += d * d.transpose();
+    }
+    let eig = nalgebra::SymmetricEigen::new(scatter);
+    let (k, largest) = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .fold(
+            (0, f64::MIN),
+            |best, (i, &v)| if v > best.1 { (i, v) } else { best },
+        );
+    if largest <= 1e-18 {
+        return None;
+    }
+    let v = eig.eigenvectors.column(k);
+    let mut direction = DVec3::new(v[0], v[1], v[2]).normalize();
+    let (first, last) = (points[0], points[n - 1]);
+    if (last - first).dot(direction) < 0.0 {
+        direction = -direction;
+    }
+    let origin = centroid + direction * (last - centroid).dot(direction);
+    Some(Ray { origin, direction })
+}
+
+/// A per-axis parabola in time: `p(t) = a t² + b t + c`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parabola {
+    /// Quadratic coefficients (per axis).
+    pub a: DVec3,
+    /// Linear coefficients.
+    pub b: DVec3,
+    /// Constant terms: the fitted position at t = 0, m.
+    pub c: DVec3,
+}
+
+impl Parabola {
+    /// The position at time `t`, s.
+    pub fn at(&self, t: f64) -> DVec3 {
+        self.a * t * t + self.b * t + self.c
+    }
+
+    /// Distance from `p` to the curve over `t ∈ [0, horizon]`, m: the cubic
+    /// `d/dt |p(t) − p|² = 0` solved over a fine grid and refined by Newton steps.
+    pub fn distance(&self, p: DVec3, horizon: f64) -> f64 {
+        let f = |t: f64| (self.at(t) - p).length_squared();
+        let df = |t: f64| 2.0 * (self.at(t) - p).dot(self.a * 2.0 * t + self.b);
+        let ddf = |t: f64| {
+            let v = self.a * 2.0 * t + self.b;
+            2.0 * (v.dot(v) + (self.at(t) - p).dot(self.a * 2.0))
+        };
+        let samples = 64;
+        let mut best = f(0.0).min(f(horizon));
+        for i in 0..=samples {
+            let mut t = horizon * i as f64 / samples as f64;
+            for _ in 0..20 {
+                let h = ddf(t);
+                if h <= 0.0 {
+                    break;
+                }
+                let next = (t - df(t) / h).clamp(0.0, horizon);
+                if (next - t).abs() < 1e-14 {
+                    break;
+                }
+                t = next;
+            }
+            best = best.min(f(t));
+        }
+        best.sqrt()
+    }
+}
+
+/// Least-squares parabola per axis through `points` sampled at `times` (s).
+pub fn fit_parabola(points: &[DVec3], times: &[f64]) -> Option<Parabola> {
+    if points.len() < 3 || points.len() != times.len() {
+        return None;
+    }
+    let n = points.len();
+    let design = nalgebra::DMatrix::from_fn(n, 3, |i, j| times[i].powi(2 - j as i32));
+    let svd = design.svd(true, true);
+    let mut coef = [DVec3::ZERO; 3];
+    for axis in 0..3 {
+        let y = nalgebra::DVector::from_fn(n, |i, _| points[i][axis]);
+        let x = svd.solve(&y, 1e-12).ok()?;
+        for (k, c) in coef.iter_mut().enumerate() {
+            c[axis] = x[k];
+        }
+    }
+    Some(Parabola {
+        a: coef[0],
+        b: coef[1],
+        c: coef[2],
+    })
+}
+
+/// Index of the active wrist (0 or 1) over `frames` of (wrist 0, wrist 1) positions.
+pub fn active_wrist(wrists: &[[DVec3; 2]]) -> usize {
+    let travel = |k: usize| {
+        wrists
+            .windows(2)
+            .map(|w| (w[1][k] - w[0][k]).length())
+            .sum::<f64>()
+    };
+    usize::from(travel(1) > travel(0))
+}
+
+/// Parameters of the three heuristics.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Heuristic {
+    /// `Pr(g) ∝ exp(−θ·d(wrist, g))`.
+    Distance {
+        /// 1/m.
+        theta: f64,
+    },
+    /// Line extrapolation over the last `history` samples, `shifts` + 1 windows.
+    LinH {
+        /// h1: samples per fit.
+        history: usize,
+        /// α1: extra windows, each one sample earlier.
+        shifts: usize,
+        /// β1, 1/m.
+        beta: f64,
+    },
+    /// Parabola extrapolation over the last `history` samples, `shifts` + 1 windows.
+    ParamH {
+        /// h2: samples per fit.
+        history: usize,
+        /// α2: extra windows.
+        shifts: usize,
+        /// β2, 1/m.
+        beta: f64,
+        /// How far ahead the parabola is followed, s.
+        extrapolate: f64,
+    },
+}
+
+impl Heuristic {
+    /// The model's name as the CLI spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Heuristic::Distance { .. } => "distance",
+            Heuristic::LinH { .. } => "linh",
+            Heuristic::ParamH { .. } => "paramh",
+        }
+    }
+
+    /// Log-likelihood of each target given the active wrist's samples
+    /// `path[..=stop]` at `times` (s).
+    pub fn log_likelihoods(
+        &self,
+        path: &[DVec3],
+        times: &[f64],
+        stop: usize,
+        targets: &[DVec3],
+    ) -> Result<Vec<f64>, Error> {
+        if stop >= path.len() || path.len() != times.len() {
+            return Err(Error::Usage(format!(
+                "stop {stop} is past the {} samples of the path",
+                path.len()
+            )));
+        }
+        let windows = |history: usize,
+                       shifts: usize|
+         -> Result<Vec<std::ops::Range<usize>>, Error> {
+            if history < 2 || stop + 1 < history {
+                return Err(Error::Usage(format!(
+                    "{}: {history} samples per fit do not fit in the {} samples before the stop",
+                    self.name(),
+                    stop + 1
+                )));
+            }
+            Ok((0..=shifts)
+                .filter(|&k| k + history <= stop + 1)
+                .map(|k| stop + 1 - k - history..stop + 1 - k)
+                .collect())
+        };
+        match *self {
+            Heuristic::Distance { theta } => Ok(targets
+                .iter()
+                .map(|g| -theta * (path[stop] - *g).length())
+                .collect()),
+            Heuristic::LinH {
+                history,
+                shifts,
+                beta,
+            } => {
+                let mut ll = vec![0.0; targets.len()];
+                for w in windows(history, shifts)? {
+                    // A hand that has not moved yet points nowhere: no evidence from it.
+                    let Some(ray) = fit_line(&path[w]) else {
+                        continue;
+                    };
+                    for (l, g) in ll.iter_mut().zip(targets) {
+                        *l -= beta * ray.distance(*g);
+                    }
+                }
+                Ok(ll)
+            }
+            Heuristic::ParamH {
+                history,
+                shifts,
+                beta,
+                extrapolate,
+            } => {
+                let mut ll = vec![0.0; targets.len()];
+                for w in windows(history.max(3), shifts)? {
+                    let t_end = times[w.end - 1];
+                    let ts: Vec<f64> = times[w.clone()].iter().map(|t| t - t_end).collect();
+                    let Some(curve) = fit_parabola(&path[w], &ts) else {
+                        continue;
+                    };
+                    for (l, g) in ll.iter_mut().zip(targets) {
+                        *l -= beta * curve.distance(*g, extrapolate);
+                    }
+                }
+                Ok(ll)
+            }
+        }
+    }
+}
+
+/// Normalised probabilities from log-likelihoods with a uniform prior.
+pub fn posterior(log_likelihoods: &[f64]) -> Vec<f64> {
+    let max = log_likelihoods
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let w: Vec<f64> = log_likelihoods.iter().map(|l| (l - max).exp()).collect();
+    let total: f64 = w.iter().sum();
+    w.iter().map(|x| x / total).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_distances_by_hand() {
+        let pts: Vec<DVec3> = (0..5)
+            .map(|i| DVec3::new(i as f64 * 0.1, 0.0, 0.0))
+            .collect();
+        let ray = fit_line(&pts).expect("line");
+        assert!((ray.origin - DVec3::new(0.4, 0.0, 0.0)).length() < 1e-12);
+        assert!((ray.direction - DVec3::X).length() < 1e-12);
+        assert!(ray.distance(DVec3::new(2.0, 0.0, 0.0)) < 1e-12);
+        assert!((ray.distance(DVec3::new(1.0, 1.0, 0.0)) - 1.0).abs() < 1e-12);
+        // Behind the hand: the distance to the ray's start.
+        assert!((ray.distance(DVec3::new(0.0, 0.3, 0.0)) - 0.5).abs() < 1e-12);
+        assert!(fit_line(&[DVec3::ONE; 4]).is_none());
+    }
+
+    #[test]
+    fn parabola_fit_is_exact_on_a_parabola() {
+        let truth = Parabola {
+            a: DVec3::new(0.5, -1.0, 0.0),
+            b: DVec3::new(1.0, 0.2, -0.3),
+            c: DVec3::new(0.1, 0.2, 0.3),
+        };
+        let ts: Vec<f64> = (0..6).map(|i| -0.1 * (5 - i) as f64).collect();
+        let pts: Vec<DVec3> = ts.iter().map(|&t| truth.at(t)).collect();
+        let fit = fit_parabola(&pts, &ts).expect("fit");
+        assert!(
+            (fit.a - truth.a).length() < 1e-10
+                && (fit.b - truth.b).length() < 1e-10
+                && (fit.c - truth.c).length() < 1e-10
+        );
+        // A point on the curve ahead is at distance zero.
+        assert!(fit.distance(truth.at(0.7), 1.0) < 1e-9);
+    }
+
+    #[test]
+    fn the_target_ahead_of_a_straight_reach_wins() {
+        let times: Vec<f64> = (0..20).map(|i| i as f64 / 30.0).collect();
+        let path: Vec<DVec3> = times
+            .iter()
+            .map(|t| DVec3::new(0.0, 0.5 * t, 1.0 - 0.2 * t))
+            .collect();
+        let targets = [
+            DVec3::new(0.0, 0.6, 0.76),
+            DVec3::new(0.4, 0.6, 0.76),
+            DVec3::new(-0.4, 0.2, 0.76),
+        ];
+        for h in [
+            Heuristic::LinH {
+                history: 8,
+                shifts: 2,
+                beta: 5.0,
+            },
+            Heuristic::ParamH {
+                history: 8,
+                shifts: 2,
+                beta: 5.0,
+                extrapolate: 2.0,
+            },
+            Heuristic::Distance { theta: 5.0 },
+        ] {
+            let p = posterior(&h.log_likelihoods(&path, &times, 19, &targets).expect("ll"));
+            assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            if !matches!(h, Heuristic::Distance { .. }) {
+                assert!(p[0] > p[1] && p[0] > p[2], "{}: {p:?}", h.name());
+            }
+        }
+    }
+
+    #[test]
+    fn the_moving_wrist_is_active() {
+        let frames: Vec<[DVec3; 2]> = (0..10)
+            .map(|i| [DVec3::ZERO, DVec3::new(i as f64 * 0.01, 0.0, 0.0)])
+            .collect();
+        assert_eq!(active_wrist(&frames), 1);
+    }
+}
