@@ -16,10 +16,13 @@ pub mod dynamics;
 pub mod error;
 pub mod gpu;
 pub mod heuristics;
+pub mod ik;
 pub mod mjcf;
 pub mod model;
+pub mod recording;
 pub mod report;
 pub mod scene;
+pub mod synth;
 pub mod trajectory;
 
 pub use error::{Error, Result};

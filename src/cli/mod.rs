@@ -1,6 +1,7 @@
 //! The `bodygen` command line: one subcommand per job.
 
 mod demo;
+mod observe;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -53,6 +54,63 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Makes synthetic recordings of human-like reaches (Panoptic folders and compact CSVs).
+    Synth {
+        /// Environment (name or MJCF path).
+        #[arg(long, default_value = "standing")]
+        scene: String,
+        /// Actor (name or MJCF path).
+        #[arg(long, default_value = "male")]
+        actor: String,
+        /// Target id, 1–18.
+        #[arg(long)]
+        target: Option<usize>,
+        /// Which hand reaches.
+        #[arg(long, value_enum, default_value_t = HandArg::Auto)]
+        hand: HandArg,
+        /// Seed of the trial's variability and keypoint noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Keypoint noise per axis, m.
+        #[arg(long, default_value_t = 0.01)]
+        noise: f64,
+        /// Make a whole stimulus set instead (exp1: 3 environments × 2 actors × 18 targets).
+        #[arg(long, conflicts_with_all = ["target", "scene", "actor", "hand"])]
+        experiment: Option<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Draw the wrist path over the scene (single reach).
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
+    /// Target posteriors at stopping points from a recording.
+    Infer {
+        /// Environment (name or MJCF path).
+        #[arg(long, default_value = "standing")]
+        scene: String,
+        /// Actor (name or MJCF path).
+        #[arg(long, default_value = "male")]
+        actor: String,
+        /// A Panoptic folder of body3DScene_*.json or a compact CSV.
+        #[arg(long)]
+        recording: PathBuf,
+        /// Panoptic body id (when a recording holds several).
+        #[arg(long)]
+        body: Option<i64>,
+        /// Models, comma-separated: distance, linh, paramh.
+        #[arg(long, value_delimiter = ',', default_value = "distance,linh,paramh")]
+        models: Vec<String>,
+        /// Stopping points as fractions of the recording's duration.
+        #[arg(long, value_delimiter = ',', default_value = "0.2,0.35,0.5,0.65,0.8")]
+        stops: Vec<f64>,
+        /// Posterior CSV to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Draw each model's posterior over the course of the reach.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
     /// Lists the GPU adapters wgpu finds, best first (the first is the one used).
     Adapters,
     /// Measures physics steps per second of noisy rollouts.
@@ -102,6 +160,17 @@ enum Command {
     },
 }
 
+/// `--hand`.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum HandArg {
+    /// The left hand.
+    Left,
+    /// The right hand.
+    Right,
+    /// The hand on the target's side.
+    Auto,
+}
+
 /// Simulators `bench` can measure.
 #[derive(Clone, Copy, Debug, ValueEnum)]
 enum Backend {
@@ -142,6 +211,53 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
         Command::Simulate { model, ctrl, out } => simulate(&model, &ctrl, &out),
+        Command::Synth {
+            scene,
+            actor,
+            target,
+            hand,
+            seed,
+            noise,
+            experiment,
+            out,
+            svg,
+        } => {
+            let hand = match hand {
+                HandArg::Left => crate::synth::Hand::Left,
+                HandArg::Right => crate::synth::Hand::Right,
+                HandArg::Auto => crate::synth::Hand::Auto,
+            };
+            observe::synth(
+                &scene,
+                &actor,
+                target,
+                hand,
+                seed,
+                noise,
+                experiment.as_deref(),
+                &out,
+                svg.as_deref(),
+            )
+        }
+        Command::Infer {
+            scene,
+            actor,
+            recording,
+            body,
+            models,
+            stops,
+            out,
+            svg,
+        } => observe::infer(
+            &scene,
+            &actor,
+            &recording,
+            body,
+            &models,
+            &stops,
+            &out,
+            svg.as_deref(),
+        ),
         Command::Adapters => {
             let found =
                 crate::gpu::context::adapters(&crate::gpu::context::AdapterRequest::default())?;

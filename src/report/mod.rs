@@ -1,5 +1,6 @@
 //! Pictures and tables for people to check: scene layouts now, posteriors and
 //! experiment summaries later.
 
+pub mod posterior_view;
 pub mod scene_view;
 pub mod throughput;

@@ -4,7 +4,7 @@
 
 use glam::{DMat3, DVec2, DVec3};
 use svg::Document;
-use svg::node::element::{Circle, Group, Line, Polygon, Rectangle, Text};
+use svg::node::element::{Circle, Group, Line, Polygon, Polyline, Rectangle, Text};
 
 use crate::dynamics::Data;
 use crate::model::{GeomShape, Model};
@@ -58,7 +58,7 @@ fn colour(rgba: [f32; 4]) -> (String, f32) {
 }
 
 /// Draws one view into a group placed at `origin` (pixels).
-fn draw_view(scene: &Scene, data: &Data, view: View, origin: DVec2) -> Group {
+fn draw_view(scene: &Scene, data: &Data, view: View, origin: DVec2, paths: &[Vec<DVec3>]) -> Group {
     let (lo, hi) = bounds(view);
     let size = (hi - lo) * SCALE;
     // World metres to pixels in this panel (SVG's y grows downwards).
@@ -137,6 +137,24 @@ fn draw_view(scene: &Scene, data: &Data, view: View, origin: DVec2) -> Group {
                     .set("stroke", "white"),
             );
         }
+    }
+    for (k, path) in paths.iter().enumerate() {
+        let points: Vec<String> = path
+            .iter()
+            .map(|p| {
+                let c = px(project(view, *p));
+                format!("{:.1},{:.1}", c.x, c.y)
+            })
+            .collect();
+        let hue = (k * 47) % 360;
+        g = g.add(
+            Polyline::new()
+                .set("points", points.join(" "))
+                .set("fill", "none")
+                .set("stroke", format!("hsl({hue}, 70%, 40%)"))
+                .set("stroke-width", 1.5)
+                .set("stroke-opacity", 0.8),
+        );
     }
     // A 0.5 m scale bar.
     let a = px(lo + DVec2::new(0.1, 0.08));
@@ -271,6 +289,16 @@ fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
 
 /// The whole picture: top and side views side by side, with a caption.
 pub fn scene_svg(scene: &Scene, data: &Data) -> String {
+    scene_svg_with_paths(scene, data, &[], "")
+}
+
+/// [`scene_svg`] with `paths` (e.g. wrist paths, m) drawn over it and a note in the caption.
+pub fn scene_svg_with_paths(
+    scene: &Scene,
+    data: &Data,
+    paths: &[Vec<DVec3>],
+    note: &str,
+) -> String {
     let (tlo, thi) = bounds(TOP);
     let (slo, shi) = bounds(SIDE);
     let top_size = (thi - tlo) * SCALE;
@@ -283,7 +311,7 @@ pub fn scene_svg(scene: &Scene, data: &Data) -> String {
         scene.environment,
         scene.model.nv(),
         scene.model.total_mass()
-    );
+    ) + note;
     Document::new()
         .set("viewBox", (0, 0, width, height))
         .set("width", width)
@@ -294,12 +322,19 @@ pub fn scene_svg(scene: &Scene, data: &Data) -> String {
                 .set("height", "100%")
                 .set("fill", "white"),
         )
-        .add(draw_view(scene, data, TOP, DVec2::new(MARGIN, MARGIN)))
+        .add(draw_view(
+            scene,
+            data,
+            TOP,
+            DVec2::new(MARGIN, MARGIN),
+            paths,
+        ))
         .add(draw_view(
             scene,
             data,
             SIDE,
             DVec2::new(MARGIN * 2.0 + top_size.x, MARGIN),
+            paths,
         ))
         .add(
             Text::new(caption)

@@ -1,0 +1,398 @@
+//! Observations: recordings (Panoptic and compact, with bad input), the
+//! synthetic actor, inverse kinematics and the heuristics' posteriors.
+
+use std::path::{Path, PathBuf};
+
+use bodygen::Error;
+use bodygen::heuristics::{Heuristic, active_wrist, posterior};
+use bodygen::ik::{IkOptions, fit};
+use bodygen::recording::{Recording, joint};
+use bodygen::scene::{ACTORS, ENVIRONMENTS, Scene};
+use bodygen::synth::{Hand, SynthOptions, synthesize};
+use glam::DVec3;
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bodygen-obs-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn trial(
+    env: &str,
+    actor: &str,
+    target: usize,
+    noise: f64,
+    seed: u64,
+) -> (Scene, bodygen::synth::SynthTrial) {
+    let scene = Scene::load(env, actor).expect("scene");
+    let t = synthesize(
+        &scene,
+        target,
+        &SynthOptions {
+            hand: Hand::Auto,
+            seed,
+            noise,
+        },
+    )
+    .expect("synth");
+    (scene, t)
+}
+
+#[test]
+fn panoptic_and_compact_round_trip() {
+    let (_, t) = trial("standing", "female", 5, 0.01, 2);
+    let dir = temp_dir("roundtrip");
+    t.recording
+        .write_panoptic(&dir.join("pan"))
+        .expect("write panoptic");
+    t.recording
+        .write_compact(&dir.join("rec.csv"))
+        .expect("write compact");
+    let pan = Recording::load(&dir.join("pan"), None).expect("read panoptic");
+    let compact = Recording::load(&dir.join("rec.csv"), None).expect("read compact");
+    assert_eq!(
+        compact.frames, t.recording.frames,
+        "the compact file is lossless"
+    );
+    assert_eq!(pan.frames.len(), t.recording.frames.len());
+    for (a, b) in pan.frames.iter().zip(&t.recording.frames) {
+        assert!((a.time - b.time).abs() < 1e-9);
+        for (ja, jb) in a.joints.iter().zip(&b.joints) {
+            let (ja, jb) = (ja.expect("joint"), jb.expect("joint"));
+            assert!(
+                (ja.position - jb.position).length() < 1e-9,
+                "cm ↔ m and y-down ↔ z-up are inverse"
+            );
+        }
+    }
+}
+
+fn frame(id: i64, joints: &[f64]) -> String {
+    let list: Vec<String> = joints.iter().map(|x| x.to_string()).collect();
+    format!(r#"{{"id": {id}, "joints19": [{}]}}"#, list.join(","))
+}
+
+#[test]
+fn panoptic_bodies_missing_joints_dropped_frames_and_bad_files() {
+    let dir = temp_dir("panoptic");
+    let mut joints = vec![0.0; 76];
+    for k in 0..19 {
+        joints[4 * k] = k as f64;
+        joints[4 * k + 1] = -100.0;
+        joints[4 * k + 2] = 50.0;
+        joints[4 * k + 3] = 0.9;
+    }
+    let mut weak = joints.clone();
+    weak[4 * joint::R_WRIST + 3] = 0.05;
+    let write = |n: u32, body: String| {
+        std::fs::write(
+            dir.join(format!("body3DScene_{n:08}.json")),
+            format!(
+                r#"{{"univTime": {}, "bodies": [{body}]}}"#,
+                1000.0 + n as f64 * 33.3667
+            ),
+        )
+        .expect("write")
+    };
+    write(10, format!("{},{}", frame(1, &joints), frame(4, &joints)));
+    write(11, format!("{},{}", frame(1, &weak), frame(4, &joints)));
+    write(12, frame(4, &joints));
+    match Recording::load(&dir, None) {
+        Err(Error::Usage(m)) => assert!(
+            m.contains("several bodies") && m.contains("frame 10"),
+            "{m}"
+        ),
+        other => panic!("expected a choice of bodies, got {other:?}"),
+    }
+    let rec = Recording::load(&dir, Some(1)).expect("body 1");
+    assert_eq!(rec.frames.len(), 3);
+    assert!((rec.frames[1].time - 0.0333667).abs() < 1e-9);
+    let p = rec.frames[0].joints[joint::NECK].expect("neck").position;
+    assert!(
+        (p - DVec3::new(0.0, 0.5, 1.0)).length() < 1e-12,
+        "cm, y down → m, z up: {p}"
+    );
+    assert!(
+        rec.frames[1].joints[joint::R_WRIST].is_none(),
+        "low confidence is missing"
+    );
+    let report = rec.report();
+    assert_eq!((report.dropped, report.missing_joints), (1, 1), "{report}");
+    std::fs::write(
+        dir.join("body3DScene_00000013.json"),
+        r#"{"bodies": [{"id": 1, "joints19": [1, 2]}]}"#,
+    )
+    .expect("write");
+    match Recording::load(&dir, Some(1)) {
+        Err(Error::Usage(m)) => assert!(
+            m.contains("body3DScene_00000013.json") && m.contains("frame 13") && m.contains("76"),
+            "{m}"
+        ),
+        other => panic!("expected a located error, got {other:?}"),
+    }
+    std::fs::write(
+        dir.join("body3DScene_00000013.json"),
+        r#"{"bodies": [{"id": 1, "joints19": "#,
+    )
+    .expect("write");
+    match Recording::load(&dir, Some(1)) {
+        Err(Error::Usage(m)) => assert!(
+            m.contains("frame 13") && m.contains("malformed JSON"),
+            "{m}"
+        ),
+        other => panic!("expected a located error, got {other:?}"),
+    }
+    let empty = temp_dir("empty");
+    assert!(Recording::load(&empty, None).is_err());
+}
+
+#[test]
+fn compact_file_errors_name_the_line() {
+    let (_, t) = trial("standing", "male", 1, 0.0, 1);
+    let dir = temp_dir("compact");
+    let path = dir.join("rec.csv");
+    t.recording.write_compact(&path).expect("write");
+    let text = std::fs::read_to_string(&path).expect("read");
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    lines[3] = lines[3].replacen(',', ",x", 3);
+    std::fs::write(&path, lines.join("\n")).expect("write");
+    match Recording::load(&path, None) {
+        Err(Error::Csv { line, message, .. }) => assert!(
+            line == 4 && message.contains("not a number"),
+            "{line}: {message}"
+        ),
+        other => panic!("expected a located CSV error, got {other:?}"),
+    }
+}
+
+#[test]
+fn every_target_is_reached_in_every_scene() {
+    for (env, _) in ENVIRONMENTS {
+        for (actor, _) in ACTORS {
+            let scene = Scene::load(env, actor).expect("scene");
+            for target in 1..=18 {
+                let t = synthesize(
+                    &scene,
+                    target,
+                    &SynthOptions {
+                        noise: 0.0,
+                        ..SynthOptions::default()
+                    },
+                )
+                .unwrap_or_else(|e| panic!("{env}/{actor}: {e}"));
+                let w = usize::from(t.hand == Hand::Right);
+                let end = t.wrists.last().expect("frames")[w];
+                let goal = scene.targets[target - 1] + DVec3::new(0.0, 0.0, 0.05);
+                assert!(
+                    (end - goal).length() < 0.06,
+                    "{env}/{actor} target {target}: wrist ends {end}, goal {goal}"
+                );
+                if env == "obstacle" && target > 12 {
+                    // Wherever the wrist crosses the panel's plane it is above the panel.
+                    for p in t.wrists.windows(2).map(|p| (p[0][w], p[1][w])) {
+                        if (p.0.y - 0.1) * (p.1.y - 0.1) < 0.0 {
+                            assert!(
+                                p.0.z.min(p.1.z) > 1.1,
+                                "{actor} target {target} crosses the panel at {}",
+                                p.0
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn sitting_walks_to_the_far_side_and_trials_vary() {
+    let (scene, t) = trial("sitting", "male", 1, 0.0, 1);
+    let px = scene.model.joint_id("platform_x").expect("slide");
+    let py = scene.model.joint_id("platform_y").expect("slide");
+    let (a, b) = (&t.qpos[0], t.qpos.last().expect("frames"));
+    let walked = ((b[px] - a[px]).powi(2) + (b[py] - a[py]).powi(2)).sqrt();
+    assert!(
+        walked > 0.5,
+        "the far-left target needs walking ({walked} m)"
+    );
+    let (_, again) = trial("sitting", "male", 1, 0.0, 1);
+    assert_eq!(again.recording, t.recording, "same seed, same trial");
+    let (_, other) = trial("sitting", "male", 1, 0.0, 2);
+    assert_ne!(
+        other.recording.frames.len(),
+        t.recording.frames.len(),
+        "another seed, another duration"
+    );
+}
+
+#[test]
+fn ik_reconstructs_the_wrists() {
+    for (env, target) in [("standing", 3), ("obstacle", 16), ("sitting", 7)] {
+        let (scene, clean) = trial(env, "female", target, 0.0, 4);
+        let w = usize::from(clean.hand == Hand::Right);
+        let f = fit(&scene.model, &clean.recording, &IkOptions::default()).expect("ik");
+        let worst = f
+            .wrists
+            .iter()
+            .zip(&clean.wrists)
+            .map(|(a, b)| (a[w] - b[w]).length())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-3,
+            "{env}: noise-free wrists off by up to {worst} m"
+        );
+        let (_, noisy) = trial(env, "female", target, 0.01, 4);
+        let f = fit(&scene.model, &noisy.recording, &IkOptions::default()).expect("ik");
+        let errs: Vec<f64> = f
+            .wrists
+            .iter()
+            .zip(&noisy.wrists)
+            .map(|(a, b)| (a[w] - b[w]).length_squared())
+            .collect();
+        let rms = (errs.iter().sum::<f64>() / errs.len() as f64).sqrt();
+        assert!(
+            rms < 0.02,
+            "{env}: wrists with 1 cm keypoint noise are {rms} m RMS off"
+        );
+        assert_eq!(f.qvel.len(), f.qpos.len());
+    }
+}
+
+#[test]
+fn heuristics_grow_surer_of_the_true_target_as_the_reach_unfolds() {
+    let scene = Scene::load("standing", "male").expect("scene");
+    let models = [
+        Heuristic::Distance { theta: 10.0 },
+        Heuristic::LinH {
+            history: 5,
+            shifts: 2,
+            beta: 10.0,
+        },
+        Heuristic::ParamH {
+            history: 8,
+            shifts: 2,
+            beta: 10.0,
+            extrapolate: 1.0,
+        },
+    ];
+    for h in models {
+        let (mut early, mut late) = (0.0, 0.0);
+        for target in 1..=18 {
+            let t = synthesize(
+                &scene,
+                target,
+                &SynthOptions {
+                    seed: 9,
+                    ..SynthOptions::default()
+                },
+            )
+            .expect("synth");
+            let f = fit(&scene.model, &t.recording, &IkOptions::default()).expect("ik");
+            let n = f.times.len();
+            let prob = |fraction: f64| {
+                let stop = ((n - 1) as f64 * fraction).round() as usize;
+                let w = active_wrist(&f.wrists[..=stop]);
+                let path: Vec<DVec3> = f.wrists.iter().map(|x| x[w]).collect();
+                posterior(
+                    &h.log_likelihoods(&path, &f.times, stop, &scene.targets)
+                        .expect("ll"),
+                )[target - 1]
+            };
+            early += prob(0.35) / 18.0;
+            late += prob(0.8) / 18.0;
+        }
+        assert!(
+            late > early && late > 2.0 / 18.0,
+            "{}: mean P(true target) {early:.3} at 35 %, {late:.3} at 80 %",
+            h.name()
+        );
+    }
+}
+
+#[test]
+fn cli_synth_and_infer() {
+    let dir = temp_dir("cli");
+    let exe = env!("CARGO_BIN_EXE_bodygen");
+    let run = |args: &[&str]| {
+        std::process::Command::new(exe)
+            .args(args)
+            .output()
+            .expect("run")
+    };
+    let s = |p: &Path| p.to_str().expect("utf8").to_string();
+    let o = run(&[
+        "synth",
+        "--scene",
+        "obstacle",
+        "--actor",
+        "female",
+        "--target",
+        "15",
+        "--seed",
+        "3",
+        "--out",
+        &s(&dir),
+        "--svg",
+        &s(&dir.join("paths.svg")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        dir.join("obstacle-female-t15").is_dir() && dir.join("obstacle-female-t15.csv").is_file()
+    );
+    let out = dir.join("post.csv");
+    let rec = dir.join("obstacle-female-t15");
+    let o = run(&[
+        "infer",
+        "--scene",
+        "obstacle",
+        "--actor",
+        "female",
+        "--recording",
+        &s(&rec),
+        "--models",
+        "distance,linh,paramh",
+        "--out",
+        &s(&out),
+        "--svg",
+        &s(&dir.join("post.svg")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = std::fs::read_to_string(&out).expect("posterior");
+    assert_eq!(table.lines().count(), 1 + 3 * 5 * 18);
+    for stop in ["0.2", "0.8"] {
+        for model in ["distance", "linh", "paramh"] {
+            let total: f64 = table
+                .lines()
+                .filter(|l| l.starts_with(&format!("{stop},")) && l.contains(&format!(",{model},")))
+                .map(|l| {
+                    l.rsplit(',')
+                        .next()
+                        .and_then(|p| p.parse::<f64>().ok())
+                        .unwrap_or(0.0)
+                })
+                .sum();
+            assert!(
+                (total - 1.0).abs() < 1e-4,
+                "{model} at {stop}: probabilities sum to {total}"
+            );
+        }
+    }
+    assert!(
+        std::fs::read_to_string(dir.join("post.svg"))
+            .expect("svg")
+            .contains("paramh")
+    );
+    let o = run(&[
+        "infer",
+        "--recording",
+        &s(&rec),
+        "--models",
+        "bodygen",
+        "--out",
+        &s(&out),
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("planner"));
+    let o = run(&["infer", "--recording", "no/such/dir", "--out", &s(&out)]);
+    assert!(!o.status.success());
+}

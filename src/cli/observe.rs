@@ -1,0 +1,223 @@
+//! `bodygen synth` and `bodygen infer`: synthetic recordings, and target
+//! posteriors of the heuristics from a recording.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::write_file;
+use crate::dynamics::Data;
+use crate::error::Error;
+use crate::heuristics::{Heuristic, active_wrist, posterior};
+use crate::ik;
+use crate::recording::Recording;
+use crate::report::posterior_view::posterior_svg;
+use crate::report::scene_view::scene_svg_with_paths;
+use crate::scene::{ACTORS, Scene};
+use crate::synth::{Hand, SynthOptions, SynthTrial, synthesize};
+
+/// The environments of Experiment 1 (the paper's three conditions).
+const EXP1_ENVIRONMENTS: [&str; 3] = ["standing", "sitting", "obstacle"];
+
+fn write_trial(dir: &Path, name: &str, trial: &SynthTrial) -> Result<(), Error> {
+    trial.recording.write_panoptic(&dir.join(name))?;
+    trial
+        .recording
+        .write_compact(&dir.join(format!("{name}.csv")))
+}
+
+fn hand_name(h: Hand) -> &'static str {
+    match h {
+        Hand::Left => "left",
+        Hand::Right => "right",
+        Hand::Auto => "auto",
+    }
+}
+
+/// One reach, or with `experiment` a whole stimulus set.
+#[allow(clippy::too_many_arguments, reason = "the command's flags")]
+pub fn synth(
+    scene: &str,
+    actor: &str,
+    target: Option<usize>,
+    hand: Hand,
+    seed: u64,
+    noise: f64,
+    experiment: Option<&str>,
+    out: &Path,
+    svg: Option<&Path>,
+) -> Result<(), Error> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    if let Some(exp) = experiment {
+        if exp != "exp1" {
+            return Err(Error::Usage(format!(
+                "no experiment \"{exp}\": bodygen synth knows exp1 (3 environments × 2 actors × 18 targets)"
+            )));
+        }
+        let mut manifest =
+            String::from("name,environment,actor,target,hand,frames,duration_s,seed\n");
+        for env in EXP1_ENVIRONMENTS {
+            for (actor, _) in ACTORS {
+                let scene = Scene::load(env, actor)?;
+                let mut paths = Vec::new();
+                for t in 1..=scene.targets.len() {
+                    let trial_seed = seed.wrapping_mul(1000).wrapping_add(t as u64);
+                    let trial = synthesize(
+                        &scene,
+                        t,
+                        &SynthOptions {
+                            hand: Hand::Auto,
+                            seed: trial_seed,
+                            noise,
+                        },
+                    )?;
+                    let name = format!("{env}-{actor}-t{t:02}");
+                    write_trial(out, &name, &trial)?;
+                    let _ = writeln!(
+                        manifest,
+                        "{name},{env},{actor},{t},{},{},{:.3},{trial_seed}",
+                        hand_name(trial.hand),
+                        trial.recording.frames.len(),
+                        trial.recording.duration()
+                    );
+                    let w = usize::from(trial.hand == Hand::Right);
+                    paths.push(trial.wrists.iter().map(|p| p[w]).collect::<Vec<DVec3>>());
+                }
+                let picture = scene_svg_with_paths(
+                    &scene,
+                    &Data::new(&scene.model),
+                    &paths,
+                    "; lines: the reaching wrist's path to each target",
+                );
+                write_file(
+                    &out.join(format!("{env}-{actor}-paths.svg")),
+                    picture.as_bytes(),
+                )?;
+                eprintln!("{env}/{actor}: 18 reaches");
+            }
+        }
+        write_file(&out.join("manifest.csv"), manifest.as_bytes())?;
+        eprintln!(
+            "wrote 108 recordings (Panoptic folders and compact CSVs) and manifest.csv to {}",
+            out.display()
+        );
+        return Ok(());
+    }
+    let target =
+        target.ok_or_else(|| Error::Usage("give --target 1..18 (or --experiment exp1)".into()))?;
+    let scene = Scene::load(scene, actor)?;
+    let trial = synthesize(&scene, target, &SynthOptions { hand, seed, noise })?;
+    let name = format!("{}-{}-t{target:02}", scene.environment, scene.actor);
+    write_trial(out, &name, &trial)?;
+    if let Some(svg) = svg {
+        let w = usize::from(trial.hand == Hand::Right);
+        let path: Vec<DVec3> = trial.wrists.iter().map(|p| p[w]).collect();
+        let note = format!(
+            "; line: the {} wrist's path to target {target}",
+            hand_name(trial.hand)
+        );
+        write_file(
+            svg,
+            scene_svg_with_paths(&scene, &Data::new(&scene.model), &[path], &note).as_bytes(),
+        )?;
+    }
+    eprintln!(
+        "wrote {}/{name}/ and {name}.csv: {} frames ({:.2} s), {} hand",
+        out.display(),
+        trial.recording.frames.len(),
+        trial.recording.duration(),
+        hand_name(trial.hand)
+    );
+    Ok(())
+}
+
+/// Default heuristic parameters (before fitting them to observers): θ, β in 1/m.
+pub fn default_heuristic(name: &str) -> Result<Heuristic, Error> {
+    match name {
+        "distance" => Ok(Heuristic::Distance { theta: 10.0 }),
+        "linh" => Ok(Heuristic::LinH { history: 5, shifts: 2, beta: 10.0 }),
+        "paramh" => Ok(Heuristic::ParamH { history: 8, shifts: 2, beta: 10.0, extrapolate: crate::heuristics::DEFAULT_EXTRAPOLATION }),
+        "bodygen" => Err(Error::Usage("the bodygen model needs the planner, which is not built yet; use distance, linh, paramh".into())),
+        other => Err(Error::Usage(format!("no model \"{other}\": use distance, linh, paramh"))),
+    }
+}
+
+/// Posteriors of `models` at the `stops` (fractions of the recording) of `recording`.
+#[allow(clippy::too_many_arguments, reason = "the command's flags")]
+pub fn infer(
+    scene: &str,
+    actor: &str,
+    recording: &Path,
+    body: Option<i64>,
+    models: &[String],
+    stops: &[f64],
+    out: &Path,
+    svg: Option<&Path>,
+) -> Result<(), Error> {
+    let scene = Scene::load(scene, actor)?;
+    let rec = Recording::load(recording, body)?;
+    let report = rec.report();
+    eprintln!("{}: {report}", recording.display());
+    if let Some(bad) = stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+        return Err(Error::Usage(format!(
+            "stop {bad} is not a fraction of the recording (0 to 1)"
+        )));
+    }
+    let heuristics: Vec<Heuristic> = models
+        .iter()
+        .map(|m| default_heuristic(m.trim()))
+        .collect::<Result<_, _>>()?;
+    let fit = ik::fit(&scene.model, &rec, &ik::IkOptions::default())?;
+    let n = fit.times.len();
+    let targets = scene.targets.to_vec();
+    // The posterior of every model at every frame where it can be computed (for the picture).
+    let mut curves: Vec<crate::report::posterior_view::PosteriorCurve> = Vec::new();
+    let mut table = String::from("stop,frame,time,model,target,probability\n");
+    for h in &heuristics {
+        let mut curve = Vec::new();
+        for stop in 0..n {
+            let wrist = active_wrist(&fit.wrists[..=stop]);
+            let path: Vec<DVec3> = fit.wrists.iter().map(|w| w[wrist]).collect();
+            if let Ok(ll) = h.log_likelihoods(&path, &fit.times, stop, &targets) {
+                curve.push((fit.times[stop], posterior(&ll)));
+            }
+        }
+        for &s in stops {
+            let stop = ((n - 1) as f64 * s).round() as usize;
+            let wrist = active_wrist(&fit.wrists[..=stop]);
+            let path: Vec<DVec3> = fit.wrists.iter().map(|w| w[wrist]).collect();
+            let ll = h.log_likelihoods(&path, &fit.times, stop, &targets)?;
+            for (t, p) in posterior(&ll).iter().enumerate() {
+                let _ = writeln!(
+                    table,
+                    "{s},{stop},{:.4},{},{},{p:.6}",
+                    fit.times[stop],
+                    h.name(),
+                    t + 1
+                );
+            }
+        }
+        curves.push((h.name().to_string(), curve));
+    }
+    write_file(out, table.as_bytes())?;
+    if let Some(svg) = svg {
+        let title = format!(
+            "{} in {}, {}",
+            scene.actor,
+            scene.environment,
+            recording.display()
+        );
+        write_file(
+            svg,
+            posterior_svg(&title, &curves, stops, rec.duration()).as_bytes(),
+        )?;
+    }
+    eprintln!(
+        "wrote {} ({} models × {} stops × 18 targets)",
+        out.display(),
+        heuristics.len(),
+        stops.len()
+    );
+    Ok(())
+}

@@ -1,0 +1,235 @@
+//! Inverse kinematics: per frame, the actor model's joint coordinates that
+//! best place its keypoints ([`markers`]) on the observed ones, by
+//! Levenberg–Marquardt within the joint limits, warm-started from the
+//! previous frame; velocities from smoothed differences.
+//!
+//! Data flow: [`crate::recording::Recording`] → **this module** → joint
+//! trajectories (start states for the planner) and wrist paths (for the
+//! heuristics and DTW).
+
+pub mod markers;
+
+use glam::DVec3;
+use nalgebra::{DMatrix, DVector};
+
+use crate::dynamics::{Data, kinematics};
+use crate::error::Error;
+use crate::model::Model;
+use crate::recording::Recording;
+pub use markers::{FITTED, Markers};
+
+/// Levenberg–Marquardt settings.
+#[derive(Clone, Copy, Debug)]
+pub struct IkOptions {
+    /// Most iterations per frame.
+    pub max_iterations: usize,
+    /// Stop when the step is shorter than this (rad or m).
+    pub tolerance: f64,
+    /// Regularisation toward the previous frame's solution, per unit of q², m² — keeps
+    /// joints that the keypoints do not see (e.g. shoulder rotation of a straight arm) still.
+    pub smoothness: f64,
+}
+
+impl Default for IkOptions {
+    fn default() -> Self {
+        IkOptions {
+            max_iterations: 60,
+            tolerance: 1e-9,
+            smoothness: 1e-6,
+        }
+    }
+}
+
+/// The fitted trajectory.
+#[derive(Clone, Debug)]
+pub struct IkFit {
+    /// Frame times, s.
+    pub times: Vec<f64>,
+    /// Joint positions per frame.
+    pub qpos: Vec<Vec<f64>>,
+    /// Joint velocities per frame (smoothed differences).
+    pub qvel: Vec<Vec<f64>>,
+    /// Reconstructed wrists (left, right) per frame, m.
+    pub wrists: Vec<[DVec3; 2]>,
+    /// RMS keypoint residual per frame, m (NaN for frames with nothing to fit).
+    pub residual: Vec<f64>,
+}
+
+/// Clamps `q` into the joint ranges.
+fn clamp_to_limits(model: &Model, q: &mut [f64]) {
+    for (x, j) in q.iter_mut().zip(&model.joints) {
+        if let Some((lo, hi)) = j.range {
+            *x = x.clamp(lo, hi);
+        }
+    }
+}
+
+/// Stacked weighted residuals (model keypoint − observation) for the fitted keypoints.
+fn residuals(
+    markers: &Markers,
+    d: &Data,
+    observed: &[(usize, DVec3, f64)],
+    out: &mut DVector<f64>,
+) {
+    let kp = markers.keypoints(d);
+    for (r, &(j, o, w)) in observed.iter().enumerate() {
+        let p = kp[j].unwrap_or(o);
+        let e = (p - o) * w.sqrt();
+        out[3 * r] = e.x;
+        out[3 * r + 1] = e.y;
+        out[3 * r + 2] = e.z;
+    }
+}
+
+/// Solves one frame from `q` (updated in place); returns the RMS residual, m.
+pub fn solve_frame(
+    model: &Model,
+    markers: &Markers,
+    d: &mut Data,
+    q: &mut [f64],
+    observed: &[(usize, DVec3, f64)],
+    options: &IkOptions,
+) -> f64 {
+    let nv = model.nv();
+    let m = 3 * observed.len();
+    let prior = q.to_vec();
+    let mut r = DVector::zeros(m);
+    let mut jac = DMatrix::zeros(m, nv);
+    let mut probe = DVector::zeros(m);
+    let cost = |d: &mut Data, q: &[f64], r: &mut DVector<f64>| {
+        d.qpos.copy_from_slice(q);
+        kinematics(model, d);
+        residuals(markers, d, observed, r);
+        let reg: f64 = q.iter().zip(&prior).map(|(a, b)| (a - b).powi(2)).sum();
+        r.norm_squared() + options.smoothness * reg
+    };
+    let mut current = cost(d, q, &mut r);
+    let mut mu = 1e-3;
+    for _ in 0..options.max_iterations {
+        // Forward-difference Jacobian.
+        for j in 0..nv {
+            let mut qj = q.to_vec();
+            let h = 1e-7;
+            qj[j] += h;
+            d.qpos.copy_from_slice(&qj);
+            kinematics(model, d);
+            residuals(markers, d, observed, &mut probe);
+            jac.set_column(j, &((&probe - &r) / h));
+        }
+        let jtj = jac.transpose() * &jac;
+        let reg = DVector::from_iterator(nv, q.iter().zip(&prior).map(|(a, b)| a - b));
+        let g = jac.transpose() * &r + reg * options.smoothness;
+        let mut improved = false;
+        let mut step_len = 0.0;
+        for _ in 0..10 {
+            let mut a = jtj.clone();
+            for i in 0..nv {
+                a[(i, i)] += mu * jtj[(i, i)].max(1e-9) + options.smoothness;
+            }
+            let Some(chol) = a.cholesky() else {
+                mu *= 10.0;
+                continue;
+            };
+            let delta = chol.solve(&(-&g));
+            let mut trial: Vec<f64> = q.iter().zip(delta.iter()).map(|(x, s)| x + s).collect();
+            clamp_to_limits(model, &mut trial);
+            let mut rt = DVector::zeros(m);
+            let c = cost(d, &trial, &mut rt);
+            if c < current {
+                step_len = trial
+                    .iter()
+                    .zip(q.iter())
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                q.copy_from_slice(&trial);
+                r = rt;
+                current = c;
+                mu = (mu / 3.0).max(1e-12);
+                improved = true;
+                break;
+            }
+            mu *= 4.0;
+        }
+        if !improved || step_len < options.tolerance {
+            break;
+        }
+    }
+    d.qpos.copy_from_slice(q);
+    kinematics(model, d);
+    residuals(markers, d, observed, &mut r);
+    (r.norm_squared() / observed.len().max(1) as f64).sqrt()
+}
+
+/// Fits every frame of `recording` (warm-started from the previous frame, the
+/// first from the model's initial pose).
+pub fn fit(model: &Model, recording: &Recording, options: &IkOptions) -> Result<IkFit, Error> {
+    let markers = Markers::new(model)?;
+    let mut d = Data::new(model);
+    let mut q = model.qpos0();
+    let n = recording.frames.len();
+    let mut out = IkFit {
+        times: Vec::with_capacity(n),
+        qpos: Vec::with_capacity(n),
+        qvel: Vec::new(),
+        wrists: Vec::with_capacity(n),
+        residual: Vec::with_capacity(n),
+    };
+    for (i, frame) in recording.frames.iter().enumerate() {
+        let observed: Vec<(usize, DVec3, f64)> = FITTED
+            .iter()
+            .filter_map(|&j| frame.joints[j].map(|k| (j, k.position, k.confidence)))
+            .collect();
+        let rms = if observed.len() >= 3 {
+            // A first frame gets more iterations: it starts from the model's pose.
+            let opts = if i == 0 {
+                IkOptions {
+                    max_iterations: options.max_iterations * 5,
+                    ..*options
+                }
+            } else {
+                *options
+            };
+            solve_frame(model, &markers, &mut d, &mut q, &observed, &opts)
+        } else {
+            // Too little seen (a dropped frame): hold the previous pose.
+            d.qpos.copy_from_slice(&q);
+            kinematics(model, &mut d);
+            f64::NAN
+        };
+        out.times.push(frame.time);
+        out.qpos.push(q.clone());
+        out.wrists.push(markers.wrists(&d));
+        out.residual.push(rms);
+    }
+    out.qvel = smoothed_velocities(&out.times, &out.qpos);
+    Ok(out)
+}
+
+/// Velocities by the 5-point Savitzky–Golay first derivative (a least-squares
+/// line through ±2 frames), one-sided at the ends.
+pub fn smoothed_velocities(times: &[f64], q: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let n = q.len();
+    let nv = q.first().map_or(0, Vec::len);
+    (0..n)
+        .map(|i| {
+            let lo = i.saturating_sub(2);
+            let hi = (i + 2).min(n - 1);
+            if hi == lo {
+                return vec![0.0; nv];
+            }
+            let idx: Vec<usize> = (lo..=hi).collect();
+            let tm = idx.iter().map(|&k| times[k]).sum::<f64>() / idx.len() as f64;
+            let den: f64 = idx.iter().map(|&k| (times[k] - tm).powi(2)).sum();
+            (0..nv)
+                .map(|j| {
+                    let qm = idx.iter().map(|&k| q[k][j]).sum::<f64>() / idx.len() as f64;
+                    idx.iter()
+                        .map(|&k| (times[k] - tm) * (q[k][j] - qm))
+                        .sum::<f64>()
+                        / den
+                })
+                .collect()
+        })
+        .collect()
+}

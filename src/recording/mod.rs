@@ -1,0 +1,430 @@
+//! Recordings of a person's 3D body motion: CMU Panoptic Studio folders of
+//! `body3DScene_*.json` frames, and bodygen's compact one-file CSV.
+//!
+//! Data flow: recording files → **this module** → [`Recording`] (keypoints in
+//! the scene's world frame, metres) → inverse kinematics and the heuristics.
+//!
+//! # Panoptic
+//! Each frame file holds `{"univTime", "bodies": [{"id", "joints19": [x, y, z,
+//! confidence] × 19}]}` in centimetres, in Panoptic's COCO-19 order (see
+//! [`JOINTS`]), with y pointing down. bodygen maps a point (x, y, z) cm to
+//! (x, z, −y)/100 m (z up, still right-handed); a recording made elsewhere
+//! needs its own alignment to the table before inference. The frame number
+//! comes from the file name; the time from `univTime` (ms), else 29.97 fps.
+//!
+//! # Compact CSV
+//! Header `frame,time,<joint>.x,<joint>.y,<joint>.z,<joint>.c` for the 19
+//! joints; metres in bodygen's world frame, seconds; an empty cell is a
+//! missing value.
+//!
+//! # Missing data
+//! A joint whose confidence is below the threshold (default 0.1) or that is
+//! absent counts as missing; a frame without the chosen body is a dropped
+//! frame. Both are kept (as `None`) and counted in [`Recording::report`].
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+
+use crate::error::Error;
+
+/// Panoptic's joints19 order.
+pub const JOINTS: [&str; 19] = [
+    "neck",
+    "nose",
+    "body_center",
+    "l_shoulder",
+    "l_elbow",
+    "l_wrist",
+    "l_hip",
+    "l_knee",
+    "l_ankle",
+    "r_shoulder",
+    "r_elbow",
+    "r_wrist",
+    "r_hip",
+    "r_knee",
+    "r_ankle",
+    "l_eye",
+    "l_ear",
+    "r_eye",
+    "r_ear",
+];
+
+/// Index of a joint in [`JOINTS`].
+pub mod joint {
+    #![allow(missing_docs, reason = "the names are Panoptic's joints")]
+    pub const NECK: usize = 0;
+    pub const NOSE: usize = 1;
+    pub const BODY_CENTER: usize = 2;
+    pub const L_SHOULDER: usize = 3;
+    pub const L_ELBOW: usize = 4;
+    pub const L_WRIST: usize = 5;
+    pub const L_HIP: usize = 6;
+    pub const R_SHOULDER: usize = 9;
+    pub const R_ELBOW: usize = 10;
+    pub const R_WRIST: usize = 11;
+    pub const R_HIP: usize = 12;
+    pub const L_EYE: usize = 15;
+    pub const L_EAR: usize = 16;
+    pub const R_EYE: usize = 17;
+    pub const R_EAR: usize = 18;
+}
+
+/// Panoptic HD video rate, frames per second.
+pub const PANOPTIC_FPS: f64 = 29.97;
+/// Default confidence below which a joint counts as missing.
+pub const MIN_CONFIDENCE: f64 = 0.1;
+
+/// One observed keypoint: position (m, world frame) and confidence (0–1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Keypoint {
+    /// Position, m.
+    pub position: DVec3,
+    /// Confidence.
+    pub confidence: f64,
+}
+
+/// One frame: its number, time and the 19 keypoints (None: missing).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// Frame number (from the file name for Panoptic).
+    pub index: u64,
+    /// Time, s.
+    pub time: f64,
+    /// Keypoints in [`JOINTS`] order; `None` when missing; all `None` for a dropped frame.
+    pub joints: [Option<Keypoint>; 19],
+}
+
+/// A recording of one body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recording {
+    /// Where it came from.
+    pub source: PathBuf,
+    /// Frames in time order.
+    pub frames: Vec<Frame>,
+}
+
+/// What was missing in a recording.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Report {
+    /// Frames.
+    pub frames: usize,
+    /// Frames without the body.
+    pub dropped: usize,
+    /// Missing joints in the other frames.
+    pub missing_joints: usize,
+}
+
+impl std::fmt::Display for Report {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} frames, {} dropped, {} missing joints",
+            self.frames, self.dropped, self.missing_joints
+        )
+    }
+}
+
+fn from_panoptic_cm(x: f64, y: f64, z: f64) -> DVec3 {
+    DVec3::new(x, z, -y) / 100.0
+}
+
+fn to_panoptic_cm(p: DVec3) -> [f64; 3] {
+    [p.x * 100.0, -p.z * 100.0, p.y * 100.0]
+}
+
+#[derive(serde::Deserialize)]
+struct PanopticFrame {
+    #[serde(rename = "univTime")]
+    univ_time: Option<f64>,
+    bodies: Vec<PanopticBody>,
+}
+
+#[derive(serde::Deserialize)]
+struct PanopticBody {
+    id: i64,
+    joints19: Vec<f64>,
+}
+
+impl Recording {
+    /// Reads a recording: a Panoptic folder, or a compact CSV file. `body`
+    /// picks the Panoptic body id (default: the only one, else an error listing them).
+    pub fn load(path: &Path, body: Option<i64>) -> Result<Recording, Error> {
+        if path.is_dir() {
+            Self::load_panoptic(path, body, MIN_CONFIDENCE)
+        } else {
+            Self::load_compact(path)
+        }
+    }
+
+    /// Reads a Panoptic folder of `body3DScene_<frame>.json` files.
+    pub fn load_panoptic(
+        dir: &Path,
+        body: Option<i64>,
+        min_confidence: f64,
+    ) -> Result<Recording, Error> {
+        let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+        let mut files = Vec::new();
+        for entry in entries {
+            let path = entry.map_err(|e| Error::io(dir, e))?.path();
+            let name = path
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or_default();
+            if let Some(number) = name
+                .strip_prefix("body3DScene_")
+                .and_then(|n| n.strip_suffix(".json"))
+            {
+                let index: u64 = number.parse().map_err(|_| {
+                    Error::Usage(format!(
+                        "{}: the frame number \"{number}\" is not a number",
+                        path.display()
+                    ))
+                })?;
+                files.push((index, path));
+            }
+        }
+        if files.is_empty() {
+            return Err(Error::Usage(format!(
+                "{}: no body3DScene_*.json files",
+                dir.display()
+            )));
+        }
+        files.sort();
+        let mut chosen = body;
+        let mut frames = Vec::with_capacity(files.len());
+        for (index, path) in &files {
+            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+            let bad =
+                |what: String| Error::Usage(format!("{} (frame {index}): {what}", path.display()));
+            let parsed: PanopticFrame = serde_json::from_str(&text).map_err(|e| {
+                bad(format!(
+                    "malformed JSON at line {}, column {}: {e}",
+                    e.line(),
+                    e.column()
+                ))
+            })?;
+            if chosen.is_none() {
+                let ids: Vec<i64> = parsed.bodies.iter().map(|b| b.id).collect();
+                match ids.as_slice() {
+                    [] => {}
+                    [one] => chosen = Some(*one),
+                    many => {
+                        return Err(bad(format!(
+                            "several bodies ({many:?}): choose one with --body"
+                        )));
+                    }
+                }
+            }
+            let time = parsed
+                .univ_time
+                .map_or(*index as f64 / PANOPTIC_FPS, |ms| ms / 1000.0);
+            let mut joints = [None; 19];
+            if let Some(b) = parsed.bodies.iter().find(|b| Some(b.id) == chosen) {
+                if b.joints19.len() != 76 {
+                    return Err(bad(format!(
+                        "body {} has {} joints19 values, expected 76 (19 × x, y, z, confidence)",
+                        b.id,
+                        b.joints19.len()
+                    )));
+                }
+                for (k, slot) in joints.iter_mut().enumerate() {
+                    let v = &b.joints19[4 * k..4 * k + 4];
+                    if v.iter().any(|x| !x.is_finite()) {
+                        return Err(bad(format!("joint {} is not finite", JOINTS[k])));
+                    }
+                    if v[3] >= min_confidence {
+                        *slot = Some(Keypoint {
+                            position: from_panoptic_cm(v[0], v[1], v[2]),
+                            confidence: v[3].min(1.0),
+                        });
+                    }
+                }
+            }
+            frames.push(Frame {
+                index: *index,
+                time,
+                joints,
+            });
+        }
+        let t0 = frames[0].time;
+        for f in &mut frames {
+            f.time -= t0;
+        }
+        Ok(Recording {
+            source: dir.to_path_buf(),
+            frames,
+        })
+    }
+
+    /// Reads bodygen's compact CSV.
+    pub fn load_compact(path: &Path) -> Result<Recording, Error> {
+        let err = |line: u64, message: String| Error::Csv {
+            file: path.to_path_buf(),
+            line,
+            message,
+        };
+        let mut rdr = csv::Reader::from_path(path).map_err(|e| match e.into_kind() {
+            csv::ErrorKind::Io(io) => Error::io(path, io),
+            other => err(1, format!("{other:?}")),
+        })?;
+        let header = rdr
+            .headers()
+            .map_err(|e| err(1, format!("cannot read the header: {e}")))?
+            .clone();
+        let expected = compact_header();
+        if header.iter().collect::<Vec<_>>()
+            != expected.iter().map(String::as_str).collect::<Vec<_>>()
+        {
+            return Err(err(
+                1,
+                format!(
+                    "the header is not bodygen's compact recording header ({} …)",
+                    expected[..4].join(",")
+                ),
+            ));
+        }
+        let mut frames = Vec::new();
+        for (k, rec) in rdr.records().enumerate() {
+            let line = k as u64 + 2;
+            let rec = rec.map_err(|e| err(line, e.to_string()))?;
+            let num = |i: usize| -> Result<Option<f64>, Error> {
+                let s = rec.get(i).unwrap_or("").trim();
+                if s.is_empty() {
+                    return Ok(None);
+                }
+                let x: f64 = s.parse().map_err(|_| {
+                    err(
+                        line,
+                        format!("column {}: \"{s}\" is not a number", expected[i]),
+                    )
+                })?;
+                if !x.is_finite() {
+                    return Err(err(
+                        line,
+                        format!("column {}: {x} is not finite", expected[i]),
+                    ));
+                }
+                Ok(Some(x))
+            };
+            let index =
+                num(0)?.ok_or_else(|| err(line, "the frame number is missing".into()))? as u64;
+            let time = num(1)?.ok_or_else(|| err(line, "the time is missing".into()))?;
+            let mut joints = [None; 19];
+            for (j, slot) in joints.iter_mut().enumerate() {
+                let c = 2 + 4 * j;
+                if let (Some(x), Some(y), Some(z), Some(conf)) =
+                    (num(c)?, num(c + 1)?, num(c + 2)?, num(c + 3)?)
+                {
+                    *slot = Some(Keypoint {
+                        position: DVec3::new(x, y, z),
+                        confidence: conf,
+                    });
+                }
+            }
+            if frames.last().is_some_and(|f: &Frame| f.time > time) {
+                return Err(err(line, "time goes backwards".into()));
+            }
+            frames.push(Frame {
+                index,
+                time,
+                joints,
+            });
+        }
+        if frames.is_empty() {
+            return Err(err(2, "no frames".into()));
+        }
+        Ok(Recording {
+            source: path.to_path_buf(),
+            frames,
+        })
+    }
+
+    /// Writes bodygen's compact CSV (atomically).
+    pub fn write_compact(&self, path: &Path) -> Result<(), Error> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let io = |e: csv::Error| Error::io(path, std::io::Error::other(e));
+        w.write_record(compact_header()).map_err(io)?;
+        for f in &self.frames {
+            let mut rec = vec![f.index.to_string(), f.time.to_string()];
+            for j in &f.joints {
+                match j {
+                    Some(k) => rec.extend(
+                        [k.position.x, k.position.y, k.position.z, k.confidence]
+                            .map(|x| x.to_string()),
+                    ),
+                    None => rec.extend(std::iter::repeat_n(String::new(), 4)),
+                }
+            }
+            w.write_record(&rec).map_err(io)?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
+        crate::cli::write_file(path, &bytes)
+    }
+
+    /// Writes a Panoptic folder (one `body3DScene_<frame>.json` per frame, body id 0).
+    pub fn write_panoptic(&self, dir: &Path) -> Result<(), Error> {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        for f in &self.frames {
+            let mut joints19 = Vec::with_capacity(76);
+            let mut any = false;
+            for j in &f.joints {
+                match j {
+                    Some(k) => {
+                        joints19.extend(to_panoptic_cm(k.position));
+                        joints19.push(k.confidence);
+                        any = true;
+                    }
+                    None => joints19.extend([0.0, 0.0, 0.0, 0.0]),
+                }
+            }
+            let bodies = if any {
+                serde_json::json!([{"id": 0, "joints19": joints19}])
+            } else {
+                serde_json::json!([])
+            };
+            let doc = serde_json::json!({"version": 0.7, "univTime": f.time * 1000.0, "fpsType": "hd_29_97", "bodies": bodies});
+            let path = dir.join(format!("body3DScene_{:08}.json", f.index));
+            crate::cli::write_file(&path, doc.to_string().as_bytes())?;
+        }
+        Ok(())
+    }
+
+    /// Counts dropped frames and missing joints.
+    pub fn report(&self) -> Report {
+        let dropped = self
+            .frames
+            .iter()
+            .filter(|f| f.joints.iter().all(Option::is_none))
+            .count();
+        let missing = self
+            .frames
+            .iter()
+            .filter(|f| f.joints.iter().any(Option::is_some))
+            .map(|f| f.joints.iter().filter(|j| j.is_none()).count())
+            .sum();
+        Report {
+            frames: self.frames.len(),
+            dropped,
+            missing_joints: missing,
+        }
+    }
+
+    /// Duration from the first to the last frame, s.
+    pub fn duration(&self) -> f64 {
+        self.frames.last().map_or(0.0, |f| f.time) - self.frames.first().map_or(0.0, |f| f.time)
+    }
+}
+
+fn compact_header() -> Vec<String> {
+    let mut h = vec!["frame".to_string(), "time".to_string()];
+    for j in JOINTS {
+        for a in ["x", "y", "z", "c"] {
+            h.push(format!("{j}.{a}"));
+        }
+    }
+    h
+}
