@@ -217,8 +217,21 @@ fn demo_writes_a_report() {
     let o = bodygen(&["demo", "--out", s(&dir)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let report = std::fs::read_to_string(dir.join("report.md")).expect("report");
-    assert_eq!(report.lines().count(), 2 + 6, "{report}");
-    assert!(dir.join("obstacle-male.svg").exists());
+    // A row per condition and model.
+    assert_eq!(
+        report
+            .lines()
+            .filter(|l| l.starts_with("| standing")
+                || l.starts_with("| sitting")
+                || l.starts_with("| obstacle"))
+            .count(),
+        9,
+        "{report}"
+    );
+    assert!(
+        dir.join("obstacle-male-t16-posterior.svg").exists()
+            && dir.join("recordings/sitting-female-t02").is_dir()
+    );
 }
 
 /// GPU runs of the CLI (lavapipe in CI); `BODYGEN_SKIP_GPU_TESTS=1` skips them.
