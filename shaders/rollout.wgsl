@@ -335,6 +335,11 @@ fn contacts() -> f32 {
         let center = xpos[bb] + xmat[bb] * pair.box_pos.xyz;
         let rot = xmat[bb] * mat3x3<f32>(pair.box_rot0.xyz, pair.box_rot1.xyz, pair.box_rot2.xyz);
         let half = pair.box_half.xyz;
+        // The distance to a box changes no faster than the point moves: a
+        // segment whose centre is farther than radius + half length cannot touch.
+        if box_distance(center_p, center, rot, half).w > pair.prim_pos.w + pair.prim_axis.w {
+            continue;
+        }
         let t = deepest_t(a, e, center, rot, half);
         let p = a + (e - a) * t;
         let dn = box_distance(p, center, rot, half);

@@ -131,6 +131,11 @@ pub fn contact_forces(model: &Model, d: &mut Data) {
         let axis = d.geom_xmat[gp].z_axis * half_length;
         let (a, b) = (d.geom_xpos[gp] - axis, d.geom_xpos[gp] + axis);
         let (center, rot) = (d.geom_xpos[gb], d.geom_xmat[gb]);
+        // The box's signed distance changes no faster than the point moves:
+        // a segment whose centre is farther than radius + half length cannot touch.
+        if box_signed_distance(d.geom_xpos[gp], center, rot, half_size).0 > radius + half_length {
+            continue;
+        }
         let p = deepest_point_on_segment(a, b, center, rot, half_size);
         let (dist, normal) = box_signed_distance(p, center, rot, half_size);
         let depth = radius - dist;

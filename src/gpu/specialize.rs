@@ -399,7 +399,9 @@ pub fn specialize(template: &str, setup: &RolloutSetup) -> Result<String, Error>
             let _ = writeln!(co, "        let half = {};", v3(pair.box_half));
             let _ = writeln!(
                 co,
-                "        let t = deepest_t(a, e, center, rot, half);\n        let p = a + (e - a) * t;\n        let dn = box_distance(p, center, rot, half);"
+                "        if box_distance(center_p, center, rot, half).w > {} + {} {{\n            break;\n        }}\n        let t = deepest_t(a, e, center, rot, half);\n        let p = a + (e - a) * t;\n        let dn = box_distance(p, center, rot, half);",
+                f(pair.prim_pos[3]),
+                f(pair.prim_axis[3])
             );
             let _ = writeln!(
                 co,

@@ -301,6 +301,9 @@ fn contacts(k: &Bindings, s: &mut Private) -> f32 {
         let rot = s.xmat[bb]
             * Mat3::from_cols(xyz(pair.box_rot0), xyz(pair.box_rot1), xyz(pair.box_rot2));
         let half = xyz(pair.box_half);
+        if box_distance(center_p, center, rot, half).w > pair.prim_pos[3] + pair.prim_axis[3] {
+            continue;
+        }
         let t = deepest_t(a, e, center, rot, half);
         let p = a + (e - a) * t;
         let dn = box_distance(p, center, rot, half);
