@@ -40,6 +40,8 @@ fn rollouts(c: &mut Criterion) {
             weights: [1.0, 0.5, 0.01, 0.001],
             path_sample: None,
             final_states: false,
+            control_skip: 1,
+            starts_per_pair: false,
         };
         let name = if contacts {
             "4096x100_contacts"

@@ -59,6 +59,8 @@ fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
         weights: [1.0, 0.5, 0.01, 0.001],
         path_sample: Some(0),
         final_states: true,
+        control_skip: 1,
+        starts_per_pair: false,
     }
 }
 
@@ -138,6 +140,41 @@ fn long_horizons_with_contacts_match_the_mirror() {
     let cpu = setup.mirror(&batch, Split::WHOLE).expect("mirror");
     close("long costs", &gpu.costs, &cpu.costs, 1e-3, 1e-3);
     close("long wrist paths", &gpu.paths, &cpu.paths, 0.0, 5e-3);
+}
+
+#[test]
+fn held_controls_and_per_pair_starts_match_the_mirror() {
+    let Some(ctx) = device() else { return };
+    let (scene, setup) = setup("standing");
+    let mut batch = batch(&scene.model, &scene.targets);
+    let nv = scene.model.nv();
+    // One start per (item, goal): the two starts, each repeated for the three goals, nudged apart.
+    let per_item: Vec<Vec<f32>> = batch.starts.chunks(2 * nv).map(<[f32]>::to_vec).collect();
+    batch.starts = (0..6)
+        .flat_map(|p| {
+            per_item[p / 3]
+                .iter()
+                .enumerate()
+                .map(move |(j, x)| if j == 3 { x + 0.05 * p as f32 } else { *x })
+        })
+        .collect();
+    batch.starts_per_pair = true;
+    batch.control_skip = 4;
+    batch.horizon = 10;
+    batch.nominal.truncate(6 * 10 * scene.model.nu());
+    let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
+    let gpu = kernel
+        .run(&ctx, &setup, &batch, None)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let cpu = setup.mirror(&batch, Split::WHOLE).expect("mirror");
+    assert_eq!(
+        gpu.paths.len(),
+        6 * 10 * 6,
+        "a wrist sample per held control"
+    );
+    close("held costs", &gpu.costs, &cpu.costs, 1e-4, 1e-4);
+    close("held final states", &gpu.finals, &cpu.finals, 0.0, 1e-3);
+    close("held wrist paths", &gpu.paths, &cpu.paths, 0.0, 1e-3);
 }
 
 #[test]

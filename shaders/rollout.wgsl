@@ -493,7 +493,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let h = params.timestep;
     var cost = 0.0;
     if params.step_offset == 0u {
-        load_state(item * 2u * nv, true);
+        let start = select(item, pair_index, (params.flags & FLAG_STARTS_PER_PAIR) != 0u);
+        load_state(start * 2u * nv, true);
     } else {
         load_state(local * 2u * nv, false);
         cost = costs[local];
@@ -502,11 +503,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let record = sample == params.path_sample;
     // Each step ends with the kinematics of its new state, which the next step starts from.
     kinematics();
+    let skip = max(params.control_skip, 1u);
     for (var t = params.step_offset; t < params.step_offset + params.steps; t++) {
+        // The nominal control (and its noise) of this physics step.
+        let control = t / skip;
         velocities();
         bias_forces();
         mass_matrix();
-        let effort = forces(rollout, pair_index, t, noisy);
+        let effort = forces(rollout, pair_index, control, noisy);
         var contact = 0.0;
         if (params.flags & FLAG_CONTACT) != 0u {
             contact = contacts();
@@ -521,8 +525,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let d = min(distance(wr, goal), distance(wl, goal));
         let w = params.weights;
         cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact;
-        if record {
-            let at = (pair_index * params.horizon + t) * 6u;
+        if record && (t + 1u) % skip == 0u {
+            let at = (pair_index * params.horizon + control) * 6u;
             paths[at] = wr.x; paths[at + 1u] = wr.y; paths[at + 2u] = wr.z;
             paths[at + 3u] = wl.x; paths[at + 4u] = wl.y; paths[at + 5u] = wl.z;
         }

@@ -124,6 +124,8 @@ pub fn gpu_throughput(
         weights: [1.0, 0.5, 0.01, 0.001],
         path_sample: None,
         final_states: false,
+        control_skip: 1,
+        starts_per_pair: false,
     };
     kernel.run(ctx, &setup, &batch, None)?;
     let mut times = Vec::new();

@@ -10,6 +10,8 @@ const NONE: u32 = 0xffffffffu;
 const FLAG_CONTACT: u32 = 1u;
 const FLAG_LIMIT: u32 = 2u;
 const FLAG_EULERDAMP: u32 = 4u;
+// Start states are per (item, goal) pair rather than per item.
+const FLAG_STARTS_PER_PAIR: u32 = 8u;
 
 struct Params {
     // First global rollout index of this dispatch, and how many it runs.
@@ -36,7 +38,9 @@ struct Params {
     // 65535 in all), so long horizons run in chunks; state and cost carry over.
     step_offset: u32,
     steps: u32,
-    _pad3: u32,
+    // Physics steps each nominal control is held for (0 or 1: every step); the
+    // horizon counts controls, a rollout runs horizon × control_skip steps.
+    control_skip: u32,
     _pad4: u32,
     _pad5: u32,
     // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.

@@ -22,6 +22,8 @@ pub const FLAG_CONTACT: u32 = 1;
 pub const FLAG_LIMIT: u32 = 2;
 /// `Params.flags`: implicit joint damping.
 pub const FLAG_EULERDAMP: u32 = 4;
+/// `Params.flags`: start states per (item, goal) pair.
+pub const FLAG_STARTS_PER_PAIR: u32 = 8;
 
 /// Per-dispatch parameters (WGSL `Params`).
 #[repr(C)]
@@ -48,7 +50,7 @@ pub struct Params {
     pub head_body: u32,
     pub step_offset: u32,
     pub steps: u32,
-    pub _pad3: u32,
+    pub control_skip: u32,
     pub _pad4: u32,
     pub _pad5: u32,
     pub timestep: f32,
@@ -313,7 +315,7 @@ mod tests {
         }
         let host = [
             fields!(Params; rollout_offset, rollout_count, horizon, samples, goals, nbody, nv, nu, npair, flags,
-                path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, _pad3, _pad4, _pad5, timestep, contact_k, contact_c,
+                path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, control_skip, _pad4, _pad5, timestep, contact_k, contact_c,
                 limit_k, limit_b, table_height, _pad1, _pad2, gravity, weights, wrist_r_pos, wrist_l_pos, head_pos),
             fields!(GpuBody; pos_mass, quat, com, inertia0, inertia1, inertia2, topo),
             fields!(GpuJoint; pos, axis, limits, params, topo),

@@ -8,7 +8,9 @@
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::layout::{FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, GpuModel, NONE, Params, Sizes};
+use super::layout::{
+    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, NONE, Params, Sizes,
+};
 use super::mirror;
 use crate::error::Error;
 use crate::model::Model;
@@ -38,6 +40,10 @@ pub struct RolloutBatch {
     pub path_sample: Option<u32>,
     /// Whether to read back every rollout's final state.
     pub final_states: bool,
+    /// Physics steps each nominal control is held for (1: every step).
+    pub control_skip: u32,
+    /// Whether `starts` holds one state per (item, goal) pair instead of per item.
+    pub starts_per_pair: bool,
 }
 
 /// What a batch produced.
@@ -137,7 +143,18 @@ impl RolloutSetup {
                 2 * nv
             )));
         }
-        let items = batch.starts.len() / (2 * nv);
+        let states = batch.starts.len() / (2 * nv);
+        let goals = batch.goals.len();
+        if batch.starts_per_pair && !states.is_multiple_of(goals) {
+            return Err(bad(format!(
+                "{states} start states is not a whole number per goal ({goals} goals)"
+            )));
+        }
+        let items = if batch.starts_per_pair {
+            states / goals
+        } else {
+            states
+        };
         let expected = items * batch.goals.len() * batch.horizon as usize * nu;
         if batch.nominal.len() != expected {
             return Err(bad(format!(
@@ -165,11 +182,20 @@ impl RolloutSetup {
         p.seed = batch.seed;
         p.weights = batch.weights;
         p.path_sample = batch.path_sample.unwrap_or(NONE);
+        p.control_skip = batch.control_skip.max(1);
+        if batch.starts_per_pair {
+            p.flags |= FLAG_STARTS_PER_PAIR;
+        }
         Ok((p, total))
     }
 
     fn paths_len(&self, batch: &RolloutBatch) -> usize {
-        let pairs = batch.starts.len() / (2 * self.sizes.nv) * batch.goals.len();
+        let states = batch.starts.len() / (2 * self.sizes.nv);
+        let pairs = if batch.starts_per_pair {
+            states
+        } else {
+            states * batch.goals.len()
+        };
         if batch.path_sample.is_some() {
             pairs * batch.horizon as usize * 6
         } else {
@@ -188,7 +214,9 @@ impl RolloutSetup {
         };
         for (offset, count) in chunks(total, split.rollouts) {
             let (o, c) = (offset as usize, count as usize);
-            for (step_offset, steps) in chunks(batch.horizon, split.steps) {
+            for (step_offset, steps) in
+                chunks(batch.horizon * batch.control_skip.max(1), split.steps)
+            {
                 let p = Params {
                     rollout_offset: offset,
                     rollout_count: count,
@@ -413,7 +441,7 @@ impl RolloutKernel {
                 label: Some("rollout"),
             });
             let mut uniforms = Vec::new();
-            for (step_offset, n) in chunks(batch.horizon, steps) {
+            for (step_offset, n) in chunks(batch.horizon * batch.control_skip.max(1), steps) {
                 let p = Params {
                     rollout_offset: offset,
                     rollout_count: count,

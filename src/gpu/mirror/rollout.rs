@@ -5,7 +5,8 @@ use glam::{Mat3, Vec3, Vec4};
 
 use super::math::{gaussian, quat_axis_angle, quat_mul, quat_rotate, quat_to_mat};
 use crate::gpu::layout::{
-    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, GpuModel, MAX_BODY, MAX_DOF, NONE, Params,
+    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, MAX_BODY, MAX_DOF,
+    NONE, Params,
 };
 
 /// The kernel's `var<private>` state of one invocation.
@@ -518,7 +519,12 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     let l = local as usize;
     let mut cost = 0.0_f32;
     if params.step_offset == 0 {
-        load_state(k, s, io.starts, item * 2 * nv);
+        let start = if params.flags & FLAG_STARTS_PER_PAIR != 0 {
+            pair_index as usize
+        } else {
+            item
+        };
+        load_state(k, s, io.starts, start * 2 * nv);
     } else {
         load_state(k, s, io.states, l * 2 * nv);
         cost = io.costs[l];
@@ -527,11 +533,13 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     let record = sample == params.path_sample;
     // Each step ends with the kinematics of its new state, which the next step starts from.
     kinematics(k, s);
+    let skip = params.control_skip.max(1);
     for t in params.step_offset..params.step_offset + params.steps {
+        let control = t / skip;
         velocities(k, s);
         bias_forces(k, s);
         mass_matrix(k, s);
-        let effort = forces(k, s, io.nominal, rollout, pair_index, t, noisy);
+        let effort = forces(k, s, io.nominal, rollout, pair_index, control, noisy);
         let mut contact = 0.0;
         if params.flags & FLAG_CONTACT != 0 {
             contact = contacts(k, s);
@@ -543,8 +551,8 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
         let d = wr.distance(goal).min(wl.distance(goal));
         let w = params.weights;
         cost += w[0] * d - w[1] * (head.z - params.table_height) + w[2] * effort + w[3] * contact;
-        if record {
-            let at = ((pair_index * params.horizon + t) * 6) as usize;
+        if record && (t + 1) % skip == 0 {
+            let at = ((pair_index * params.horizon + control) * 6) as usize;
             io.paths[at..at + 6].copy_from_slice(&[wr.x, wr.y, wr.z, wl.x, wl.y, wl.z]);
         }
     }
