@@ -122,3 +122,23 @@ struct GpuModel {
     actuators: array<GpuActuator, MAX_DOF>,
     pairs: array<GpuContactPair, MAX_PAIR>,
 }
+
+// Parameters of the MPPI update (shaders/mppi.wgsl).
+struct MppiParams {
+    // (item, goal) pairs, samples K per pair, controls H per pair, actuators.
+    pairs: u32,
+    samples: u32,
+    horizon: u32,
+    nu: u32,
+    // Seed of the rollouts being weighed (their noise is regenerated, not stored).
+    seed: u32,
+    // The noise-free sample (NONE: none).
+    noise_free: u32,
+    _pad0: u32,
+    _pad1: u32,
+    // Temperature λ of the softmax over costs.
+    lambda: f32,
+    _pad2: f32,
+    _pad3: f32,
+    _pad4: f32,
+}

@@ -68,6 +68,28 @@ pub struct Params {
     pub head_pos: [f32; 4],
 }
 
+/// Parameters of the MPPI update (WGSL `MppiParams`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+#[allow(
+    missing_docs,
+    reason = "each field is documented in shaders/shared/types.wgsl"
+)]
+pub struct MppiParams {
+    pub pairs: u32,
+    pub samples: u32,
+    pub horizon: u32,
+    pub nu: u32,
+    pub seed: u32,
+    pub noise_free: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub lambda: f32,
+    pub _pad2: f32,
+    pub _pad3: f32,
+    pub _pad4: f32,
+}
+
 /// A body (WGSL `GpuBody`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -322,6 +344,7 @@ mod tests {
             fields!(GpuActuator; gear_ctrl, force, topo),
             fields!(GpuContactPair; prim_pos, prim_axis, box_pos, box_rot0, box_rot1, box_rot2, box_half, topo),
             fields!(GpuModel; bodies, joints, actuators, pairs),
+            fields!(MppiParams; pairs, samples, horizon, nu, seed, noise_free, _pad0, _pad1, lambda, _pad2, _pad3, _pad4),
         ];
         for (name, size, fields) in host {
             let fields: Vec<(&str, usize)> = fields;

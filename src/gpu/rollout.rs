@@ -440,56 +440,25 @@ impl RolloutKernel {
             let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("rollout"),
             });
-            let mut uniforms = Vec::new();
-            for (step_offset, n) in chunks(batch.horizon * batch.control_skip.max(1), steps) {
-                let p = Params {
-                    rollout_offset: offset,
-                    rollout_count: count,
-                    step_offset,
-                    steps: n,
-                    ..params
-                };
-                let uniform = init(
-                    "params",
-                    bytemuck::bytes_of(&p),
-                    wgpu::BufferUsages::UNIFORM,
-                );
-                let bind = ctx.checked("rollout", || {
-                    let buffers = [
-                        &uniform,
-                        &self.model,
-                        &goals,
-                        &starts,
-                        &nominal,
-                        &costs,
-                        &paths,
-                        &states,
-                    ];
-                    let entries: Vec<wgpu::BindGroupEntry> = buffers
-                        .iter()
-                        .enumerate()
-                        .map(|(i, b)| wgpu::BindGroupEntry {
-                            binding: i as u32,
-                            resource: b.as_entire_binding(),
-                        })
-                        .collect();
-                    device.create_bind_group(&wgpu::BindGroupDescriptor {
-                        label: Some("rollout"),
-                        layout: &self.layout,
-                        entries: &entries,
-                    })
-                })?;
-                {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("rollout"),
-                        timestamp_writes: None,
-                    });
-                    pass.set_pipeline(&self.pipeline);
-                    pass.set_bind_group(0, &bind, &[]);
-                    pass.dispatch_workgroups(count.div_ceil(WORKGROUP), 1, 1);
-                }
-                uniforms.push(uniform);
-            }
+            let bufs = RolloutBuffers {
+                goals: &goals,
+                starts: &starts,
+                nominal: &nominal,
+                costs: &costs,
+                paths: &paths,
+                states: &states,
+            };
+            let physics_steps = batch.horizon * batch.control_skip.max(1);
+            let _uniforms = self.encode(
+                ctx,
+                &mut encoder,
+                &bufs,
+                params,
+                offset,
+                count,
+                physics_steps,
+                steps,
+            )?;
             ctx.checked("rollout", || ctx.queue.submit([encoder.finish()]))?;
             out.costs.extend(read(ctx, &costs, count as usize)?);
             if batch.final_states {
@@ -504,8 +473,95 @@ impl RolloutKernel {
     }
 }
 
+/// The device buffers one rollout dispatch binds (see `shaders/rollout.wgsl`).
+pub struct RolloutBuffers<'a> {
+    /// Goal positions.
+    pub goals: &'a wgpu::Buffer,
+    /// Start states.
+    pub starts: &'a wgpu::Buffer,
+    /// Nominal controls.
+    pub nominal: &'a wgpu::Buffer,
+    /// Per-rollout costs (carried between step chunks).
+    pub costs: &'a wgpu::Buffer,
+    /// Recorded wrist paths.
+    pub paths: &'a wgpu::Buffer,
+    /// Per-rollout states (carried between step chunks).
+    pub states: &'a wgpu::Buffer,
+}
+
+impl RolloutKernel {
+    /// Records the dispatches for rollouts `offset..offset + count` over
+    /// `physics_steps` steps, at most `max_steps` per dispatch; returns the
+    /// uniform buffers, to be kept until the encoder is submitted.
+    #[allow(clippy::too_many_arguments, reason = "one dispatch's full description")]
+    pub fn encode(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        bufs: &RolloutBuffers,
+        params: Params,
+        offset: u32,
+        count: u32,
+        physics_steps: u32,
+        max_steps: u32,
+    ) -> Result<Vec<wgpu::Buffer>, Error> {
+        let device = &ctx.device;
+        let mut uniforms = Vec::new();
+        for (step_offset, n) in chunks(physics_steps, max_steps) {
+            let p = Params {
+                rollout_offset: offset,
+                rollout_count: count,
+                step_offset,
+                steps: n,
+                ..params
+            };
+            let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("rollout params"),
+                contents: bytemuck::bytes_of(&p),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let bind = ctx.checked("rollout", || {
+                let buffers = [
+                    &uniform,
+                    &self.model,
+                    bufs.goals,
+                    bufs.starts,
+                    bufs.nominal,
+                    bufs.costs,
+                    bufs.paths,
+                    bufs.states,
+                ];
+                let entries: Vec<wgpu::BindGroupEntry> = buffers
+                    .iter()
+                    .enumerate()
+                    .map(|(i, b)| wgpu::BindGroupEntry {
+                        binding: i as u32,
+                        resource: b.as_entire_binding(),
+                    })
+                    .collect();
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("rollout"),
+                    layout: &self.layout,
+                    entries: &entries,
+                })
+            })?;
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("rollout"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(count.div_ceil(WORKGROUP), 1, 1);
+            }
+            uniforms.push(uniform);
+        }
+        Ok(uniforms)
+    }
+}
+
 /// Copies the first `n` floats of `buffer` back to the host.
-fn read(ctx: &GpuContext, buffer: &wgpu::Buffer, n: usize) -> Result<Vec<f32>, Error> {
+pub fn read(ctx: &GpuContext, buffer: &wgpu::Buffer, n: usize) -> Result<Vec<f32>, Error> {
     let bytes = (n * 4) as u64;
     let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),

@@ -17,7 +17,10 @@ const SHARED: [(&str, &str); 2] = [
 ];
 
 /// Every kernel: name (its file is `shaders/<name>.wgsl`) and source.
-pub const KERNELS: [(&str, &str); 1] = [("rollout", include_str!("../../shaders/rollout.wgsl"))];
+pub const KERNELS: [(&str, &str); 2] = [
+    ("rollout", include_str!("../../shaders/rollout.wgsl")),
+    ("mppi", include_str!("../../shaders/mppi.wgsl")),
+];
 
 /// A kernel's source with its imports inlined (each shared file once).
 pub fn source(kernel: &str) -> Result<String, Error> {

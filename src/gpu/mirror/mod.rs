@@ -3,4 +3,5 @@
 //! by side and `kernels-tests/` can compare them on the same inputs.
 
 pub mod math;
+pub mod mppi;
 pub mod rollout;
