@@ -19,6 +19,7 @@ pub mod heuristics;
 pub mod ik;
 pub mod mjcf;
 pub mod model;
+pub mod planner;
 pub mod recording;
 pub mod report;
 pub mod scene;

@@ -16,7 +16,7 @@ use crate::error::Error;
 use crate::model::Model;
 
 /// Threads per workgroup (`@workgroup_size` in the kernel).
-const WORKGROUP: u32 = 64;
+pub(crate) const WORKGROUP: u32 = 64;
 
 /// One batch of rollouts: rollout `r = (item · goals + goal) · samples + sample`.
 #[derive(Clone, Debug)]
@@ -261,7 +261,7 @@ impl Split {
 }
 
 /// `(start, length)` pieces of `0..total`, each at most `size` long.
-fn chunks(total: u32, size: u32) -> impl Iterator<Item = (u32, u32)> {
+pub(crate) fn chunks(total: u32, size: u32) -> impl Iterator<Item = (u32, u32)> {
     let size = size.max(1);
     (0..total.div_ceil(size)).map(move |i| (i * size, size.min(total - i * size)))
 }
@@ -273,7 +273,7 @@ pub struct RolloutKernel {
     model: wgpu::Buffer,
 }
 
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+pub(crate) fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,

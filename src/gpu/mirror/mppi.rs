@@ -27,7 +27,11 @@ pub fn mppi_weights(mp: &MppiParams, costs: &[f32], weights: &mut [f32]) {
 /// `mppi_update` for every (pair, control, actuator); `actuators` as in the kernel.
 pub fn mppi_update(mp: &MppiParams, actuators: &[[f32; 4]], weights: &[f32], nominal: &mut [f32]) {
     let (nu, h) = (mp.nu as usize, mp.horizon as usize);
-    for (i, slot) in nominal.iter_mut().enumerate().take(mp.pairs as usize * h * nu) {
+    for (i, slot) in nominal
+        .iter_mut()
+        .enumerate()
+        .take(mp.pairs as usize * h * nu)
+    {
         let a = i % nu;
         let t = (i / nu) % h;
         let pair = i / (nu * h);

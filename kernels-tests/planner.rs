@@ -1,0 +1,81 @@
+//! The MPPI planner on the device against its CPU mirror (same seeds: the
+//! noise is regenerated from the counter-based generator on both), and its
+//! determinism. Skipped only with `BODYGEN_SKIP_GPU_TESTS=1`.
+
+use bodygen::dynamics::Data;
+use bodygen::gpu::context::{AdapterRequest, GpuContext};
+use bodygen::planner::{PlanConfig, Planner};
+use bodygen::scene::Scene;
+
+fn device() -> Option<GpuContext> {
+    if std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
+        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
+        return None;
+    }
+    Some(
+        GpuContext::new(&AdapterRequest::default())
+            .unwrap_or_else(|e| panic!("{e} (BODYGEN_SKIP_GPU_TESTS=1 skips)")),
+    )
+}
+
+#[test]
+fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
+    let Some(ctx) = device() else { return };
+    for env in ["standing", "obstacle"] {
+        let scene = Scene::load(env, "female").expect("scene");
+        let config = PlanConfig {
+            samples: 13,
+            horizon: 5,
+            control_skip: 4,
+            executed: 6,
+            iterations: 2,
+            ..PlanConfig::default()
+        };
+        let planner =
+            Planner::new(&ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
+        let d = Data::new(&scene.model);
+        let mut starts: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+        // A second start, leaning forward.
+        let lean = scene.model.joint_id("torso_lean_forward").expect("joint");
+        let mut second = starts.clone();
+        second[lean] = 0.3;
+        starts.extend(second);
+        let goals: Vec<[f32; 4]> = [2usize, 9, 16]
+            .iter()
+            .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
+            .collect();
+        let gpu = planner
+            .plan(&ctx, &starts, &goals, &config)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let again = planner.plan(&ctx, &starts, &goals, &config).expect("again");
+        assert_eq!(gpu, again, "{env}: same seed, same plan");
+        let cpu = planner
+            .plan_mirror(&starts, &goals, &config)
+            .expect("mirror");
+        assert_eq!(gpu.wrists.len(), 2 * 3 * 6 * 6);
+        for (i, (g, c)) in gpu.wrists.iter().zip(&cpu.wrists).enumerate() {
+            assert!(
+                g.is_finite() && (g - c).abs() < 1e-3,
+                "{env}: wrist value {i}: gpu {g} vs mirror {c}"
+            );
+        }
+        for (g, c) in gpu.final_states.iter().zip(&cpu.final_states) {
+            assert!((g - c).abs() < 1e-3, "{env}: final state {g} vs {c}");
+        }
+        let other = planner
+            .plan(
+                &ctx,
+                &starts,
+                &goals,
+                &PlanConfig {
+                    seed: 2,
+                    ..config.clone()
+                },
+            )
+            .expect("seed 2");
+        assert_ne!(
+            other.wrists, gpu.wrists,
+            "{env}: another seed, another plan"
+        );
+    }
+}

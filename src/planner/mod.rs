@@ -1,0 +1,524 @@
+//! The forward planner, `Plan(g, w, s)` of the paper: from start states, MPPI
+//! plans a reach to every goal at once and executes it step by step; every
+//! rollout of every (start, goal, sample) runs in one dispatch, and the MPPI
+//! weights and updates run on the device too (`shaders/mppi.wgsl`); only the
+//! executed wrist paths (and the final states) come back.
+//!
+//! Each executed step: `iterations` × (K noisy rollouts of H controls from the
+//! current state of every pair → softmax weights → nominal update), then the
+//! first control is executed noise-free for `control_skip` physics steps and the
+//! nominal is shifted (warm start). [`Planner::plan_mirror`] runs the same on
+//! the CPU mirrors.
+
+use wgpu::util::DeviceExt;
+
+use crate::error::Error;
+use crate::gpu::context::GpuContext;
+use crate::gpu::layout::{FLAG_STARTS_PER_PAIR, MppiParams, Params};
+use crate::gpu::mirror;
+use crate::gpu::rollout::{
+    RolloutBuffers, RolloutKernel, RolloutSetup, WORKGROUP, read, storage_entry,
+};
+use crate::model::Model;
+
+/// The planner's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanConfig {
+    /// K: noisy rollouts per (start, goal) and iteration.
+    pub samples: u32,
+    /// H: controls per rollout.
+    pub horizon: u32,
+    /// Physics steps each control is held for (10 × 2 ms = 20 ms).
+    pub control_skip: u32,
+    /// MPPI temperature λ, in cost units.
+    pub lambda: f32,
+    /// Control noise σ of every actuator (controls are −1…1).
+    pub noise: f64,
+    /// MPPI iterations per executed step.
+    pub iterations: u32,
+    /// Cost weights per physics step: p1 wrist distance (per m), p2 head height
+    /// (per m), p3 effort (per squared control), p4 contact (per N).
+    pub weights: [f32; 4],
+    /// q: executed controls.
+    pub executed: u32,
+    /// Seed of the noise.
+    pub seed: u32,
+}
+
+impl Default for PlanConfig {
+    fn default() -> Self {
+        PlanConfig {
+            samples: 256,
+            horizon: 15,
+            control_skip: 10,
+            lambda: 1.0,
+            noise: 0.3,
+            iterations: 1,
+            weights: [1.0, 0.5, 0.01, 0.001],
+            executed: 10,
+            seed: 1,
+        }
+    }
+}
+
+/// What a plan produced.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// (start, goal) pairs: start-major.
+    pub pairs: usize,
+    /// Executed controls per pair.
+    pub executed: usize,
+    /// Per pair and executed control: right wrist xyz, left wrist xyz, m.
+    pub wrists: Vec<f32>,
+    /// Per pair: the final state (positions, velocities).
+    pub final_states: Vec<f32>,
+}
+
+/// A model ready to plan on a device.
+pub struct Planner {
+    /// The rollout setup (model and fixed parameters).
+    pub setup: RolloutSetup,
+    rollout: RolloutKernel,
+    layout: wgpu::BindGroupLayout,
+    weights: wgpu::ComputePipeline,
+    update: wgpu::ComputePipeline,
+    shift: wgpu::ComputePipeline,
+    actuators: Vec<[f32; 4]>,
+}
+
+fn seed_for(seed: u32, step: u32, iteration: u32) -> u32 {
+    mirror::math::hash32(
+        seed ^ mirror::math::hash32(
+            step.wrapping_mul(0x9e37_79b9) ^ mirror::math::hash32(iteration),
+        ),
+    )
+}
+
+impl Planner {
+    /// Compiles the kernels for `model` (an actor in a scene; `table_height` m).
+    pub fn new(
+        ctx: &GpuContext,
+        model: &Model,
+        config: &PlanConfig,
+        table_height: f64,
+    ) -> Result<Planner, Error> {
+        let setup = RolloutSetup::new(model, &vec![config.noise; model.nu()], table_height)?;
+        let rollout = RolloutKernel::new(ctx, &setup)?;
+        let source = crate::gpu::shaders::source("mppi")?;
+        crate::gpu::shaders::validate("mppi")?;
+        let device = &ctx.device;
+        let (layout, weights, update, shift) = ctx.checked("mppi", || {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("mppi"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+            let mut entries = vec![wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }];
+            entries.extend([storage_entry(1, true), storage_entry(2, true)]);
+            entries.extend((3..=5).map(|b| storage_entry(b, false)));
+            let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("mppi"),
+                entries: &entries,
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("mppi"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let make = |entry: &str| {
+                device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&pipeline_layout),
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+            };
+            (
+                layout,
+                make("mppi_weights"),
+                make("mppi_update"),
+                make("mppi_shift"),
+            )
+        })?;
+        let actuators = model
+            .actuators
+            .iter()
+            .map(|a| {
+                let (lo, hi) = a.ctrlrange.unwrap_or((0.0, 0.0));
+                [
+                    config.noise as f32,
+                    lo as f32,
+                    hi as f32,
+                    if a.ctrlrange.is_some() { 1.0 } else { 0.0 },
+                ]
+            })
+            .collect();
+        Ok(Planner {
+            setup,
+            rollout,
+            layout,
+            weights,
+            update,
+            shift,
+            actuators,
+        })
+    }
+
+    fn check(
+        &self,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<usize, Error> {
+        let nv = self.setup.sizes.nv;
+        if goals.is_empty() || starts.is_empty() || !starts.len().is_multiple_of(2 * nv) {
+            return Err(Error::Usage(format!(
+                "plan: {} start values for {nv}-dof states and {} goals",
+                starts.len(),
+                goals.len()
+            )));
+        }
+        if config.samples < 2
+            || config.horizon == 0
+            || config.executed == 0
+            || config.iterations == 0
+            || config.lambda <= 0.0
+        {
+            return Err(Error::Usage(format!(
+                "plan: unusable configuration {config:?}"
+            )));
+        }
+        if let Some(i) = starts.iter().position(|x| !x.is_finite()) {
+            return Err(Error::Usage(format!("plan: start value {i} is not finite")));
+        }
+        Ok(starts.len() / (2 * nv) * goals.len())
+    }
+
+    /// The rollout parameters of one MPPI iteration (or, with `samples` 1, of the execution).
+    fn params(&self, goals: usize, config: &PlanConfig, samples: u32, seed: u32) -> Params {
+        let mut p = self.setup.base;
+        p.horizon = config.horizon;
+        p.samples = samples;
+        p.goals = goals as u32;
+        p.seed = seed;
+        p.weights = config.weights;
+        p.path_sample = 0;
+        p.control_skip = config.control_skip.max(1);
+        p.flags |= FLAG_STARTS_PER_PAIR;
+        p
+    }
+
+    fn mppi_params(&self, pairs: usize, config: &PlanConfig, seed: u32) -> MppiParams {
+        MppiParams {
+            pairs: pairs as u32,
+            samples: config.samples,
+            horizon: config.horizon,
+            nu: self.setup.sizes.nu as u32,
+            seed,
+            noise_free: 0,
+            lambda: config.lambda,
+            ..MppiParams::default()
+        }
+    }
+
+    /// Plans from `starts` (per start: positions then velocities) to every goal.
+    pub fn plan(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<Plan, Error> {
+        let pairs = self.check(starts, goals, config)?;
+        let (nv, nu) = (self.setup.sizes.nv, self.setup.sizes.nu);
+        let (k, h, q) = (
+            config.samples as usize,
+            config.horizon as usize,
+            config.executed as usize,
+        );
+        let device = &ctx.device;
+        let rollouts =
+            u32::try_from(pairs * k).map_err(|_| Error::Usage("plan: too many rollouts".into()))?;
+        if rollouts > RolloutKernel::max_rollouts_per_dispatch(ctx, &self.setup) {
+            return Err(Error::Usage(format!(
+                "plan: {rollouts} rollouts per iteration exceed this device's buffers; plan fewer starts at once"
+            )));
+        }
+        let per_pair: Vec<f32> = starts
+            .chunks(2 * nv)
+            .flat_map(|s| std::iter::repeat_n(s, goals.len()).flatten().copied())
+            .collect();
+        let usage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let init = |label: &str, data: &[f32]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(data),
+                usage,
+            })
+        };
+        let zeros = |n: usize| vec![0.0_f32; n.max(4)];
+        let (
+            goal_buf,
+            current,
+            nominal,
+            costs,
+            weights,
+            paths,
+            states,
+            shifted,
+            executed,
+            actuators,
+        ) = ctx.checked("plan", || {
+            (
+                init(
+                    "goals",
+                    goals
+                        .iter()
+                        .flatten()
+                        .copied()
+                        .collect::<Vec<_>>()
+                        .as_slice(),
+                ),
+                init("current", &per_pair),
+                init("nominal", &zeros(pairs * h * nu)),
+                init("costs", &zeros(pairs * k)),
+                init("weights", &zeros(pairs * k)),
+                init("paths", &zeros(pairs * h * 6)),
+                init("states", &zeros(pairs * k * 2 * nv)),
+                init("shifted", &zeros(pairs * h * nu)),
+                init("executed", &zeros(pairs * q * 6)),
+                init(
+                    "actuators",
+                    self.actuators
+                        .iter()
+                        .flatten()
+                        .copied()
+                        .collect::<Vec<_>>()
+                        .as_slice(),
+                ),
+            )
+        })?;
+        let bufs = RolloutBuffers {
+            goals: &goal_buf,
+            starts: &current,
+            nominal: &nominal,
+            costs: &costs,
+            paths: &paths,
+            states: &states,
+        };
+        let max_steps = RolloutKernel::max_steps_per_dispatch(ctx, &self.setup);
+        let skip = config.control_skip.max(1);
+        let mut keep = Vec::new();
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("plan"),
+        });
+        let groups = |n: usize| (n as u32).div_ceil(WORKGROUP);
+        for step in 0..config.executed {
+            for it in 0..config.iterations {
+                let seed = seed_for(config.seed, step, it);
+                let p = self.params(goals.len(), config, config.samples, seed);
+                keep.extend(self.rollout.encode(
+                    ctx,
+                    &mut encoder,
+                    &bufs,
+                    p,
+                    0,
+                    rollouts,
+                    config.horizon * skip,
+                    max_steps,
+                )?);
+                let mp = self.mppi_params(pairs, config, seed);
+                let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("mppi params"),
+                    contents: bytemuck::bytes_of(&mp),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                let bind = self.mppi_bind(
+                    ctx, &uniform, &actuators, &costs, &weights, &nominal, &shifted,
+                )?;
+                for (pipeline, n) in [(&self.weights, pairs), (&self.update, pairs * h * nu)] {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("mppi"),
+                        timestamp_writes: None,
+                    });
+                    pass.set_pipeline(pipeline);
+                    pass.set_bind_group(0, &bind, &[]);
+                    pass.dispatch_workgroups(groups(n), 1, 1);
+                }
+                keep.push(uniform);
+            }
+            // Execute the first control, noise-free, from every pair's state.
+            let p = self.params(goals.len(), config, 1, 0);
+            keep.extend(self.rollout.encode(
+                ctx,
+                &mut encoder,
+                &bufs,
+                p,
+                0,
+                pairs as u32,
+                skip,
+                max_steps,
+            )?);
+            encoder.copy_buffer_to_buffer(&states, 0, &current, 0, (pairs * 2 * nv * 4) as u64);
+            for pair in 0..pairs {
+                let from = (pair * h * 6 * 4) as u64;
+                let to = ((pair * q + step as usize) * 6 * 4) as u64;
+                encoder.copy_buffer_to_buffer(&paths, from, &executed, to, 24);
+            }
+            // Warm start: shift the nominal by one control.
+            let mp = self.mppi_params(pairs, config, 0);
+            let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("mppi params"),
+                contents: bytemuck::bytes_of(&mp),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let bind = self.mppi_bind(
+                ctx, &uniform, &actuators, &costs, &weights, &nominal, &shifted,
+            )?;
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("mppi shift"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.shift);
+                pass.set_bind_group(0, &bind, &[]);
+                pass.dispatch_workgroups(groups(pairs * h * nu), 1, 1);
+            }
+            encoder.copy_buffer_to_buffer(&shifted, 0, &nominal, 0, (pairs * h * nu * 4) as u64);
+            keep.push(uniform);
+        }
+        ctx.checked("plan", || ctx.queue.submit([encoder.finish()]))?;
+        let wrists = read(ctx, &executed, pairs * q * 6)?;
+        let final_states = read(ctx, &current, pairs * 2 * nv)?;
+        drop(keep);
+        Ok(Plan {
+            pairs,
+            executed: q,
+            wrists,
+            final_states,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments, reason = "the kernel's bindings")]
+    fn mppi_bind(
+        &self,
+        ctx: &GpuContext,
+        uniform: &wgpu::Buffer,
+        actuators: &wgpu::Buffer,
+        costs: &wgpu::Buffer,
+        weights: &wgpu::Buffer,
+        nominal: &wgpu::Buffer,
+        shifted: &wgpu::Buffer,
+    ) -> Result<wgpu::BindGroup, Error> {
+        ctx.checked("mppi", || {
+            let buffers = [uniform, actuators, costs, weights, nominal, shifted];
+            let entries: Vec<wgpu::BindGroupEntry> = buffers
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("mppi"),
+                layout: &self.layout,
+                entries: &entries,
+            })
+        })
+    }
+
+    /// [`Planner::plan`] on the CPU mirrors of the kernels.
+    pub fn plan_mirror(
+        &self,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<Plan, Error> {
+        let pairs = self.check(starts, goals, config)?;
+        let (nv, nu) = (self.setup.sizes.nv, self.setup.sizes.nu);
+        let (k, h, q) = (
+            config.samples as usize,
+            config.horizon as usize,
+            config.executed as usize,
+        );
+        let skip = config.control_skip.max(1);
+        let mut current: Vec<f32> = starts
+            .chunks(2 * nv)
+            .flat_map(|s| std::iter::repeat_n(s, goals.len()).flatten().copied())
+            .collect();
+        let mut nominal = vec![0.0_f32; pairs * h * nu];
+        let mut costs = vec![0.0_f32; pairs * k];
+        let mut weights = vec![0.0_f32; pairs * k];
+        let mut paths = vec![0.0_f32; pairs * h * 6];
+        let mut states = vec![0.0_f32; pairs * k * 2 * nv];
+        let mut shifted = vec![0.0_f32; pairs * h * nu];
+        let mut executed = vec![0.0_f32; pairs * q * 6];
+        for step in 0..config.executed {
+            for it in 0..config.iterations {
+                let seed = seed_for(config.seed, step, it);
+                let p = Params {
+                    rollout_offset: 0,
+                    rollout_count: (pairs * k) as u32,
+                    step_offset: 0,
+                    steps: config.horizon * skip,
+                    ..self.params(goals.len(), config, config.samples, seed)
+                };
+                let mut io = mirror::rollout::Buffers {
+                    goals,
+                    starts: &current,
+                    nominal: &nominal,
+                    costs: &mut costs,
+                    paths: &mut paths,
+                    states: &mut states,
+                };
+                mirror::rollout::rollout(&p, &self.setup.gpu_model, &mut io);
+                let mp = self.mppi_params(pairs, config, seed);
+                mirror::mppi::mppi_weights(&mp, &costs, &mut weights);
+                mirror::mppi::mppi_update(&mp, &self.actuators, &weights, &mut nominal);
+            }
+            let p = Params {
+                rollout_offset: 0,
+                rollout_count: pairs as u32,
+                step_offset: 0,
+                steps: skip,
+                ..self.params(goals.len(), config, 1, 0)
+            };
+            let mut io = mirror::rollout::Buffers {
+                goals,
+                starts: &current,
+                nominal: &nominal,
+                costs: &mut costs,
+                paths: &mut paths,
+                states: &mut states,
+            };
+            mirror::rollout::rollout(&p, &self.setup.gpu_model, &mut io);
+            current.copy_from_slice(&states[..pairs * 2 * nv]);
+            for pair in 0..pairs {
+                let to = (pair * q + step as usize) * 6;
+                executed[to..to + 6].copy_from_slice(&paths[pair * h * 6..pair * h * 6 + 6]);
+            }
+            let mp = self.mppi_params(pairs, config, 0);
+            mirror::mppi::mppi_shift(&mp, &nominal, &mut shifted);
+            nominal.copy_from_slice(&shifted);
+        }
+        Ok(Plan {
+            pairs,
+            executed: q,
+            wrists: executed,
+            final_states: current,
+        })
+    }
+}
