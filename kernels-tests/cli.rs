@@ -318,3 +318,43 @@ fn gpu_bench_prints_one_json_line_and_sweeps() {
         stderr(&o)
     );
 }
+
+#[test]
+fn plan_writes_wrist_paths_and_a_picture() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("plan");
+    let out = dir.join("plan.csv");
+    let svg = dir.join("plan.svg");
+    let o = bodygen(&[
+        "plan",
+        "--scene",
+        "standing",
+        "--actor",
+        "female",
+        "--target",
+        "3",
+        "--executed",
+        "5",
+        "--samples",
+        "16",
+        "--horizon",
+        "5",
+        "--out",
+        s(&out),
+        "--svg",
+        s(&svg),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(&out).expect("csv");
+    assert_eq!(csv.lines().count(), 1 + 5, "{csv}");
+    assert!(csv.starts_with("target,step,time,wrist_r.x"));
+    assert!(
+        std::fs::read_to_string(&svg)
+            .expect("svg")
+            .contains("planned path")
+    );
+    let o = bodygen(&["plan", "--target", "19", "--out", s(&out)]);
+    assert!(!o.status.success() && stderr(&o).contains("targets are 1 to 18"));
+}

@@ -111,6 +111,42 @@ enum Command {
         #[arg(long)]
         svg: Option<PathBuf>,
     },
+    /// Plans reaches to the targets with MPPI on the device (no value function yet).
+    Plan {
+        /// Environment (name or MJCF path).
+        #[arg(long, default_value = "standing")]
+        scene: String,
+        /// Actor (name or MJCF path).
+        #[arg(long, default_value = "male")]
+        actor: String,
+        /// One target (1–18); all when left out.
+        #[arg(long)]
+        target: Option<usize>,
+        /// Executed controls (each held for --control-skip physics steps).
+        #[arg(long, default_value_t = 75)]
+        executed: u32,
+        /// Noisy rollouts per target and iteration.
+        #[arg(long, default_value_t = 256)]
+        samples: u32,
+        /// Controls per rollout.
+        #[arg(long, default_value_t = 15)]
+        horizon: u32,
+        /// Physics steps per control.
+        #[arg(long, default_value_t = 10)]
+        control_skip: u32,
+        /// Seed of the noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u32,
+        /// GPU adapter (substring of its name).
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Wrist paths CSV to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Draw the planned paths over the scene.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
     /// Lists the GPU adapters wgpu finds, best first (the first is the one used).
     Adapters,
     /// Measures physics steps per second of noisy rollouts.
@@ -258,6 +294,37 @@ fn run(cli: Cli) -> Result<(), Error> {
             &out,
             svg.as_deref(),
         ),
+        Command::Plan {
+            scene,
+            actor,
+            target,
+            executed,
+            samples,
+            horizon,
+            control_skip,
+            seed,
+            adapter,
+            out,
+            svg,
+        } => {
+            let config = crate::planner::PlanConfig {
+                executed,
+                samples,
+                horizon,
+                control_skip,
+                seed,
+                ..Default::default()
+            };
+            observe::plan(
+                &scene,
+                &actor,
+                target,
+                &config,
+                adapter,
+                &out,
+                svg.as_deref(),
+            )
+        }
         Command::Adapters => {
             let found =
                 crate::gpu::context::adapters(&crate::gpu::context::AdapterRequest::default())?;

@@ -51,10 +51,12 @@ impl Default for PlanConfig {
             samples: 256,
             horizon: 15,
             control_skip: 10,
-            lambda: 1.0,
-            noise: 0.3,
+            // Tuned on the standing scene (18 targets, 1.5 s): mean closest
+            // approach of the nearer wrist 7 cm (the hand's sphere meets the table).
+            lambda: 0.05,
+            noise: 0.5,
             iterations: 1,
-            weights: [1.0, 0.5, 0.01, 0.001],
+            weights: [5.0, 0.1, 0.001, 0.0005],
             executed: 10,
             seed: 1,
         }
