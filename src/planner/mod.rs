@@ -17,7 +17,8 @@ use crate::gpu::context::GpuContext;
 use crate::gpu::layout::{FLAG_STARTS_PER_PAIR, MppiParams, Params};
 use crate::gpu::mirror;
 use crate::gpu::rollout::{
-    RolloutBuffers, RolloutKernel, RolloutSetup, WORKGROUP, read, storage_entry,
+    RolloutBuffers, RolloutKernel, RolloutSetup, WORKGROUP, bind_buffers, read, storage_entry,
+    uniform_entry,
 };
 use crate::model::Model;
 
@@ -114,16 +115,7 @@ impl Planner {
                 label: Some("mppi"),
                 source: wgpu::ShaderSource::Wgsl(source.into()),
             });
-            let mut entries = vec![wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }];
+            let mut entries = vec![uniform_entry(0)];
             entries.extend([storage_entry(1, true), storage_entry(2, true)]);
             entries.extend((3..=5).map(|b| storage_entry(b, false)));
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -426,19 +418,7 @@ impl Planner {
     ) -> Result<wgpu::BindGroup, Error> {
         ctx.checked("mppi", || {
             let buffers = [uniform, actuators, costs, weights, nominal, shifted];
-            let entries: Vec<wgpu::BindGroupEntry> = buffers
-                .iter()
-                .enumerate()
-                .map(|(i, b)| wgpu::BindGroupEntry {
-                    binding: i as u32,
-                    resource: b.as_entire_binding(),
-                })
-                .collect();
-            ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("mppi"),
-                layout: &self.layout,
-                entries: &entries,
-            })
+            bind_buffers(&ctx.device, &self.layout, "mppi", &buffers)
         })
     }
 
