@@ -358,3 +358,121 @@ fn plan_writes_wrist_paths_and_a_picture() {
     let o = bodygen(&["plan", "--target", "19", "--out", s(&out)]);
     assert!(!o.status.success() && stderr(&o).contains("targets are 1 to 18"));
 }
+
+#[test]
+fn plan_starts_from_a_state_file_and_names_a_bad_column() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("plan-from");
+    let state = dir.join("state.csv");
+    let out = dir.join("plan.csv");
+    // Leaning forward 20°, the right arm raised and moving: a hand-written state.
+    std::fs::write(
+        &state,
+        "platform_x,platform_y,platform_yaw,torso_lean_forward,torso_lean_side,shoulder_flex_r,shoulder_abduct_r,shoulder_rotate_r,elbow_r,shoulder_flex_l,shoulder_abduct_l,shoulder_rotate_l,elbow_l,shoulder_flex_r.v\n\
+         0,0,0,0.35,0,0.8,0,0,0.4,0,0,0,0,1.5\n",
+    )
+    .expect("state");
+    let args = |from: &Path| {
+        vec![
+            "plan".to_string(),
+            "--target".into(),
+            "9".into(),
+            "--executed".into(),
+            "3".into(),
+            "--samples".into(),
+            "16".into(),
+            "--horizon".into(),
+            "4".into(),
+            "--value".into(),
+            "none".into(),
+            "--from".into(),
+            s(from).into(),
+            "--out".into(),
+            s(&out).into(),
+        ]
+    };
+    let run = |from: &Path| {
+        let a = args(from);
+        bodygen(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let o = run(&state);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(&out).expect("csv");
+    let first: Vec<f64> = csv
+        .lines()
+        .nth(1)
+        .expect("row")
+        .split(',')
+        .skip(3)
+        .map(|x| x.parse().expect("number"))
+        .collect();
+    // 20 ms after the raised arm's state, the right wrist is above the table
+    // and far forward of where it hangs at rest (y ≈ −0.75).
+    assert!(first[2] > 0.9 && first[1] > -0.4, "{first:?}");
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "platform_x,knee_r\n0,0\n").expect("bad");
+    let o = run(&bad);
+    let e = stderr(&o);
+    assert!(
+        !o.status.success() && e.contains("bad.csv:1:") && e.contains("knee_r"),
+        "{e}"
+    );
+}
+
+#[test]
+fn train_value_writes_an_ensemble_that_plan_reads() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("train-value");
+    let value = dir.join("v.safetensors");
+    let o = bodygen(&[
+        "train-value",
+        "--scene",
+        "standing",
+        "--actor",
+        "female",
+        "--samples",
+        "24",
+        "--heldout",
+        "8",
+        "--rounds",
+        "1",
+        "--epochs",
+        "2",
+        "--out",
+        s(&value),
+    ]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("round 1/1") && e.contains("held out"), "{e}");
+    let out = dir.join("plan.csv");
+    let o = bodygen(&[
+        "plan",
+        "--actor",
+        "female",
+        "--target",
+        "4",
+        "--executed",
+        "2",
+        "--samples",
+        "8",
+        "--horizon",
+        "3",
+        "--value",
+        s(&value),
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("with the value ensemble"));
+    std::fs::write(&value, b"not safetensors").expect("write");
+    let o = bodygen(&["plan", "--value", s(&value), "--out", s(&out)]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("v.safetensors"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -8,6 +8,7 @@
 
 #import shared/types.wgsl
 #import shared/math.wgsl
+#import shared/value.wgsl
 
 // The model's sizes, fixed when the pipeline is made (equal to NBODY, …)
 // so that every loop has a trip count the shader compiler knows.
@@ -30,6 +31,9 @@ override NPAIR: u32 = MAX_PAIR;
 @group(0) @binding(6) var<storage, read_write> paths: array<f32>;
 // Per rollout of this dispatch: the state reached so far, nv positions then nv velocities.
 @group(0) @binding(7) var<storage, read_write> states: array<f32>;
+// The value ensemble's packed weights (shared/value.wgsl); unused when
+// params.value_members is 0.
+@group(0) @binding(8) var<storage, read> value_net: array<vec4<f32>>;
 
 var<private> qpos: array<f32, MAX_DOF>;
 var<private> qvel: array<f32, MAX_DOF>;
@@ -477,6 +481,26 @@ fn store_state(at: u32) {
 }
 // end specialize
 
+// specialize: value_features
+// The value's features into value_x (zero-padded): positions, velocities, each
+// wrist less the goal (m), the goal (m); returns how many vec4s they fill.
+fn value_features(goal: vec3<f32>, wr: vec3<f32>, wl: vec3<f32>) -> u32 {
+    for (var i = 0u; i < VALUE_MAX_FEATURE_VEC4S; i++) {
+        value_x[i] = vec4<f32>(0.0);
+    }
+    for (var j = 0u; j < NV; j++) {
+        value_x[j / 4u][j % 4u] = qpos[j];
+        value_x[(NV + j) / 4u][(NV + j) % 4u] = qvel[j];
+    }
+    var rest = array<f32, 9>(wr.x - goal.x, wr.y - goal.y, wr.z - goal.z, wl.x - goal.x, wl.y - goal.y, wl.z - goal.z, goal.x, goal.y, goal.z);
+    for (var i = 0u; i < 9u; i++) {
+        let f = 2u * NV + i;
+        value_x[f / 4u][f % 4u] = rest[i];
+    }
+    return (2u * NV + 9u + 3u) / 4u;
+}
+// end specialize
+
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let local = gid.x;
@@ -530,6 +554,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             paths[at] = wr.x; paths[at + 1u] = wr.y; paths[at + 2u] = wr.z;
             paths[at + 3u] = wl.x; paths[at + 4u] = wl.y; paths[at + 5u] = wl.z;
         }
+    }
+    // The cost still to come after the horizon, once its last step is done.
+    if params.value_members > 0u && params.step_offset + params.steps == params.horizon * skip {
+        let sites = site_positions();
+        let nf4 = value_features(goal, sites[0], sites[1]);
+        let d = min(distance(sites[0], goal), distance(sites[1], goal));
+        cost += params.value_weight * ensemble_value(params.value_members, nf4, params.value_kappa, d);
     }
     costs[local] = cost;
     store_state(local * 2u * nv);

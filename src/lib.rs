@@ -14,9 +14,11 @@ pub mod cli;
 pub mod dtw;
 pub mod dynamics;
 pub mod error;
+pub mod experiment;
 pub mod gpu;
 pub mod heuristics;
 pub mod ik;
+pub mod inference;
 pub mod mjcf;
 pub mod model;
 pub mod planner;
@@ -25,5 +27,6 @@ pub mod report;
 pub mod scene;
 pub mod synth;
 pub mod trajectory;
+pub mod value;
 
 pub use error::{Error, Result};

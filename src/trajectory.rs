@@ -138,3 +138,112 @@ impl<W: Write> TrajectoryWriter<W> {
         self.out.flush()
     }
 }
+
+/// A start state read by [`read_state`]: positions and velocities in model order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Joint positions (rad or m).
+    pub qpos: Vec<f64>,
+    /// Joint velocities (rad/s or m/s).
+    pub qvel: Vec<f64>,
+}
+
+/// Reads a state from a trajectory CSV (as `bodygen simulate` writes, or by
+/// hand): a header naming every joint (`<joint>`) and optionally its velocity
+/// (`<joint>.v`, zero when absent); `step`, `time` and site columns
+/// (`<site>.x|y|z`) are allowed and ignored. The last row is the state.
+pub fn read_state(path: &Path, model: &Model) -> Result<State, Error> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    parse_state(file, path, model)
+}
+
+/// [`read_state`] from any reader; `path` names it in errors.
+pub fn parse_state(reader: impl std::io::Read, path: &Path, model: &Model) -> Result<State, Error> {
+    let err = |line: u64, message: String| Error::Csv {
+        file: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+    let header = rdr
+        .headers()
+        .map_err(|e| err(1, format!("cannot read the header: {e}")))?
+        .clone();
+    // Per column: Some((joint, is_velocity)) or None (ignored).
+    let mut columns = Vec::with_capacity(header.len());
+    for name in header.iter() {
+        let (joint, velocity) = match name.strip_suffix(".v") {
+            Some(j) => (j, true),
+            None => (name, false),
+        };
+        if let Some(j) = model.joints.iter().position(|x| x.name == joint) {
+            if columns.contains(&Some((j, velocity))) {
+                return Err(err(1, format!("column \"{name}\" appears twice")));
+            }
+            columns.push(Some((j, velocity)));
+            continue;
+        }
+        let site_column = [".x", ".y", ".z"].iter().any(|axis| {
+            name.strip_suffix(axis)
+                .is_some_and(|s| model.sites.iter().any(|x| x.name == s))
+        });
+        if name == "step" || name == "time" || site_column {
+            columns.push(None);
+            continue;
+        }
+        let known: Vec<&str> = model.joints.iter().map(|j| j.name.as_str()).collect();
+        return Err(err(
+            1,
+            format!(
+                "column \"{name}\" is no joint of model {} (joints: {}; velocities as <joint>.v)",
+                model.name,
+                known.join(", ")
+            ),
+        ));
+    }
+    let missing: Vec<&str> = (0..model.nv())
+        .filter(|j| !columns.contains(&Some((*j, false))))
+        .map(|j| model.joints[j].name.as_str())
+        .collect();
+    if !missing.is_empty() {
+        return Err(err(
+            1,
+            format!("no column for joint(s) {}", missing.join(", ")),
+        ));
+    }
+    let mut last = None;
+    for (k, record) in rdr.records().enumerate() {
+        let line = k as u64 + 2;
+        let record = record.map_err(|e| err(line, format!("{e}")))?;
+        if record.len() != columns.len() {
+            return Err(err(
+                line,
+                format!("{} values for {} columns", record.len(), columns.len()),
+            ));
+        }
+        let mut state = State {
+            qpos: vec![0.0; model.nv()],
+            qvel: vec![0.0; model.nv()],
+        };
+        for (field, column) in record.iter().zip(&columns) {
+            let Some((j, velocity)) = *column else {
+                continue;
+            };
+            let x: f64 = field
+                .parse()
+                .ok()
+                .filter(|x: &f64| x.is_finite())
+                .ok_or_else(|| err(line, format!("\"{field}\" is not a finite number")))?;
+            if velocity {
+                state.qvel[j] = x;
+            } else {
+                state.qpos[j] = x;
+            }
+        }
+        last = Some(state);
+    }
+    last.ok_or_else(|| err(2, "no state row after the header".into()))
+}

@@ -41,7 +41,8 @@ struct Params {
     // Physics steps each nominal control is held for (0 or 1: every step); the
     // horizon counts controls, a rollout runs horizon × control_skip steps.
     control_skip: u32,
-    _pad4: u32,
+    // Members of the value ensemble added at the horizon's end (0: none).
+    value_members: u32,
     _pad5: u32,
     // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.
     timestep: f32,
@@ -51,8 +52,10 @@ struct Params {
     limit_b: f32,
     // Height of the table top, m (for the head-height term).
     table_height: f32,
-    _pad1: f32,
-    _pad2: f32,
+    // The ensemble's soft-minimum temperature (≤ 0: the members' mean), cost units,
+    // and the weight of the terminal value in the rollout's cost.
+    value_kappa: f32,
+    value_weight: f32,
     gravity: vec4<f32>,
     // Cost weights: p1 wrist distance, p2 head height, p3 effort, p4 contact force.
     weights: vec4<f32>,

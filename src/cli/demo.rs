@@ -1,7 +1,8 @@
-//! `bodygen demo`: the pipeline so far on a built-in trial per condition —
-//! a synthetic reach (recording written as a Panoptic folder), inverse
-//! kinematics, and the three heuristics' posteriors at the stopping points —
-//! written as a small report (Markdown table, CSVs, pictures) in the output
+//! `bodygen demo`: the main job on a built-in trial per condition — a
+//! synthetic reach (written as a Panoptic folder and a compact CSV), inverse
+//! kinematics, BodyGen's evidence (planned on the GPU) and all four models'
+//! posteriors at the stopping points, through `bodygen run` — written as a
+//! small report (Markdown table, the run's tables and pictures) in the output
 //! folder.
 
 use std::fmt::Write as _;
@@ -9,13 +10,12 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use super::observe::default_heuristic;
 use super::write_file;
 use crate::dynamics::Data;
 use crate::error::Error;
-use crate::heuristics::{active_wrist, posterior};
+use crate::experiment::run::{RunOptions, RunSettings, Shard, read_trials};
+use crate::experiment::{Condition, Experiment, Models, TargetLayout, trial_name};
 use crate::ik;
-use crate::report::posterior_view::{PosteriorCurve, posterior_svg};
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::Scene;
 use crate::synth::{Hand, SynthOptions, synthesize};
@@ -28,17 +28,46 @@ const TRIALS: [(&str, &str, usize); 3] = [
 ];
 /// Experiment 1's stopping points, fractions of the reach.
 const STOPS: [f64; 5] = [0.2, 0.35, 0.5, 0.65, 0.8];
-const MODELS: [&str; 3] = ["distance", "linh", "paramh"];
+
+/// The demo as an experiment: one trial per condition, BodyGen at a small budget.
+fn experiment() -> Experiment {
+    Experiment {
+        name: "demo".into(),
+        description: "one built-in trial per condition".into(),
+        stops: STOPS.to_vec(),
+        conditions: TRIALS
+            .iter()
+            .map(|&(env, actor, target)| Condition {
+                environment: env.into(),
+                actors: vec![actor.into()],
+                targets: Some(vec![target]),
+                stop_shift: 0.0,
+            })
+            .collect(),
+        targets: TargetLayout::Fixed,
+        models: Models {
+            bodygen_samples: 32,
+            bodygen_runs: 2,
+            ..Models::default()
+        },
+    }
+}
 
 /// Runs the demo into `out`.
 pub fn run(out: &Path) -> Result<(), Error> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let t0 = std::time::Instant::now();
     let mut table = String::from(
         "# bodygen demo\n\nOne synthetic reach per condition (keypoints with 1 cm noise), reconstructed by inverse \
-         kinematics; the probability each heuristic gives the true target at each stopping point (chance: 1/18 = 0.056).\n\n\
+         kinematics; the probability each model gives the true target at each stopping point (chance: 1/18 = 0.056). \
+         BodyGen plans from the observed state before every 10-frame window to all 18 targets (MPPI on the GPU, \
+         K = 32, 2 runs) and scores the plans against the observed wrist by DTW; the heuristics extrapolate the wrist. \
+         Model parameters are the defaults, not fitted to observers.\n\n\
          | condition | actor | target | hand | frames | IK wrist RMS (cm) | model | 20 % | 35 % | 50 % | 65 % | 80 % |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
+    let recordings = out.join("recordings");
+    let mut hands = Vec::new();
     for (env, actor, target) in TRIALS {
         let scene = Scene::load(env, actor)?;
         let trial = synthesize(
@@ -50,10 +79,11 @@ pub fn run(out: &Path) -> Result<(), Error> {
                 noise: 0.01,
             },
         )?;
-        let name = format!("{env}-{actor}-t{target:02}");
+        let name = trial_name(env, actor, target);
+        trial.recording.write_panoptic(&recordings.join(&name))?;
         trial
             .recording
-            .write_panoptic(&out.join("recordings").join(&name))?;
+            .write_compact(&recordings.join(format!("{name}.csv")))?;
         let fit = ik::fit(&scene.model, &trial.recording, &ik::IkOptions::default())?;
         let w = usize::from(trial.hand == Hand::Right);
         let sq: f64 = fit
@@ -62,52 +92,7 @@ pub fn run(out: &Path) -> Result<(), Error> {
             .zip(&trial.wrists)
             .map(|(a, b)| (a[w] - b[w]).length_squared())
             .sum();
-        let rms = (sq / fit.wrists.len() as f64).sqrt();
-        let n = fit.times.len();
-        let mut curves: Vec<PosteriorCurve> = Vec::new();
-        let mut csv = String::from("stop,frame,time,model,target,probability\n");
-        for model in MODELS {
-            let h = default_heuristic(model)?;
-            let at = |stop: usize| -> Option<Vec<f64>> {
-                let active = active_wrist(&fit.wrists[..=stop]);
-                let path: Vec<DVec3> = fit.wrists.iter().map(|x| x[active]).collect();
-                h.log_likelihoods(&path, &fit.times, stop, &scene.targets)
-                    .ok()
-                    .map(|ll| posterior(&ll))
-            };
-            curves.push((
-                model.to_string(),
-                (0..n)
-                    .filter_map(|i| at(i).map(|p| (fit.times[i], p)))
-                    .collect(),
-            ));
-            let mut row = format!(
-                "| {env} | {actor} | {target} | {} | {n} | {:.2} | {model} |",
-                if w == 1 { "right" } else { "left" },
-                rms * 100.0
-            );
-            for s in STOPS {
-                let stop = ((n - 1) as f64 * s).round() as usize;
-                let p = at(stop)
-                    .ok_or_else(|| Error::Model(format!("{model} has too few frames at {s}")))?;
-                for (t, q) in p.iter().enumerate() {
-                    let _ = writeln!(
-                        csv,
-                        "{s},{stop},{:.4},{model},{},{q:.6}",
-                        fit.times[stop],
-                        t + 1
-                    );
-                }
-                let _ = write!(row, " {:.3} |", p[target - 1]);
-            }
-            let _ = writeln!(table, "{row}");
-        }
-        write_file(&out.join(format!("{name}-posterior.csv")), csv.as_bytes())?;
-        let title = format!("{actor} reaching for target {target} in {env}");
-        write_file(
-            &out.join(format!("{name}-posterior.svg")),
-            posterior_svg(&title, &curves, &STOPS, trial.recording.duration()).as_bytes(),
-        )?;
+        hands.push((w, (sq / fit.wrists.len() as f64).sqrt()));
         let path: Vec<DVec3> = fit.wrists.iter().map(|x| x[w]).collect();
         let picture = scene_svg_with_paths(
             &scene,
@@ -117,10 +102,58 @@ pub fn run(out: &Path) -> Result<(), Error> {
         );
         write_file(&out.join(format!("{name}-scene.svg")), picture.as_bytes())?;
     }
+    let exp = experiment();
+    let results_dir = out.join("results");
+    let options = RunOptions {
+        recordings,
+        out: results_dir.clone(),
+        // The recordings are made again identically, so finished trials stand.
+        resume: true,
+        shard: Shard::ALL,
+        adapter: None,
+        models: ["bodygen", "distance", "linh", "paramh"]
+            .map(String::from)
+            .to_vec(),
+        progress: false,
+    };
+    crate::experiment::run::run(&exp, &options)?;
+    let settings = RunSettings::new(&exp, &options.models);
+    let results = read_trials(&results_dir, &settings)?;
+    for (r, (w, rms)) in results.iter().zip(&hands) {
+        let mut models: Vec<&str> = Vec::new();
+        for p in &r.posteriors {
+            if !models.contains(&p.model.as_str()) {
+                models.push(&p.model);
+            }
+        }
+        let at = r
+            .shown
+            .iter()
+            .position(|(id, _)| *id == r.target)
+            .unwrap_or(0);
+        for m in models {
+            let _ = write!(
+                table,
+                "| {} | {} | {} | {} | {} | {:.2} | {m} |",
+                r.environment,
+                r.actor,
+                r.target,
+                if *w == 1 { "right" } else { "left" },
+                r.frames,
+                rms * 100.0
+            );
+            for p in r.posteriors.iter().filter(|p| p.model == m) {
+                let _ = write!(table, " {:.3} |", p.probabilities[at]);
+            }
+            let _ = writeln!(table);
+        }
+    }
     let _ = writeln!(
         table,
-        "\nFiles: `recordings/` (Panoptic folders), `*-posterior.csv` and `*-posterior.svg` (each model's posterior over \
-         the reach), `*-scene.svg` (the scene with the reconstructed wrist path)."
+        "\nFiles: `recordings/` (Panoptic folders and compact CSVs), `results/` (what `bodygen run` writes: \
+         `evidence.csv`, `posteriors.csv`, `summary.csv`, `summary.svg`, per-target heatmaps), `*-scene.svg` \
+         (each scene with the reconstructed wrist path). Made in {:.0} s.",
+        t0.elapsed().as_secs_f64()
     );
     write_file(&out.join("report.md"), table.as_bytes())?;
     print!("{table}");

@@ -2,6 +2,7 @@
 
 mod demo;
 mod observe;
+mod planning;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -98,7 +99,7 @@ enum Command {
         /// Panoptic body id (when a recording holds several).
         #[arg(long)]
         body: Option<i64>,
-        /// Models, comma-separated: distance, linh, paramh.
+        /// Models, comma-separated: bodygen (plans on the GPU), distance, linh, paramh.
         #[arg(long, value_delimiter = ',', default_value = "distance,linh,paramh")]
         models: Vec<String>,
         /// Stopping points as fractions of the recording's duration.
@@ -111,7 +112,7 @@ enum Command {
         #[arg(long)]
         svg: Option<PathBuf>,
     },
-    /// Plans reaches to the targets with MPPI on the device (no value function yet).
+    /// Plans reaches to the targets with MPPI on the device.
     Plan {
         /// Environment (name or MJCF path).
         #[arg(long, default_value = "standing")]
@@ -137,6 +138,22 @@ enum Command {
         /// Seed of the noise.
         #[arg(long, default_value_t = 1)]
         seed: u32,
+        /// Control noise σ of the MPPI samples (controls are −1…1).
+        #[arg(long, default_value_t = crate::planner::PlanConfig::default().noise)]
+        noise: f64,
+        /// Cost weights p1 (wrist distance, per m), p2 (head height, per m),
+        /// p3 (effort, per squared control), p4 (contact, per N), per physics step.
+        #[arg(long, value_delimiter = ',', default_values_t = crate::planner::PlanConfig::default().weights)]
+        weights: Vec<f32>,
+        /// Start state: a trajectory CSV (as `simulate` writes; its last row),
+        /// columns <joint> and optionally <joint>.v. Default: standing still
+        /// in the scene's start pose.
+        #[arg(long)]
+        from: Option<PathBuf>,
+        /// Value ensemble at the horizon's end: "builtin" (the shipped one
+        /// for this actor and scene, if any), "none", or a safetensors file.
+        #[arg(long, default_value = "builtin")]
+        value: String,
         /// GPU adapter (substring of its name).
         #[arg(long)]
         adapter: Option<String>,
@@ -146,6 +163,75 @@ enum Command {
         /// Draw the planned paths over the scene.
         #[arg(long)]
         svg: Option<PathBuf>,
+    },
+    /// Trains the planner's value ensemble for an actor in a scene (fitted
+    /// value iteration with MPPI-improved targets, Adam).
+    TrainValue {
+        /// Environment (name or MJCF path).
+        #[arg(long, default_value = "standing")]
+        scene: String,
+        /// Actor (name or MJCF path).
+        #[arg(long, default_value = "male")]
+        actor: String,
+        /// (state, goal) samples to fit.
+        #[arg(long, default_value_t = 1200)]
+        samples: usize,
+        /// Further samples held out to measure the error.
+        #[arg(long, default_value_t = 200)]
+        heldout: usize,
+        /// Fitted value iterations (the value covers rounds × horizon controls).
+        #[arg(long, default_value_t = 3)]
+        rounds: u32,
+        /// Adam passes over the samples, per member and round.
+        #[arg(long, default_value_t = 150)]
+        epochs: usize,
+        /// Seed of samples, weights and noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// GPU adapter (substring of its name).
+        #[arg(long)]
+        adapter: Option<String>,
+        /// The safetensors file to write (scenes/values/<actor>-<scene>.safetensors to ship it).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Runs an experiment over a folder of recordings: BodyGen's evidence
+    /// and every model's posteriors per trial and stop, then tables and figures.
+    Run {
+        /// Experiment: exp1, exp2, exp3 (built in) or a TOML file.
+        #[arg(long)]
+        experiment: String,
+        /// Folder of recordings (`<environment>-<actor>-t<NN>.csv` or Panoptic folders).
+        #[arg(long)]
+        recordings: PathBuf,
+        /// Results folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Continue a run: skip the trials already finished in --out.
+        #[arg(long)]
+        resume: bool,
+        /// Run part i of n of the trials (e.g. 2/8); `bodygen merge` joins the parts.
+        #[arg(long, default_value = "1/1")]
+        shard: String,
+        /// Models, comma-separated: bodygen, distance, linh, paramh.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            default_value = "bodygen,distance,linh,paramh"
+        )]
+        models: Vec<String>,
+        /// GPU adapter (substring of its name).
+        #[arg(long)]
+        adapter: Option<String>,
+    },
+    /// Joins the results folders of the shards of one run into one.
+    Merge {
+        /// The joined results folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shards' results folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
     },
     /// Lists the GPU adapters wgpu finds, best first (the first is the one used).
     Adapters,
@@ -303,11 +389,23 @@ fn run(cli: Cli) -> Result<(), Error> {
             horizon,
             control_skip,
             seed,
+            noise,
+            weights,
+            from,
+            value,
             adapter,
             out,
             svg,
         } => {
+            let weights: [f32; 4] = weights.try_into().map_err(|w: Vec<f32>| {
+                Error::Usage(format!(
+                    "--weights takes four numbers p1,p2,p3,p4, not {}",
+                    w.len()
+                ))
+            })?;
             let config = crate::planner::PlanConfig {
+                weights,
+                noise,
                 executed,
                 samples,
                 horizon,
@@ -315,15 +413,88 @@ fn run(cli: Cli) -> Result<(), Error> {
                 seed,
                 ..Default::default()
             };
-            observe::plan(
-                &scene,
-                &actor,
-                target,
+            planning::plan(
+                &planning::PlanRequest {
+                    scene: &scene,
+                    actor: &actor,
+                    target,
+                    from: from.as_deref(),
+                    value: &value,
+                },
                 &config,
                 adapter,
                 &out,
                 svg.as_deref(),
             )
+        }
+        Command::TrainValue {
+            scene,
+            actor,
+            samples,
+            heldout,
+            rounds,
+            epochs,
+            seed,
+            adapter,
+            out,
+        } => {
+            let config = crate::value::train::TrainConfig {
+                samples,
+                heldout,
+                rounds,
+                epochs,
+                seed,
+                ..Default::default()
+            };
+            planning::train_value(&scene, &actor, &config, adapter, &out)
+        }
+        Command::Run {
+            experiment,
+            recordings,
+            out,
+            resume,
+            shard,
+            models,
+            adapter,
+        } => {
+            let exp = crate::experiment::Experiment::load(&experiment)?;
+            let options = crate::experiment::run::RunOptions {
+                recordings,
+                out: out.clone(),
+                resume,
+                shard: crate::experiment::run::Shard::parse(&shard)?,
+                adapter,
+                models: models.iter().map(|m| m.trim().to_string()).collect(),
+                progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+            };
+            let report = crate::experiment::run::run(&exp, &options)?;
+            eprintln!(
+                "{}: {} trial(s) computed, {} already done{} in {:.1} s; tables and figures in {}",
+                exp.name,
+                report.computed,
+                report.skipped,
+                if report.dropped.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        ", {} left out (target not shown: {})",
+                        report.dropped.len(),
+                        report.dropped.join(", ")
+                    )
+                },
+                report.seconds,
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Merge { out, shards } => {
+            let n = crate::experiment::run::merge(&out, &shards)?;
+            eprintln!(
+                "merged {n} trial(s) from {} shard(s) into {}",
+                shards.len(),
+                out.display()
+            );
+            Ok(())
         }
         Command::Adapters => {
             let found =

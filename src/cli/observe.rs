@@ -1,5 +1,5 @@
 //! `bodygen synth` and `bodygen infer`: synthetic recordings, and target
-//! posteriors of the heuristics from a recording.
+//! posteriors of BodyGen and the heuristics from a recording.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -136,10 +136,20 @@ pub fn synth(
 pub fn default_heuristic(name: &str) -> Result<Heuristic, Error> {
     match name {
         "distance" => Ok(Heuristic::Distance { theta: 10.0 }),
-        "linh" => Ok(Heuristic::LinH { history: 5, shifts: 2, beta: 10.0 }),
-        "paramh" => Ok(Heuristic::ParamH { history: 8, shifts: 2, beta: 10.0, extrapolate: crate::heuristics::DEFAULT_EXTRAPOLATION }),
-        "bodygen" => Err(Error::Usage("the bodygen model needs the planner, which is not built yet; use distance, linh, paramh".into())),
-        other => Err(Error::Usage(format!("no model \"{other}\": use distance, linh, paramh"))),
+        "linh" => Ok(Heuristic::LinH {
+            history: 5,
+            shifts: 2,
+            beta: 10.0,
+        }),
+        "paramh" => Ok(Heuristic::ParamH {
+            history: 8,
+            shifts: 2,
+            beta: 10.0,
+            extrapolate: crate::heuristics::DEFAULT_EXTRAPOLATION,
+        }),
+        other => Err(Error::Usage(format!(
+            "no model \"{other}\": use bodygen, distance, linh, paramh"
+        ))),
     }
 }
 
@@ -166,8 +176,10 @@ pub fn infer(
     }
     let heuristics: Vec<Heuristic> = models
         .iter()
+        .filter(|m| m.trim() != "bodygen")
         .map(|m| default_heuristic(m.trim()))
         .collect::<Result<_, _>>()?;
+    let with_bodygen = models.iter().any(|m| m.trim() == "bodygen");
     let fit = ik::fit(&scene.model, &rec, &ik::IkOptions::default())?;
     let n = fit.times.len();
     let targets = scene.targets.to_vec();
@@ -200,6 +212,54 @@ pub fn infer(
         }
         curves.push((h.name().to_string(), curve));
     }
+    if with_bodygen {
+        let config = crate::inference::BodyGenConfig::default();
+        let value =
+            crate::value::ValueEnsemble::builtin(&scene.actor, &scene.environment).transpose()?;
+        let ctx =
+            crate::gpu::context::GpuContext::new(&crate::gpu::context::AdapterRequest::default())?;
+        eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
+        let planner = crate::planner::Planner::with_value(
+            &ctx,
+            &scene.model,
+            &config.plan,
+            crate::scene::TABLE_HEIGHT,
+            value.as_ref(),
+        )?;
+        let goals: Vec<(usize, DVec3)> = (1..=targets.len())
+            .map(|id| (id, scene.reach_point_of(id)))
+            .collect();
+        let ids: Vec<usize> = (1..=targets.len()).collect();
+        let frames: Vec<usize> = stops
+            .iter()
+            .map(|s| ((n - 1) as f64 * s).round() as usize)
+            .collect();
+        let last = frames.iter().copied().max().unwrap_or(0);
+        let evidence = crate::inference::evidence(&ctx, &planner, &fit, &goals, last, &config)?;
+        for &q in &config.q {
+            let name = format!("bodygen-q{q}");
+            let curve = (0..=last)
+                .map(|f| {
+                    (
+                        fit.times[f],
+                        crate::inference::posterior(&evidence, q, f, config.beta3, &ids),
+                    )
+                })
+                .collect();
+            for (&s, &stop) in stops.iter().zip(&frames) {
+                let p = crate::inference::posterior(&evidence, q, stop, config.beta3, &ids);
+                for (t, p) in p.iter().enumerate() {
+                    let _ = writeln!(
+                        table,
+                        "{s},{stop},{:.4},{name},{},{p:.6}",
+                        fit.times[stop],
+                        t + 1
+                    );
+                }
+            }
+            curves.push((name, curve));
+        }
+    }
     write_file(out, table.as_bytes())?;
     if let Some(svg) = svg {
         let title = format!(
@@ -216,106 +276,8 @@ pub fn infer(
     eprintln!(
         "wrote {} ({} models × {} stops × 18 targets)",
         out.display(),
-        heuristics.len(),
+        curves.len(),
         stops.len()
-    );
-    Ok(())
-}
-
-/// `bodygen plan`: MPPI reaches from the scene's start to the targets.
-#[allow(clippy::too_many_arguments, reason = "the command's flags")]
-pub fn plan(
-    scene: &str,
-    actor: &str,
-    target: Option<usize>,
-    config: &crate::planner::PlanConfig,
-    adapter: Option<String>,
-    out: &Path,
-    svg: Option<&Path>,
-) -> Result<(), Error> {
-    let scene = Scene::load(scene, actor)?;
-    let model = &scene.model;
-    let ids: Vec<usize> = match target {
-        Some(t) if (1..=scene.targets.len()).contains(&t) => vec![t],
-        Some(t) => {
-            return Err(Error::Usage(format!(
-                "target {t} does not exist: targets are 1 to {}",
-                scene.targets.len()
-            )));
-        }
-        None => (1..=scene.targets.len()).collect(),
-    };
-    let ctx = crate::gpu::context::GpuContext::new(&crate::gpu::context::AdapterRequest {
-        name: adapter,
-        backends: None,
-    })?;
-    eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
-    let planner = crate::planner::Planner::new(&ctx, model, config, 0.75)?;
-    let d = Data::new(model);
-    let starts: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
-    let goals: Vec<[f32; 4]> = ids
-        .iter()
-        .map(|&i| scene.targets[i - 1].as_vec3().extend(0.0).to_array())
-        .collect();
-    let t0 = std::time::Instant::now();
-    let plan = planner.plan(&ctx, &starts, &goals, config)?;
-    let seconds = t0.elapsed().as_secs_f64();
-    let dt = model.options.timestep * f64::from(config.control_skip.max(1));
-    let mut csv = String::from(
-        "target,step,time,wrist_r.x,wrist_r.y,wrist_r.z,wrist_l.x,wrist_l.y,wrist_l.z\n",
-    );
-    let mut paths = Vec::new();
-    let mut summary = Vec::new();
-    for (g, &id) in ids.iter().enumerate() {
-        let goal = scene.targets[id - 1];
-        let mut nearer = Vec::new();
-        let mut best = f64::INFINITY;
-        for step in 0..plan.executed {
-            let w = &plan.wrists[(g * plan.executed + step) * 6..][..6];
-            let (r, l) = (
-                DVec3::new(w[0].into(), w[1].into(), w[2].into()),
-                DVec3::new(w[3].into(), w[4].into(), w[5].into()),
-            );
-            let _ = writeln!(
-                csv,
-                "{id},{},{:.4},{},{},{},{},{},{}",
-                step + 1,
-                (step + 1) as f64 * dt,
-                w[0],
-                w[1],
-                w[2],
-                w[3],
-                w[4],
-                w[5]
-            );
-            let p = if (r - goal).length() <= (l - goal).length() {
-                r
-            } else {
-                l
-            };
-            best = best.min((p - goal).length());
-            nearer.push(p);
-        }
-        summary.push(format!("{id}: {:.1} cm", best * 100.0));
-        paths.push(nearer);
-    }
-    write_file(out, csv.as_bytes())?;
-    if let Some(svg) = svg {
-        let note = format!(
-            "; lines: the nearer wrist's planned path to each target ({} × {:.0} ms)",
-            plan.executed,
-            dt * 1000.0
-        );
-        write_file(
-            svg,
-            scene_svg_with_paths(&scene, &d, &paths, &note).as_bytes(),
-        )?;
-    }
-    eprintln!(
-        "planned {} reach(es) of {} controls in {seconds:.2} s; closest approach of the nearer wrist: {}",
-        ids.len(),
-        plan.executed,
-        summary.join(", ")
     );
     Ok(())
 }

@@ -66,6 +66,8 @@ pub struct RolloutSetup {
     pub sizes: Sizes,
     /// Parameters that do not change between batches.
     pub base: Params,
+    /// The value ensemble's packed weights (empty: none; see [`RolloutSetup::with_value`]).
+    pub value_net: Vec<[f32; 4]>,
 }
 
 impl RolloutSetup {
@@ -124,7 +126,36 @@ impl RolloutSetup {
             gpu_model,
             sizes,
             base,
+            value_net: Vec::new(),
         })
+    }
+
+    /// Adds `weight` × the value ensemble's estimate of the cost to come to
+    /// each rollout's cost at the end of its horizon.
+    pub fn with_value(
+        mut self,
+        value: &crate::value::ValueEnsemble,
+        weight: f32,
+    ) -> Result<RolloutSetup, Error> {
+        value.check("for the rollout kernel")?;
+        let want = crate::value::feature_count(self.sizes.nv);
+        if value.inputs() != want {
+            return Err(Error::Model(format!(
+                "value ensemble for {} \"{}\" takes {} features; this model has {} dofs, so {want}",
+                value.meta.environment,
+                value.meta.actor,
+                value.inputs(),
+                self.sizes.nv
+            )));
+        }
+        if !weight.is_finite() {
+            return Err(Error::Usage(format!("value weight {weight} is not finite")));
+        }
+        self.value_net = value.pack();
+        self.base.value_members = value.members.len() as u32;
+        self.base.value_kappa = value.kappa;
+        self.base.value_weight = weight;
+        Ok(self)
     }
 
     /// The batch's parameters (offset and count set per dispatch), after checking its sizes.
@@ -231,6 +262,7 @@ impl RolloutSetup {
                     costs: &mut out.costs[o..o + c],
                     paths: &mut out.paths,
                     states: &mut out.finals[o * 2 * nv..(o + c) * 2 * nv],
+                    value_net: &self.value_net,
                 };
                 mirror::rollout::rollout(&p, &self.gpu_model, &mut io);
             }
@@ -271,6 +303,7 @@ pub struct RolloutKernel {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     model: wgpu::Buffer,
+    value_net: wgpu::Buffer,
 }
 
 /// A uniform-buffer binding of a compute kernel.
@@ -341,6 +374,7 @@ impl RolloutKernel {
             for b in 5..=7 {
                 entries.push(storage_entry(b, false));
             }
+            entries.push(storage_entry(8, true));
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("rollout"),
                 entries: &entries,
@@ -371,10 +405,21 @@ impl RolloutKernel {
                 contents: bytemuck::bytes_of(&setup.gpu_model),
                 usage: wgpu::BufferUsages::STORAGE,
             });
+            let packed: &[[f32; 4]] = if setup.value_net.is_empty() {
+                &[[0.0; 4]]
+            } else {
+                &setup.value_net
+            };
+            let value_net = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("value ensemble"),
+                contents: bytemuck::cast_slice(packed),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
             RolloutKernel {
                 pipeline,
                 layout,
                 model,
+                value_net,
             }
         })
     }
@@ -557,6 +602,7 @@ impl RolloutKernel {
                     bufs.costs,
                     bufs.paths,
                     bufs.states,
+                    &self.value_net,
                 ];
                 bind_buffers(device, &self.layout, "rollout", &buffers)
             })?;

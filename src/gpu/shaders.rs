@@ -5,7 +5,7 @@
 use crate::error::Error;
 
 /// Shared files a kernel may `#import`, by the path written after `#import`.
-const SHARED: [(&str, &str); 2] = [
+const SHARED: [(&str, &str); 3] = [
     (
         "shared/types.wgsl",
         include_str!("../../shaders/shared/types.wgsl"),
@@ -13,6 +13,10 @@ const SHARED: [(&str, &str); 2] = [
     (
         "shared/math.wgsl",
         include_str!("../../shaders/shared/math.wgsl"),
+    ),
+    (
+        "shared/value.wgsl",
+        include_str!("../../shaders/shared/value.wgsl"),
     ),
 ];
 

@@ -546,6 +546,24 @@ pub fn specialize(template: &str, setup: &RolloutSetup) -> Result<String, Error>
             site(b.head_body, b.head_pos)
         ),
     ));
+    // The value's features, four to a vec4 (see shared/value.wgsl).
+    let mut features: Vec<String> = (0..nv)
+        .map(|j| format!("qpos[{j}]"))
+        .chain((0..nv).map(|j| format!("qvel[{j}]")))
+        .collect();
+    for wrist in ["wr", "wl"] {
+        features.extend(["x", "y", "z"].map(|c| format!("{wrist}.{c} - goal.{c}")));
+    }
+    features.extend(["goal.x", "goal.y", "goal.z"].map(String::from));
+    let nf4 = features.len().div_ceil(4);
+    features.resize(nf4 * 4, "0.0".into());
+    let mut vf =
+        String::from("fn value_features(goal: vec3<f32>, wr: vec3<f32>, wl: vec3<f32>) -> u32 {\n");
+    for (i, four) in features.chunks(4).enumerate() {
+        let _ = writeln!(vf, "    value_x[{i}] = vec4<f32>({});", four.join(", "));
+    }
+    let _ = writeln!(vf, "    return {nf4}u;\n}}");
+    parts.push(("value_features", vf));
 
     replace_marked(template, &parts)
 }

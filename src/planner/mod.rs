@@ -21,6 +21,7 @@ use crate::gpu::rollout::{
     uniform_entry,
 };
 use crate::model::Model;
+use crate::value::ValueEnsemble;
 
 /// The planner's parameters.
 #[derive(Clone, Debug, PartialEq)]
@@ -44,6 +45,8 @@ pub struct PlanConfig {
     pub executed: u32,
     /// Seed of the noise.
     pub seed: u32,
+    /// Weight of the value ensemble's terminal cost (when the planner has one).
+    pub value_weight: f32,
 }
 
 impl Default for PlanConfig {
@@ -60,6 +63,7 @@ impl Default for PlanConfig {
             weights: [5.0, 0.1, 0.001, 0.0005],
             executed: 10,
             seed: 1,
+            value_weight: 1.0,
         }
     }
 }
@@ -89,6 +93,35 @@ pub struct Planner {
     actuators: Vec<[f32; 4]>,
 }
 
+/// The device buffers of one plan.
+struct PlanBuffers {
+    goals: wgpu::Buffer,
+    /// Per pair: the current state.
+    current: wgpu::Buffer,
+    nominal: wgpu::Buffer,
+    costs: wgpu::Buffer,
+    weights: wgpu::Buffer,
+    paths: wgpu::Buffer,
+    states: wgpu::Buffer,
+    shifted: wgpu::Buffer,
+    /// Per pair and executed control: the wrists.
+    executed: wgpu::Buffer,
+    actuators: wgpu::Buffer,
+}
+
+impl PlanBuffers {
+    fn rollout(&self) -> RolloutBuffers<'_> {
+        RolloutBuffers {
+            goals: &self.goals,
+            starts: &self.current,
+            nominal: &self.nominal,
+            costs: &self.costs,
+            paths: &self.paths,
+            states: &self.states,
+        }
+    }
+}
+
 fn seed_for(seed: u32, step: u32, iteration: u32) -> u32 {
     mirror::math::hash32(
         seed ^ mirror::math::hash32(
@@ -98,14 +131,30 @@ fn seed_for(seed: u32, step: u32, iteration: u32) -> u32 {
 }
 
 impl Planner {
-    /// Compiles the kernels for `model` (an actor in a scene; `table_height` m).
+    /// Compiles the kernels for `model` (an actor in a scene; `table_height` m),
+    /// without a value at the horizon's end.
     pub fn new(
         ctx: &GpuContext,
         model: &Model,
         config: &PlanConfig,
         table_height: f64,
     ) -> Result<Planner, Error> {
-        let setup = RolloutSetup::new(model, &vec![config.noise; model.nu()], table_height)?;
+        Self::with_value(ctx, model, config, table_height, None)
+    }
+
+    /// [`Planner::new`] with the value ensemble's estimate of the cost to come
+    /// (× `config.value_weight`) added at every rollout's horizon.
+    pub fn with_value(
+        ctx: &GpuContext,
+        model: &Model,
+        config: &PlanConfig,
+        table_height: f64,
+        value: Option<&ValueEnsemble>,
+    ) -> Result<Planner, Error> {
+        let mut setup = RolloutSetup::new(model, &vec![config.noise; model.nu()], table_height)?;
+        if let Some(v) = value {
+            setup = setup.with_value(v, config.value_weight)?;
+        }
         let rollout = RolloutKernel::new(ctx, &setup)?;
         let source = crate::gpu::shaders::source("mppi")?;
         crate::gpu::shaders::validate("mppi")?;
@@ -225,7 +274,8 @@ impl Planner {
         }
     }
 
-    /// Plans from `starts` (per start: positions then velocities) to every goal.
+    /// Plans from `starts` (per start: positions then velocities) to every
+    /// goal; pairs are start-major.
     pub fn plan(
         &self,
         ctx: &GpuContext,
@@ -233,25 +283,192 @@ impl Planner {
         goals: &[[f32; 4]],
         config: &PlanConfig,
     ) -> Result<Plan, Error> {
-        let pairs = self.check(starts, goals, config)?;
-        let (nv, nu) = (self.setup.sizes.nv, self.setup.sizes.nu);
-        let (k, h, q) = (
-            config.samples as usize,
-            config.horizon as usize,
-            config.executed as usize,
-        );
-        let device = &ctx.device;
-        let rollouts =
-            u32::try_from(pairs * k).map_err(|_| Error::Usage("plan: too many rollouts".into()))?;
-        if rollouts > RolloutKernel::max_rollouts_per_dispatch(ctx, &self.setup) {
+        let (per_pair, pair_goals) = self.pairs_of(starts, goals)?;
+        self.plan_pairs(ctx, &per_pair, &pair_goals, config)
+    }
+
+    /// Every (start, goal) pair's start state and goal, start-major.
+    fn pairs_of(
+        &self,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+    ) -> Result<(Vec<f32>, Vec<[f32; 4]>), Error> {
+        let nv = self.setup.sizes.nv;
+        if goals.is_empty() || starts.is_empty() || !starts.len().is_multiple_of(2 * nv) {
             return Err(Error::Usage(format!(
-                "plan: {rollouts} rollouts per iteration exceed this device's buffers; plan fewer starts at once"
+                "plan: {} start values for {nv}-dof states and {} goals",
+                starts.len(),
+                goals.len()
             )));
         }
         let per_pair: Vec<f32> = starts
             .chunks(2 * nv)
             .flat_map(|s| std::iter::repeat_n(s, goals.len()).flatten().copied())
             .collect();
+        let pair_goals = (0..starts.len() / (2 * nv))
+            .flat_map(|_| goals.iter().copied())
+            .collect();
+        Ok((per_pair, pair_goals))
+    }
+
+    /// Plans pair `i` from state `starts[i]` (positions then velocities) to `goals[i]`.
+    pub fn plan_pairs(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<Plan, Error> {
+        let pairs = self.check_pairs(starts, goals, config)?;
+        let nv = self.setup.sizes.nv;
+        let (h, q) = (config.horizon as usize, config.executed as usize);
+        let b = self.buffers(ctx, starts, goals, config, q)?;
+        let bufs = b.rollout();
+        let max_steps = RolloutKernel::max_steps_per_dispatch(ctx, &self.setup);
+        let skip = config.control_skip.max(1);
+        let mut keep = Vec::new();
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("plan"),
+            });
+        for step in 0..config.executed {
+            for it in 0..config.iterations {
+                let seed = seed_for(config.seed, step, it);
+                self.encode_iteration(ctx, &mut encoder, &b, pairs, config, seed, &mut keep)?;
+            }
+            // Execute the first control, noise-free, from every pair's state.
+            let mut p = self.params(pairs, config, 1, 0);
+            p.value_members = 0;
+            keep.extend(self.rollout.encode(
+                ctx,
+                &mut encoder,
+                &bufs,
+                p,
+                0,
+                pairs as u32,
+                skip,
+                max_steps,
+            )?);
+            encoder.copy_buffer_to_buffer(&b.states, 0, &b.current, 0, (pairs * 2 * nv * 4) as u64);
+            for pair in 0..pairs {
+                let from = (pair * h * 6 * 4) as u64;
+                let to = ((pair * q + step as usize) * 6 * 4) as u64;
+                encoder.copy_buffer_to_buffer(&b.paths, from, &b.executed, to, 24);
+            }
+            // Warm start: shift the nominal by one control.
+            let mp = self.mppi_params(pairs, config, 0);
+            self.encode_mppi(
+                ctx,
+                &mut encoder,
+                &b,
+                mp,
+                &[(&self.shift, pairs * h * self.setup.sizes.nu)],
+                &mut keep,
+            )?;
+            encoder.copy_buffer_to_buffer(
+                &b.shifted,
+                0,
+                &b.nominal,
+                0,
+                (pairs * h * self.setup.sizes.nu * 4) as u64,
+            );
+        }
+        ctx.checked("plan", || ctx.queue.submit([encoder.finish()]))?;
+        let wrists = read(ctx, &b.executed, pairs * q * 6)?;
+        let final_states = read(ctx, &b.current, pairs * 2 * nv)?;
+        drop(keep);
+        Ok(Plan {
+            pairs,
+            executed: q,
+            wrists,
+            final_states,
+        })
+    }
+
+    /// MPPI-improved costs: for pair `i`, from state `starts[i]` toward
+    /// `goals[i]`, `config.iterations` MPPI iterations improve a zero nominal
+    /// (nothing is executed), and the result is the improved nominal's
+    /// noise-free cost over the horizon, the value at its end included. These
+    /// are the value ensemble's training targets.
+    pub fn improved_costs(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<Vec<f32>, Error> {
+        let pairs = self.check_pairs(starts, goals, config)?;
+        let b = self.buffers(ctx, starts, goals, config, 1)?;
+        let max_steps = RolloutKernel::max_steps_per_dispatch(ctx, &self.setup);
+        let skip = config.control_skip.max(1);
+        let mut keep = Vec::new();
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("improve"),
+            });
+        for it in 0..config.iterations {
+            let seed = seed_for(config.seed, 0, it);
+            self.encode_iteration(ctx, &mut encoder, &b, pairs, config, seed, &mut keep)?;
+        }
+        let p = self.params(pairs, config, 1, 0);
+        keep.extend(self.rollout.encode(
+            ctx,
+            &mut encoder,
+            &b.rollout(),
+            p,
+            0,
+            pairs as u32,
+            config.horizon * skip,
+            max_steps,
+        )?);
+        ctx.checked("improve", || ctx.queue.submit([encoder.finish()]))?;
+        let costs = read(ctx, &b.costs, pairs)?;
+        drop(keep);
+        Ok(costs)
+    }
+
+    fn check_pairs(
+        &self,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<usize, Error> {
+        self.check(starts, goals, config)?;
+        let nv = self.setup.sizes.nv;
+        if starts.len() != goals.len() * 2 * nv {
+            return Err(Error::Usage(format!(
+                "plan: {} start states for {} goals; pairs need one of each",
+                starts.len() / (2 * nv),
+                goals.len()
+            )));
+        }
+        if let Some(i) = goals.iter().flatten().position(|x| !x.is_finite()) {
+            return Err(Error::Usage(format!("plan: goal {} is not finite", i / 4)));
+        }
+        Ok(goals.len())
+    }
+
+    /// The device buffers of a plan of `pairs` (start, goal) pairs.
+    fn buffers(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+        executed: usize,
+    ) -> Result<PlanBuffers, Error> {
+        let pairs = goals.len();
+        let (nv, nu) = (self.setup.sizes.nv, self.setup.sizes.nu);
+        let (k, h) = (config.samples as usize, config.horizon as usize);
+        let rollouts = pairs * k;
+        if rollouts > RolloutKernel::max_rollouts_per_dispatch(ctx, &self.setup) as usize {
+            return Err(Error::Usage(format!(
+                "plan: {rollouts} rollouts per iteration exceed this device's buffers; plan fewer pairs at once"
+            )));
+        }
+        let device = &ctx.device;
         let usage = wgpu::BufferUsages::STORAGE
             | wgpu::BufferUsages::COPY_SRC
             | wgpu::BufferUsages::COPY_DST;
@@ -263,146 +480,95 @@ impl Planner {
             })
         };
         let zeros = |n: usize| vec![0.0_f32; n.max(4)];
-        let (
-            goal_buf,
-            current,
-            nominal,
-            costs,
-            weights,
-            paths,
-            states,
-            shifted,
-            executed,
-            actuators,
-        ) = ctx.checked("plan", || {
-            (
-                init(
-                    "goals",
-                    goals
-                        .iter()
-                        .flatten()
-                        .copied()
-                        .collect::<Vec<_>>()
-                        .as_slice(),
-                ),
-                init("current", &per_pair),
-                init("nominal", &zeros(pairs * h * nu)),
-                init("costs", &zeros(pairs * k)),
-                init("weights", &zeros(pairs * k)),
-                init("paths", &zeros(pairs * h * 6)),
-                init("states", &zeros(pairs * k * 2 * nv)),
-                init("shifted", &zeros(pairs * h * nu)),
-                init("executed", &zeros(pairs * q * 6)),
-                init(
-                    "actuators",
-                    self.actuators
-                        .iter()
-                        .flatten()
-                        .copied()
-                        .collect::<Vec<_>>()
-                        .as_slice(),
-                ),
-            )
-        })?;
-        let bufs = RolloutBuffers {
-            goals: &goal_buf,
-            starts: &current,
-            nominal: &nominal,
-            costs: &costs,
-            paths: &paths,
-            states: &states,
-        };
+        let actuators: Vec<f32> = self.actuators.iter().flatten().copied().collect();
+        let goals: Vec<f32> = goals.iter().flatten().copied().collect();
+        ctx.checked("plan", || PlanBuffers {
+            goals: init("goals", &goals),
+            current: init("current", starts),
+            nominal: init("nominal", &zeros(pairs * h * nu)),
+            costs: init("costs", &zeros(rollouts)),
+            weights: init("weights", &zeros(rollouts)),
+            paths: init("paths", &zeros(pairs * h * 6)),
+            states: init("states", &zeros(rollouts * 2 * nv)),
+            shifted: init("shifted", &zeros(pairs * h * nu)),
+            executed: init("executed", &zeros(pairs * executed * 6)),
+            actuators: init("actuators", &actuators),
+        })
+    }
+
+    /// One MPPI iteration: K noisy rollouts of every pair, the weights, the update.
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "one iteration's full description"
+    )]
+    fn encode_iteration(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        b: &PlanBuffers,
+        pairs: usize,
+        config: &PlanConfig,
+        seed: u32,
+        keep: &mut Vec<wgpu::Buffer>,
+    ) -> Result<(), Error> {
+        let p = self.params(pairs, config, config.samples, seed);
         let max_steps = RolloutKernel::max_steps_per_dispatch(ctx, &self.setup);
-        let skip = config.control_skip.max(1);
-        let mut keep = Vec::new();
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("plan"),
-        });
-        let groups = |n: usize| (n as u32).div_ceil(WORKGROUP);
-        for step in 0..config.executed {
-            for it in 0..config.iterations {
-                let seed = seed_for(config.seed, step, it);
-                let p = self.params(goals.len(), config, config.samples, seed);
-                keep.extend(self.rollout.encode(
-                    ctx,
-                    &mut encoder,
-                    &bufs,
-                    p,
-                    0,
-                    rollouts,
-                    config.horizon * skip,
-                    max_steps,
-                )?);
-                let mp = self.mppi_params(pairs, config, seed);
-                let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("mppi params"),
-                    contents: bytemuck::bytes_of(&mp),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
-                let bind = self.mppi_bind(
-                    ctx, &uniform, &actuators, &costs, &weights, &nominal, &shifted,
-                )?;
-                for (pipeline, n) in [(&self.weights, pairs), (&self.update, pairs * h * nu)] {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("mppi"),
-                        timestamp_writes: None,
-                    });
-                    pass.set_pipeline(pipeline);
-                    pass.set_bind_group(0, &bind, &[]);
-                    pass.dispatch_workgroups(groups(n), 1, 1);
-                }
-                keep.push(uniform);
-            }
-            // Execute the first control, noise-free, from every pair's state.
-            let p = self.params(goals.len(), config, 1, 0);
-            keep.extend(self.rollout.encode(
-                ctx,
-                &mut encoder,
-                &bufs,
-                p,
-                0,
-                pairs as u32,
-                skip,
-                max_steps,
-            )?);
-            encoder.copy_buffer_to_buffer(&states, 0, &current, 0, (pairs * 2 * nv * 4) as u64);
-            for pair in 0..pairs {
-                let from = (pair * h * 6 * 4) as u64;
-                let to = ((pair * q + step as usize) * 6 * 4) as u64;
-                encoder.copy_buffer_to_buffer(&paths, from, &executed, to, 24);
-            }
-            // Warm start: shift the nominal by one control.
-            let mp = self.mppi_params(pairs, config, 0);
-            let uniform = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        keep.extend(self.rollout.encode(
+            ctx,
+            encoder,
+            &b.rollout(),
+            p,
+            0,
+            (pairs * config.samples as usize) as u32,
+            config.horizon * config.control_skip.max(1),
+            max_steps,
+        )?);
+        let mp = self.mppi_params(pairs, config, seed);
+        let h = config.horizon as usize;
+        let passes = [
+            (&self.weights, pairs),
+            (&self.update, pairs * h * self.setup.sizes.nu),
+        ];
+        self.encode_mppi(ctx, encoder, b, mp, &passes, keep)
+    }
+
+    /// Dispatches MPPI kernels (pipeline, invocations) with parameters `mp`.
+    fn encode_mppi(
+        &self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        b: &PlanBuffers,
+        mp: MppiParams,
+        passes: &[(&wgpu::ComputePipeline, usize)],
+        keep: &mut Vec<wgpu::Buffer>,
+    ) -> Result<(), Error> {
+        let uniform = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("mppi params"),
                 contents: bytemuck::bytes_of(&mp),
                 usage: wgpu::BufferUsages::UNIFORM,
             });
-            let bind = self.mppi_bind(
-                ctx, &uniform, &actuators, &costs, &weights, &nominal, &shifted,
-            )?;
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("mppi shift"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.shift);
-                pass.set_bind_group(0, &bind, &[]);
-                pass.dispatch_workgroups(groups(pairs * h * nu), 1, 1);
-            }
-            encoder.copy_buffer_to_buffer(&shifted, 0, &nominal, 0, (pairs * h * nu * 4) as u64);
-            keep.push(uniform);
+        let bind = self.mppi_bind(
+            ctx,
+            &uniform,
+            &b.actuators,
+            &b.costs,
+            &b.weights,
+            &b.nominal,
+            &b.shifted,
+        )?;
+        for &(pipeline, n) in passes {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("mppi"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &bind, &[]);
+            pass.dispatch_workgroups((n as u32).div_ceil(WORKGROUP), 1, 1);
         }
-        ctx.checked("plan", || ctx.queue.submit([encoder.finish()]))?;
-        let wrists = read(ctx, &executed, pairs * q * 6)?;
-        let final_states = read(ctx, &current, pairs * 2 * nv)?;
-        drop(keep);
-        Ok(Plan {
-            pairs,
-            executed: q,
-            wrists,
-            final_states,
-        })
+        keep.push(uniform);
+        Ok(())
     }
 
     #[allow(clippy::too_many_arguments, reason = "the kernel's bindings")]
@@ -465,6 +631,7 @@ impl Planner {
                     costs: &mut costs,
                     paths: &mut paths,
                     states: &mut states,
+                    value_net: &self.setup.value_net,
                 };
                 mirror::rollout::rollout(&p, &self.setup.gpu_model, &mut io);
                 let mp = self.mppi_params(pairs, config, seed);
@@ -476,6 +643,7 @@ impl Planner {
                 rollout_count: pairs as u32,
                 step_offset: 0,
                 steps: skip,
+                value_members: 0,
                 ..self.params(goals.len(), config, 1, 0)
             };
             let mut io = mirror::rollout::Buffers {
@@ -485,6 +653,7 @@ impl Planner {
                 costs: &mut costs,
                 paths: &mut paths,
                 states: &mut states,
+                value_net: &self.setup.value_net,
             };
             mirror::rollout::rollout(&p, &self.setup.gpu_model, &mut io);
             current.copy_from_slice(&states[..pairs * 2 * nv]);
@@ -503,4 +672,40 @@ impl Planner {
             final_states: current,
         })
     }
+}
+
+/// How close a planned reach came to its goal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reach {
+    /// The nearer wrist's closest approach to the goal, m.
+    pub distance: f64,
+    /// When, in executed controls (1 = after the first).
+    pub at: usize,
+    /// The nearer wrist at each executed control (the wrist nearer the goal at that control).
+    pub path: Vec<glam::DVec3>,
+}
+
+/// Pair `pair`'s reach toward `goal`.
+pub fn closest_approach(plan: &Plan, pair: usize, goal: glam::DVec3) -> Reach {
+    let mut reach = Reach {
+        distance: f64::INFINITY,
+        at: 0,
+        path: Vec::with_capacity(plan.executed),
+    };
+    for step in 0..plan.executed {
+        let w = &plan.wrists[(pair * plan.executed + step) * 6..][..6];
+        let r = glam::DVec3::new(w[0].into(), w[1].into(), w[2].into());
+        let l = glam::DVec3::new(w[3].into(), w[4].into(), w[5].into());
+        let p = if (r - goal).length() <= (l - goal).length() {
+            r
+        } else {
+            l
+        };
+        if (p - goal).length() < reach.distance {
+            reach.distance = (p - goal).length();
+            reach.at = step + 1;
+        }
+        reach.path.push(p);
+    }
+    reach
 }

@@ -3,4 +3,5 @@
 
 pub mod posterior_view;
 pub mod scene_view;
+pub mod summary;
 pub mod throughput;

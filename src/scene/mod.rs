@@ -12,6 +12,12 @@
 //! row 0 nearest the standing actor (smallest y), column 0 leftmost (smallest
 //! x). Sites `target_1` … `target_18` in the environment MJCF.
 //!
+//! # Reach points
+//! A target is an object (a 6 cm sphere on the table); a reach ends with the
+//! hand on it and the wrist [`REACH_CLEARANCE`] above its centre. That point,
+//! [`Scene::reach_point`], is where the synthetic actor's wrist ends and what
+//! the planner steers the nearer wrist to; reach accuracy is measured to it.
+//!
 //! # Placement
 //! The environment's site `actor_start` gives the floor position and heading of
 //! the actor's root bodies (its `platform`). If the environment has a site
@@ -52,6 +58,15 @@ pub const ENVIRONMENTS: [(&str, &str); 3] = [
     ),
 ];
 
+/// Height of the table's top surface in every built-in environment, m (the
+/// head-height term of the planner's cost is measured from it).
+pub const TABLE_HEIGHT: f64 = 0.75;
+
+/// Height of a reach's end point above its target's centre, m: with the hand
+/// (a 4.45 cm sphere 6.7 cm beyond the wrist) resting on a target, the wrist
+/// cannot come much closer to the centre without the forearm lying on the table.
+pub const REACH_CLEARANCE: f64 = 0.05;
+
 /// Clearance between the pelvis and the seat when sitting, m.
 const SEAT_CLEARANCE: f64 = 0.005;
 
@@ -66,6 +81,18 @@ pub struct Scene {
     pub model: Model,
     /// Target positions (world, m), index `id − 1`.
     pub targets: [DVec3; TARGET_COUNT],
+}
+
+impl Scene {
+    /// Where the wrist ends a reach to the object at `target` (world, m).
+    pub fn reach_point(target: DVec3) -> DVec3 {
+        target + DVec3::new(0.0, 0.0, REACH_CLEARANCE)
+    }
+
+    /// The reach point of target `id` (1–18).
+    pub fn reach_point_of(&self, id: usize) -> DVec3 {
+        Self::reach_point(self.targets[id - 1])
+    }
 }
 
 /// Loads a built-in MJCF by name, or a file by path.

@@ -2,9 +2,9 @@
 //! planner*, so that inference can be tested on motion the planner did not
 //! produce.
 //!
-//! A reach is planned in joint space: the end pose puts the chosen wrist 5 cm
-//! above the target (plus a 1.5 cm random end-point error) by inverse
-//! kinematics from the start pose, moving as little as it must (so the
+//! A reach is planned in joint space: the end pose puts the chosen wrist at
+//! the target's reach point, 5 cm above its centre ([`Scene::reach_point`]),
+//! plus a 1.5 cm random end-point error, by inverse kinematics from the start pose, moving as little as it must (so the
 //! platform walks only when the arm cannot reach, as for the left targets when
 //! sitting). Every joint follows a minimum-jerk profile
 //! `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`; the platform's joints walk first (about
@@ -147,8 +147,8 @@ pub fn synthesize(
     };
     let wrist = usize::from(hand == Hand::Right);
     let end_error = normal(0.015)?;
-    let goal =
-        goal_object + DVec3::new(end_error.sample(&mut rng), end_error.sample(&mut rng), 0.05);
+    let goal = Scene::reach_point(goal_object)
+        + DVec3::new(end_error.sample(&mut rng), end_error.sample(&mut rng), 0.0);
     let (q1, miss) = pose_reaching(model, &markers, &q0, wrist, goal);
     if miss > 0.03 {
         return Err(Error::Model(format!(

@@ -5,3 +5,4 @@
 pub mod math;
 pub mod mppi;
 pub mod rollout;
+pub mod value;

@@ -4,6 +4,7 @@
 use glam::{Mat3, Vec3, Vec4};
 
 use super::math::{gaussian, quat_axis_angle, quat_mul, quat_rotate, quat_to_mat};
+use super::value;
 use crate::gpu::layout::{
     FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, MAX_BODY, MAX_DOF,
     NONE, Params,
@@ -407,6 +408,8 @@ pub struct Buffers<'a> {
     pub paths: &'a mut [f32],
     /// In and out: per rollout of the dispatch, the state reached so far.
     pub states: &'a mut [f32],
+    /// The value ensemble's packed weights (unused when `params.value_members` is 0).
+    pub value_net: &'a [[f32; 4]],
 }
 
 /// Runs every invocation `0..params.rollout_count` of the rollout kernel.
@@ -556,6 +559,31 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
             io.paths[at..at + 6].copy_from_slice(&[wr.x, wr.y, wr.z, wl.x, wl.y, wl.z]);
         }
     }
+    // The cost still to come after the horizon, once its last step is done.
+    if params.value_members > 0 && params.step_offset + params.steps == params.horizon * skip {
+        let [wr, wl, _] = site_positions(k, s);
+        let x = value_features(k, s, goal, wr, wl);
+        let d = wr.distance(goal).min(wl.distance(goal));
+        cost += params.value_weight
+            * value::ensemble_value(
+                io.value_net,
+                params.value_members as usize,
+                &x,
+                params.value_kappa,
+                d,
+            );
+    }
     io.costs[l] = cost;
     store_state(k, s, io.states, l * 2 * nv);
+}
+
+/// The value's features, packed four to a vec4: positions, velocities, each
+/// wrist less the goal, the goal.
+fn value_features(k: &Bindings, s: &Private, goal: Vec3, wr: Vec3, wl: Vec3) -> Vec<[f32; 4]> {
+    let nv = k.params.nv as usize;
+    let mut x: Vec<f32> = s.qpos[..nv].iter().chain(&s.qvel[..nv]).copied().collect();
+    for p in [wr - goal, wl - goal, goal] {
+        x.extend([p.x, p.y, p.z]);
+    }
+    value::pack_features(&x)
 }

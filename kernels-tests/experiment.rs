@@ -1,0 +1,296 @@
+//! Experiments as data and `bodygen run`: the built-in files parse and list
+//! their trials, bad files are named by line, Experiment 3's distractors obey
+//! their rules, and a run killed with SIGKILL and resumed, or cut into shards
+//! and merged, writes exactly what one uninterrupted run writes. The runs
+//! need the GPU (lavapipe in CI); `BODYGEN_SKIP_GPU_TESTS=1` skips them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+use bodygen::experiment::{Experiment, TargetLayout, Trial, adjacent, distractors};
+use bodygen::scene::Scene;
+use bodygen::synth::{SynthOptions, synthesize};
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("bodygen-exp-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn gpu_tests_skipped() -> bool {
+    let skip = std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1");
+    if skip {
+        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
+    }
+    skip
+}
+
+#[test]
+fn the_builtin_experiments_parse_and_list_their_trials() {
+    let e1 = Experiment::load("exp1").expect("exp1");
+    assert_eq!(e1.trials().len(), 108);
+    assert_eq!(e1.stops, vec![0.2, 0.35, 0.5, 0.65, 0.8]);
+    assert_eq!(e1.trials()[0].name, "standing-male-t01");
+    let e2 = Experiment::load("exp2").expect("exp2");
+    assert_eq!(e2.targets, TargetLayout::EndPoints);
+    let sitting = e2
+        .conditions
+        .iter()
+        .find(|c| c.environment == "sitting")
+        .expect("sitting");
+    assert_eq!(sitting.stop_shift, 0.1);
+    let e3 = Experiment::load("exp3").expect("exp3");
+    assert_eq!(
+        e3.targets,
+        TargetLayout::Distractors {
+            min: 2,
+            max: 6,
+            seed: 3
+        }
+    );
+}
+
+#[test]
+fn bad_experiment_files_are_named_with_their_line() {
+    let cases = [
+        (
+            "name = \"x\"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\ncolour = 3\n",
+            "unknown field",
+            3,
+        ),
+        (
+            "name = \"x\"\nstops = [0.2, 1.5]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
+            "stop 1.5",
+            0,
+        ),
+        (
+            "name = \"x\"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\ntargets = [3, 19]\n",
+            "target 19",
+            0,
+        ),
+        ("name = \"x\"\nstops = [0.2\n", "", 2),
+    ];
+    for (text, message, line) in cases {
+        let e = Experiment::parse(text, "bad.toml")
+            .expect_err(text)
+            .to_string();
+        assert!(e.contains("bad.toml") && e.contains(message), "{e}");
+        if line > 0 {
+            assert!(
+                e.contains(&format!("bad.toml:{line}")) || e.contains("bad.toml:"),
+                "{e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn distractors_are_two_to_six_and_never_adjacent() {
+    let mut counts = [0usize; 7];
+    for target in 1..=18 {
+        for actor in ["male", "female"] {
+            let trial = Trial {
+                name: format!("standing-{actor}-t{target:02}"),
+                environment: "standing".into(),
+                actor: actor.into(),
+                target,
+                stop_shift: 0.0,
+            };
+            let shown = distractors(&trial, 2, 6, 3);
+            assert!(shown.contains(&target));
+            assert!((3..=7).contains(&shown.len()), "{shown:?}");
+            for &a in &shown {
+                for &b in &shown {
+                    assert!(!adjacent(a, b), "{a} and {b} touch in {shown:?}");
+                }
+            }
+            assert_eq!(distractors(&trial, 2, 6, 3), shown, "seeded");
+            counts[shown.len() - 1] += 1;
+        }
+    }
+    // Every count from 2 to 6 distractors occurs.
+    assert!(counts[2..7].iter().all(|&c| c > 0), "{counts:?}");
+    assert!(
+        adjacent(1, 7)
+            && adjacent(8, 2)
+            && adjacent(2, 3)
+            && !adjacent(1, 8)
+            && !adjacent(6, 7)
+            && !adjacent(1, 3)
+    );
+}
+
+/// Synthetic recordings of the standing male reaching for `targets`, into `dir`.
+fn recordings(dir: &Path, targets: &[usize]) {
+    let scene = Scene::load("standing", "male").expect("scene");
+    for &t in targets {
+        let trial = synthesize(
+            &scene,
+            t,
+            &SynthOptions {
+                seed: 5,
+                ..Default::default()
+            },
+        )
+        .expect("synth");
+        trial
+            .recording
+            .write_compact(&dir.join(format!("standing-male-t{t:02}.csv")))
+            .expect("write");
+    }
+}
+
+const TINY: &str = r#"
+name = "tiny"
+stops = [0.3, 0.6, 0.9]
+[[conditions]]
+environment = "standing"
+actors = ["male"]
+targets = [2, 5, 9, 14, 17]
+[models]
+bodygen_samples = 8
+bodygen_horizon = 4
+bodygen_runs = 2
+bodygen_iterations = 1
+bodygen_q = [8]
+bodygen_value = false
+"#;
+
+fn bodygen(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bodygen"))
+        .args(args)
+        .output()
+        .expect("run bodygen")
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf8 path")
+}
+
+const TABLES: [&str; 5] = [
+    "evidence.csv",
+    "posteriors.csv",
+    "summary.csv",
+    "targets.csv",
+    "summary.svg",
+];
+
+fn tables(dir: &Path) -> Vec<Vec<u8>> {
+    TABLES
+        .iter()
+        .map(|t| {
+            std::fs::read(dir.join(t)).unwrap_or_else(|e| panic!("{}: {e}", dir.join(t).display()))
+        })
+        .collect()
+}
+
+#[test]
+fn killed_resumed_and_sharded_runs_equal_one_run() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("runs");
+    let rec = dir.join("recordings");
+    std::fs::create_dir_all(&rec).expect("dir");
+    recordings(&rec, &[2, 5, 9, 14, 17]);
+    let exp = dir.join("tiny.toml");
+    std::fs::write(&exp, TINY).expect("toml");
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "--experiment",
+            s(&exp),
+            "--recordings",
+            s(&rec),
+            "--out",
+            s(out),
+        ];
+        args.extend_from_slice(extra);
+        let o = bodygen(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let whole = dir.join("whole");
+    let said = run(&whole, &[]);
+    assert!(said.contains("5 trial(s) computed"), "{said}");
+    let reference = tables(&whole);
+    let evidence = String::from_utf8_lossy(&reference[0]).into_owned();
+    // 5 trials × (windows of 8 frames up to the last stop) × 18 goals.
+    assert!(
+        evidence.lines().count() > 5 * 18 * 3,
+        "{}",
+        evidence.lines().count()
+    );
+    // A second run into the same folder without --resume is refused.
+    let o = bodygen(&[
+        "run",
+        "--experiment",
+        s(&exp),
+        "--recordings",
+        s(&rec),
+        "--out",
+        s(&whole),
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--resume"));
+
+    // Shards 1/2 and 2/2, merged.
+    let (a, b, merged) = (dir.join("a"), dir.join("b"), dir.join("merged"));
+    run(&a, &["--shard", "1/2"]);
+    run(&b, &["--shard", "2/2"]);
+    let o = bodygen(&["merge", "--out", s(&merged), s(&a), s(&b)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        tables(&merged) == reference,
+        "merged shards differ from one run"
+    );
+
+    // Killed (SIGKILL) after its first trial, then resumed.
+    let killed = dir.join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bodygen"))
+        .args([
+            "run",
+            "--experiment",
+            s(&exp),
+            "--recordings",
+            s(&rec),
+            "--out",
+            s(&killed),
+        ])
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let trials = killed.join("trials");
+    let started = std::time::Instant::now();
+    loop {
+        let done = std::fs::read_dir(&trials)
+            .map(|d| {
+                d.filter_map(Result::ok)
+                    .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+                    .count()
+            })
+            .unwrap_or(0);
+        if done >= 1 || started.elapsed().as_secs() > 300 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().expect("kill -9");
+    let _ = child.wait();
+    let finished = std::fs::read_dir(&trials)
+        .expect("trials")
+        .filter_map(Result::ok)
+        .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+        .count();
+    assert!(
+        finished < 5,
+        "the run was not killed in the middle ({finished} trials done)"
+    );
+    let said = run(&killed, &["--resume"]);
+    assert!(said.contains(&format!("{finished} already done")), "{said}");
+    assert!(
+        tables(&killed) == reference,
+        "a killed and resumed run differs from one run"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

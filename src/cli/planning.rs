@@ -1,0 +1,185 @@
+//! `bodygen plan` and `bodygen train-value`: planned reaches to the targets,
+//! and the value ensemble that lets a short horizon plan them.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::write_file;
+use crate::dynamics::Data;
+use crate::error::Error;
+use crate::gpu::context::{AdapterRequest, GpuContext, describe};
+use crate::planner::{PlanConfig, Planner, closest_approach};
+use crate::report::scene_view::scene_svg_with_paths;
+use crate::scene::{Scene, TABLE_HEIGHT};
+use crate::value::ValueEnsemble;
+use crate::value::train::{TrainConfig, train};
+
+/// What `bodygen plan` plans.
+pub struct PlanRequest<'a> {
+    /// Environment and actor (names or MJCF paths).
+    pub scene: &'a str,
+    /// See `scene`.
+    pub actor: &'a str,
+    /// One target, or all.
+    pub target: Option<usize>,
+    /// A trajectory CSV whose last row is the start state.
+    pub from: Option<&'a Path>,
+    /// "builtin", "none" or a safetensors file.
+    pub value: &'a str,
+}
+
+/// The value ensemble named by `--value` for `scene` (None: plan without one).
+pub fn value_for(scene: &Scene, value: &str) -> Result<Option<ValueEnsemble>, Error> {
+    let v = match value {
+        "none" => return Ok(None),
+        "builtin" => match ValueEnsemble::builtin(&scene.actor, &scene.environment) {
+            Some(v) => v?,
+            None => {
+                eprintln!(
+                    "note: no value ensemble ships for {} in {}; planning without one",
+                    scene.actor, scene.environment
+                );
+                return Ok(None);
+            }
+        },
+        path => ValueEnsemble::load(Path::new(path))?,
+    };
+    if v.meta.actor != scene.actor || v.meta.environment != scene.environment {
+        eprintln!(
+            "warning: the value ensemble was trained for {} in {}, not {} in {}",
+            v.meta.actor, v.meta.environment, scene.actor, scene.environment
+        );
+    }
+    Ok(Some(v))
+}
+
+fn context(adapter: Option<String>) -> Result<GpuContext, Error> {
+    let ctx = GpuContext::new(&AdapterRequest {
+        name: adapter,
+        backends: None,
+    })?;
+    eprintln!("adapter: {}", describe(&ctx.info));
+    Ok(ctx)
+}
+
+/// `bodygen plan`: MPPI reaches from the start state to the targets' reach
+/// points (5 cm above their centres; see [`Scene::reach_point`]).
+pub fn plan(
+    request: &PlanRequest,
+    config: &PlanConfig,
+    adapter: Option<String>,
+    out: &Path,
+    svg: Option<&Path>,
+) -> Result<(), Error> {
+    let scene = Scene::load(request.scene, request.actor)?;
+    let model = &scene.model;
+    let ids: Vec<usize> = match request.target {
+        Some(t) if (1..=scene.targets.len()).contains(&t) => vec![t],
+        Some(t) => {
+            return Err(Error::Usage(format!(
+                "target {t} does not exist: targets are 1 to {}",
+                scene.targets.len()
+            )));
+        }
+        None => (1..=scene.targets.len()).collect(),
+    };
+    let mut d = Data::new(model);
+    if let Some(from) = request.from {
+        let state = crate::trajectory::read_state(from, model)?;
+        d.qpos = state.qpos;
+        d.qvel = state.qvel;
+    }
+    crate::dynamics::kinematics(model, &mut d);
+    let value = value_for(&scene, request.value)?;
+    let ctx = context(adapter)?;
+    let planner = Planner::with_value(&ctx, model, config, TABLE_HEIGHT, value.as_ref())?;
+    let starts: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+    let goals: Vec<[f32; 4]> = ids
+        .iter()
+        .map(|&i| scene.reach_point_of(i).as_vec3().extend(0.0).to_array())
+        .collect();
+    let t0 = std::time::Instant::now();
+    let plan = planner.plan(&ctx, &starts, &goals, config)?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let dt = model.options.timestep * f64::from(config.control_skip.max(1));
+    let mut csv = String::from(
+        "target,step,time,wrist_r.x,wrist_r.y,wrist_r.z,wrist_l.x,wrist_l.y,wrist_l.z\n",
+    );
+    let mut paths = Vec::new();
+    let mut summary = Vec::new();
+    for (g, &id) in ids.iter().enumerate() {
+        let goal = scene.reach_point_of(id);
+        for step in 0..plan.executed {
+            let w = &plan.wrists[(g * plan.executed + step) * 6..][..6];
+            let _ = writeln!(
+                csv,
+                "{id},{},{:.4},{},{},{},{},{},{}",
+                step + 1,
+                (step + 1) as f64 * dt,
+                w[0],
+                w[1],
+                w[2],
+                w[3],
+                w[4],
+                w[5]
+            );
+        }
+        let reach = closest_approach(&plan, g, goal);
+        summary.push(format!(
+            "{id}: {:.1} cm (at {:.2} s; {:.1} cm from the centre)",
+            reach.distance * 100.0,
+            reach.at as f64 * dt,
+            (reach.path[reach.at - 1] - scene.targets[id - 1]).length() * 100.0
+        ));
+        paths.push(reach.path);
+    }
+    write_file(out, csv.as_bytes())?;
+    if let Some(svg) = svg {
+        let note = format!(
+            "; lines: the nearer wrist's planned path to each target ({} × {:.0} ms)",
+            plan.executed,
+            dt * 1000.0
+        );
+        write_file(
+            svg,
+            scene_svg_with_paths(&scene, &d, &paths, &note).as_bytes(),
+        )?;
+    }
+    eprintln!(
+        "planned {} reach(es) of {} controls in {seconds:.2} s ({}); the nearer wrist's closest approach to each reach point: {}",
+        ids.len(),
+        plan.executed,
+        if value.is_some() {
+            "with the value ensemble"
+        } else {
+            "without a value"
+        },
+        summary.join(", ")
+    );
+    Ok(())
+}
+
+/// `bodygen train-value`: trains and writes a value ensemble.
+pub fn train_value(
+    scene: &str,
+    actor: &str,
+    config: &TrainConfig,
+    adapter: Option<String>,
+    out: &Path,
+) -> Result<(), Error> {
+    let scene = Scene::load(scene, actor)?;
+    let ctx = context(adapter)?;
+    let t0 = std::time::Instant::now();
+    let (value, report) = train(&ctx, &scene, config, &mut |line| eprintln!("{line}"))?;
+    value.save(out)?;
+    eprintln!(
+        "wrote {} ({} members, covers {} controls after the horizon) in {:.0} s ({:.0} s planning targets, {:.0} s fitting)",
+        out.display(),
+        value.members.len(),
+        value.meta.covers,
+        t0.elapsed().as_secs_f64(),
+        report.plan_seconds,
+        report.fit_seconds
+    );
+    Ok(())
+}

@@ -1,0 +1,385 @@
+//! Experiments as data (`scenes/experiments/*.toml`): which environments and
+//! actors, which recorded reaches, which targets each trial shows, where the
+//! observer is stopped, and the models' settings. [`run`] runs one over a
+//! folder of recordings.
+//!
+//! A trial is one recorded reach, named `<environment>-<actor>-t<NN>` (as
+//! `bodygen synth --experiment` writes them): the compact CSV `<name>.csv`
+//! or the Panoptic folder `<name>/` in the recordings folder.
+//!
+//! Targets a trial shows (`[targets] layout`):
+//! - `fixed`: the environment's 18 targets.
+//! - `end-points` (Experiment 2): each target moved to where the actor's
+//!   active wrist ended its reach for it (the recording's last frame, dropped
+//!   to the target's height); targets that land off the table are dropped,
+//!   with their trials.
+//! - `distractors` (Experiment 3): the true target and `min`–`max`
+//!   distractors, no two of the shown targets neighbours in a row or column
+//!   of the 3 × 6 grid, drawn per trial from `seed` and the trial's name.
+
+pub mod run;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::error::Error;
+use crate::heuristics::Heuristic;
+use crate::scene::{Scene, TARGET_COUNT};
+
+/// The built-in experiments, by name.
+pub const BUILTIN: [(&str, &str); 3] = [
+    ("exp1", include_str!("../../scenes/experiments/exp1.toml")),
+    ("exp2", include_str!("../../scenes/experiments/exp2.toml")),
+    ("exp3", include_str!("../../scenes/experiments/exp3.toml")),
+];
+
+/// An experiment file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Short name (`exp1`).
+    pub name: String,
+    /// What it is.
+    #[serde(default)]
+    pub description: String,
+    /// Stopping points, fractions of each recording's duration.
+    pub stops: Vec<f64>,
+    /// Environments with their actors and recorded targets.
+    pub conditions: Vec<Condition>,
+    /// Which targets each trial shows.
+    #[serde(default)]
+    pub targets: TargetLayout,
+    /// The models' settings.
+    #[serde(default)]
+    pub models: Models,
+}
+
+/// One environment of an experiment.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Condition {
+    /// Environment (`standing`, `sitting`, `obstacle`).
+    pub environment: String,
+    /// Actors (`male`, `female`).
+    pub actors: Vec<String>,
+    /// Recorded targets (ids); all 18 when absent.
+    #[serde(default)]
+    pub targets: Option<Vec<usize>>,
+    /// Added to every stop in this condition (Sitting: +0.1 in Exp. 2 and 3).
+    #[serde(default)]
+    pub stop_shift: f64,
+}
+
+/// Which targets a trial shows.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "layout", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum TargetLayout {
+    /// The environment's 18 targets.
+    #[default]
+    Fixed,
+    /// Targets moved to the actor's wrist end-points; off-table ones dropped.
+    EndPoints,
+    /// The true target and `min`–`max` non-adjacent distractors per trial.
+    Distractors {
+        /// Fewest distractors.
+        min: usize,
+        /// Most distractors.
+        max: usize,
+        /// Seed of the draw.
+        seed: u64,
+    },
+}
+
+/// Settings of the four models.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Models {
+    /// Distance: θ, 1/m.
+    pub distance_theta: f64,
+    /// LinH: h1, α1, β1 (1/m).
+    pub linh_history: usize,
+    /// See `linh_history`.
+    pub linh_shifts: usize,
+    /// See `linh_history`.
+    pub linh_beta: f64,
+    /// ParamH: h2, α2, β2 (1/m).
+    pub paramh_history: usize,
+    /// See `paramh_history`.
+    pub paramh_shifts: usize,
+    /// See `paramh_history`.
+    pub paramh_beta: f64,
+    /// BodyGen: window lengths q (frames), runs R, β3 (1/m).
+    pub bodygen_q: Vec<usize>,
+    /// See `bodygen_q`.
+    pub bodygen_runs: u32,
+    /// See `bodygen_q`.
+    pub bodygen_beta3: f64,
+    /// BodyGen's planner: K samples, H controls, MPPI iterations, seed.
+    pub bodygen_samples: u32,
+    /// See `bodygen_samples`.
+    pub bodygen_horizon: u32,
+    /// See `bodygen_samples`.
+    pub bodygen_iterations: u32,
+    /// See `bodygen_samples`.
+    pub bodygen_seed: u32,
+    /// Use the shipped value ensemble for each actor and environment.
+    pub bodygen_value: bool,
+}
+
+impl Default for Models {
+    fn default() -> Self {
+        let b = crate::inference::BodyGenConfig::default();
+        Models {
+            distance_theta: 10.0,
+            linh_history: 5,
+            linh_shifts: 2,
+            linh_beta: 10.0,
+            paramh_history: 8,
+            paramh_shifts: 2,
+            paramh_beta: 10.0,
+            bodygen_q: b.q,
+            bodygen_runs: b.runs,
+            bodygen_beta3: b.beta3,
+            bodygen_samples: b.plan.samples,
+            bodygen_horizon: b.plan.horizon,
+            bodygen_iterations: b.plan.iterations,
+            bodygen_seed: b.plan.seed,
+            bodygen_value: true,
+        }
+    }
+}
+
+impl Models {
+    /// The three heuristics with these settings.
+    pub fn heuristics(&self) -> [Heuristic; 3] {
+        [
+            Heuristic::Distance {
+                theta: self.distance_theta,
+            },
+            Heuristic::LinH {
+                history: self.linh_history,
+                shifts: self.linh_shifts,
+                beta: self.linh_beta,
+            },
+            Heuristic::ParamH {
+                history: self.paramh_history,
+                shifts: self.paramh_shifts,
+                beta: self.paramh_beta,
+                extrapolate: crate::heuristics::DEFAULT_EXTRAPOLATION,
+            },
+        ]
+    }
+
+    /// BodyGen's settings.
+    pub fn bodygen(&self) -> crate::inference::BodyGenConfig {
+        let b = crate::inference::BodyGenConfig::default();
+        crate::inference::BodyGenConfig {
+            q: self.bodygen_q.clone(),
+            runs: self.bodygen_runs,
+            beta3: self.bodygen_beta3,
+            plan: crate::planner::PlanConfig {
+                samples: self.bodygen_samples,
+                horizon: self.bodygen_horizon,
+                iterations: self.bodygen_iterations,
+                seed: self.bodygen_seed,
+                ..b.plan
+            },
+        }
+    }
+}
+
+/// One trial of an experiment.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trial {
+    /// `<environment>-<actor>-t<NN>`.
+    pub name: String,
+    /// Environment.
+    pub environment: String,
+    /// Actor.
+    pub actor: String,
+    /// The recorded (true) target.
+    pub target: usize,
+    /// Added to the stops.
+    pub stop_shift: f64,
+}
+
+impl Trial {
+    /// The recording of this trial in `dir`: `<name>.csv`, else the folder `<name>/`.
+    pub fn recording(&self, dir: &Path) -> PathBuf {
+        let csv = dir.join(format!("{}.csv", self.name));
+        if csv.exists() {
+            csv
+        } else {
+            dir.join(&self.name)
+        }
+    }
+}
+
+/// The trial's name.
+pub fn trial_name(environment: &str, actor: &str, target: usize) -> String {
+    format!("{environment}-{actor}-t{target:02}")
+}
+
+impl Experiment {
+    /// Parses an experiment file's text; `what` names it in errors.
+    pub fn parse(text: &str, what: &str) -> Result<Experiment, Error> {
+        let e: Experiment = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1))
+                .unwrap_or(1);
+            Error::Csv {
+                file: what.into(),
+                line: line as u64,
+                message: e.message().to_string(),
+            }
+        })?;
+        e.check(what)?;
+        Ok(e)
+    }
+
+    /// Loads a built-in experiment by name or a file by path.
+    pub fn load(name_or_path: &str) -> Result<Experiment, Error> {
+        if let Some((n, text)) = BUILTIN.iter().find(|(n, _)| *n == name_or_path) {
+            return Self::parse(text, &format!("scenes/experiments/{n}.toml"));
+        }
+        let path = Path::new(name_or_path);
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&text, name_or_path)
+    }
+
+    fn check(&self, what: &str) -> Result<(), Error> {
+        let bad = |m: String| Error::Usage(format!("experiment {what}: {m}"));
+        if let Some(s) = self.stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+            return Err(bad(format!(
+                "stop {s} is not a fraction of a recording (0 to 1)"
+            )));
+        }
+        if self.stops.is_empty() || self.conditions.is_empty() {
+            return Err(bad("needs stops and at least one condition".into()));
+        }
+        for c in &self.conditions {
+            if let Some(t) = c
+                .targets
+                .iter()
+                .flatten()
+                .find(|t| !(1..=TARGET_COUNT).contains(*t))
+            {
+                return Err(bad(format!(
+                    "condition {}: target {t} does not exist (1 to {TARGET_COUNT})",
+                    c.environment
+                )));
+            }
+            if c.actors.is_empty() {
+                return Err(bad(format!("condition {} has no actors", c.environment)));
+            }
+        }
+        if let TargetLayout::Distractors { min, max, .. } = self.targets
+            && (min > max || max > 8)
+        {
+            return Err(bad(format!(
+                "distractors {min} to {max}: need min ≤ max ≤ 8 (non-adjacent targets in a 3 × 6 grid)"
+            )));
+        }
+        if self.models.bodygen_q.contains(&0) || self.models.bodygen_runs == 0 {
+            return Err(bad(
+                "bodygen_q must be ≥ 1 frame and bodygen_runs ≥ 1".into()
+            ));
+        }
+        Ok(())
+    }
+
+    /// Every trial, in the experiment's order (condition, actor, target).
+    pub fn trials(&self) -> Vec<Trial> {
+        let mut out = Vec::new();
+        for c in &self.conditions {
+            for a in &c.actors {
+                let targets: Vec<usize> = c
+                    .targets
+                    .clone()
+                    .unwrap_or_else(|| (1..=TARGET_COUNT).collect());
+                for t in targets {
+                    out.push(Trial {
+                        name: trial_name(&c.environment, a, t),
+                        environment: c.environment.clone(),
+                        actor: a.clone(),
+                        target: t,
+                        stop_shift: c.stop_shift,
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Whether targets `a` and `b` (ids) are neighbours in the 3 × 6 grid: next
+/// to each other in a row or a column (4-neighbourhood; with diagonals, no
+/// more than 6 targets of the grid are pairwise apart, too few for 6
+/// distractors).
+pub fn adjacent(a: usize, b: usize) -> bool {
+    let (ra, ca) = ((a - 1) / 6, (a - 1) % 6);
+    let (rb, cb) = ((b - 1) / 6, (b - 1) % 6);
+    ra.abs_diff(rb) + ca.abs_diff(cb) == 1
+}
+
+pub(crate) fn name_seed(name: &str) -> u64 {
+    // FNV-1a: stable across platforms and Rust versions.
+    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// Trial `trial`'s shown targets for Experiment 3: the true one and
+/// `min..=max` distractors, pairwise non-adjacent, drawn from `seed` and the name.
+pub fn distractors(trial: &Trial, min: usize, max: usize, seed: u64) -> Vec<usize> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ name_seed(&trial.name));
+    let want = rng.random_range(min..=max);
+    // Greedy draws in random order; restart a few times if the grid fills early.
+    let mut best = vec![trial.target];
+    for _ in 0..32 {
+        let mut order: Vec<usize> = (1..=TARGET_COUNT).filter(|&t| t != trial.target).collect();
+        for i in (1..order.len()).rev() {
+            order.swap(i, rng.random_range(0..=i));
+        }
+        let mut shown = vec![trial.target];
+        for t in order {
+            if shown.len() == want + 1 {
+                break;
+            }
+            if shown.iter().all(|&s| !adjacent(s, t)) {
+                shown.push(t);
+            }
+        }
+        if shown.len() > best.len() {
+            best = shown;
+        }
+        if best.len() == want + 1 {
+            break;
+        }
+    }
+    best.sort_unstable();
+    best
+}
+
+/// The positions shown in a trial: target id → position (world, m).
+pub type Shown = BTreeMap<usize, DVec3>;
+
+/// Whether `p` lies over the table top (the built-in table: |x| ≤ 0.7, |y| ≤ 0.35).
+pub fn on_table(p: DVec3) -> bool {
+    p.x.abs() <= 0.7 && p.y.abs() <= 0.35
+}
+
+/// The environment's targets, all shown.
+pub fn fixed_targets(scene: &Scene) -> Shown {
+    scene
+        .targets
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| (i + 1, p))
+        .collect()
+}

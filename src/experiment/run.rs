@@ -1,0 +1,589 @@
+//! `bodygen run`: an experiment over a folder of recordings, trial by trial,
+//! resumable and shardable; `bodygen merge` joins shards.
+//!
+//! Output folder:
+//! - `run.json`: the experiment and model settings the results belong to; a
+//!   run (or merge) into a folder made with other settings is refused.
+//! - `trials/<trial>.json`: one file per finished trial (evidence table rows,
+//!   posteriors per stop and model), written atomically (a temporary file,
+//!   then a rename), so a killed run loses at most the trial in flight and
+//!   `--resume` skips the trials already there.
+//! - `evidence.csv`, `posteriors.csv`, `summary.csv`, `targets.csv`,
+//!   `summary.svg`, `targets-<model>.svg`: tables and figures over every trial
+//!   file in the folder, in the experiment's trial order, so that a merged
+//!   set of shards writes exactly what one unsharded run writes.
+//!
+//! Shard `i/n` takes the trials whose position in the experiment's order is
+//! `i − 1` modulo `n`. Every trial's planner seed derives from the settings'
+//! seed and the trial's name, never from its position, so a trial gives the
+//! same numbers in any shard.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use super::{
+    Experiment, Shown, TargetLayout, Trial, distractors, fixed_targets, name_seed, on_table,
+};
+use crate::cli::write_file;
+use crate::error::Error;
+use crate::gpu::context::{AdapterRequest, GpuContext};
+use crate::heuristics::{active_wrist, posterior};
+use crate::ik::{IkFit, IkOptions};
+use crate::inference::{Evidence, evidence};
+use crate::planner::Planner;
+use crate::recording::Recording;
+use crate::scene::{Scene, TABLE_HEIGHT};
+use crate::value::ValueEnsemble;
+
+/// The format of the files in a results folder.
+const FORMAT: u32 = 1;
+
+/// A part of the trials: `index` of `count` (1-based).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// 1..=count.
+    pub index: usize,
+    /// Shards in all.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Everything.
+    pub const ALL: Shard = Shard { index: 1, count: 1 };
+
+    /// Parses `i/n`.
+    pub fn parse(text: &str) -> Result<Shard, Error> {
+        let bad = || Error::Usage(format!("--shard {text}: expected i/n with 1 ≤ i ≤ n"));
+        let (i, n) = text.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    fn takes(&self, position: usize) -> bool {
+        position % self.count == self.index - 1
+    }
+}
+
+/// How to run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Folder of recordings (`<trial>.csv` or `<trial>/`).
+    pub recordings: PathBuf,
+    /// Results folder.
+    pub out: PathBuf,
+    /// Skip trials already in `out/trials/`.
+    pub resume: bool,
+    /// Which part of the trials.
+    pub shard: Shard,
+    /// GPU adapter (substring of its name).
+    pub adapter: Option<String>,
+    /// Models to run: any of `bodygen`, `distance`, `linh`, `paramh`.
+    pub models: Vec<String>,
+    /// Draw a progress bar on stderr.
+    pub progress: bool,
+}
+
+/// The settings a results folder belongs to (`run.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunSettings {
+    /// File format.
+    pub format: u32,
+    /// The experiment.
+    pub experiment: Experiment,
+    /// The models run.
+    pub models: Vec<String>,
+}
+
+impl RunSettings {
+    /// The settings of a run of `experiment` with `models`.
+    pub fn new(experiment: &Experiment, models: &[String]) -> RunSettings {
+        RunSettings {
+            format: FORMAT,
+            experiment: experiment.clone(),
+            models: models.to_vec(),
+        }
+    }
+}
+
+/// A stopping point of a trial.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Stop {
+    /// Fraction of the recording (shift included).
+    pub fraction: f64,
+    /// The experiment's stop it comes from.
+    pub stop: f64,
+    /// Frame index.
+    pub frame: usize,
+}
+
+/// One model's posterior at one stop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Posterior {
+    /// The experiment's stop.
+    pub stop: f64,
+    /// Model (`distance`, `linh`, `paramh`, `bodygen-q<q>`).
+    pub model: String,
+    /// Probability per shown target, in `TrialResult::shown` order.
+    pub probabilities: Vec<f64>,
+}
+
+/// What a trial produced (`trials/<trial>.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// Trial name.
+    pub trial: String,
+    /// Environment.
+    pub environment: String,
+    /// Actor.
+    pub actor: String,
+    /// True target.
+    pub target: usize,
+    /// Shown targets: (id, position xyz m).
+    pub shown: Vec<(usize, [f64; 3])>,
+    /// Frames of the recording.
+    pub frames: usize,
+    /// RMS keypoint residual of the IK, m.
+    pub ik_rms: f64,
+    /// Stops.
+    pub stops: Vec<Stop>,
+    /// BodyGen's evidence table (empty if it was not run).
+    pub evidence: Vec<Evidence>,
+    /// Posteriors.
+    pub posteriors: Vec<Posterior>,
+}
+
+/// What a run did.
+#[derive(Clone, Debug, Default)]
+pub struct RunReport {
+    /// Trials computed now.
+    pub computed: usize,
+    /// Trials found finished (resume).
+    pub skipped: usize,
+    /// Trials left out by the layout (their target is not shown).
+    pub dropped: Vec<String>,
+    /// Seconds.
+    pub seconds: f64,
+}
+
+fn trial_path(out: &Path, name: &str) -> PathBuf {
+    out.join("trials").join(format!("{name}.json"))
+}
+
+/// Writes `run.json`, or checks that the one there matches.
+fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<(), Error> {
+    let path = out.join("run.json");
+    let text = serde_json::to_string_pretty(settings).map_err(|e| Error::Usage(format!("{e}")))?;
+    if path.exists() {
+        let there = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let there: RunSettings = serde_json::from_str(&there).map_err(|e| {
+            Error::Usage(format!("{}: not a bodygen run.json ({e})", path.display()))
+        })?;
+        if &there != settings {
+            return Err(Error::Usage(format!(
+                "{} holds results of other settings (experiment {} with models {}); use another --out",
+                out.display(),
+                there.experiment.name,
+                there.models.join(",")
+            )));
+        }
+        let any = std::fs::read_dir(out.join("trials"))
+            .map(|mut d| d.next().is_some())
+            .unwrap_or(false);
+        if any && !resume {
+            return Err(Error::Usage(format!(
+                "{} already holds finished trials: pass --resume to continue, or use another --out",
+                out.display()
+            )));
+        }
+        return Ok(());
+    }
+    write_file(&path, text.as_bytes())
+}
+
+/// Loaded scenes, planners and per-(environment, actor) target layouts.
+struct Cache<'a> {
+    experiment: &'a Experiment,
+    recordings: &'a Path,
+    ctx: Option<GpuContext>,
+    adapter: Option<String>,
+    scenes: BTreeMap<(String, String), Scene>,
+    planners: BTreeMap<(String, String), Planner>,
+    layouts: BTreeMap<(String, String), Shown>,
+}
+
+impl Cache<'_> {
+    fn scene(&mut self, env: &str, actor: &str) -> Result<&Scene, Error> {
+        let key = (env.to_string(), actor.to_string());
+        if !self.scenes.contains_key(&key) {
+            self.scenes.insert(key.clone(), Scene::load(env, actor)?);
+        }
+        Ok(&self.scenes[&key])
+    }
+
+    fn ctx(&mut self) -> Result<&GpuContext, Error> {
+        if self.ctx.is_none() {
+            let ctx = GpuContext::new(&AdapterRequest {
+                name: self.adapter.clone(),
+                backends: None,
+            })?;
+            eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
+            self.ctx = Some(ctx);
+        }
+        Ok(self.ctx.as_ref().expect("set above"))
+    }
+
+    fn planner(&mut self, env: &str, actor: &str) -> Result<(), Error> {
+        let key = (env.to_string(), actor.to_string());
+        if self.planners.contains_key(&key) {
+            return Ok(());
+        }
+        let models = &self.experiment.models;
+        let config = models.bodygen().plan;
+        let value = if models.bodygen_value {
+            ValueEnsemble::builtin(actor, env).transpose()?
+        } else {
+            None
+        };
+        let model = self.scene(env, actor)?.model.clone();
+        let ctx = self.ctx()?;
+        let planner = Planner::with_value(ctx, &model, &config, TABLE_HEIGHT, value.as_ref())?;
+        self.planners.insert(key, planner);
+        Ok(())
+    }
+
+    /// The targets trial `trial` shows.
+    fn shown(&mut self, trial: &Trial) -> Result<Shown, Error> {
+        let scene = self.scene(&trial.environment, &trial.actor)?.clone();
+        match self.experiment.targets {
+            TargetLayout::Fixed => Ok(fixed_targets(&scene)),
+            TargetLayout::Distractors { min, max, seed } => {
+                let all = fixed_targets(&scene);
+                Ok(distractors(trial, min, max, seed)
+                    .into_iter()
+                    .map(|t| (t, all[&t]))
+                    .collect())
+            }
+            TargetLayout::EndPoints => {
+                let key = (trial.environment.clone(), trial.actor.clone());
+                if !self.layouts.contains_key(&key) {
+                    let layout = self.end_points(&scene, trial)?;
+                    self.layouts.insert(key.clone(), layout);
+                }
+                Ok(self.layouts[&key].clone())
+            }
+        }
+    }
+
+    /// Experiment 2's layout: every target at the end of the actor's reach for it.
+    fn end_points(&self, scene: &Scene, like: &Trial) -> Result<Shown, Error> {
+        let mut shown = Shown::new();
+        for t in self.experiment.trials() {
+            if t.environment != like.environment || t.actor != like.actor {
+                continue;
+            }
+            let fit = fit_trial(scene, &t, self.recordings)?;
+            let last = fit.wrists.len() - 1;
+            let wrist = active_wrist(&fit.wrists);
+            let end = fit.wrists[last][wrist];
+            let p = DVec3::new(end.x, end.y, scene.targets[t.target - 1].z);
+            if on_table(p) {
+                shown.insert(t.target, p);
+            }
+        }
+        Ok(shown)
+    }
+}
+
+fn fit_trial(scene: &Scene, trial: &Trial, recordings: &Path) -> Result<IkFit, Error> {
+    let path = trial.recording(recordings);
+    let rec = Recording::load(&path, None)
+        .map_err(|e| Error::Usage(format!("trial {}: {e}", trial.name)))?;
+    if rec.frames.len() < 3 {
+        return Err(Error::Usage(format!(
+            "trial {}: {} has {} frames; a reach needs at least 3",
+            trial.name,
+            path.display(),
+            rec.frames.len()
+        )));
+    }
+    crate::ik::fit(&scene.model, &rec, &IkOptions::default())
+}
+
+/// Computes one trial.
+fn compute(
+    cache: &mut Cache,
+    trial: &Trial,
+    models: &[String],
+) -> Result<Option<TrialResult>, Error> {
+    let shown = cache.shown(trial)?;
+    if !shown.contains_key(&trial.target) {
+        return Ok(None);
+    }
+    let scene = cache.scene(&trial.environment, &trial.actor)?.clone();
+    let fit = fit_trial(&scene, trial, cache.recordings)?;
+    let n = fit.times.len();
+    let stops: Vec<Stop> = cache
+        .experiment
+        .stops
+        .iter()
+        .map(|&s| {
+            let fraction = (s + trial.stop_shift).clamp(0.0, 1.0);
+            Stop {
+                fraction,
+                stop: s,
+                frame: ((n - 1) as f64 * fraction).round() as usize,
+            }
+        })
+        .collect();
+    let ids: Vec<usize> = shown.keys().copied().collect();
+    let positions: Vec<DVec3> = shown.values().copied().collect();
+    let mut posteriors = Vec::new();
+    for h in cache.experiment.models.heuristics() {
+        if !models.iter().any(|m| m == h.name()) {
+            continue;
+        }
+        for s in &stops {
+            let wrist = active_wrist(&fit.wrists[..=s.frame]);
+            let path: Vec<DVec3> = fit.wrists.iter().map(|w| w[wrist]).collect();
+            let ll = h.log_likelihoods(&path, &fit.times, s.frame, &positions)?;
+            posteriors.push(Posterior {
+                stop: s.stop,
+                model: h.name().to_string(),
+                probabilities: posterior(&ll),
+            });
+        }
+    }
+    let mut rows = Vec::new();
+    if models.iter().any(|m| m == "bodygen") {
+        cache.planner(&trial.environment, &trial.actor)?;
+        let mut config = cache.experiment.models.bodygen();
+        config.plan.seed ^= name_seed(&trial.name) as u32;
+        let goals: Vec<(usize, DVec3)> = shown
+            .iter()
+            .map(|(&id, &p)| (id, Scene::reach_point(p)))
+            .collect();
+        let last = stops.iter().map(|s| s.frame).max().unwrap_or(0);
+        let key = (trial.environment.clone(), trial.actor.clone());
+        let ctx = cache.ctx.as_ref().expect("the planner made the context");
+        rows = evidence(ctx, &cache.planners[&key], &fit, &goals, last, &config)?;
+        for &q in &config.q {
+            for s in &stops {
+                posteriors.push(Posterior {
+                    stop: s.stop,
+                    model: format!("bodygen-q{q}"),
+                    probabilities: crate::inference::posterior(
+                        &rows,
+                        q,
+                        s.frame,
+                        config.beta3,
+                        &ids,
+                    ),
+                });
+            }
+        }
+    }
+    let residuals: Vec<f64> = fit
+        .residual
+        .iter()
+        .copied()
+        .filter(|r| r.is_finite())
+        .collect();
+    Ok(Some(TrialResult {
+        trial: trial.name.clone(),
+        environment: trial.environment.clone(),
+        actor: trial.actor.clone(),
+        target: trial.target,
+        shown: shown.iter().map(|(&id, p)| (id, p.to_array())).collect(),
+        frames: n,
+        ik_rms: (residuals.iter().map(|r| r * r).sum::<f64>() / residuals.len().max(1) as f64)
+            .sqrt(),
+        stops,
+        evidence: rows,
+        posteriors,
+    }))
+}
+
+/// Runs `experiment` as `options` say.
+pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, Error> {
+    let known = ["bodygen", "distance", "linh", "paramh"];
+    if let Some(m) = options.models.iter().find(|m| !known.contains(&m.as_str())) {
+        return Err(Error::Usage(format!(
+            "no model \"{m}\": use {}",
+            known.join(", ")
+        )));
+    }
+    let t0 = std::time::Instant::now();
+    let settings = RunSettings::new(experiment, &options.models);
+    std::fs::create_dir_all(options.out.join("trials"))
+        .map_err(|e| Error::io(options.out.join("trials"), e))?;
+    claim(&options.out, &settings, options.resume)?;
+    let trials: Vec<Trial> = experiment
+        .trials()
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| options.shard.takes(*i))
+        .map(|(_, t)| t)
+        .collect();
+    let mut cache = Cache {
+        experiment,
+        recordings: &options.recordings,
+        ctx: None,
+        adapter: options.adapter.clone(),
+        scenes: BTreeMap::new(),
+        planners: BTreeMap::new(),
+        layouts: BTreeMap::new(),
+    };
+    let bar = if options.progress {
+        indicatif::ProgressBar::new(trials.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} trials, {per_sec}, ETA {eta} {msg}",
+        )
+        .map_err(|e| Error::Usage(format!("{e}")))?,
+    );
+    let mut report = RunReport::default();
+    for trial in &trials {
+        let path = trial_path(&options.out, &trial.name);
+        if path.exists() {
+            report.skipped += 1;
+            bar.inc(1);
+            continue;
+        }
+        bar.set_message(trial.name.clone());
+        match compute(&mut cache, trial, &options.models)? {
+            Some(result) => {
+                let text =
+                    serde_json::to_string(&result).map_err(|e| Error::Usage(format!("{e}")))?;
+                write_file(&path, text.as_bytes())?;
+                report.computed += 1;
+            }
+            None => report.dropped.push(trial.name.clone()),
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    write_tables(&options.out, &settings)?;
+    report.seconds = t0.elapsed().as_secs_f64();
+    Ok(report)
+}
+
+/// Joins the trials of `shards` (results folders of the same settings) into `out`.
+pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize, Error> {
+    let mut settings: Option<RunSettings> = None;
+    let mut files = 0;
+    std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
+    for dir in shards {
+        let path = dir.join("run.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let s: RunSettings = serde_json::from_str(&text).map_err(|e| {
+            Error::Usage(format!("{}: not a bodygen run.json ({e})", path.display()))
+        })?;
+        match &settings {
+            Some(first) if first != &s => {
+                return Err(Error::Usage(format!(
+                    "{} was run with other settings than {}; only shards of one run merge",
+                    dir.display(),
+                    shards[0].display()
+                )));
+            }
+            _ => settings = Some(s),
+        }
+        let trials = dir.join("trials");
+        let entries = std::fs::read_dir(&trials).map_err(|e| Error::io(&trials, e))?;
+        for entry in entries {
+            let entry = entry.map_err(|e| Error::io(&trials, e))?;
+            let name = entry.file_name();
+            if !name.to_string_lossy().ends_with(".json") {
+                continue;
+            }
+            let bytes = std::fs::read(entry.path()).map_err(|e| Error::io(entry.path(), e))?;
+            let target = out.join("trials").join(&name);
+            if target.exists() {
+                let there = std::fs::read(&target).map_err(|e| Error::io(&target, e))?;
+                if there != bytes {
+                    return Err(Error::Usage(format!(
+                        "trial {} differs between shards ({} and {})",
+                        name.to_string_lossy(),
+                        entry.path().display(),
+                        target.display()
+                    )));
+                }
+                continue;
+            }
+            write_file(&target, &bytes)?;
+            files += 1;
+        }
+    }
+    let settings = settings.ok_or_else(|| Error::Usage("merge: no shards given".into()))?;
+    claim(out, &settings, true)?;
+    write_tables(out, &settings)?;
+    Ok(files)
+}
+
+/// Reads every finished trial of `out`, in the experiment's order.
+pub fn read_trials(out: &Path, settings: &RunSettings) -> Result<Vec<TrialResult>, Error> {
+    let mut results = Vec::new();
+    for t in settings.experiment.trials() {
+        let path = trial_path(out, &t.name);
+        if !path.exists() {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let r: TrialResult = serde_json::from_str(&text).map_err(|e| {
+            Error::Usage(format!(
+                "{}: not a trial result ({e}); delete it and run with --resume",
+                path.display()
+            ))
+        })?;
+        results.push(r);
+    }
+    Ok(results)
+}
+
+/// Writes the tables and figures of every finished trial in `out`.
+pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<(), Error> {
+    let results = read_trials(out, settings)?;
+    let mut ev =
+        String::from("trial,environment,actor,target,q,window_start,goal,mean_dtw,sd_dtw\n");
+    let mut post =
+        String::from("trial,environment,actor,target,stop,frame,model,shown_target,probability\n");
+    for r in &results {
+        for e in &r.evidence {
+            let _ = writeln!(
+                ev,
+                "{},{},{},{},{},{},{},{},{}",
+                r.trial, r.environment, r.actor, r.target, e.q, e.start, e.goal, e.mean, e.sd
+            );
+        }
+        for p in &r.posteriors {
+            let frame = r
+                .stops
+                .iter()
+                .find(|s| s.stop == p.stop)
+                .map_or(0, |s| s.frame);
+            for ((id, _), prob) in r.shown.iter().zip(&p.probabilities) {
+                let _ = writeln!(
+                    post,
+                    "{},{},{},{},{},{frame},{},{id},{prob}",
+                    r.trial, r.environment, r.actor, r.target, p.stop, p.model
+                );
+            }
+        }
+    }
+    write_file(&out.join("evidence.csv"), ev.as_bytes())?;
+    write_file(&out.join("posteriors.csv"), post.as_bytes())?;
+    crate::report::summary::write(out, &settings.experiment, &results)
+}

@@ -1,0 +1,278 @@
+//! The BodyGen likelihood (paper eq. 2–3): cut the observed reach into
+//! windows of `q` frames; from the observed state just before each window,
+//! plan `R` times to every goal; compare each planned wrist path with the
+//! observed one by DTW. The **evidence table** holds, per (window, goal), the
+//! mean and standard deviation of the DTW distance over the runs; the
+//! posterior at a stopping point multiplies the windows that end by then:
+//! `log Pr(g) = −β3 · Σ_windows mean DTW(g)`, normalised over the targets
+//! present with a uniform prior.
+//!
+//! Window `t` covers frames `t … t+q−1` (t = 1, 1+q, 1+2q, … while the
+//! window fits before `last_frame`) and is planned from frame `t−1`'s state
+//! (IK positions and smoothed velocities). The planner runs in controls of
+//! `timestep × control_skip` (20 ms by default), so it executes enough
+//! controls to cover the window and its path is interpolated linearly at the
+//! window's frame times before DTW. The wrist compared is the active one
+//! (the one that has travelled further up to the window's end), planned and
+//! observed alike. Goals are the targets' reach points
+//! ([`crate::scene::Scene::reach_point`]).
+
+use glam::DVec3;
+
+use crate::error::Error;
+use crate::gpu::context::GpuContext;
+use crate::heuristics::active_wrist;
+use crate::ik::IkFit;
+use crate::planner::{PlanConfig, Planner};
+
+/// Settings of the BodyGen likelihood.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodyGenConfig {
+    /// Window lengths q to tabulate, frames.
+    pub q: Vec<usize>,
+    /// Planner runs per (window, goal).
+    pub runs: u32,
+    /// The planner (its `executed` is set per window).
+    pub plan: PlanConfig,
+    /// β3 of the posterior, per m of mean DTW distance.
+    pub beta3: f64,
+}
+
+impl Default for BodyGenConfig {
+    fn default() -> Self {
+        BodyGenConfig {
+            q: vec![10],
+            runs: 2,
+            plan: PlanConfig {
+                samples: 64,
+                ..PlanConfig::default()
+            },
+            beta3: 20.0,
+        }
+    }
+}
+
+/// One row of the evidence table.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Evidence {
+    /// Window length, frames.
+    pub q: usize,
+    /// First frame of the window (0-based; planned from frame `start − 1`).
+    pub start: usize,
+    /// Target id (1–18).
+    pub goal: usize,
+    /// Mean DTW distance over the runs, m.
+    pub mean: f64,
+    /// Standard deviation over the runs, m (0 for one run).
+    pub sd: f64,
+}
+
+/// Window starts for length `q` over frames `0..=last_frame`.
+pub fn window_starts(q: usize, last_frame: usize) -> Vec<usize> {
+    if q == 0 {
+        return Vec::new();
+    }
+    (0..)
+        .map(|k| 1 + k * q)
+        .take_while(|&t| t + q - 1 <= last_frame)
+        .collect()
+}
+
+/// `path` (points at `dt`, `2dt`, … after `from` at time 0) at times `at` (s), linearly.
+fn resample(from: DVec3, path: &[DVec3], dt: f64, at: &[f64]) -> Vec<[f64; 3]> {
+    at.iter()
+        .map(|&t| {
+            let x = (t / dt).max(0.0);
+            let k = x.floor() as usize;
+            let point = |i: usize| {
+                if i == 0 {
+                    from
+                } else {
+                    path[(i - 1).min(path.len() - 1)]
+                }
+            };
+            let (a, b) = (point(k), point(k + 1));
+            (a + (b - a) * (x - k as f64).min(1.0)).to_array()
+        })
+        .collect()
+}
+
+/// The evidence of one trial: every window (for each q, up to `last_frame`)
+/// × goal × run planned in one call; `goals` are (target id, reach point).
+pub fn evidence(
+    ctx: &GpuContext,
+    planner: &Planner,
+    fit: &IkFit,
+    goals: &[(usize, DVec3)],
+    last_frame: usize,
+    config: &BodyGenConfig,
+) -> Result<Vec<Evidence>, Error> {
+    let n = fit.times.len();
+    if n < 2 || last_frame >= n {
+        return Err(Error::Usage(format!(
+            "BodyGen evidence: frame {last_frame} of a {n}-frame recording"
+        )));
+    }
+    if goals.is_empty() || config.runs == 0 {
+        return Err(Error::Usage(
+            "BodyGen evidence needs at least one goal and one run".into(),
+        ));
+    }
+    let control_dt =
+        f64::from(planner.setup.base.timestep) * f64::from(config.plan.control_skip.max(1));
+    let mut rows = Vec::new();
+    for &q in &config.q {
+        let starts = window_starts(q, last_frame);
+        if starts.is_empty() {
+            continue;
+        }
+        // Enough controls to cover the longest window of this q.
+        let span = starts
+            .iter()
+            .map(|&t| fit.times[t + q - 1] - fit.times[t - 1])
+            .fold(0.0_f64, f64::max);
+        let executed = ((span / control_dt).ceil() as u32).max(1);
+        let plan_config = PlanConfig {
+            executed,
+            ..config.plan.clone()
+        };
+        let runs = config.runs as usize;
+        let mut states = Vec::with_capacity(starts.len() * goals.len() * runs);
+        let mut targets = Vec::with_capacity(states.capacity());
+        for &t in &starts {
+            let state: Vec<f32> = fit.qpos[t - 1]
+                .iter()
+                .chain(&fit.qvel[t - 1])
+                .map(|&x| x as f32)
+                .collect();
+            for &(_, point) in goals {
+                for _ in 0..runs {
+                    states.extend_from_slice(&state);
+                    targets.push(point.as_vec3().extend(0.0).to_array());
+                }
+            }
+        }
+        let plan = planner.plan_pairs(ctx, &states, &targets, &plan_config)?;
+        let e = plan.executed;
+        for (w, &t) in starts.iter().enumerate() {
+            let wrist = active_wrist(&fit.wrists[..t + q]);
+            let observed: Vec<[f64; 3]> = (t..t + q)
+                .map(|f| fit.wrists[f][wrist].to_array())
+                .collect();
+            let at: Vec<f64> = (t..t + q)
+                .map(|f| fit.times[f] - fit.times[t - 1])
+                .collect();
+            let from = fit.wrists[t - 1][wrist];
+            for (g, &(id, _)) in goals.iter().enumerate() {
+                let mut d = Vec::with_capacity(runs);
+                for r in 0..runs {
+                    let pair = (w * goals.len() + g) * runs + r;
+                    // The planner's wrists are (right, left); IK's are (left, right).
+                    let offset = if wrist == 1 { 0 } else { 3 };
+                    let planned: Vec<DVec3> = (0..e)
+                        .map(|k| {
+                            let p = &plan.wrists[(pair * e + k) * 6 + offset..][..3];
+                            DVec3::new(p[0].into(), p[1].into(), p[2].into())
+                        })
+                        .collect();
+                    let planned = resample(from, &planned, control_dt, &at);
+                    d.push(crate::dtw::distance(&observed, &planned, None)?);
+                }
+                let mean = d.iter().sum::<f64>() / d.len() as f64;
+                let sd = if d.len() > 1 {
+                    (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (d.len() - 1) as f64)
+                        .sqrt()
+                } else {
+                    0.0
+                };
+                rows.push(Evidence {
+                    q,
+                    start: t,
+                    goal: id,
+                    mean,
+                    sd,
+                });
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// BodyGen's posterior over `goals` (target ids) at frame `stop` from the
+/// evidence of window length `q`: windows that end by `stop` count; none → uniform.
+pub fn posterior(
+    evidence: &[Evidence],
+    q: usize,
+    stop: usize,
+    beta3: f64,
+    goals: &[usize],
+) -> Vec<f64> {
+    let log: Vec<f64> = goals
+        .iter()
+        .map(|&g| {
+            -beta3
+                * evidence
+                    .iter()
+                    .filter(|e| e.q == q && e.goal == g && e.start + q - 1 <= stop)
+                    .map(|e| e.mean)
+                    .sum::<f64>()
+        })
+        .collect();
+    crate::heuristics::posterior(&log)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn windows_tile_the_frames_after_the_first() {
+        assert_eq!(window_starts(3, 9), vec![1, 4, 7]);
+        assert_eq!(window_starts(3, 8), vec![1, 4]);
+        assert_eq!(window_starts(10, 5), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn resampling_interpolates_from_the_start() {
+        let path = [DVec3::X, DVec3::X * 2.0];
+        let got = resample(DVec3::ZERO, &path, 0.02, &[0.01, 0.02, 0.03, 0.05]);
+        assert_eq!(
+            got,
+            vec![
+                [0.5, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.5, 0.0, 0.0],
+                [2.0, 0.0, 0.0]
+            ]
+        );
+    }
+
+    #[test]
+    fn the_posterior_multiplies_windows_up_to_the_stop() {
+        let row = |start, goal, mean| Evidence {
+            q: 2,
+            start,
+            goal,
+            mean,
+            sd: 0.0,
+        };
+        let ev = [
+            row(1, 1, 0.1),
+            row(1, 2, 0.2),
+            row(3, 1, 0.1),
+            row(3, 2, 0.3),
+        ];
+        // By frame 2 only the first window counts: exp(−10·0.1) : exp(−10·0.2).
+        let p = posterior(&ev, 2, 2, 10.0, &[1, 2]);
+        let want = 1.0 / (1.0 + (-1.0_f64).exp());
+        assert!((p[0] - want).abs() < 1e-12, "{p:?}");
+        // By frame 4 both: exp(−2) : exp(−5).
+        let p = posterior(&ev, 2, 4, 10.0, &[1, 2]);
+        assert!(
+            (p[0] - 1.0 / (1.0 + (-3.0_f64).exp())).abs() < 1e-12,
+            "{p:?}"
+        );
+        // Before any window ends: uniform.
+        assert_eq!(posterior(&ev, 2, 1, 10.0, &[1, 2]), vec![0.5, 0.5]);
+    }
+}

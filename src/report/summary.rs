@@ -1,0 +1,300 @@
+//! Experiment summaries (like the paper's Fig. 2): per condition × stop ×
+//! model, the mean probability of the true target and the argmax accuracy;
+//! per condition × model × stop × target, the mean probability of the true
+//! target (the 3 × 6 heatmaps). Tables as CSV, figures as SVG.
+//!
+//! Argmax accuracy counts a trial as `1/k` when the true target ties with
+//! `k − 1` others for the highest probability. `chance` is the mean of
+//! `1 / shown targets`.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::cli::write_file;
+use crate::error::Error;
+use crate::experiment::Experiment;
+use crate::experiment::run::TrialResult;
+
+/// One row of `summary.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SummaryRow {
+    /// Environment.
+    pub environment: String,
+    /// The experiment's stop.
+    pub stop: f64,
+    /// Model.
+    pub model: String,
+    /// Trials.
+    pub trials: usize,
+    /// Mean P(true target).
+    pub mean_p_correct: f64,
+    /// Argmax accuracy.
+    pub accuracy: f64,
+    /// Mean 1/shown.
+    pub chance: f64,
+}
+
+/// P(true target) and the argmax credit of one posterior.
+fn scores(r: &TrialResult, probabilities: &[f64]) -> (f64, f64) {
+    let Some(i) = r.shown.iter().position(|(id, _)| *id == r.target) else {
+        return (0.0, 0.0);
+    };
+    let p = probabilities[i];
+    let best = probabilities
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let ties = probabilities.iter().filter(|&&x| x == best).count();
+    (p, if p == best { 1.0 / ties as f64 } else { 0.0 })
+}
+
+/// Models in order of first appearance.
+fn models(results: &[TrialResult]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for r in results {
+        for p in &r.posteriors {
+            if !out.contains(&p.model) {
+                out.push(p.model.clone());
+            }
+        }
+    }
+    out
+}
+
+/// The summary rows, in experiment order (environment, stop, model).
+pub fn summarize(experiment: &Experiment, results: &[TrialResult]) -> Vec<SummaryRow> {
+    let models = models(results);
+    let mut rows = Vec::new();
+    for c in &experiment.conditions {
+        for &stop in &experiment.stops {
+            for m in &models {
+                let (mut n, mut p, mut acc, mut chance) = (0, 0.0, 0.0, 0.0);
+                for r in results.iter().filter(|r| r.environment == c.environment) {
+                    for post in r
+                        .posteriors
+                        .iter()
+                        .filter(|x| x.stop == stop && &x.model == m)
+                    {
+                        let (pc, a) = scores(r, &post.probabilities);
+                        n += 1;
+                        p += pc;
+                        acc += a;
+                        chance += 1.0 / r.shown.len() as f64;
+                    }
+                }
+                if n > 0 {
+                    rows.push(SummaryRow {
+                        environment: c.environment.clone(),
+                        stop,
+                        model: m.clone(),
+                        trials: n,
+                        mean_p_correct: p / n as f64,
+                        accuracy: acc / n as f64,
+                        chance: chance / n as f64,
+                    });
+                }
+            }
+        }
+    }
+    rows
+}
+
+/// Writes `summary.csv`, `targets.csv`, `summary.svg` and `targets-<model>.svg` into `out`.
+pub fn write(out: &Path, experiment: &Experiment, results: &[TrialResult]) -> Result<(), Error> {
+    let rows = summarize(experiment, results);
+    let mut csv = String::from("environment,stop,model,trials,mean_p_correct,accuracy,chance\n");
+    for r in &rows {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{:.6},{:.6},{:.6}",
+            r.environment, r.stop, r.model, r.trials, r.mean_p_correct, r.accuracy, r.chance
+        );
+    }
+    write_file(&out.join("summary.csv"), csv.as_bytes())?;
+    // Per target: (environment, model, stop, target) → (sum of P(correct), trials).
+    let mut per_target: BTreeMap<(String, String, String, usize), (f64, usize)> = BTreeMap::new();
+    for r in results {
+        for p in &r.posteriors {
+            let (pc, _) = scores(r, &p.probabilities);
+            let e = per_target
+                .entry((
+                    r.environment.clone(),
+                    p.model.clone(),
+                    format!("{}", p.stop),
+                    r.target,
+                ))
+                .or_default();
+            e.0 += pc;
+            e.1 += 1;
+        }
+    }
+    let mut tcsv = String::from("environment,model,stop,target,trials,mean_p_correct\n");
+    for ((env, model, stop, target), (sum, n)) in &per_target {
+        let _ = writeln!(
+            tcsv,
+            "{env},{model},{stop},{target},{n},{:.6}",
+            sum / *n as f64
+        );
+    }
+    write_file(&out.join("targets.csv"), tcsv.as_bytes())?;
+    write_file(
+        &out.join("summary.svg"),
+        accuracy_svg(experiment, &rows).as_bytes(),
+    )?;
+    for m in models(results) {
+        let svg = heatmap_svg(experiment, &m, &per_target);
+        write_file(&out.join(format!("targets-{m}.svg")), svg.as_bytes())?;
+    }
+    Ok(())
+}
+
+const COLOURS: [&str; 6] = [
+    "#1b6ca8", "#d1495b", "#edae49", "#00798c", "#66a182", "#8d6a9f",
+];
+
+/// Argmax accuracy against stop, one panel per condition, one line per model.
+fn accuracy_svg(experiment: &Experiment, rows: &[SummaryRow]) -> String {
+    let (pw, ph, m) = (260.0, 200.0, 45.0);
+    let n = experiment.conditions.len().max(1) as f64;
+    let (w, h) = (m + n * (pw + m), ph + 110.0);
+    let mut s = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="20" font-size="13" font-family="sans-serif" text-anchor="middle">{}: argmax accuracy against the stopping point (dashed: chance)</text>"#,
+        w / 2.0,
+        experiment.name
+    );
+    let models: Vec<&String> = {
+        let mut v: Vec<&String> = Vec::new();
+        for r in rows {
+            if !v.contains(&&r.model) {
+                v.push(&r.model);
+            }
+        }
+        v
+    };
+    let (lo, hi) = experiment
+        .stops
+        .iter()
+        .fold((1.0_f64, 0.0_f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let span = (hi - lo).max(1e-6);
+    for (k, c) in experiment.conditions.iter().enumerate() {
+        let left = m + k as f64 * (pw + m);
+        let top = 40.0;
+        let x = |stop: f64| left + (stop - lo) / span * pw;
+        let y = |v: f64| top + ph - v * ph;
+        let _ = write!(
+            s,
+            r##"<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="#fbfbf8" stroke="#999"/><text x="{}" y="{}" font-size="12" font-family="sans-serif" text-anchor="middle">{}</text>"##,
+            left + pw / 2.0,
+            top + ph + 32.0,
+            c.environment
+        );
+        for v in [0.0, 0.5, 1.0] {
+            let _ = write!(
+                s,
+                r#"<text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="end">{v}</text>"#,
+                left - 4.0,
+                y(v) + 3.0
+            );
+        }
+        for &stop in &experiment.stops {
+            let _ = write!(
+                s,
+                r#"<text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="middle">{:.0}%</text>"#,
+                x(stop),
+                top + ph + 14.0,
+                stop * 100.0
+            );
+        }
+        let here: Vec<&SummaryRow> = rows
+            .iter()
+            .filter(|r| r.environment == c.environment)
+            .collect();
+        if let Some(first) = here.first() {
+            let _ = write!(
+                s,
+                r##"<line x1="{left}" y1="{0}" x2="{1}" y2="{0}" stroke="#777" stroke-dasharray="4 3"/>"##,
+                y(first.chance),
+                left + pw
+            );
+        }
+        for (mi, model) in models.iter().enumerate() {
+            let pts: Vec<String> = here
+                .iter()
+                .filter(|r| &&r.model == model)
+                .map(|r| format!("{:.1},{:.1}", x(r.stop), y(r.accuracy)))
+                .collect();
+            let _ = write!(
+                s,
+                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
+                pts.join(" "),
+                COLOURS[mi % COLOURS.len()]
+            );
+        }
+    }
+    for (mi, model) in models.iter().enumerate() {
+        let lx = m + mi as f64 * 150.0;
+        let _ = write!(
+            s,
+            r#"<rect x="{lx}" y="{}" width="14" height="4" fill="{}"/><text x="{}" y="{}" font-size="11" font-family="sans-serif">{model}</text>"#,
+            h - 22.0,
+            COLOURS[mi % COLOURS.len()],
+            lx + 18.0,
+            h - 17.0
+        );
+    }
+    s.push_str("</svg>");
+    s
+}
+
+/// One model's 3 × 6 heatmaps of mean P(true target), averaged over stops, one per condition.
+fn heatmap_svg(
+    experiment: &Experiment,
+    model: &str,
+    per_target: &BTreeMap<(String, String, String, usize), (f64, usize)>,
+) -> String {
+    let (cell, m) = (40.0, 30.0);
+    let n = experiment.conditions.len().max(1) as f64;
+    let (w, h) = (m + n * (6.0 * cell + m), 3.0 * cell + 90.0);
+    let mut s = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="18" font-size="13" font-family="sans-serif" text-anchor="middle">{}: {model}, mean P(true target) per target, over all stops (far row on top)</text>"#,
+        w / 2.0,
+        experiment.name
+    );
+    for (k, c) in experiment.conditions.iter().enumerate() {
+        let left = m + k as f64 * (6.0 * cell + m);
+        let top = 35.0;
+        for target in 1..=18usize {
+            let (sum, count) = per_target
+                .iter()
+                .filter(|((e, mo, _, t), _)| e == &c.environment && mo == model && *t == target)
+                .fold((0.0, 0), |(s, c), (_, (v, n))| (s + v, c + n));
+            let (row, col) = ((target - 1) / 6, (target - 1) % 6);
+            let (x, y) = (left + col as f64 * cell, top + (2 - row) as f64 * cell);
+            let (fill, label) = if count > 0 {
+                let v = sum / count as f64;
+                (
+                    format!("hsl(210,70%,{:.0}%)", 95.0 - 60.0 * v),
+                    format!("{v:.2}"),
+                )
+            } else {
+                ("#eee".to_string(), "–".to_string())
+            };
+            let _ = write!(
+                s,
+                r##"<rect x="{x}" y="{y}" width="{cell}" height="{cell}" fill="{fill}" stroke="white"/><text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="middle">{label}</text>"##,
+                x + cell / 2.0,
+                y + cell / 2.0 + 3.0
+            );
+        }
+        let _ = write!(
+            s,
+            r#"<text x="{}" y="{}" font-size="12" font-family="sans-serif" text-anchor="middle">{}</text>"#,
+            left + 3.0 * cell,
+            top + 3.0 * cell + 20.0,
+            c.environment
+        );
+    }
+    s.push_str("</svg>");
+    s
+}
