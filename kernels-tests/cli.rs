@@ -213,24 +213,45 @@ fn bench_prints_one_json_line() {
 
 #[test]
 fn demo_writes_a_report() {
+    if gpu_tests_skipped() {
+        return;
+    }
     let dir = temp_dir("demo");
     let o = bodygen(&["demo", "--out", s(&dir)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let report = std::fs::read_to_string(dir.join("report.md")).expect("report");
-    // A row per condition and model.
+    // A row per condition and model (BodyGen and the three heuristics).
+    let rows: Vec<&str> = report
+        .lines()
+        .filter(|l| {
+            l.starts_with("| standing") || l.starts_with("| sitting") || l.starts_with("| obstacle")
+        })
+        .collect();
+    assert_eq!(rows.len(), 12, "{report}");
     assert_eq!(
-        report
-            .lines()
-            .filter(|l| l.starts_with("| standing")
-                || l.starts_with("| sitting")
-                || l.starts_with("| obstacle"))
-            .count(),
-        9,
+        rows.iter().filter(|l| l.contains("bodygen-q10")).count(),
+        3,
         "{report}"
     );
-    assert!(
-        dir.join("obstacle-male-t16-posterior.svg").exists()
-            && dir.join("recordings/sitting-female-t02").is_dir()
+    for file in [
+        "results/summary.csv",
+        "results/summary.svg",
+        "results/evidence.csv",
+        "obstacle-male-t16-scene.svg",
+    ] {
+        assert!(dir.join(file).exists(), "{file}");
+    }
+    assert!(dir.join("recordings/sitting-female-t02").is_dir());
+    // Run again into the same folder: the finished trials stand.
+    let o = bodygen(&["demo", "--out", s(&dir)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_to_string(dir.join("report.md"))
+            .expect("report")
+            .lines()
+            .filter(|l| l.contains("bodygen-q10"))
+            .count(),
+        3
     );
 }
 

@@ -388,11 +388,13 @@ fn cli_synth_and_infer() {
         "--recording",
         &s(&rec),
         "--models",
-        "bodygen",
+        "bogus",
         "--out",
         &s(&out),
     ]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("planner"));
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no model \"bogus\"")
+    );
     let o = run(&["infer", "--recording", "no/such/dir", "--out", &s(&out)]);
     assert!(!o.status.success());
 }

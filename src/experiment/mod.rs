@@ -128,6 +128,8 @@ pub struct Models {
     pub bodygen_seed: u32,
     /// Use the shipped value ensemble for each actor and environment.
     pub bodygen_value: bool,
+    /// How planned paths meet the observed frames (`matched` or `clock`).
+    pub bodygen_timing: crate::inference::Timing,
 }
 
 impl Default for Models {
@@ -149,6 +151,7 @@ impl Default for Models {
             bodygen_iterations: b.plan.iterations,
             bodygen_seed: b.plan.seed,
             bodygen_value: true,
+            bodygen_timing: b.timing,
         }
     }
 }
@@ -181,6 +184,7 @@ impl Models {
             q: self.bodygen_q.clone(),
             runs: self.bodygen_runs,
             beta3: self.bodygen_beta3,
+            timing: self.bodygen_timing,
             plan: crate::planner::PlanConfig {
                 samples: self.bodygen_samples,
                 horizon: self.bodygen_horizon,

@@ -25,6 +25,22 @@ use crate::heuristics::active_wrist;
 use crate::ik::IkFit;
 use crate::planner::{PlanConfig, Planner};
 
+/// How a planned path is laid against an observed window's frames.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Timing {
+    /// At the frames' own times (the paper's form).
+    Clock,
+    /// Over the stretch of the plan that takes the wrist as far from the
+    /// window's start as the observed wrist went, scaled to the frames' times.
+    /// The planner here reaches about three times faster than people do, so
+    /// at clock times the DTW mostly measures speed, not direction; matched,
+    /// a still window (before the reach starts) says nothing, and a moving one
+    /// says which way the plan to each goal heads.
+    #[default]
+    Matched,
+}
+
 /// Settings of the BodyGen likelihood.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyGenConfig {
@@ -36,6 +52,8 @@ pub struct BodyGenConfig {
     pub plan: PlanConfig,
     /// β3 of the posterior, per m of mean DTW distance.
     pub beta3: f64,
+    /// How planned paths meet the observed frames.
+    pub timing: Timing,
 }
 
 impl Default for BodyGenConfig {
@@ -48,6 +66,7 @@ impl Default for BodyGenConfig {
                 ..PlanConfig::default()
             },
             beta3: 20.0,
+            timing: Timing::Matched,
         }
     }
 }
@@ -95,6 +114,25 @@ fn resample(from: DVec3, path: &[DVec3], dt: f64, at: &[f64]) -> Vec<[f64; 3]> {
             (a + (b - a) * (x - k as f64).min(1.0)).to_array()
         })
         .collect()
+}
+
+/// When `path` (points at `dt`, `2dt`, … after `from`) first lies `reach`
+/// from `from` (linearly between points); its whole span if it never does.
+fn time_to_travel(from: DVec3, path: &[DVec3], dt: f64, reach: f64) -> f64 {
+    let mut prev = (0.0_f64, 0.0_f64);
+    for (k, p) in path.iter().enumerate() {
+        let d = (*p - from).length();
+        if d >= reach {
+            let f = if d > prev.1 {
+                (reach - prev.1) / (d - prev.1)
+            } else {
+                1.0
+            };
+            return prev.0 + f.clamp(0.0, 1.0) * dt;
+        }
+        prev = ((k + 1) as f64 * dt, d);
+    }
+    path.len() as f64 * dt
 }
 
 /// The evidence of one trial: every window (for each q, up to `last_frame`)
@@ -175,7 +213,16 @@ pub fn evidence(
                             DVec3::new(p[0].into(), p[1].into(), p[2].into())
                         })
                         .collect();
-                    let planned = resample(from, &planned, control_dt, &at);
+                    let planned = match config.timing {
+                        Timing::Clock => resample(from, &planned, control_dt, &at),
+                        Timing::Matched => {
+                            let reach = (fit.wrists[t + q - 1][wrist] - from).length();
+                            let until = time_to_travel(from, &planned, control_dt, reach);
+                            let last = at[q - 1].max(1e-9);
+                            let scaled: Vec<f64> = at.iter().map(|a| a / last * until).collect();
+                            resample(from, &planned, control_dt, &scaled)
+                        }
+                    };
                     d.push(crate::dtw::distance(&observed, &planned, None)?);
                 }
                 let mean = d.iter().sum::<f64>() / d.len() as f64;
@@ -245,6 +292,15 @@ mod tests {
                 [2.0, 0.0, 0.0]
             ]
         );
+    }
+
+    #[test]
+    fn travel_time_interpolates_and_saturates() {
+        let path = [DVec3::X * 0.1, DVec3::X * 0.3];
+        assert!((time_to_travel(DVec3::ZERO, &path, 0.02, 0.2) - 0.03).abs() < 1e-12);
+        assert!((time_to_travel(DVec3::ZERO, &path, 0.02, 0.05) - 0.01).abs() < 1e-12);
+        assert_eq!(time_to_travel(DVec3::ZERO, &path, 0.02, 1.0), 0.04);
+        assert_eq!(time_to_travel(DVec3::ZERO, &path, 0.02, 0.0), 0.0);
     }
 
     #[test]

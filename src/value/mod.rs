@@ -478,5 +478,65 @@ impl ValueEnsemble {
     }
 }
 
-/// The shipped ensembles, by `<actor>-<environment>`.
-const BUILTIN: [(&str, &[u8]); 0] = [];
+/// The shipped ensembles, by `<actor>-<environment>` (made by
+/// `bodygen train-value` with its defaults; see the README).
+const BUILTIN: [(&str, &[u8]); 6] = [
+    (
+        "male-standing",
+        include_bytes!("../../scenes/values/male-standing.safetensors"),
+    ),
+    (
+        "female-standing",
+        include_bytes!("../../scenes/values/female-standing.safetensors"),
+    ),
+    (
+        "male-sitting",
+        include_bytes!("../../scenes/values/male-sitting.safetensors"),
+    ),
+    (
+        "female-sitting",
+        include_bytes!("../../scenes/values/female-sitting.safetensors"),
+    ),
+    (
+        "male-obstacle",
+        include_bytes!("../../scenes/values/male-obstacle.safetensors"),
+    ),
+    (
+        "female-obstacle",
+        include_bytes!("../../scenes/values/female-obstacle.safetensors"),
+    ),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every shipped ensemble loads, fits its body and says what it was trained for.
+    #[test]
+    fn the_shipped_ensembles_load_and_match_their_scenes() {
+        for (env, _) in crate::scene::ENVIRONMENTS {
+            for (actor, _) in crate::scene::ACTORS {
+                let v = ValueEnsemble::builtin(actor, env)
+                    .unwrap_or_else(|| panic!("no ensemble for {actor}-{env}"))
+                    .unwrap_or_else(|e| panic!("{e}"));
+                let scene = crate::scene::Scene::load(env, actor).expect("scene");
+                assert_eq!(v.inputs(), feature_count(scene.model.nv()));
+                assert_eq!(
+                    (v.meta.actor.as_str(), v.meta.environment.as_str()),
+                    (actor, env)
+                );
+                assert_eq!(v.members.len(), MEMBERS);
+                assert_eq!(
+                    v.meta.weights,
+                    crate::planner::PlanConfig::default().weights
+                );
+                assert!(
+                    v.meta
+                        .notes
+                        .iter()
+                        .any(|(k, _)| k == "heldout_rmse_long_horizon")
+                );
+            }
+        }
+    }
+}
