@@ -1,7 +1,8 @@
 //! Criterion benches of the MPPI planner on the default adapter (lavapipe in
 //! CI), standing male actor, all 18 targets from the neutral start, K = 256,
 //! H = 15 controls of 10 physics steps: one MPPI iteration (with its executed
-//! control), and a whole plan of q = 10 executed controls.
+//! control), and a whole plan of q = 10 executed controls, each without and
+//! with the shipped value ensemble at the horizon's end.
 
 use std::hint::black_box;
 
@@ -23,13 +24,27 @@ fn planner(c: &mut Criterion) {
         .map(|t| t.as_vec3().extend(0.0).to_array())
         .collect();
     let mut group = c.benchmark_group("planner");
-    for (name, executed) in [("mppi_iteration_18x256x15", 1), ("plan_18_goals_q10", 10)] {
+    let value = bodygen::value::ValueEnsemble::builtin("male", "standing")
+        .expect("shipped")
+        .expect("loads");
+    for (name, executed, with_value) in [
+        ("mppi_iteration_18x256x15", 1, false),
+        ("plan_18_goals_q10", 10, false),
+        ("mppi_iteration_18x256x15_value", 1, true),
+        ("plan_18_goals_q10_value", 10, true),
+    ] {
         let config = PlanConfig {
             executed,
             ..PlanConfig::default()
         };
-        let planner =
-            Planner::new(&ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
+        let planner = Planner::with_value(
+            &ctx,
+            &scene.model,
+            &config,
+            0.75,
+            with_value.then_some(&value),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
         group.bench_function(name, |b| {
             b.iter(|| {
                 planner

@@ -196,8 +196,8 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
     recordings(&rec, &[2, 5, 9, 14, 17]);
     let exp = dir.join("tiny.toml");
     std::fs::write(&exp, TINY).expect("toml");
-    let run = |out: &Path, extra: &[&str]| {
-        let mut args = vec![
+    let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+        let mut args: Vec<String> = [
             "run",
             "--experiment",
             s(&exp),
@@ -205,9 +205,15 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
             s(&rec),
             "--out",
             s(out),
-        ];
-        args.extend_from_slice(extra);
-        let o = bodygen(&args);
+        ]
+        .map(String::from)
+        .to_vec();
+        args.extend(extra.iter().map(|x| x.to_string()));
+        args
+    };
+    let run = |out: &Path, extra: &[&str]| {
+        let a = args(out, extra);
+        let o = bodygen(&a.iter().map(String::as_str).collect::<Vec<_>>());
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
@@ -223,15 +229,8 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
         evidence.lines().count()
     );
     // A second run into the same folder without --resume is refused.
-    let o = bodygen(&[
-        "run",
-        "--experiment",
-        s(&exp),
-        "--recordings",
-        s(&rec),
-        "--out",
-        s(&whole),
-    ]);
+    let a = args(&whole, &[]);
+    let o = bodygen(&a.iter().map(String::as_str).collect::<Vec<_>>());
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--resume"));
 
     // Shards 1/2 and 2/2, merged.
@@ -248,15 +247,7 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
     // Killed (SIGKILL) after its first trial, then resumed.
     let killed = dir.join("killed");
     let mut child = Command::new(env!("CARGO_BIN_EXE_bodygen"))
-        .args([
-            "run",
-            "--experiment",
-            s(&exp),
-            "--recordings",
-            s(&rec),
-            "--out",
-            s(&killed),
-        ])
+        .args(args(&killed, &[]))
         .stderr(Stdio::null())
         .spawn()
         .expect("spawn");

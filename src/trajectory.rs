@@ -13,6 +13,30 @@ use crate::dynamics::Data;
 use crate::error::Error;
 use crate::model::Model;
 
+fn csv_error(path: &Path, line: u64, message: String) -> Error {
+    Error::Csv {
+        file: path.to_path_buf(),
+        line,
+        message,
+    }
+}
+
+/// A CSV reader over `reader` (fields trimmed) and its header row.
+fn open_csv<R: std::io::Read>(
+    reader: R,
+    path: &Path,
+) -> Result<(csv::Reader<R>, csv::StringRecord), Error> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+    let header = rdr
+        .headers()
+        .map_err(|e| csv_error(path, 1, format!("cannot read the header: {e}")))?
+        .clone();
+    Ok((rdr, header))
+}
+
 /// A control sequence: `rows[k][a]` is actuator `a`'s control during step k.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Controls {
@@ -36,19 +60,8 @@ pub fn parse_controls(
     path: &Path,
     model: &Model,
 ) -> Result<Controls, Error> {
-    let err = |line: u64, message: String| Error::Csv {
-        file: path.to_path_buf(),
-        line,
-        message,
-    };
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(reader);
-    let header = rdr
-        .headers()
-        .map_err(|e| err(1, format!("cannot read the header: {e}")))?
-        .clone();
+    let err = |line: u64, message: String| csv_error(path, line, message);
+    let (mut rdr, header) = open_csv(reader, path)?;
     let mut columns = Vec::with_capacity(header.len());
     for name in header.iter() {
         let a = model.actuator_id(name).ok_or_else(|| {
@@ -159,19 +172,8 @@ pub fn read_state(path: &Path, model: &Model) -> Result<State, Error> {
 
 /// [`read_state`] from any reader; `path` names it in errors.
 pub fn parse_state(reader: impl std::io::Read, path: &Path, model: &Model) -> Result<State, Error> {
-    let err = |line: u64, message: String| Error::Csv {
-        file: path.to_path_buf(),
-        line,
-        message,
-    };
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .from_reader(reader);
-    let header = rdr
-        .headers()
-        .map_err(|e| err(1, format!("cannot read the header: {e}")))?
-        .clone();
+    let err = |line: u64, message: String| csv_error(path, line, message);
+    let (mut rdr, header) = open_csv(reader, path)?;
     // Per column: Some((joint, is_velocity)) or None (ignored).
     let mut columns = Vec::with_capacity(header.len());
     for name in header.iter() {

@@ -1,0 +1,51 @@
+//! Criterion bench of BodyGen's evidence for one whole trial on the default
+//! adapter (lavapipe in CI): a synthetic standing reach of the male actor to
+//! target 10 (75 frames), inverse kinematics done beforehand, every 10-frame
+//! window up to the last stop (80 %) planned to all 18 targets × 2 runs with
+//! the default settings (K = 64, H = 15, the shipped value ensemble), DTW and
+//! the evidence table.
+
+use std::hint::black_box;
+
+use bodygen::gpu::context::{AdapterRequest, GpuContext, describe};
+use bodygen::inference::{BodyGenConfig, evidence};
+use bodygen::planner::Planner;
+use bodygen::scene::{Scene, TABLE_HEIGHT};
+use bodygen::synth::{SynthOptions, synthesize};
+use criterion::{Criterion, criterion_group, criterion_main};
+
+fn trial(c: &mut Criterion) {
+    let ctx = GpuContext::new(&AdapterRequest::default()).unwrap_or_else(|e| panic!("{e}"));
+    eprintln!("adapter: {}", describe(&ctx.info));
+    let scene = Scene::load("standing", "male").expect("scene");
+    let reach = synthesize(
+        &scene,
+        10,
+        &SynthOptions {
+            seed: 7,
+            ..Default::default()
+        },
+    )
+    .expect("synth");
+    let fit = bodygen::ik::fit(&scene.model, &reach.recording, &Default::default()).expect("ik");
+    let config = BodyGenConfig::default();
+    let value = bodygen::value::ValueEnsemble::builtin("male", "standing")
+        .expect("shipped")
+        .expect("loads");
+    let planner = Planner::with_value(&ctx, &scene.model, &config.plan, TABLE_HEIGHT, Some(&value))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let goals: Vec<_> = (1..=18).map(|id| (id, scene.reach_point_of(id))).collect();
+    let last = ((fit.times.len() - 1) as f64 * 0.8).round() as usize;
+    c.bench_function("bodygen_evidence_one_trial_18_goals", |b| {
+        b.iter(|| {
+            evidence(&ctx, &planner, &fit, &goals, black_box(last), &config).expect("evidence")
+        })
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(10).measurement_time(std::time::Duration::from_secs(60));
+    targets = trial
+}
+criterion_main!(benches);
