@@ -4,6 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod support;
+use support::gpu_tests_skipped;
+
 fn bodygen(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_bodygen"))
         .args(args)
@@ -253,15 +256,6 @@ fn demo_writes_a_report() {
             .count(),
         3
     );
-}
-
-/// GPU runs of the CLI (lavapipe in CI); `BODYGEN_SKIP_GPU_TESTS=1` skips them.
-fn gpu_tests_skipped() -> bool {
-    let skip = std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1");
-    if skip {
-        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
-    }
-    skip
 }
 
 #[test]

@@ -11,19 +11,14 @@ use bodygen::experiment::{Experiment, TargetLayout, Trial, adjacent, distractors
 use bodygen::scene::Scene;
 use bodygen::synth::{SynthOptions, synthesize};
 
+mod support;
+use support::gpu_tests_skipped;
+
 fn temp_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("bodygen-exp-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
-}
-
-fn gpu_tests_skipped() -> bool {
-    let skip = std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1");
-    if skip {
-        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
-    }
-    skip
 }
 
 #[test]

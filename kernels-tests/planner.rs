@@ -3,20 +3,11 @@
 //! determinism. Skipped only with `BODYGEN_SKIP_GPU_TESTS=1`.
 
 use bodygen::dynamics::Data;
-use bodygen::gpu::context::{AdapterRequest, GpuContext};
 use bodygen::planner::{PlanConfig, Planner};
 use bodygen::scene::Scene;
 
-fn device() -> Option<GpuContext> {
-    if std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
-        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
-        return None;
-    }
-    Some(
-        GpuContext::new(&AdapterRequest::default())
-            .unwrap_or_else(|e| panic!("{e} (BODYGEN_SKIP_GPU_TESTS=1 skips)")),
-    )
-}
+mod support;
+use support::device;
 
 #[test]
 fn plan_matches_the_mirror_and_repeats_bit_for_bit() {

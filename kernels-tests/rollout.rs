@@ -6,21 +6,12 @@
 //! them, set `BODYGEN_SKIP_GPU_TESTS=1`; without that, no adapter is a failure.
 
 use bodygen::dynamics::{Data, step};
-use bodygen::gpu::context::{AdapterRequest, GpuContext};
 use bodygen::gpu::rollout::{RolloutBatch, RolloutKernel, RolloutOutput, RolloutSetup, Split};
 use bodygen::model::Model;
 use bodygen::scene::Scene;
 
-fn device() -> Option<GpuContext> {
-    if std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
-        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
-        return None;
-    }
-    match GpuContext::new(&AdapterRequest::default()) {
-        Ok(ctx) => Some(ctx),
-        Err(e) => panic!("{e} (set BODYGEN_SKIP_GPU_TESTS=1 to skip the GPU tests)"),
-    }
-}
+mod support;
+use support::device;
 
 /// Two start states (rest, and leaning with the arms moving) × 3 goals × 7
 /// samples × 30 steps: 42 rollouts, not a multiple of the workgroup.

@@ -5,7 +5,6 @@
 //! skipped only with `BODYGEN_SKIP_GPU_TESTS=1`.
 
 use bodygen::dynamics::{Data, kinematics};
-use bodygen::gpu::context::{AdapterRequest, GpuContext};
 use bodygen::gpu::mirror::value::{ensemble_value, pack_features};
 use bodygen::gpu::rollout::{RolloutBatch, RolloutKernel, RolloutSetup, Split};
 use bodygen::scene::Scene;
@@ -13,16 +12,8 @@ use bodygen::value::train::{TrainConfig, fit, fit_error};
 use bodygen::value::{HIDDEN, Mlp, ValueEnsemble, ValueMeta, combine, feature_count, features};
 use rand::{Rng, SeedableRng};
 
-fn device() -> Option<GpuContext> {
-    if std::env::var("BODYGEN_SKIP_GPU_TESTS").is_ok_and(|v| v == "1") {
-        eprintln!("GPU test skipped: BODYGEN_SKIP_GPU_TESTS=1");
-        return None;
-    }
-    Some(
-        GpuContext::new(&AdapterRequest::default())
-            .unwrap_or_else(|e| panic!("{e} (BODYGEN_SKIP_GPU_TESTS=1 skips)")),
-    )
-}
+mod support;
+use support::device;
 
 /// An ensemble with random weights and scalings for `nv` dofs.
 fn random_ensemble(nv: usize, members: usize, kappa: f32, seed: u64) -> ValueEnsemble {

@@ -157,7 +157,8 @@ const COLOURS: [&str; 6] = [
 fn accuracy_svg(experiment: &Experiment, rows: &[SummaryRow]) -> String {
     let (pw, ph, m) = (260.0, 200.0, 45.0);
     let n = experiment.conditions.len().max(1) as f64;
-    let (w, h) = (m + n * (pw + m), ph + 110.0);
+    // Wide enough for the title even with one condition.
+    let (w, h) = ((m + n * (pw + m)).max(620.0), ph + 110.0);
     let mut s = format!(
         r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="20" font-size="13" font-family="sans-serif" text-anchor="middle">{}: argmax accuracy against the stopping point (dashed: chance)</text>"#,
         w / 2.0,
@@ -255,7 +256,7 @@ fn heatmap_svg(
 ) -> String {
     let (cell, m) = (40.0, 30.0);
     let n = experiment.conditions.len().max(1) as f64;
-    let (w, h) = (m + n * (6.0 * cell + m), 3.0 * cell + 90.0);
+    let (w, h) = ((m + n * (6.0 * cell + m)).max(620.0), 3.0 * cell + 90.0);
     let mut s = format!(
         r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="18" font-size="13" font-family="sans-serif" text-anchor="middle">{}: {model}, mean P(true target) per target, over all stops (far row on top)</text>"#,
         w / 2.0,
