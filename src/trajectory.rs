@@ -37,6 +37,24 @@ fn open_csv<R: std::io::Read>(
     Ok((rdr, header))
 }
 
+/// Row `line` of a CSV with `width` columns, or an error saying what is wrong with it.
+fn full_row(
+    record: Result<csv::StringRecord, csv::Error>,
+    width: usize,
+    path: &Path,
+    line: u64,
+) -> Result<csv::StringRecord, Error> {
+    let record = record.map_err(|e| csv_error(path, line, format!("{e}")))?;
+    if record.len() != width {
+        return Err(csv_error(
+            path,
+            line,
+            format!("{} values for {width} columns", record.len()),
+        ));
+    }
+    Ok(record)
+}
+
 /// A control sequence: `rows[k][a]` is actuator `a`'s control during step k.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Controls {
@@ -86,13 +104,7 @@ pub fn parse_controls(
     let mut rows = Vec::new();
     for (k, record) in rdr.records().enumerate() {
         let line = k as u64 + 2;
-        let record = record.map_err(|e| err(line, format!("{e}")))?;
-        if record.len() != columns.len() {
-            return Err(err(
-                line,
-                format!("{} values for {} columns", record.len(), columns.len()),
-            ));
-        }
+        let record = full_row(record, columns.len(), path, line)?;
         let mut row = vec![0.0; model.nu()];
         for (field, &a) in record.iter().zip(&columns) {
             let x: f64 = field
@@ -219,13 +231,7 @@ pub fn parse_state(reader: impl std::io::Read, path: &Path, model: &Model) -> Re
     let mut last = None;
     for (k, record) in rdr.records().enumerate() {
         let line = k as u64 + 2;
-        let record = record.map_err(|e| err(line, format!("{e}")))?;
-        if record.len() != columns.len() {
-            return Err(err(
-                line,
-                format!("{} values for {} columns", record.len(), columns.len()),
-            ));
-        }
+        let record = full_row(record, columns.len(), path, line)?;
         let mut state = State {
             qpos: vec![0.0; model.nv()],
             qvel: vec![0.0; model.nv()],

@@ -588,6 +588,10 @@ impl Planner {
         })
     }
 
+    fn mirror_rollout(&self, params: &Params, mut io: mirror::rollout::Buffers) {
+        mirror::rollout::rollout(params, &self.setup.gpu_model, &mut io);
+    }
+
     /// [`Planner::plan`] on the CPU mirrors of the kernels.
     pub fn plan_mirror(
         &self,
@@ -624,7 +628,7 @@ impl Planner {
                     steps: config.horizon * skip,
                     ..self.params(goals.len(), config, config.samples, seed)
                 };
-                let mut io = mirror::rollout::Buffers {
+                let io = mirror::rollout::Buffers {
                     goals,
                     starts: &current,
                     nominal: &nominal,
@@ -633,7 +637,7 @@ impl Planner {
                     states: &mut states,
                     value_net: &self.setup.value_net,
                 };
-                mirror::rollout::rollout(&p, &self.setup.gpu_model, &mut io);
+                self.mirror_rollout(&p, io);
                 let mp = self.mppi_params(pairs, config, seed);
                 mirror::mppi::mppi_weights(&mp, &costs, &mut weights);
                 mirror::mppi::mppi_update(&mp, &self.actuators, &weights, &mut nominal);
@@ -646,16 +650,18 @@ impl Planner {
                 value_members: 0,
                 ..self.params(goals.len(), config, 1, 0)
             };
-            let mut io = mirror::rollout::Buffers {
-                goals,
-                starts: &current,
-                nominal: &nominal,
-                costs: &mut costs,
-                paths: &mut paths,
-                states: &mut states,
-                value_net: &self.setup.value_net,
-            };
-            mirror::rollout::rollout(&p, &self.setup.gpu_model, &mut io);
+            self.mirror_rollout(
+                &p,
+                mirror::rollout::Buffers {
+                    goals,
+                    starts: &current,
+                    nominal: &nominal,
+                    costs: &mut costs,
+                    paths: &mut paths,
+                    states: &mut states,
+                    value_net: &self.setup.value_net,
+                },
+            );
             current.copy_from_slice(&states[..pairs * 2 * nv]);
             for pair in 0..pairs {
                 let to = (pair * q + step as usize) * 6;
