@@ -9,12 +9,14 @@
 //! environment and its 18 targets; [`report`] draws them.
 #![forbid(unsafe_code)]
 
+pub mod adam;
 pub mod bench;
 pub mod cli;
 pub mod dtw;
 pub mod dynamics;
 pub mod error;
 pub mod experiment;
+pub mod fit;
 pub mod gpu;
 pub mod heuristics;
 pub mod ik;

@@ -13,7 +13,7 @@ use crate::dynamics::Data;
 use crate::error::Error;
 use crate::model::Model;
 
-fn csv_error(path: &Path, line: u64, message: String) -> Error {
+pub(crate) fn csv_error(path: &Path, line: u64, message: String) -> Error {
     Error::Csv {
         file: path.to_path_buf(),
         line,
@@ -22,13 +22,15 @@ fn csv_error(path: &Path, line: u64, message: String) -> Error {
 }
 
 /// A CSV reader over `reader` (fields trimmed) and its header row.
-fn open_csv<R: std::io::Read>(
+pub(crate) fn open_csv<R: std::io::Read>(
     reader: R,
     path: &Path,
 ) -> Result<(csv::Reader<R>, csv::StringRecord), Error> {
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
+        // Rows of the wrong width reach `full_row`, which says how wrong.
+        .flexible(true)
         .from_reader(reader);
     let header = rdr
         .headers()
@@ -38,7 +40,7 @@ fn open_csv<R: std::io::Read>(
 }
 
 /// Row `line` of a CSV with `width` columns, or an error saying what is wrong with it.
-fn full_row(
+pub(crate) fn full_row(
     record: Result<csv::StringRecord, csv::Error>,
     width: usize,
     path: &Path,

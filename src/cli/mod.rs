@@ -1,6 +1,7 @@
 //! The `bodygen` command line: one subcommand per job.
 
 mod demo;
+mod fitting;
 mod observe;
 mod planning;
 
@@ -232,6 +233,62 @@ enum Command {
         /// The shards' results folders.
         #[arg(required = true)]
         shards: Vec<PathBuf>,
+    },
+    /// Simulates observers of a results folder: each follows one model with its
+    /// own parameters and lapse rate and answers every stimulus once, at a random stop.
+    Observers {
+        /// Experiment name or file (checked against the results' experiment).
+        #[arg(long)]
+        experiment: String,
+        /// Results folder of `bodygen run`.
+        #[arg(long)]
+        results: PathBuf,
+        /// How many subjects.
+        #[arg(long, default_value_t = 30)]
+        subjects: usize,
+        /// Shares of subjects per model.
+        #[arg(long, default_value = "bodygen:0.4,paramh:0.3,linh:0.2,distance:0.1")]
+        mix: String,
+        /// Seed of the subjects' parameters and answers.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Answers CSV to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Where to write each subject's model and parameters [default: <out>.truth.csv].
+        #[arg(long)]
+        truth: Option<PathBuf>,
+    },
+    /// Fits every model to observers' answers: cross-validated (odd target ids
+    /// train, even test) per condition × stop, per subject and per target.
+    Fit {
+        /// Results folder of `bodygen run`.
+        #[arg(long)]
+        results: PathBuf,
+        /// Answers CSV (subject,experiment,condition,actor,target,stop,response).
+        #[arg(long)]
+        responses: PathBuf,
+        /// The subjects' true models (from `bodygen observers`): measure recovery.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Folder for the tables and figures.
+        #[arg(long)]
+        out: PathBuf,
+        /// Bootstrap resamples per 95 % interval.
+        #[arg(long, default_value_t = 1000)]
+        bootstrap: usize,
+        /// Seed of the bootstrap.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Gathers a fit's tables and figures into one HTML page.
+    Report {
+        /// Fit folder of `bodygen fit`.
+        #[arg(long)]
+        fit: PathBuf,
+        /// Folder for index.html.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Lists the GPU adapters wgpu finds, best first (the first is the one used).
     Adapters,
@@ -496,6 +553,42 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
+        Command::Observers {
+            experiment,
+            results,
+            subjects,
+            mix,
+            seed,
+            out,
+            truth,
+        } => {
+            let experiment = crate::experiment::Experiment::load(&experiment)?;
+            let settings = crate::experiment::run::read_settings(&results)?;
+            if settings.experiment.name != experiment.name {
+                return Err(Error::Usage(format!(
+                    "{} holds results of experiment {}, not {}",
+                    results.display(),
+                    settings.experiment.name,
+                    experiment.name
+                )));
+            }
+            fitting::observers(&results, subjects, &mix, seed, &out, truth.as_deref())
+        }
+        Command::Fit {
+            results,
+            responses,
+            truth,
+            out,
+            bootstrap,
+            seed,
+        } => fitting::fit(
+            &results,
+            &responses,
+            truth.as_deref(),
+            &out,
+            &crate::fit::analysis::FitOptions { bootstrap, seed },
+        ),
+        Command::Report { fit, out } => fitting::report(&fit, &out),
         Command::Adapters => {
             let found =
                 crate::gpu::context::adapters(&crate::gpu::context::AdapterRequest::default())?;

@@ -31,7 +31,7 @@ use super::{
 use crate::cli::write_file;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext};
-use crate::heuristics::{active_wrist, posterior};
+use crate::heuristics::{Heuristic, active_wrist, posterior, summed_distances};
 use crate::ik::{IkFit, IkOptions};
 use crate::inference::{Evidence, evidence};
 use crate::planner::Planner;
@@ -40,7 +40,7 @@ use crate::scene::{Scene, TABLE_HEIGHT};
 use crate::value::ValueEnsemble;
 
 /// The format of the files in a results folder.
-const FORMAT: u32 = 1;
+const FORMAT: u32 = 2;
 
 /// A part of the trials: `index` of `count` (1-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -137,6 +137,39 @@ pub struct Posterior {
     pub probabilities: Vec<f64>,
 }
 
+/// A heuristic's distances at one stop: what its posterior is made of, kept
+/// so that model fitting can try other α and β without the recording.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HeuristicEvidence {
+    /// The experiment's stop.
+    pub stop: f64,
+    /// `distance`, `linh` or `paramh`.
+    pub model: String,
+    /// Per window ending `k` samples before the stop (`k = 0..=`
+    /// [`Heuristic::FIT_SHIFTS`]; Distance: `k = 0` only), the distance of each
+    /// shown target (m, `TrialResult::shown` order); `None`: no such window,
+    /// or a hand at rest in it.
+    ///
+    /// Stored as f32 (sub-micrometre here) to keep trial files small; the
+    /// posteriors are computed from the stored values.
+    ///
+    /// [`Heuristic::FIT_SHIFTS`]: crate::heuristics::Heuristic::FIT_SHIFTS
+    pub distances: Vec<Option<Vec<f32>>>,
+}
+
+impl HeuristicEvidence {
+    /// The distances as f64, per window.
+    pub fn windows(&self) -> Vec<Option<Vec<f64>>> {
+        self.distances
+            .iter()
+            .map(|w| {
+                w.as_ref()
+                    .map(|d| d.iter().map(|&x| f64::from(x)).collect())
+            })
+            .collect()
+    }
+}
+
 /// What a trial produced (`trials/<trial>.json`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrialResult {
@@ -158,6 +191,8 @@ pub struct TrialResult {
     pub stops: Vec<Stop>,
     /// BodyGen's evidence table (empty if it was not run).
     pub evidence: Vec<Evidence>,
+    /// The heuristics' distances per stop (those run).
+    pub heuristic_evidence: Vec<HeuristicEvidence>,
     /// Posteriors.
     pub posteriors: Vec<Posterior>,
 }
@@ -179,15 +214,24 @@ fn trial_path(out: &Path, name: &str) -> PathBuf {
     out.join("trials").join(format!("{name}.json"))
 }
 
+/// The settings of the results folder `dir` (its `run.json`).
+pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
+    let path = dir.join("run.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    serde_json::from_str(&text).map_err(|e| {
+        Error::Usage(format!(
+            "{}: not a bodygen run.json of this version ({e})",
+            path.display()
+        ))
+    })
+}
+
 /// Writes `run.json`, or checks that the one there matches.
 fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<(), Error> {
     let path = out.join("run.json");
     let text = serde_json::to_string_pretty(settings).map_err(|e| Error::Usage(format!("{e}")))?;
     if path.exists() {
-        let there = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let there: RunSettings = serde_json::from_str(&there).map_err(|e| {
-            Error::Usage(format!("{}: not a bodygen run.json ({e})", path.display()))
-        })?;
+        let there = read_settings(out)?;
         if &there != settings {
             return Err(Error::Usage(format!(
                 "{} holds results of other settings (experiment {} with models {}); use another --out",
@@ -348,6 +392,7 @@ fn compute(
     let ids: Vec<usize> = shown.keys().copied().collect();
     let positions: Vec<DVec3> = shown.values().copied().collect();
     let mut posteriors = Vec::new();
+    let mut heuristic_evidence = Vec::new();
     for h in cache.experiment.models.heuristics() {
         if !models.iter().any(|m| m == h.name()) {
             continue;
@@ -355,12 +400,24 @@ fn compute(
         for s in &stops {
             let wrist = active_wrist(&fit.wrists[..=s.frame]);
             let path: Vec<DVec3> = fit.wrists.iter().map(|w| w[wrist]).collect();
-            let ll = h.log_likelihoods(&path, &fit.times, s.frame, &positions)?;
+            let shifts = h.shifts().max(Heuristic::FIT_SHIFTS);
+            let evidence = HeuristicEvidence {
+                stop: s.stop,
+                model: h.name().to_string(),
+                distances: h
+                    .distances(&path, &fit.times, s.frame, &positions, shifts)?
+                    .into_iter()
+                    .map(|w| w.map(|d| d.iter().map(|&x| x as f32).collect()))
+                    .collect(),
+            };
+            let summed = summed_distances(&evidence.windows(), h.shifts(), positions.len());
+            let ll: Vec<f64> = summed.iter().map(|d| -h.beta() * d).collect();
             posteriors.push(Posterior {
                 stop: s.stop,
                 model: h.name().to_string(),
                 probabilities: posterior(&ll),
             });
+            heuristic_evidence.push(evidence);
         }
     }
     let mut rows = Vec::new();
@@ -409,6 +466,7 @@ fn compute(
             .sqrt(),
         stops,
         evidence: rows,
+        heuristic_evidence,
         posteriors,
     }))
 }
@@ -486,11 +544,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize, Error> {
     let mut files = 0;
     std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
     for dir in shards {
-        let path = dir.join("run.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let s: RunSettings = serde_json::from_str(&text).map_err(|e| {
-            Error::Usage(format!("{}: not a bodygen run.json ({e})", path.display()))
-        })?;
+        let s = read_settings(dir)?;
         match &settings {
             Some(first) if first != &s => {
                 return Err(Error::Usage(format!(

@@ -203,8 +203,28 @@ impl Heuristic {
         }
     }
 
+    /// The most windows ends before the stop that model fitting considers:
+    /// α ∈ 0..=`FIT_SHIFTS` (a grid of 11 values).
+    pub const FIT_SHIFTS: usize = 10;
+
+    /// α: how many extra windows the likelihood sums (0 for Distance).
+    pub fn shifts(&self) -> usize {
+        match *self {
+            Heuristic::Distance { .. } => 0,
+            Heuristic::LinH { shifts, .. } | Heuristic::ParamH { shifts, .. } => shifts,
+        }
+    }
+
+    /// β (θ for Distance), 1/m.
+    pub fn beta(&self) -> f64 {
+        match *self {
+            Heuristic::Distance { theta } => theta,
+            Heuristic::LinH { beta, .. } | Heuristic::ParamH { beta, .. } => beta,
+        }
+    }
+
     /// Log-likelihood of each target given the active wrist's samples
-    /// `path[..=stop]` at `times` (s).
+    /// `path[..=stop]` at `times` (s): `−β · Σ_{k ≤ α} distance_k`.
     pub fn log_likelihoods(
         &self,
         path: &[DVec3],
@@ -212,15 +232,33 @@ impl Heuristic {
         stop: usize,
         targets: &[DVec3],
     ) -> Result<Vec<f64>, Error> {
+        let per_shift = self.distances(path, times, stop, targets, self.shifts())?;
+        Ok(summed_distances(&per_shift, self.shifts(), targets.len())
+            .into_iter()
+            .map(|d| -self.beta() * d)
+            .collect())
+    }
+
+    /// Distance (m) from each target to the extrapolation of the window that
+    /// ends `k` samples before the stop, for `k = 0..=shifts` (Distance: the
+    /// wrist at the stop, `k = 0` only). `None` where that window does not
+    /// fit before the first sample, or the hand in it has not moved (a hand
+    /// at rest points nowhere: no evidence from it).
+    pub fn distances(
+        &self,
+        path: &[DVec3],
+        times: &[f64],
+        stop: usize,
+        targets: &[DVec3],
+        shifts: usize,
+    ) -> Result<Vec<Option<Vec<f64>>>, Error> {
         if stop >= path.len() || path.len() != times.len() {
             return Err(Error::Usage(format!(
                 "stop {stop} is past the {} samples of the path",
                 path.len()
             )));
         }
-        let windows = |history: usize,
-                       shifts: usize|
-         -> Result<Vec<std::ops::Range<usize>>, Error> {
+        let windows = |history: usize| -> Result<Vec<Option<std::ops::Range<usize>>>, Error> {
             if history < 2 || stop + 1 < history {
                 return Err(Error::Usage(format!(
                     "{}: {history} samples per fit do not fit in the {} samples before the stop",
@@ -229,53 +267,53 @@ impl Heuristic {
                 )));
             }
             Ok((0..=shifts)
-                .filter(|&k| k + history <= stop + 1)
-                .map(|k| stop + 1 - k - history..stop + 1 - k)
+                .map(|k| (k + history <= stop + 1).then(|| stop + 1 - k - history..stop + 1 - k))
                 .collect())
         };
         match *self {
-            Heuristic::Distance { theta } => Ok(targets
-                .iter()
-                .map(|g| -theta * (path[stop] - *g).length())
+            Heuristic::Distance { .. } => Ok(vec![Some(
+                targets.iter().map(|g| (path[stop] - *g).length()).collect(),
+            )]),
+            Heuristic::LinH { history, .. } => Ok(windows(history)?
+                .into_iter()
+                .map(|w| {
+                    let ray = fit_line(&path[w?])?;
+                    Some(targets.iter().map(|g| ray.distance(*g)).collect())
+                })
                 .collect()),
-            Heuristic::LinH {
-                history,
-                shifts,
-                beta,
-            } => {
-                let mut ll = vec![0.0; targets.len()];
-                for w in windows(history, shifts)? {
-                    // A hand that has not moved yet points nowhere: no evidence from it.
-                    let Some(ray) = fit_line(&path[w]) else {
-                        continue;
-                    };
-                    for (l, g) in ll.iter_mut().zip(targets) {
-                        *l -= beta * ray.distance(*g);
-                    }
-                }
-                Ok(ll)
-            }
             Heuristic::ParamH {
                 history,
-                shifts,
-                beta,
                 extrapolate,
-            } => {
-                let mut ll = vec![0.0; targets.len()];
-                for w in windows(history.max(3), shifts)? {
+                ..
+            } => Ok(windows(history.max(3))?
+                .into_iter()
+                .map(|w| {
+                    let w = w?;
                     let t_end = times[w.end - 1];
                     let ts: Vec<f64> = times[w.clone()].iter().map(|t| t - t_end).collect();
-                    let Some(curve) = fit_parabola(&path[w], &ts) else {
-                        continue;
-                    };
-                    for (l, g) in ll.iter_mut().zip(targets) {
-                        *l -= beta * curve.distance(*g, extrapolate);
-                    }
-                }
-                Ok(ll)
-            }
+                    let curve = fit_parabola(&path[w], &ts)?;
+                    Some(
+                        targets
+                            .iter()
+                            .map(|g| curve.distance(*g, extrapolate))
+                            .collect(),
+                    )
+                })
+                .collect()),
         }
     }
+}
+
+/// Per target, the sum of the windows' distances for `k = 0..=shifts` (those
+/// that gave one), m: what β multiplies.
+pub fn summed_distances(per_shift: &[Option<Vec<f64>>], shifts: usize, targets: usize) -> Vec<f64> {
+    let mut sum = vec![0.0; targets];
+    for d in per_shift.iter().take(shifts + 1).flatten() {
+        for (s, x) in sum.iter_mut().zip(d) {
+            *s += x;
+        }
+    }
+    sum
 }
 
 /// Normalised probabilities from log-likelihoods with a uniform prior.

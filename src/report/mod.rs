@@ -1,6 +1,8 @@
 //! Pictures and tables for people to check: scene layouts now, posteriors and
 //! experiment summaries later.
 
+pub mod fit;
+pub mod html;
 pub mod posterior_view;
 pub mod scene_view;
 pub mod summary;

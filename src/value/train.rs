@@ -12,6 +12,7 @@
 //! of a random point on the table (Experiment 2 moves targets), each jittered
 //! by a few centimetres.
 
+use crate::adam::Adam;
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
@@ -208,34 +209,19 @@ pub fn sample_features(scene: &Scene, samples: &[Sample]) -> Result<Vec<Vec<f32>
 /// A layer's weights with Adam's moment estimates.
 struct Param {
     w: DMatrix<f32>,
-    m: DMatrix<f32>,
-    v: DMatrix<f32>,
+    adam: Adam<f32>,
 }
 
 impl Param {
-    fn new(w: DMatrix<f32>) -> Param {
-        let (r, c) = w.shape();
-        Param {
-            w,
-            m: DMatrix::zeros(r, c),
-            v: DMatrix::zeros(r, c),
-        }
+    fn new(w: DMatrix<f32>, lr: f32) -> Param {
+        let adam = Adam::new(w.len(), lr);
+        Param { w, adam }
     }
 
-    /// One AdamW step (β1 0.9, β2 0.999, ε 1e-8, decay `decay`) at step `t` (from 1).
-    fn step(&mut self, grad: &DMatrix<f32>, lr: f32, decay: f32, t: i32) {
-        let (b1, b2, eps) = (0.9_f32, 0.999_f32, 1e-8_f32);
-        let (c1, c2) = (1.0 - b1.powi(t), 1.0 - b2.powi(t));
-        for ((w, m), (v, g)) in self
-            .w
-            .iter_mut()
-            .zip(self.m.iter_mut())
-            .zip(self.v.iter_mut().zip(grad.iter()))
-        {
-            *m = b1 * *m + (1.0 - b1) * g;
-            *v = b2 * *v + (1.0 - b2) * g * g;
-            *w -= lr * ((*m / c1) / ((*v / c2).sqrt() + eps) + decay * *w);
-        }
+    /// One AdamW step with weight decay `decay`.
+    fn step(&mut self, grad: &DMatrix<f32>, decay: f32) {
+        self.adam
+            .step(self.w.as_mut_slice(), grad.as_slice(), decay);
     }
 }
 
@@ -258,16 +244,16 @@ fn fit_member(x: &DMatrix<f32>, y: &DVector<f32>, config: &TrainConfig, seed: u6
         let a = (6.0 / (rows + cols) as f32).sqrt();
         DMatrix::from_fn(rows, cols, |_, _| rng.random_range(-a..a))
     };
-    let mut w1 = Param::new(glorot(HIDDEN, nf));
-    let mut w2 = Param::new(glorot(HIDDEN, HIDDEN));
-    let mut w3 = Param::new(glorot(1, HIDDEN));
-    let mut b1 = Param::new(DMatrix::zeros(1, HIDDEN));
-    let mut b2 = Param::new(DMatrix::zeros(1, HIDDEN));
-    let mut b3 = Param::new(DMatrix::zeros(1, 1));
+    let lr = config.learning_rate;
+    let mut w1 = Param::new(glorot(HIDDEN, nf), lr);
+    let mut w2 = Param::new(glorot(HIDDEN, HIDDEN), lr);
+    let mut w3 = Param::new(glorot(1, HIDDEN), lr);
+    let mut b1 = Param::new(DMatrix::zeros(1, HIDDEN), lr);
+    let mut b2 = Param::new(DMatrix::zeros(1, HIDDEN), lr);
+    let mut b3 = Param::new(DMatrix::zeros(1, 1), lr);
     // A bootstrap resample of the rows: each member sees its own data set.
     let n = x.nrows();
     let rows: Vec<usize> = (0..n).map(|_| rng.random_range(0..n)).collect();
-    let mut t = 0;
     for _ in 0..config.epochs {
         let mut order = rows.clone();
         for i in (1..order.len()).rev() {
@@ -296,15 +282,13 @@ fn fit_member(x: &DMatrix<f32>, y: &DVector<f32>, config: &TrainConfig, seed: u6
             let dz1 = (&dz2 * &w2.w).component_mul(&a1.map(|a| 1.0 - a * a));
             let g1 = dz1.transpose() * &xb;
             let gb1 = DMatrix::from_row_slice(1, HIDDEN, dz1.row_sum().as_slice());
-            t += 1;
-            let lr = config.learning_rate;
             let wd = config.weight_decay;
-            w1.step(&g1, lr, wd, t);
-            b1.step(&gb1, lr, 0.0, t);
-            w2.step(&g2, lr, wd, t);
-            b2.step(&gb2, lr, 0.0, t);
-            w3.step(&g3, lr, wd, t);
-            b3.step(&gb3, lr, 0.0, t);
+            w1.step(&g1, wd);
+            b1.step(&gb1, 0.0);
+            w2.step(&g2, wd);
+            b2.step(&gb2, 0.0);
+            w3.step(&g3, wd);
+            b3.step(&gb3, 0.0);
         }
     }
     let row_major = |m: &DMatrix<f32>| -> Vec<f32> {

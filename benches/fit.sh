@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# The fitting bench at full scale: Experiment 1 (108 stimuli: 3 conditions ×
+# 2 actors × 18 targets) with all four models (a small BodyGen: K = 32, one
+# run, q 8 and 12, benches/fit-exp1.toml), 30 synthetic observers of the
+# default mix answering every stimulus once, then `bodygen fit` with the
+# truth: model recovery, parameter recovery, and how long each part takes.
+#
+#   benches/fit.sh [WORK]     WORK: a folder kept between runs (default
+#                             target/fit-bench); its results are reused, so
+#                             only the first run pays for `bodygen run`
+#                             (about 25 minutes on 2 cores, lavapipe).
+# Environment: SUBJECTS (30), SEED (1), MIX (the observers' default).
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+work="${1:-$root/target/fit-bench}"
+subjects="${SUBJECTS:-30}"
+seed="${SEED:-1}"
+mix="${MIX:-bodygen:0.4,paramh:0.3,linh:0.2,distance:0.1}"
+mkdir -p "$work"
+cargo build --release --manifest-path "$root/Cargo.toml"
+bodygen="$root/target/release/bodygen"
+clock() { date +%s.%N; }
+if [ ! -d "$work/recordings" ]; then
+  "$bodygen" synth --experiment exp1 --out "$work/recordings"
+fi
+t0=$(clock)
+"$bodygen" run --experiment "$root/benches/fit-exp1.toml" --recordings "$work/recordings" --out "$work/results" --resume
+t1=$(clock)
+"$bodygen" observers --experiment "$root/benches/fit-exp1.toml" --results "$work/results" \
+  --subjects "$subjects" --mix "$mix" --seed "$seed" --out "$work/responses.csv"
+t2=$(clock)
+"$bodygen" fit --results "$work/results" --responses "$work/responses.csv" \
+  --truth "$work/responses.truth.csv" --out "$work/fit"
+t3=$(clock)
+"$bodygen" report --fit "$work/fit" --out "$work/report"
+echo
+echo "run (or resume) $(awk "BEGIN{print $t1 - $t0}") s, observers $(awk "BEGIN{print $t2 - $t1}") s, fit $(awk "BEGIN{print $t3 - $t2}") s"
+echo "recovery:"; cat "$work/fit/recovery-rates.csv"
+echo "parameters:"; cat "$work/fit/parameters.csv"
+echo "report: $work/report/index.html"

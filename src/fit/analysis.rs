@@ -1,0 +1,568 @@
+//! `bodygen fit`: every model fitted to the answers, cross-validated the
+//! paper's way, per subject and per target, and — when the answers come from
+//! synthetic observers — how well the fits recover the truth.
+//!
+//! - **Split**: answers to stimuli with odd target ids train, even ones test;
+//!   the same split for every model.
+//! - **Group fits** (`group.csv`, `crossval.csv`): per condition × model, one
+//!   fit to every subject's training answers (all stops pooled); the test
+//!   answers' log-likelihood per answer per condition × stop × model, with a
+//!   95 % bootstrap interval (percentiles of 1000 resamples of the answers).
+//! - **Subjects** (`subjects.csv`): per subject × model, a fit to the
+//!   subject's training answers and its log-likelihood on their test answers
+//!   (the best model is the one with the highest), and a fit to all of the
+//!   subject's answers (the parameters to compare with the truth; AIC).
+//! - **Targets** (`targets.csv`): per condition × target × model, the
+//!   log-likelihood per answer with the parameters fitted to the *other*
+//!   half of the targets (two folds), so every target is scored out of sample.
+//! - **Recovery** (`recovery.csv`, with `--truth`): each subject's best model
+//!   against the one that generated it, and per model the correlation of the
+//!   fitted β with the true β.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+
+use super::mle::{Fit, fit, log_likelihood};
+use super::observers::Subject;
+use super::responses::{Observation, Observations};
+use super::stimuli::{Family, Stimuli};
+use crate::cli::write_file;
+use crate::error::Error;
+
+/// Settings of an analysis.
+#[derive(Clone, Copy, Debug)]
+pub struct FitOptions {
+    /// Bootstrap resamples per interval.
+    pub bootstrap: usize,
+    /// Seed of the resampling.
+    pub seed: u64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            bootstrap: 1000,
+            seed: 1,
+        }
+    }
+}
+
+/// A group fit of one model in one condition.
+#[derive(Clone, Debug)]
+pub struct GroupFit {
+    /// Condition.
+    pub condition: String,
+    /// The fit to the training answers.
+    pub fit: Fit,
+    /// Test answers and their total log-likelihood.
+    pub test_answers: usize,
+    /// See `test_answers`.
+    pub test_log_likelihood: f64,
+}
+
+/// One cell of the cross-validated comparison.
+#[derive(Clone, Debug)]
+pub struct CvCell {
+    /// Condition.
+    pub condition: String,
+    /// The experiment's stop.
+    pub stop: f64,
+    /// Model.
+    pub family: Family,
+    /// Test answers.
+    pub answers: usize,
+    /// Mean log-likelihood per test answer, nats.
+    pub mean: f64,
+    /// 95 % bootstrap interval of `mean`.
+    pub low: f64,
+    /// See `low`.
+    pub high: f64,
+    /// Mean log-probability of a random guess, nats.
+    pub chance: f64,
+}
+
+/// One subject's fits of one model.
+#[derive(Clone, Debug)]
+pub struct SubjectFit {
+    /// Subject id.
+    pub subject: String,
+    /// Fitted to the training answers.
+    pub train: Fit,
+    /// Test answers and their log-likelihood under `train`.
+    pub test_answers: usize,
+    /// See `test_answers`.
+    pub test_log_likelihood: f64,
+    /// Fitted to all the subject's answers.
+    pub all: Fit,
+}
+
+impl SubjectFit {
+    /// Akaike's criterion of the fit to all answers (parameters: β, ε and the grid's, if any).
+    pub fn aic(&self, stimuli: &Stimuli) -> f64 {
+        let k = 2 + usize::from(stimuli.grid(self.all.family).len() > 1);
+        2.0 * k as f64 - 2.0 * self.all.log_likelihood
+    }
+}
+
+/// One target's out-of-sample score under one model.
+#[derive(Clone, Debug)]
+pub struct TargetFit {
+    /// Condition.
+    pub condition: String,
+    /// Target id.
+    pub target: usize,
+    /// Model.
+    pub family: Family,
+    /// Answers.
+    pub answers: usize,
+    /// Mean log-likelihood per answer, nats.
+    pub mean: f64,
+}
+
+/// How well one model's parameters are recovered, over the subjects it generated.
+#[derive(Clone, Copy, Debug)]
+pub struct ParameterRecovery {
+    /// The generating model.
+    pub family: Family,
+    /// Its subjects.
+    pub subjects: usize,
+    /// Pearson r of the fitted β (all answers) with the true β.
+    pub beta_r: f64,
+    /// The same of ln β (the subjects' β are log-uniform).
+    pub log_beta_r: f64,
+    /// Pearson r of ln(β · (α + 1)) (LinH, ParamH; ln β for the others): the
+    /// scale of the summed distances, which is identified even where α is not
+    /// (the windows' distances are nearly proportional to one another).
+    pub log_scale_r: f64,
+    /// Share whose discrete parameter was found exactly.
+    pub grid_exact: f64,
+}
+
+/// How well the subjects' fits recover the truth.
+#[derive(Clone, Debug)]
+pub struct Recovery {
+    /// Per subject: (id, true model, best by test log-likelihood, best by AIC).
+    pub subjects: Vec<(String, Family, Family, Family)>,
+    /// Per true model: its parameters' recovery.
+    pub parameters: Vec<ParameterRecovery>,
+}
+
+impl Recovery {
+    /// Share of subjects whose best model (by test log-likelihood; by AIC) is the true one.
+    pub fn rates(&self) -> (f64, f64) {
+        let n = self.subjects.len().max(1) as f64;
+        let cv = self.subjects.iter().filter(|s| s.1 == s.2).count() as f64 / n;
+        let aic = self.subjects.iter().filter(|s| s.1 == s.3).count() as f64 / n;
+        (cv, aic)
+    }
+}
+
+/// Everything `bodygen fit` computes.
+#[derive(Clone, Debug)]
+pub struct FitReport {
+    /// Models fitted, in table order.
+    pub families: Vec<Family>,
+    /// Group fits.
+    pub group: Vec<GroupFit>,
+    /// Cross-validated comparison.
+    pub cells: Vec<CvCell>,
+    /// Subject fits (subject-major, models in `families` order).
+    pub subjects: Vec<SubjectFit>,
+    /// Target scores.
+    pub targets: Vec<TargetFit>,
+    /// Recovery, when the truth is known.
+    pub recovery: Option<Recovery>,
+}
+
+/// Training answers: odd target ids.
+pub fn is_training(stimuli: &Stimuli, o: &Observation) -> bool {
+    stimuli.stimuli[o.stimulus].target % 2 == 1
+}
+
+/// Runs the analysis.
+pub fn analyse(
+    stimuli: &Stimuli,
+    answers: &Observations,
+    truth: Option<&[Subject]>,
+    options: &FitOptions,
+) -> Result<FitReport, Error> {
+    let families = stimuli.families();
+    let obs = &answers.observations;
+    let conditions: Vec<String> = {
+        let mut v: Vec<String> = Vec::new();
+        for s in &stimuli.stimuli {
+            if !v.contains(&s.condition) {
+                v.push(s.condition.clone());
+            }
+        }
+        v
+    };
+    let in_condition = |c: &str, o: &Observation| stimuli.stimuli[o.stimulus].condition == c;
+
+    // Group fits: per condition × model × fold (0: odd targets train, 1: even).
+    let jobs: Vec<(usize, Family, bool)> = conditions
+        .iter()
+        .enumerate()
+        .flat_map(|(c, _)| {
+            families
+                .iter()
+                .flat_map(move |&f| [(c, f, true), (c, f, false)])
+        })
+        .collect();
+    let folds: Vec<Fit> = jobs
+        .par_iter()
+        .map(|&(c, f, odd)| {
+            let train: Vec<Observation> = obs
+                .iter()
+                .copied()
+                .filter(|o| in_condition(&conditions[c], o) && is_training(stimuli, o) == odd)
+                .collect();
+            fit(stimuli, f, &train)
+        })
+        .collect::<Result<_, _>>()?;
+    let fold = |c: usize, f: Family, odd: bool| -> &Fit {
+        let i = jobs
+            .iter()
+            .position(|j| *j == (c, f, odd))
+            .expect("every condition × model × fold was fitted");
+        &folds[i]
+    };
+
+    let mut group = Vec::new();
+    let mut cells = Vec::new();
+    let mut targets = Vec::new();
+    for (c, condition) in conditions.iter().enumerate() {
+        for &f in &families {
+            let train = fold(c, f, true);
+            let test: Vec<Observation> = obs
+                .iter()
+                .copied()
+                .filter(|o| in_condition(condition, o) && !is_training(stimuli, o))
+                .collect();
+            group.push(GroupFit {
+                condition: condition.clone(),
+                fit: *train,
+                test_answers: test.len(),
+                test_log_likelihood: log_likelihood(stimuli, f, &train.params, &test),
+            });
+            for (k, &stop) in stimuli.stops.iter().enumerate() {
+                let here: Vec<f64> = test
+                    .iter()
+                    .filter(|o| o.stop == k)
+                    .map(|o| log_likelihood(stimuli, f, &train.params, std::slice::from_ref(o)))
+                    .collect();
+                if here.is_empty() {
+                    continue;
+                }
+                let chance = test
+                    .iter()
+                    .filter(|o| o.stop == k)
+                    .map(|o| -(stimuli.stimuli[o.stimulus].shown.len() as f64).ln())
+                    .sum::<f64>()
+                    / here.len() as f64;
+                let seed = options.seed ^ ((c as u64) << 40 | (k as u64) << 20 | f as u64);
+                let (low, high) = bootstrap_mean(&here, options.bootstrap, seed);
+                cells.push(CvCell {
+                    condition: condition.clone(),
+                    stop,
+                    family: f,
+                    answers: here.len(),
+                    mean: mean(&here),
+                    low,
+                    high,
+                    chance,
+                });
+            }
+            // Targets, each scored with the fold that did not see it.
+            let mut ids: Vec<usize> = stimuli
+                .stimuli
+                .iter()
+                .filter(|s| &s.condition == condition)
+                .map(|s| s.target)
+                .collect();
+            ids.sort_unstable();
+            ids.dedup();
+            for target in ids {
+                let params = fold(c, f, target % 2 == 0).params;
+                let here: Vec<Observation> = obs
+                    .iter()
+                    .copied()
+                    .filter(|o| {
+                        let s = &stimuli.stimuli[o.stimulus];
+                        &s.condition == condition && s.target == target
+                    })
+                    .collect();
+                if here.is_empty() {
+                    continue;
+                }
+                targets.push(TargetFit {
+                    condition: condition.clone(),
+                    target,
+                    family: f,
+                    answers: here.len(),
+                    mean: log_likelihood(stimuli, f, &params, &here) / here.len() as f64,
+                });
+            }
+        }
+    }
+
+    let per_subject: Vec<(usize, Family)> = (0..answers.subjects.len())
+        .flat_map(|s| families.iter().map(move |&f| (s, f)))
+        .collect();
+    let subjects: Vec<SubjectFit> = per_subject
+        .par_iter()
+        .map(|&(s, f)| -> Result<SubjectFit, Error> {
+            let mine: Vec<Observation> = obs.iter().copied().filter(|o| o.subject == s).collect();
+            let (train, test): (Vec<Observation>, Vec<Observation>) =
+                mine.iter().partition(|o| is_training(stimuli, o));
+            let train_fit = fit(stimuli, f, &train)?;
+            Ok(SubjectFit {
+                subject: answers.subjects[s].clone(),
+                test_answers: test.len(),
+                test_log_likelihood: log_likelihood(stimuli, f, &train_fit.params, &test),
+                train: train_fit,
+                all: fit(stimuli, f, &mine)?,
+            })
+        })
+        .collect::<Result<_, _>>()?;
+
+    let recovery = truth
+        .map(|truth| recover(stimuli, &families, &subjects, truth))
+        .transpose()?;
+    Ok(FitReport {
+        families,
+        group,
+        cells,
+        subjects,
+        targets,
+        recovery,
+    })
+}
+
+/// The best model of `subject` by test log-likelihood and by AIC.
+pub fn best_models(stimuli: &Stimuli, fits: &[&SubjectFit]) -> (Family, Family) {
+    let by_test = fits
+        .iter()
+        .max_by(|a, b| a.test_log_likelihood.total_cmp(&b.test_log_likelihood))
+        .expect("a subject has fits");
+    let by_aic = fits
+        .iter()
+        .min_by(|a, b| a.aic(stimuli).total_cmp(&b.aic(stimuli)))
+        .expect("a subject has fits");
+    (by_test.all.family, by_aic.all.family)
+}
+
+fn recover(
+    stimuli: &Stimuli,
+    families: &[Family],
+    subjects: &[SubjectFit],
+    truth: &[Subject],
+) -> Result<Recovery, Error> {
+    let mut rows = Vec::new();
+    // Per true model, per subject: [true β, fitted β, true scale, fitted scale], grid found.
+    let mut pairs: BTreeMap<Family, Vec<([f64; 4], bool)>> = BTreeMap::new();
+    let scale = |f: Family, p: &super::mle::Params| match f {
+        Family::LinH | Family::ParamH => p.beta * (stimuli.grid(f)[p.grid] + 1) as f64,
+        _ => p.beta,
+    };
+    for t in truth {
+        let fits: Vec<&SubjectFit> = subjects.iter().filter(|s| s.subject == t.name).collect();
+        if fits.is_empty() {
+            return Err(Error::Usage(format!(
+                "the truth names subject {}, who has no answers",
+                t.name
+            )));
+        }
+        let (cv, aic) = best_models(stimuli, &fits);
+        rows.push((t.name.clone(), t.family, cv, aic));
+        if let Some(own) = fits.iter().find(|s| s.all.family == t.family) {
+            pairs.entry(t.family).or_default().push((
+                [
+                    t.params.beta,
+                    own.all.params.beta,
+                    scale(t.family, &t.params),
+                    scale(t.family, &own.all.params),
+                ],
+                own.all.params.grid == t.params.grid,
+            ));
+        }
+    }
+    let parameters = families
+        .iter()
+        .filter_map(|f| {
+            let p = pairs.get(f)?;
+            let column = |k: usize| -> Vec<f64> { p.iter().map(|r| r.0[k]).collect() };
+            let ln = |v: Vec<f64>| v.iter().map(|x| x.ln()).collect::<Vec<f64>>();
+            Some(ParameterRecovery {
+                family: *f,
+                subjects: p.len(),
+                beta_r: pearson(&column(0), &column(1)),
+                log_beta_r: pearson(&ln(column(0)), &ln(column(1))),
+                log_scale_r: pearson(&ln(column(2)), &ln(column(3))),
+                grid_exact: p.iter().filter(|q| q.1).count() as f64 / p.len() as f64,
+            })
+        })
+        .collect();
+    Ok(Recovery {
+        subjects: rows,
+        parameters,
+    })
+}
+
+fn mean(x: &[f64]) -> f64 {
+    x.iter().sum::<f64>() / x.len().max(1) as f64
+}
+
+/// Pearson's correlation (NaN with fewer than 2 points or no spread).
+pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
+    let (mx, my) = (mean(x), mean(y));
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for (a, b) in x.iter().zip(y) {
+        sxy += (a - mx) * (b - my);
+        sxx += (a - mx).powi(2);
+        syy += (b - my).powi(2);
+    }
+    sxy / (sxx * syy).sqrt()
+}
+
+/// The 2.5 and 97.5 percentiles of the mean of `x` over `resamples` bootstrap resamples.
+pub fn bootstrap_mean(x: &[f64], resamples: usize, seed: u64) -> (f64, f64) {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut means: Vec<f64> = (0..resamples.max(1))
+        .map(|_| {
+            (0..x.len())
+                .map(|_| x[rng.random_range(0..x.len())])
+                .sum::<f64>()
+                / x.len() as f64
+        })
+        .collect();
+    means.sort_by(f64::total_cmp);
+    let at = |q: f64| means[((means.len() - 1) as f64 * q).round() as usize];
+    (at(0.025), at(0.975))
+}
+
+/// Writes the tables and figures of `report` into `out`.
+pub fn write(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Result<(), Error> {
+    let value = |f: &Fit| stimuli.grid(f.family)[f.params.grid];
+    let mut g = String::from(
+        "condition,model,grid_name,grid,beta_name,beta,lapse,train_answers,train_log_likelihood,test_answers,test_log_likelihood,test_per_answer\n",
+    );
+    for r in &report.group {
+        let f = &r.fit;
+        let _ = writeln!(
+            g,
+            "{},{},{},{},{},{:.6},{:.6},{},{:.4},{},{:.4},{:.6}",
+            r.condition,
+            f.family.name(),
+            f.family.grid_name(),
+            value(f),
+            f.family.beta_name(),
+            f.params.beta,
+            f.params.lapse,
+            f.answers,
+            f.log_likelihood,
+            r.test_answers,
+            r.test_log_likelihood,
+            r.test_log_likelihood / r.test_answers.max(1) as f64
+        );
+    }
+    write_file(&out.join("group.csv"), g.as_bytes())?;
+    let mut c = String::from(
+        "condition,stop,model,test_answers,log_likelihood_per_answer,low95,high95,chance\n",
+    );
+    for r in &report.cells {
+        let _ = writeln!(
+            c,
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.6}",
+            r.condition,
+            r.stop,
+            r.family.name(),
+            r.answers,
+            r.mean,
+            r.low,
+            r.high,
+            r.chance
+        );
+    }
+    write_file(&out.join("crossval.csv"), c.as_bytes())?;
+    let mut s = String::from(
+        "subject,model,best_by_test,best_by_aic,grid_name,grid,beta_name,beta,lapse,answers,log_likelihood,aic,train_answers,test_answers,test_log_likelihood,test_per_answer\n",
+    );
+    for chunk in report.subjects.chunks(report.families.len().max(1)) {
+        let fits: Vec<&SubjectFit> = chunk.iter().collect();
+        let (by_test, by_aic) = best_models(stimuli, &fits);
+        for r in chunk {
+            let f = &r.all;
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{:.6},{:.6},{},{:.4},{:.4},{},{},{:.4},{:.6}",
+                r.subject,
+                f.family.name(),
+                u8::from(f.family == by_test),
+                u8::from(f.family == by_aic),
+                f.family.grid_name(),
+                value(f),
+                f.family.beta_name(),
+                f.params.beta,
+                f.params.lapse,
+                f.answers,
+                f.log_likelihood,
+                r.aic(stimuli),
+                r.train.answers,
+                r.test_answers,
+                r.test_log_likelihood,
+                r.test_log_likelihood / r.test_answers.max(1) as f64
+            );
+        }
+    }
+    write_file(&out.join("subjects.csv"), s.as_bytes())?;
+    let mut t = String::from("condition,target,model,answers,log_likelihood_per_answer\n");
+    for r in &report.targets {
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{:.6}",
+            r.condition,
+            r.target,
+            r.family.name(),
+            r.answers,
+            r.mean
+        );
+    }
+    write_file(&out.join("targets.csv"), t.as_bytes())?;
+    if let Some(rec) = &report.recovery {
+        let mut r = String::from("subject,true_model,best_by_test,best_by_aic\n");
+        for (s, t, cv, aic) in &rec.subjects {
+            let _ = writeln!(r, "{s},{},{},{}", t.name(), cv.name(), aic.name());
+        }
+        write_file(&out.join("recovery.csv"), r.as_bytes())?;
+        let (cv, aic) = rec.rates();
+        let rates = format!(
+            "subjects,recovered_by_test,recovered_by_aic\n{},{cv:.4},{aic:.4}\n",
+            rec.subjects.len()
+        );
+        write_file(&out.join("recovery-rates.csv"), rates.as_bytes())?;
+        let mut p = String::from(
+            "model,subjects,beta_name,beta_r,log_beta_r,log_scale_r,grid_name,grid_exact\n",
+        );
+        for r in &rec.parameters {
+            let _ = writeln!(
+                p,
+                "{},{},{},{:.4},{:.4},{:.4},{},{:.4}",
+                r.family.name(),
+                r.subjects,
+                r.family.beta_name(),
+                r.beta_r,
+                r.log_beta_r,
+                r.log_scale_r,
+                r.family.grid_name(),
+                r.grid_exact
+            );
+        }
+        write_file(&out.join("parameters.csv"), p.as_bytes())?;
+    }
+    crate::report::fit::write_figures(out, stimuli, report)
+}
