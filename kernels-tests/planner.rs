@@ -95,3 +95,63 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
         );
     }
 }
+
+/// Streaming plans one window at a time: a pair planned alone with
+/// `noise_offset = i` must give what pair `i` of the bigger call gives, on
+/// the device bit for bit and on the mirror.
+#[test]
+fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
+    let Some(ctx) = device() else { return };
+    let scene = Scene::load("standing", "male").expect("scene");
+    let config = PlanConfig {
+        samples: 16,
+        horizon: 5,
+        control_skip: 4,
+        executed: 4,
+        iterations: 2,
+        ..PlanConfig::default()
+    };
+    let planner = Planner::new(&ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
+    let d = Data::new(&scene.model);
+    let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+    let goals: Vec<[f32; 4]> = [0usize, 4, 4, 11, 17]
+        .iter()
+        .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
+        .collect();
+    let starts: Vec<f32> = start.repeat(goals.len());
+    let all = planner
+        .plan_pairs(&ctx, &starts, &goals, &config)
+        .expect("all pairs");
+    // The mirror's one start × five goals is the same five pairs.
+    let all_mirror = planner
+        .plan_mirror(&start, &goals, &config)
+        .expect("mirror");
+    let per_pair = all.wrists.len() / goals.len();
+    // Pairs 1 and 2 share a goal and a start: only their noise tells them apart.
+    assert_ne!(
+        all.wrists[per_pair..2 * per_pair],
+        all.wrists[2 * per_pair..3 * per_pair]
+    );
+    for i in [0usize, 2, 4] {
+        let alone = PlanConfig {
+            noise_offset: i as u32,
+            ..config.clone()
+        };
+        let one = planner
+            .plan_pairs(&ctx, &start, &goals[i..=i], &alone)
+            .expect("one pair");
+        assert_eq!(
+            one.wrists,
+            all.wrists[i * per_pair..(i + 1) * per_pair],
+            "pair {i} on the device"
+        );
+        let mirror = planner
+            .plan_mirror(&start, &goals[i..=i], &alone)
+            .expect("one pair, mirror");
+        assert_eq!(
+            mirror.wrists,
+            all_mirror.wrists[i * per_pair..(i + 1) * per_pair],
+            "pair {i} on the mirror"
+        );
+    }
+}

@@ -223,11 +223,13 @@ fn forces(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32 {
     // Motors: nominal plus noise, clamped.
     var effort = 0.0;
     let base = (pair_index * params.horizon + t) * NU;
+    // The noise of pair noise_pair_offset + pair_index (see Params).
+    let noise_rollout = rollout + params.noise_pair_offset * params.samples;
     for (var a = 0u; a < nu; a++) {
         let act = model.actuators[a];
         var u = nominal[base + a];
         if noisy {
-            u += act.gear_ctrl.w * gaussian(params.seed, rollout, t, a);
+            u += act.gear_ctrl.w * gaussian(params.seed, noise_rollout, t, a);
         }
         if act.topo.y == 1u {
             u = clamp(u, act.gear_ctrl.y, act.gear_ctrl.z);

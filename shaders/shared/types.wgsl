@@ -43,7 +43,10 @@ struct Params {
     control_skip: u32,
     // Members of the value ensemble added at the horizon's end (0: none).
     value_members: u32,
-    _pad5: u32,
+    // The first pair's noise stream: pair i draws the noise of pair
+    // noise_pair_offset + i (0: its own), so a pair planned in a smaller call
+    // can draw what it would in a bigger one.
+    noise_pair_offset: u32,
     // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.
     timestep: f32,
     contact_k: f32,
@@ -137,7 +140,8 @@ struct MppiParams {
     seed: u32,
     // The noise-free sample (NONE: none).
     noise_free: u32,
-    _pad0: u32,
+    // As in Params: pair i regenerates the noise of pair noise_pair_offset + i.
+    noise_pair_offset: u32,
     _pad1: u32,
     // Temperature λ of the softmax over costs.
     lambda: f32,

@@ -52,7 +52,8 @@ pub struct Params {
     pub steps: u32,
     pub control_skip: u32,
     pub value_members: u32,
-    pub _pad5: u32,
+    /// Pair i draws the noise of pair `noise_pair_offset + i` (0: its own).
+    pub noise_pair_offset: u32,
     pub timestep: f32,
     pub contact_k: f32,
     pub contact_c: f32,
@@ -82,7 +83,8 @@ pub struct MppiParams {
     pub nu: u32,
     pub seed: u32,
     pub noise_free: u32,
-    pub _pad0: u32,
+    /// As in `Params`.
+    pub noise_pair_offset: u32,
     pub _pad1: u32,
     pub lambda: f32,
     pub _pad2: f32,
@@ -337,14 +339,14 @@ mod tests {
         }
         let host = [
             fields!(Params; rollout_offset, rollout_count, horizon, samples, goals, nbody, nv, nu, npair, flags,
-                path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, control_skip, value_members, _pad5, timestep, contact_k, contact_c,
+                path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, control_skip, value_members, noise_pair_offset, timestep, contact_k, contact_c,
                 limit_k, limit_b, table_height, value_kappa, value_weight, gravity, weights, wrist_r_pos, wrist_l_pos, head_pos),
             fields!(GpuBody; pos_mass, quat, com, inertia0, inertia1, inertia2, topo),
             fields!(GpuJoint; pos, axis, limits, params, topo),
             fields!(GpuActuator; gear_ctrl, force, topo),
             fields!(GpuContactPair; prim_pos, prim_axis, box_pos, box_rot0, box_rot1, box_rot2, box_half, topo),
             fields!(GpuModel; bodies, joints, actuators, pairs),
-            fields!(MppiParams; pairs, samples, horizon, nu, seed, noise_free, _pad0, _pad1, lambda, _pad2, _pad3, _pad4),
+            fields!(MppiParams; pairs, samples, horizon, nu, seed, noise_free, noise_pair_offset, _pad1, lambda, _pad2, _pad3, _pad4),
         ];
         for (name, size, fields) in host {
             let fields: Vec<(&str, usize)> = fields;

@@ -298,14 +298,14 @@ pub fn specialize(template: &str, setup: &RolloutSetup) -> Result<String, Error>
     }
     let _ = writeln!(
         fo,
-        "    var effort = 0.0;\n    let base = (pair_index * params.horizon + t) * {nu}u;"
+        "    var effort = 0.0;\n    let base = (pair_index * params.horizon + t) * {nu}u;\n    let noise_rollout = rollout + params.noise_pair_offset * params.samples;"
     );
     for a in 0..nu {
         let act = &g.actuators[a];
         let _ = writeln!(fo, "    {{\n        var u = nominal[base + {a}u];");
         let _ = writeln!(
             fo,
-            "        if noisy {{\n            u += {} * gaussian(params.seed, rollout, t, {a}u);\n        }}",
+            "        if noisy {{\n            u += {} * gaussian(params.seed, noise_rollout, t, {a}u);\n        }}",
             f(act.gear_ctrl[3])
         );
         if act.topo[1] == 1 {

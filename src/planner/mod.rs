@@ -47,6 +47,10 @@ pub struct PlanConfig {
     pub seed: u32,
     /// Weight of the value ensemble's terminal cost (when the planner has one).
     pub value_weight: f32,
+    /// Pair i of a call draws the noise of pair `noise_offset + i` (0: its
+    /// own): a window planned alone (streaming) then gets the numbers it gets
+    /// in a call with every window (`bodygen infer`).
+    pub noise_offset: u32,
 }
 
 impl Default for PlanConfig {
@@ -64,6 +68,7 @@ impl Default for PlanConfig {
             executed: 10,
             seed: 1,
             value_weight: 1.0,
+            noise_offset: 0,
         }
     }
 }
@@ -258,6 +263,7 @@ impl Planner {
         p.path_sample = 0;
         p.control_skip = config.control_skip.max(1);
         p.flags |= FLAG_STARTS_PER_PAIR;
+        p.noise_pair_offset = config.noise_offset;
         p
     }
 
@@ -269,6 +275,7 @@ impl Planner {
             nu: self.setup.sizes.nu as u32,
             seed,
             noise_free: 0,
+            noise_pair_offset: config.noise_offset,
             lambda: config.lambda,
             ..MppiParams::default()
         }

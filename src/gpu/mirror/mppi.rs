@@ -42,7 +42,12 @@ pub fn mppi_update(mp: &MppiParams, actuators: &[[f32; 4]], weights: &[f32], nom
                 let rollout = pair as u32 * mp.samples + k;
                 du += weights[rollout as usize]
                     * act[0]
-                    * gaussian(mp.seed, rollout, t as u32, a as u32);
+                    * gaussian(
+                        mp.seed,
+                        rollout.wrapping_add(mp.noise_pair_offset.wrapping_mul(mp.samples)),
+                        t as u32,
+                        a as u32,
+                    );
             }
         }
         let mut u = *slot + du;

@@ -445,7 +445,9 @@ fn forces(
         let act = &k.model.actuators[a];
         let mut u = nominal[base + a];
         if noisy {
-            u += act.gear_ctrl[3] * gaussian(params.seed, rollout, t, a as u32);
+            let stream =
+                rollout.wrapping_add(params.noise_pair_offset.wrapping_mul(params.samples));
+            u += act.gear_ctrl[3] * gaussian(params.seed, stream, t, a as u32);
         }
         if act.topo[1] == 1 {
             u = u.clamp(act.gear_ctrl[1], act.gear_ctrl[2]);
