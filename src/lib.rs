@@ -27,6 +27,7 @@ pub mod planner;
 pub mod recording;
 pub mod report;
 pub mod scene;
+pub mod stream;
 pub mod synth;
 pub mod trajectory;
 pub mod value;

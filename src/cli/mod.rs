@@ -4,6 +4,7 @@ mod demo;
 mod fitting;
 mod observe;
 mod planning;
+mod streaming;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -112,6 +113,32 @@ enum Command {
         /// Draw each model's posterior over the course of the reach.
         #[arg(long)]
         svg: Option<PathBuf>,
+    },
+    /// Continuously updated inference: reads frames as JSON lines on stdin
+    /// (`{"time": s, "joints": {"r_wrist": [x, y, z, confidence], …}}`, metres)
+    /// and after each writes one JSON line with every model's posterior.
+    Stream {
+        /// Environment (name or MJCF path).
+        #[arg(long, default_value = "standing")]
+        scene: String,
+        /// Actor (name or MJCF path).
+        #[arg(long, default_value = "male")]
+        actor: String,
+        /// Models, comma-separated: bodygen (plans on the GPU), distance, linh, paramh.
+        #[arg(long, value_delimiter = ',', default_value = "distance,linh,paramh")]
+        models: Vec<String>,
+        /// Read the frames of this recording (Panoptic folder or compact CSV) instead of stdin.
+        #[arg(long)]
+        replay: Option<PathBuf>,
+        /// Write a frame's line only once its BodyGen windows are planned (every line then equals `bodygen infer`).
+        #[arg(long)]
+        sync: bool,
+        /// GPU adapter (substring of its name).
+        #[arg(long)]
+        adapter: Option<String>,
+        /// Write the latency figures as JSON here.
+        #[arg(long)]
+        stats: Option<PathBuf>,
     },
     /// Plans reaches to the targets with MPPI on the device.
     Plan {
@@ -436,6 +463,23 @@ fn run(cli: Cli) -> Result<(), Error> {
             &stops,
             &out,
             svg.as_deref(),
+        ),
+        Command::Stream {
+            scene,
+            actor,
+            models,
+            replay,
+            sync,
+            adapter,
+            stats,
+        } => streaming::stream(
+            &scene,
+            &actor,
+            &models,
+            replay,
+            sync,
+            adapter,
+            stats.as_deref(),
         ),
         Command::Plan {
             scene,

@@ -132,27 +132,6 @@ pub fn synth(
     Ok(())
 }
 
-/// Default heuristic parameters (before fitting them to observers): θ, β in 1/m.
-pub fn default_heuristic(name: &str) -> Result<Heuristic, Error> {
-    match name {
-        "distance" => Ok(Heuristic::Distance { theta: 10.0 }),
-        "linh" => Ok(Heuristic::LinH {
-            history: 5,
-            shifts: 2,
-            beta: 10.0,
-        }),
-        "paramh" => Ok(Heuristic::ParamH {
-            history: 8,
-            shifts: 2,
-            beta: 10.0,
-            extrapolate: crate::heuristics::DEFAULT_EXTRAPOLATION,
-        }),
-        other => Err(Error::Usage(format!(
-            "no model \"{other}\": use bodygen, distance, linh, paramh"
-        ))),
-    }
-}
-
 /// Posteriors of `models` at the `stops` (fractions of the recording) of `recording`.
 #[allow(clippy::too_many_arguments, reason = "the command's flags")]
 pub fn infer(
@@ -177,7 +156,7 @@ pub fn infer(
     let heuristics: Vec<Heuristic> = models
         .iter()
         .filter(|m| m.trim() != "bodygen")
-        .map(|m| default_heuristic(m.trim()))
+        .map(|m| Heuristic::named(m.trim()))
         .collect::<Result<_, _>>()?;
     let with_bodygen = models.iter().any(|m| m.trim() == "bodygen");
     let fit = ik::fit(&scene.model, &rec, &ik::IkOptions::default())?;

@@ -194,6 +194,28 @@ pub enum Heuristic {
 }
 
 impl Heuristic {
+    /// The model `name` (`distance`, `linh`, `paramh`) with the default
+    /// parameters `bodygen infer` and `bodygen stream` use.
+    pub fn named(name: &str) -> Result<Heuristic, Error> {
+        match name {
+            "distance" => Ok(Heuristic::Distance { theta: 10.0 }),
+            "linh" => Ok(Heuristic::LinH {
+                history: 5,
+                shifts: 2,
+                beta: 10.0,
+            }),
+            "paramh" => Ok(Heuristic::ParamH {
+                history: 8,
+                shifts: 2,
+                beta: 10.0,
+                extrapolate: DEFAULT_EXTRAPOLATION,
+            }),
+            other => Err(Error::Usage(format!(
+                "no model \"{other}\": use bodygen, distance, linh, paramh"
+            ))),
+        }
+    }
+
     /// The model's name as the CLI spells it.
     pub fn name(&self) -> &'static str {
         match self {

@@ -161,12 +161,84 @@ pub fn solve_frame(
     (r.norm_squared() / observed.len().max(1) as f64).sqrt()
 }
 
-/// Fits every frame of `recording` (warm-started from the previous frame, the
-/// first from the model's initial pose).
+/// One frame's solution.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkFrame {
+    /// Joint positions.
+    pub qpos: Vec<f64>,
+    /// Reconstructed wrists (left, right), m.
+    pub wrists: [DVec3; 2],
+    /// RMS keypoint residual, m (NaN when too little was seen to fit).
+    pub residual: f64,
+}
+
+/// Frame-by-frame inverse kinematics, warm-started from the previous frame
+/// (the first from the model's initial pose, with 5× the iterations): what
+/// [`fit`] runs over a recording and `bodygen stream` runs as frames arrive.
+pub struct IkTracker<'m> {
+    model: &'m Model,
+    markers: Markers,
+    options: IkOptions,
+    data: Data,
+    q: Vec<f64>,
+    frames: usize,
+}
+
+impl<'m> IkTracker<'m> {
+    /// A tracker for `model`.
+    pub fn new(model: &'m Model, options: &IkOptions) -> Result<IkTracker<'m>, Error> {
+        Ok(IkTracker {
+            model,
+            markers: Markers::new(model)?,
+            options: *options,
+            data: Data::new(model),
+            q: model.qpos0(),
+            frames: 0,
+        })
+    }
+
+    /// Solves the next frame's keypoints ([`crate::recording::JOINTS`] order).
+    pub fn push(&mut self, joints: &[Option<crate::recording::Keypoint>; 19]) -> IkFrame {
+        let observed: Vec<(usize, DVec3, f64)> = FITTED
+            .iter()
+            .filter_map(|&j| joints[j].map(|k| (j, k.position, k.confidence)))
+            .collect();
+        let residual = if observed.len() >= 3 {
+            // A first frame gets more iterations: it starts from the model's pose.
+            let opts = if self.frames == 0 {
+                IkOptions {
+                    max_iterations: self.options.max_iterations * 5,
+                    ..self.options
+                }
+            } else {
+                self.options
+            };
+            solve_frame(
+                self.model,
+                &self.markers,
+                &mut self.data,
+                &mut self.q,
+                &observed,
+                &opts,
+            )
+        } else {
+            // Too little seen (a dropped frame): hold the previous pose.
+            self.data.qpos.copy_from_slice(&self.q);
+            kinematics(self.model, &mut self.data);
+            f64::NAN
+        };
+        self.frames += 1;
+        IkFrame {
+            qpos: self.q.clone(),
+            wrists: self.markers.wrists(&self.data),
+            residual,
+        }
+    }
+}
+
+/// Fits every frame of `recording` (see [`IkTracker`]).
 pub fn fit(model: &Model, recording: &Recording, options: &IkOptions) -> Result<IkFit, Error> {
-    let markers = Markers::new(model)?;
-    let mut d = Data::new(model);
-    let mut q = model.qpos0();
+    let mut tracker = IkTracker::new(model, options)?;
     let n = recording.frames.len();
     let mut out = IkFit {
         times: Vec::with_capacity(n),
@@ -175,32 +247,12 @@ pub fn fit(model: &Model, recording: &Recording, options: &IkOptions) -> Result<
         wrists: Vec::with_capacity(n),
         residual: Vec::with_capacity(n),
     };
-    for (i, frame) in recording.frames.iter().enumerate() {
-        let observed: Vec<(usize, DVec3, f64)> = FITTED
-            .iter()
-            .filter_map(|&j| frame.joints[j].map(|k| (j, k.position, k.confidence)))
-            .collect();
-        let rms = if observed.len() >= 3 {
-            // A first frame gets more iterations: it starts from the model's pose.
-            let opts = if i == 0 {
-                IkOptions {
-                    max_iterations: options.max_iterations * 5,
-                    ..*options
-                }
-            } else {
-                *options
-            };
-            solve_frame(model, &markers, &mut d, &mut q, &observed, &opts)
-        } else {
-            // Too little seen (a dropped frame): hold the previous pose.
-            d.qpos.copy_from_slice(&q);
-            kinematics(model, &mut d);
-            f64::NAN
-        };
+    for frame in &recording.frames {
+        let solved = tracker.push(&frame.joints);
         out.times.push(frame.time);
-        out.qpos.push(q.clone());
-        out.wrists.push(markers.wrists(&d));
-        out.residual.push(rms);
+        out.qpos.push(solved.qpos);
+        out.wrists.push(solved.wrists);
+        out.residual.push(solved.residual);
     }
     out.qvel = smoothed_velocities(&out.times, &out.qpos);
     Ok(out)
@@ -209,27 +261,31 @@ pub fn fit(model: &Model, recording: &Recording, options: &IkOptions) -> Result<
 /// Velocities by the 5-point Savitzky–Golay first derivative (a least-squares
 /// line through ±2 frames), one-sided at the ends.
 pub fn smoothed_velocities(times: &[f64], q: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let n = q.len();
+    (0..q.len())
+        .map(|i| smoothed_velocity(times, q, i, q.len()))
+        .collect()
+}
+
+/// The velocity of frame `i` of a recording of `n` frames (see
+/// [`smoothed_velocities`]), from `times` and `q` of at least frames
+/// `i − 2 ..= min(i + 2, n − 1)`: a stream can compute it two frames later.
+pub fn smoothed_velocity(times: &[f64], q: &[Vec<f64>], i: usize, n: usize) -> Vec<f64> {
     let nv = q.first().map_or(0, Vec::len);
-    (0..n)
-        .map(|i| {
-            let lo = i.saturating_sub(2);
-            let hi = (i + 2).min(n - 1);
-            if hi == lo {
-                return vec![0.0; nv];
-            }
-            let idx: Vec<usize> = (lo..=hi).collect();
-            let tm = idx.iter().map(|&k| times[k]).sum::<f64>() / idx.len() as f64;
-            let den: f64 = idx.iter().map(|&k| (times[k] - tm).powi(2)).sum();
-            (0..nv)
-                .map(|j| {
-                    let qm = idx.iter().map(|&k| q[k][j]).sum::<f64>() / idx.len() as f64;
-                    idx.iter()
-                        .map(|&k| (times[k] - tm) * (q[k][j] - qm))
-                        .sum::<f64>()
-                        / den
-                })
-                .collect()
+    let lo = i.saturating_sub(2);
+    let hi = (i + 2).min(n - 1);
+    if hi == lo {
+        return vec![0.0; nv];
+    }
+    let idx: Vec<usize> = (lo..=hi).collect();
+    let tm = idx.iter().map(|&k| times[k]).sum::<f64>() / idx.len() as f64;
+    let den: f64 = idx.iter().map(|&k| (times[k] - tm).powi(2)).sum();
+    (0..nv)
+        .map(|j| {
+            let qm = idx.iter().map(|&k| q[k][j]).sum::<f64>() / idx.len() as f64;
+            idx.iter()
+                .map(|&k| (times[k] - tm) * (q[k][j] - qm))
+                .sum::<f64>()
+                / den
         })
         .collect()
 }

@@ -135,8 +135,138 @@ fn time_to_travel(from: DVec3, path: &[DVec3], dt: f64, reach: f64) -> f64 {
     path.len() as f64 * dt
 }
 
+/// One observed window, ready to be planned from and compared with.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Window {
+    /// Window length, frames.
+    pub q: usize,
+    /// First frame (0-based); planned from frame `start − 1`.
+    pub start: usize,
+    /// The state of frame `start − 1`: positions then velocities.
+    pub state: Vec<f32>,
+    /// The active wrist (0 left, 1 right, as IK numbers them).
+    pub wrist: usize,
+    /// The active wrist at frame `start − 1`, m.
+    pub from: DVec3,
+    /// The active wrist at the window's frames, m.
+    pub observed: Vec<[f64; 3]>,
+    /// The frames' times after frame `start − 1`, s.
+    pub at: Vec<f64>,
+}
+
+impl Window {
+    /// Window `start` of length `q` of a fitted recording.
+    pub fn of_fit(fit: &IkFit, start: usize, q: usize) -> Window {
+        let wrist = active_wrist(&fit.wrists[..start + q]);
+        Window {
+            q,
+            start,
+            state: fit.qpos[start - 1]
+                .iter()
+                .chain(&fit.qvel[start - 1])
+                .map(|&x| x as f32)
+                .collect(),
+            wrist,
+            from: fit.wrists[start - 1][wrist],
+            observed: (start..start + q)
+                .map(|f| fit.wrists[f][wrist].to_array())
+                .collect(),
+            at: (start..start + q)
+                .map(|f| fit.times[f] - fit.times[start - 1])
+                .collect(),
+        }
+    }
+
+    /// How long the window lasts, s.
+    pub fn span(&self) -> f64 {
+        self.at.last().copied().unwrap_or(0.0)
+    }
+
+    /// The pairs to plan for it: (states, goals), goal-major then run.
+    pub fn pairs(&self, goals: &[(usize, DVec3)], runs: usize) -> (Vec<f32>, Vec<[f32; 4]>) {
+        let mut states = Vec::with_capacity(goals.len() * runs * self.state.len());
+        let mut targets = Vec::with_capacity(goals.len() * runs);
+        for &(_, point) in goals {
+            for _ in 0..runs {
+                states.extend_from_slice(&self.state);
+                targets.push(point.as_vec3().extend(0.0).to_array());
+            }
+        }
+        (states, targets)
+    }
+
+    /// The window's evidence rows from `plan`, whose pairs `first..` are this
+    /// window's (as [`Window::pairs`] lays them out).
+    pub fn evidence(
+        &self,
+        plan: &crate::planner::Plan,
+        first: usize,
+        goals: &[(usize, DVec3)],
+        runs: usize,
+        timing: Timing,
+        control_dt: f64,
+    ) -> Result<Vec<Evidence>, Error> {
+        let e = plan.executed;
+        let q = self.q;
+        let mut rows = Vec::with_capacity(goals.len());
+        for (g, &(id, _)) in goals.iter().enumerate() {
+            let mut d = Vec::with_capacity(runs);
+            for r in 0..runs {
+                let pair = first + g * runs + r;
+                // The planner's wrists are (right, left); IK's are (left, right).
+                let offset = if self.wrist == 1 { 0 } else { 3 };
+                let planned: Vec<DVec3> = (0..e)
+                    .map(|k| {
+                        let p = &plan.wrists[(pair * e + k) * 6 + offset..][..3];
+                        DVec3::new(p[0].into(), p[1].into(), p[2].into())
+                    })
+                    .collect();
+                let planned = match timing {
+                    Timing::Clock => resample(self.from, &planned, control_dt, &self.at),
+                    Timing::Matched => {
+                        let reach = (DVec3::from_array(self.observed[q - 1]) - self.from).length();
+                        let until = time_to_travel(self.from, &planned, control_dt, reach);
+                        let last = self.at[q - 1].max(1e-9);
+                        let scaled: Vec<f64> = self.at.iter().map(|a| a / last * until).collect();
+                        resample(self.from, &planned, control_dt, &scaled)
+                    }
+                };
+                d.push(crate::dtw::distance(&self.observed, &planned, None)?);
+            }
+            let mean = d.iter().sum::<f64>() / d.len() as f64;
+            let sd = if d.len() > 1 {
+                (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (d.len() - 1) as f64).sqrt()
+            } else {
+                0.0
+            };
+            rows.push(Evidence {
+                q,
+                start: self.start,
+                goal: id,
+                mean,
+                sd,
+            });
+        }
+        Ok(rows)
+    }
+}
+
+/// The planner's control interval, s.
+pub fn control_dt(planner: &Planner, config: &PlanConfig) -> f64 {
+    f64::from(planner.setup.base.timestep) * f64::from(config.control_skip.max(1))
+}
+
+/// Controls to execute to cover a window of `span` seconds.
+pub fn executed_for(span: f64, control_dt: f64) -> u32 {
+    ((span / control_dt).ceil() as u32).max(1)
+}
+
 /// The evidence of one trial: every window (for each q, up to `last_frame`)
 /// × goal × run planned in one call; `goals` are (target id, reach point).
+///
+/// Window `k` of a q is pairs `k · goals · runs ..` of that call, and draws
+/// the noise of those pairs, so planning it alone with
+/// `noise_offset = k · goals · runs` (streaming) gives the same rows.
 pub fn evidence(
     ctx: &GpuContext,
     planner: &Planner,
@@ -156,90 +286,40 @@ pub fn evidence(
             "BodyGen evidence needs at least one goal and one run".into(),
         ));
     }
-    let control_dt =
-        f64::from(planner.setup.base.timestep) * f64::from(config.plan.control_skip.max(1));
+    let control_dt = control_dt(planner, &config.plan);
+    let runs = config.runs as usize;
     let mut rows = Vec::new();
     for &q in &config.q {
-        let starts = window_starts(q, last_frame);
-        if starts.is_empty() {
+        let windows: Vec<Window> = window_starts(q, last_frame)
+            .into_iter()
+            .map(|t| Window::of_fit(fit, t, q))
+            .collect();
+        if windows.is_empty() {
             continue;
         }
         // Enough controls to cover the longest window of this q.
-        let span = starts
-            .iter()
-            .map(|&t| fit.times[t + q - 1] - fit.times[t - 1])
-            .fold(0.0_f64, f64::max);
-        let executed = ((span / control_dt).ceil() as u32).max(1);
+        let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
         let plan_config = PlanConfig {
-            executed,
+            executed: executed_for(span, control_dt),
             ..config.plan.clone()
         };
-        let runs = config.runs as usize;
-        let mut states = Vec::with_capacity(starts.len() * goals.len() * runs);
-        let mut targets = Vec::with_capacity(states.capacity());
-        for &t in &starts {
-            let state: Vec<f32> = fit.qpos[t - 1]
-                .iter()
-                .chain(&fit.qvel[t - 1])
-                .map(|&x| x as f32)
-                .collect();
-            for &(_, point) in goals {
-                for _ in 0..runs {
-                    states.extend_from_slice(&state);
-                    targets.push(point.as_vec3().extend(0.0).to_array());
-                }
-            }
+        let mut states = Vec::new();
+        let mut targets = Vec::new();
+        for w in &windows {
+            let (s, t) = w.pairs(goals, runs);
+            states.extend(s);
+            targets.extend(t);
         }
         let plan = planner.plan_pairs(ctx, &states, &targets, &plan_config)?;
-        let e = plan.executed;
-        for (w, &t) in starts.iter().enumerate() {
-            let wrist = active_wrist(&fit.wrists[..t + q]);
-            let observed: Vec<[f64; 3]> = (t..t + q)
-                .map(|f| fit.wrists[f][wrist].to_array())
-                .collect();
-            let at: Vec<f64> = (t..t + q)
-                .map(|f| fit.times[f] - fit.times[t - 1])
-                .collect();
-            let from = fit.wrists[t - 1][wrist];
-            for (g, &(id, _)) in goals.iter().enumerate() {
-                let mut d = Vec::with_capacity(runs);
-                for r in 0..runs {
-                    let pair = (w * goals.len() + g) * runs + r;
-                    // The planner's wrists are (right, left); IK's are (left, right).
-                    let offset = if wrist == 1 { 0 } else { 3 };
-                    let planned: Vec<DVec3> = (0..e)
-                        .map(|k| {
-                            let p = &plan.wrists[(pair * e + k) * 6 + offset..][..3];
-                            DVec3::new(p[0].into(), p[1].into(), p[2].into())
-                        })
-                        .collect();
-                    let planned = match config.timing {
-                        Timing::Clock => resample(from, &planned, control_dt, &at),
-                        Timing::Matched => {
-                            let reach = (fit.wrists[t + q - 1][wrist] - from).length();
-                            let until = time_to_travel(from, &planned, control_dt, reach);
-                            let last = at[q - 1].max(1e-9);
-                            let scaled: Vec<f64> = at.iter().map(|a| a / last * until).collect();
-                            resample(from, &planned, control_dt, &scaled)
-                        }
-                    };
-                    d.push(crate::dtw::distance(&observed, &planned, None)?);
-                }
-                let mean = d.iter().sum::<f64>() / d.len() as f64;
-                let sd = if d.len() > 1 {
-                    (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (d.len() - 1) as f64)
-                        .sqrt()
-                } else {
-                    0.0
-                };
-                rows.push(Evidence {
-                    q,
-                    start: t,
-                    goal: id,
-                    mean,
-                    sd,
-                });
-            }
+        for (k, w) in windows.iter().enumerate() {
+            rows.extend(w.evidence(
+                &plan,
+                k * goals.len() * runs,
+                goals,
+                runs,
+                config.timing,
+                control_dt,
+            )?);
         }
     }
     Ok(rows)

@@ -1,0 +1,203 @@
+//! Streaming gives the offline numbers: a synthetic reach fed frame by frame
+//! yields, after every frame, the heuristics' posteriors `bodygen infer`
+//! computes at that frame from the whole recording, bit for bit; and (on the
+//! device, frames waiting for their windows) BodyGen's posteriors from the
+//! offline evidence table. Bad lines are reported and skipped without losing
+//! the stream.
+
+use std::path::PathBuf;
+
+use bodygen::heuristics::{Heuristic, active_wrist, posterior};
+use bodygen::ik::{IkOptions, fit};
+use bodygen::inference::{BodyGenConfig, evidence};
+use bodygen::planner::{PlanConfig, Planner};
+use bodygen::scene::{Scene, TABLE_HEIGHT};
+use bodygen::stream::live::{Source, run};
+use bodygen::stream::{Stream, StreamOptions, frame_line, parse_frame};
+use bodygen::synth::{SynthOptions, synthesize};
+use bodygen::value::ValueEnsemble;
+use glam::DVec3;
+
+mod support;
+use support::device;
+
+fn reach(target: usize) -> (Scene, bodygen::recording::Recording) {
+    let scene = Scene::load("standing", "male").expect("scene");
+    let trial = synthesize(
+        &scene,
+        target,
+        &SynthOptions {
+            seed: 3,
+            ..Default::default()
+        },
+    )
+    .expect("synth");
+    (scene, trial.recording)
+}
+
+#[test]
+fn every_frames_heuristic_posteriors_equal_the_offline_ones() {
+    let (scene, rec) = reach(8);
+    let heuristics: Vec<_> = ["distance", "linh", "paramh"]
+        .iter()
+        .map(|m| Heuristic::named(m).expect("model"))
+        .collect();
+    let offline = fit(&scene.model, &rec, &IkOptions::default()).expect("ik");
+    let mut stream = Stream::new(
+        &scene,
+        StreamOptions {
+            heuristics: heuristics.clone(),
+            bodygen: None,
+        },
+    )
+    .expect("stream");
+    let targets = scene.targets.to_vec();
+    let mut compared = 0;
+    for (f, frame) in rec.frames.iter().enumerate() {
+        let line = frame_line(frame.time, &frame.joints);
+        let parsed = parse_frame(&line).expect("a recorded frame parses");
+        assert!(stream.push(&parsed).expect("in order").is_empty());
+        let wrist = active_wrist(&offline.wrists[..=f]);
+        let path: Vec<DVec3> = offline.wrists.iter().map(|w| w[wrist]).collect();
+        for (h, got) in heuristics.iter().zip(stream.posteriors()) {
+            let want = h
+                .log_likelihoods(&path, &offline.times, f, &targets)
+                .ok()
+                .map(|ll| posterior(&ll));
+            assert_eq!(got.probabilities, want, "{} at frame {f}", h.name());
+            compared += usize::from(want.is_some());
+        }
+    }
+    assert!(
+        compared > 2 * rec.frames.len(),
+        "{compared} posteriors compared"
+    );
+    // The state is bounded: ParamH's 8 samples and 2 shifts.
+    assert_eq!(stream.capacity(), 10);
+}
+
+#[test]
+fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_windows() {
+    let Some(ctx) = device() else { return };
+    let (scene, rec) = reach(5);
+    let config = BodyGenConfig {
+        q: vec![6],
+        runs: 2,
+        plan: PlanConfig {
+            samples: 16,
+            ..PlanConfig::default()
+        },
+        ..BodyGenConfig::default()
+    };
+    let offline = fit(&scene.model, &rec, &IkOptions::default()).expect("ik");
+    let value = ValueEnsemble::builtin("male", "standing")
+        .transpose()
+        .expect("value");
+    let planner = Planner::with_value(
+        &ctx,
+        &scene.model,
+        &config.plan,
+        TABLE_HEIGHT,
+        value.as_ref(),
+    )
+    .expect("planner");
+    let goals: Vec<(usize, DVec3)> = (1..=18).map(|id| (id, scene.reach_point_of(id))).collect();
+    let last = rec.frames.len() - 1;
+    let rows = evidence(&ctx, &planner, &offline, &goals, last, &config).expect("offline evidence");
+    let ids: Vec<usize> = (1..=18).collect();
+
+    let dir = std::env::temp_dir().join(format!("bodygen-stream-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path: PathBuf = dir.join("reach.csv");
+    rec.write_compact(&path).expect("write");
+    let mut out = Vec::new();
+    let summary = run(
+        &scene,
+        StreamOptions {
+            heuristics: Vec::new(),
+            bodygen: Some(config.clone()),
+        },
+        Source::Replay(path),
+        true,
+        None,
+        &mut out,
+    )
+    .expect("stream");
+    assert_eq!(summary.frames, rec.frames.len());
+    let lines: Vec<serde_json::Value> = String::from_utf8(out)
+        .expect("utf-8")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json line"))
+        .collect();
+    assert_eq!(
+        lines.len(),
+        rec.frames.len(),
+        "one line per frame (nothing pending at the end)"
+    );
+    for line in &lines {
+        let f = line["frame"].as_u64().expect("frame") as usize;
+        let want = bodygen::inference::posterior(&rows, 6, f, config.beta3, &ids);
+        let got: Vec<f64> = line["models"]["bodygen-q6"]["posterior"]
+            .as_array()
+            .expect("posterior")
+            .iter()
+            .map(|x| x.as_f64().expect("number"))
+            .collect();
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-12, "frame {f}: {g} vs {w}");
+        }
+        assert_eq!(line["bodygen"]["pending"], 0);
+    }
+    assert_eq!(summary.window_seconds.len(), rows.len() / 18);
+}
+
+#[test]
+fn bad_lines_are_skipped_and_the_stream_goes_on() {
+    let (scene, rec) = reach(3);
+    let mut stream = Stream::new(
+        &scene,
+        StreamOptions {
+            heuristics: vec![Heuristic::named("distance").expect("model")],
+            bodygen: None,
+        },
+    )
+    .expect("stream");
+    let good = |i: usize| frame_line(rec.frames[i].time, &rec.frames[i].joints);
+    let nan = good(1).replacen("[", "[1e999,", 1);
+    for (line, why) in [
+        (
+            "{\"time\": 0.1, \"joints\": {\"r_wrist\": [0, 0, 1]}}".to_string(),
+            "missing joints",
+        ),
+        ("{\"time\": 0.1}".to_string(), "malformed"),
+        (
+            "{\"time\": 0.1, \"joints\": {\"r_wrist\": [0, 0]}}".to_string(),
+            "2 values",
+        ),
+        (
+            "{\"time\": 0.1, \"joints\": {\"tail\": [0, 0, 1]}}".to_string(),
+            "unknown joint",
+        ),
+        (nan, "malformed"),
+    ] {
+        let err = parse_frame(&line).expect_err("bad line");
+        assert!(err.contains(why), "{line}: {err}");
+    }
+    stream
+        .push(&parse_frame(&good(2)).expect("good"))
+        .expect("first");
+    let before = stream.posteriors();
+    let err = stream
+        .push(&parse_frame(&good(1)).expect("good"))
+        .expect_err("out of order");
+    assert!(err.contains("not after"), "{err}");
+    assert_eq!(
+        stream.posteriors(),
+        before,
+        "a refused frame changes nothing"
+    );
+    stream
+        .push(&parse_frame(&good(3)).expect("good"))
+        .expect("next");
+    assert_eq!(stream.frames(), 2);
+}

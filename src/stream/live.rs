@@ -1,0 +1,323 @@
+//! `bodygen stream`'s loop: frames read on one thread, windows planned on
+//! another (the device's), updates written as each frame is taken.
+//!
+//! - **Reader**: lines from stdin (or the frames of a recording, `--replay`).
+//! - **Planner**: owns the GPU context and planner; plans each completed
+//!   window alone (see [`super`]) and sends its evidence rows back.
+//! - **Main**: takes a frame, hands its completed windows to the planner,
+//!   folds in whatever evidence has come back, and writes one JSON line.
+//!   With `sync`, it waits for a frame's windows before writing its line
+//!   (replays whose every line must equal `bodygen infer`); otherwise a
+//!   window's evidence counts from the first frame after it comes back.
+//!
+//! A bad line (malformed, NaN, unknown or missing joints, a time not after
+//! the previous one) is reported on stderr with its line number and
+//! skipped. After the input ends, the pending windows are waited for and a
+//! last line (`"final": true`) holds them.
+
+use std::collections::VecDeque;
+use std::io::{BufRead, Write};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+
+use super::{Stream, StreamOptions, WindowJob, frame_line, parse_frame};
+use crate::error::Error;
+use crate::gpu::context::{AdapterRequest, GpuContext};
+use crate::inference::{Evidence, control_dt, executed_for};
+use crate::planner::{PlanConfig, Planner};
+use crate::scene::{Scene, TABLE_HEIGHT};
+use crate::value::ValueEnsemble;
+
+/// Where frames come from.
+#[derive(Clone, Debug)]
+pub enum Source {
+    /// JSON lines on stdin.
+    Stdin,
+    /// The frames of a recording, as lines, as fast as they are taken.
+    Replay(std::path::PathBuf),
+}
+
+/// What the loop measured.
+#[derive(Clone, Debug, Default)]
+pub struct Summary {
+    /// Frames taken.
+    pub frames: usize,
+    /// Lines skipped as bad.
+    pub skipped: usize,
+    /// Per frame taken: from the loop taking its line to its update written, s
+    /// (the work a frame costs; a replay's frames queue before that).
+    pub frame_seconds: Vec<f64>,
+    /// Per window: from its last frame being taken to its evidence being back, s.
+    pub window_seconds: Vec<f64>,
+    /// Frames kept (the bound on the stream's history).
+    pub kept_frames: usize,
+}
+
+enum Event {
+    Line(usize, String),
+    End,
+    Ready,
+    Evidence(Vec<Evidence>, Instant),
+    Failed(String),
+}
+
+/// Runs a stream from `source` to `out` until the input ends.
+pub fn run(
+    scene: &Scene,
+    options: StreamOptions,
+    source: Source,
+    sync: bool,
+    adapter: Option<String>,
+    out: &mut dyn Write,
+) -> Result<Summary, Error> {
+    let (tx, rx) = mpsc::channel::<Event>();
+    let planner_tx = match &options.bodygen {
+        Some(config) => Some(spawn_planner(scene, config, adapter, tx.clone())?),
+        None => None,
+    };
+    if planner_tx.is_some() {
+        match rx.recv() {
+            Ok(Event::Ready) => {}
+            Ok(Event::Failed(e)) => return Err(Error::Gpu(e)),
+            _ => return Err(Error::Gpu("stream: the planner thread stopped".into())),
+        }
+    }
+    spawn_reader(source, tx)?;
+    let mut stream = Stream::new(scene, options)?;
+    let mut summary = Summary {
+        kept_frames: stream.capacity(),
+        ..Summary::default()
+    };
+    let mut deferred: VecDeque<Event> = VecDeque::new();
+    let mut pending: VecDeque<Instant> = VecDeque::new();
+    let mut ended = false;
+    let fold = |event: Event,
+                stream: &mut Stream,
+                pending: &mut VecDeque<Instant>,
+                summary: &mut Summary|
+     -> Result<(), Error> {
+        match event {
+            Event::Evidence(rows, done) => {
+                let sent = pending.pop_front().unwrap_or(done);
+                summary.window_seconds.push((done - sent).as_secs_f64());
+                stream.add_evidence(&rows);
+                Ok(())
+            }
+            Event::Failed(e) => Err(Error::Gpu(e)),
+            _ => Ok(()),
+        }
+    };
+    loop {
+        let event = match deferred.pop_front() {
+            Some(e) => e,
+            None => match rx.recv() {
+                Ok(e) => e,
+                Err(_) => break,
+            },
+        };
+        match event {
+            Event::Line(number, text) => {
+                let taken = Instant::now();
+                let frame = match parse_frame(&text) {
+                    Ok(f) => f,
+                    Err(why) => {
+                        eprintln!("stream: line {number}: {why}; skipped");
+                        summary.skipped += 1;
+                        continue;
+                    }
+                };
+                let jobs = match stream.push(&frame) {
+                    Ok(jobs) => jobs,
+                    Err(why) => {
+                        eprintln!("stream: line {number}: {why}; skipped");
+                        summary.skipped += 1;
+                        continue;
+                    }
+                };
+                for job in jobs {
+                    if let Some(p) = &planner_tx {
+                        pending.push_back(Instant::now());
+                        p.send(job)
+                            .map_err(|_| Error::Gpu("stream: the planner thread stopped".into()))?;
+                    }
+                }
+                // Whatever evidence is back already counts; with `sync`, wait for all.
+                while let Ok(e) = rx.try_recv() {
+                    match e {
+                        Event::Line(..) | Event::End => deferred.push_back(e),
+                        other => fold(other, &mut stream, &mut pending, &mut summary)?,
+                    }
+                }
+                while sync && !pending.is_empty() {
+                    match rx.recv() {
+                        Ok(e @ (Event::Line(..) | Event::End)) => deferred.push_back(e),
+                        Ok(other) => fold(other, &mut stream, &mut pending, &mut summary)?,
+                        Err(_) => break,
+                    }
+                }
+                write_update(out, &stream, pending.len(), false)?;
+                summary.frame_seconds.push(taken.elapsed().as_secs_f64());
+            }
+            Event::End => {
+                ended = true;
+                break;
+            }
+            other => fold(other, &mut stream, &mut pending, &mut summary)?,
+        }
+    }
+    drop(planner_tx);
+    if ended && stream.frames() > 0 && !pending.is_empty() {
+        while !pending.is_empty() {
+            match rx.recv_timeout(Duration::from_secs(600)) {
+                Ok(e) => fold(e, &mut stream, &mut pending, &mut summary)?,
+                Err(_) => break,
+            }
+        }
+        write_update(out, &stream, pending.len(), true)?;
+    }
+    summary.frames = stream.frames();
+    Ok(summary)
+}
+
+fn write_update(
+    out: &mut dyn Write,
+    stream: &Stream,
+    pending: usize,
+    last: bool,
+) -> Result<(), Error> {
+    let mut models = serde_json::Map::new();
+    for p in stream.posteriors() {
+        let value = match p.probabilities {
+            Some(probs) => {
+                let best = probs
+                    .iter()
+                    .enumerate()
+                    .max_by(|a, b| a.1.total_cmp(b.1))
+                    .map_or(0, |(i, _)| i + 1);
+                serde_json::json!({"best": best, "posterior": probs})
+            }
+            None => serde_json::Value::Null,
+        };
+        models.insert(p.model, value);
+    }
+    let windows: serde_json::Map<String, serde_json::Value> = stream
+        .windows()
+        .into_iter()
+        .map(|(q, n)| (q.to_string(), n.into()))
+        .collect();
+    let mut line = serde_json::json!({
+        "frame": stream.frames() - 1,
+        "time": stream.time().unwrap_or(0.0),
+        "models": models,
+    });
+    if !windows.is_empty() {
+        line["bodygen"] = serde_json::json!({"windows": windows, "pending": pending});
+    }
+    if last {
+        line["final"] = true.into();
+    }
+    writeln!(out, "{line}")
+        .and_then(|()| out.flush())
+        .map_err(|e| Error::io("<stdout>", e))
+}
+
+fn spawn_reader(source: Source, tx: mpsc::Sender<Event>) -> Result<(), Error> {
+    let lines: Box<dyn Iterator<Item = std::io::Result<String>> + Send> = match source {
+        Source::Stdin => Box::new(std::io::BufReader::new(std::io::stdin()).lines()),
+        Source::Replay(path) => {
+            let rec = crate::recording::Recording::load(&path, None)?;
+            let lines: Vec<std::io::Result<String>> = rec
+                .frames
+                .iter()
+                .map(|f| Ok(frame_line(f.time, &f.joints)))
+                .collect();
+            Box::new(lines.into_iter())
+        }
+    };
+    std::thread::spawn(move || {
+        for (i, line) in lines.enumerate() {
+            let Ok(line) = line else { break };
+            if line.trim().is_empty() {
+                continue;
+            }
+            if tx.send(Event::Line(i + 1, line)).is_err() {
+                return;
+            }
+        }
+        let _ = tx.send(Event::End);
+    });
+    Ok(())
+}
+
+/// Starts the planner thread; it says `Ready` (or `Failed`) first.
+fn spawn_planner(
+    scene: &Scene,
+    config: &crate::inference::BodyGenConfig,
+    adapter: Option<String>,
+    tx: mpsc::Sender<Event>,
+) -> Result<mpsc::Sender<WindowJob>, Error> {
+    let (jobs_tx, jobs_rx) = mpsc::channel::<WindowJob>();
+    let model = scene.model.clone();
+    let value = ValueEnsemble::builtin(&scene.actor, &scene.environment).transpose()?;
+    let config = config.clone();
+    let goals: Vec<(usize, DVec3)> = (1..=scene.targets.len())
+        .map(|id| (id, scene.reach_point_of(id)))
+        .collect();
+    std::thread::spawn(move || {
+        let setup = || -> Result<(GpuContext, Planner), Error> {
+            let ctx = GpuContext::new(&AdapterRequest {
+                name: adapter,
+                backends: None,
+            })?;
+            eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
+            let planner =
+                Planner::with_value(&ctx, &model, &config.plan, TABLE_HEIGHT, value.as_ref())?;
+            Ok((ctx, planner))
+        };
+        let (ctx, planner) = match setup() {
+            Ok(p) => {
+                let _ = tx.send(Event::Ready);
+                p
+            }
+            Err(e) => {
+                let _ = tx.send(Event::Failed(format!("{e}")));
+                return;
+            }
+        };
+        let runs = config.runs as usize;
+        let dt = control_dt(&planner, &config.plan);
+        for job in jobs_rx {
+            let plan_window = || -> Result<Vec<Evidence>, Error> {
+                let w = &job.window;
+                let plan_config = PlanConfig {
+                    executed: executed_for(w.span(), dt),
+                    noise_offset: (job.index * goals.len() * runs) as u32,
+                    ..config.plan.clone()
+                };
+                let (states, targets) = w.pairs(&goals, runs);
+                let plan = planner.plan_pairs(&ctx, &states, &targets, &plan_config)?;
+                w.evidence(&plan, 0, &goals, runs, config.timing, dt)
+            };
+            let event = match plan_window() {
+                Ok(rows) => Event::Evidence(rows, Instant::now()),
+                Err(e) => Event::Failed(format!("window at frame {}: {e}", job.window.start)),
+            };
+            if tx.send(event).is_err() {
+                return;
+            }
+        }
+    });
+    Ok(jobs_tx)
+}
+
+/// The p-quantile (0–1) of `x`, s; NaN when empty.
+pub fn quantile(x: &[f64], p: f64) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * p).round() as usize]
+}

@@ -1,0 +1,357 @@
+//! Continuously updated inference: frames arrive one at a time and, after
+//! each, every model's posterior over the targets is brought up to date
+//! (the paper's "continuously updated inference of the intended target").
+//!
+//! Data flow: a frame of keypoints → inverse kinematics warm-started from the
+//! previous frame ([`IkTracker`]) → the heuristics' posteriors at this frame;
+//! and whenever a BodyGen window of `q` frames completes, a [`WindowJob`] to
+//! plan it (on the device, while later frames keep arriving: [`live`]), whose
+//! evidence rows are folded into per-goal sums.
+//!
+//! # The same numbers as `bodygen infer`
+//! Every step is the offline one, on the same inputs: the IK is the same
+//! per-frame solve in the same order; a window's start state uses the same
+//! ±2-frame velocity (known two frames later, before the window ends); the
+//! heuristics see the same samples (the windows they fit never reach further
+//! back than the frames kept); a window is planned alone with the noise its
+//! pairs draw in the whole trial's call (`PlanConfig::noise_offset`), and its
+//! controls are counted from its own span (the offline call counts them from
+//! the longest window, the same at a steady frame rate). Tested.
+//!
+//! # Bounded state
+//! The last `max(q + 3, h + α)` frames (positions, wrists, times), the IK's
+//! pose, each wrist's distance travelled, and per window length the sum of
+//! each goal's DTW — not the stream's history.
+
+pub mod live;
+
+use std::collections::{BTreeMap, VecDeque};
+
+use glam::DVec3;
+use serde::Deserialize;
+
+use crate::error::Error;
+use crate::heuristics::{Heuristic, posterior};
+use crate::ik::{FITTED, IkOptions, IkTracker, smoothed_velocity};
+use crate::inference::{BodyGenConfig, Evidence, Window};
+use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint};
+use crate::scene::Scene;
+
+/// One frame as it arrives: time (s) and keypoints (m, world frame).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputFrame {
+    /// Seconds, increasing.
+    pub time: f64,
+    /// Keypoints in [`JOINTS`] order; `None`: missing.
+    pub joints: [Option<Keypoint>; 19],
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FrameLine {
+    time: f64,
+    joints: BTreeMap<String, Vec<f64>>,
+}
+
+/// Parses one input line: `{"time": s, "joints": {"r_wrist": [x, y, z] or
+/// [x, y, z, confidence], …}}` (metres, bodygen's world frame; Panoptic's
+/// joint names). A joint below the confidence threshold counts as missing;
+/// a frame needs both wrists and at least three of the joints IK fits.
+pub fn parse_frame(line: &str) -> Result<InputFrame, String> {
+    let parsed: FrameLine = serde_json::from_str(line)
+        .map_err(|e| format!("malformed frame at column {}: {e}", e.column()))?;
+    if !parsed.time.is_finite() {
+        return Err(format!("time {} is not finite", parsed.time));
+    }
+    let mut joints = [None; 19];
+    for (name, v) in &parsed.joints {
+        let k = JOINTS
+            .iter()
+            .position(|j| j == name)
+            .ok_or_else(|| format!("unknown joint \"{name}\" (known: {})", JOINTS.join(", ")))?;
+        if v.len() != 3 && v.len() != 4 {
+            return Err(format!(
+                "joint {name} has {} values: expected [x, y, z] or [x, y, z, confidence]",
+                v.len()
+            ));
+        }
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(format!("joint {name} is not finite: {v:?}"));
+        }
+        let confidence = v.get(3).copied().unwrap_or(1.0);
+        if confidence >= MIN_CONFIDENCE {
+            joints[k] = Some(Keypoint {
+                position: DVec3::new(v[0], v[1], v[2]),
+                confidence: confidence.min(1.0),
+            });
+        }
+    }
+    let fitted = FITTED.iter().filter(|&&j| joints[j].is_some()).count();
+    if joints[joint::L_WRIST].is_none() || joints[joint::R_WRIST].is_none() || fitted < 3 {
+        let have: Vec<&str> = (0..19)
+            .filter(|&j| joints[j].is_some())
+            .map(|j| JOINTS[j])
+            .collect();
+        return Err(format!(
+            "missing joints: it has [{}]; a frame needs l_wrist, r_wrist and 3 of [{}]",
+            have.join(", "),
+            FITTED
+                .iter()
+                .map(|&j| JOINTS[j])
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    Ok(InputFrame {
+        time: parsed.time,
+        joints,
+    })
+}
+
+/// The input line of a recorded frame (what [`parse_frame`] reads).
+pub fn frame_line(time: f64, joints: &[Option<Keypoint>; 19]) -> String {
+    let map: serde_json::Map<String, serde_json::Value> = joints
+        .iter()
+        .enumerate()
+        .filter_map(|(j, k)| {
+            let k = k.as_ref()?;
+            let p = k.position;
+            Some((
+                JOINTS[j].to_string(),
+                serde_json::json!([p.x, p.y, p.z, k.confidence]),
+            ))
+        })
+        .collect();
+    serde_json::json!({"time": time, "joints": map}).to_string()
+}
+
+/// Which models a stream runs, and BodyGen's settings.
+#[derive(Clone, Debug)]
+pub struct StreamOptions {
+    /// Heuristics (with their parameters).
+    pub heuristics: Vec<Heuristic>,
+    /// BodyGen, if it runs.
+    pub bodygen: Option<BodyGenConfig>,
+}
+
+/// A completed window, to be planned.
+#[derive(Clone, Debug)]
+pub struct WindowJob {
+    /// Its number among the windows of its length (0, 1, …).
+    pub index: usize,
+    /// The window.
+    pub window: Window,
+}
+
+/// A kept frame.
+#[derive(Clone, Debug)]
+struct Recent {
+    time: f64,
+    qpos: Vec<f64>,
+    wrists: [DVec3; 2],
+}
+
+/// One model's posterior after a frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelPosterior {
+    /// `distance`, `linh`, `paramh` or `bodygen-q<q>`.
+    pub model: String,
+    /// Probability per target (ids 1…), or `None` while too few frames have arrived.
+    pub probabilities: Option<Vec<f64>>,
+}
+
+/// The stream's state.
+pub struct Stream<'m> {
+    tracker: IkTracker<'m>,
+    options: StreamOptions,
+    targets: Vec<DVec3>,
+    recent: VecDeque<Recent>,
+    capacity: usize,
+    frames: usize,
+    travel: [f64; 2],
+    /// Per window length: each goal's summed mean DTW, and windows folded in.
+    sums: BTreeMap<usize, (Vec<f64>, usize)>,
+    /// Per window length: windows handed out.
+    handed: BTreeMap<usize, usize>,
+}
+
+impl<'m> Stream<'m> {
+    /// A stream over `scene`'s actor and targets.
+    pub fn new(scene: &'m Scene, options: StreamOptions) -> Result<Stream<'m>, Error> {
+        let mut capacity = 1;
+        for h in &options.heuristics {
+            let history = match *h {
+                Heuristic::Distance { .. } => 1,
+                Heuristic::LinH { history, .. } => history,
+                Heuristic::ParamH { history, .. } => history.max(3),
+            };
+            capacity = capacity.max(history + h.shifts());
+        }
+        let mut sums = BTreeMap::new();
+        if let Some(b) = &options.bodygen {
+            if let Some(q) = b.q.iter().find(|&&q| q < 2) {
+                return Err(Error::Usage(format!(
+                    "stream: BodyGen windows of {q} frame(s): a window's start velocity needs the two frames after it, so q ≥ 2"
+                )));
+            }
+            for &q in &b.q {
+                capacity = capacity.max(q + 3);
+                sums.insert(q, (vec![0.0; scene.targets.len()], 0));
+            }
+        }
+        Ok(Stream {
+            tracker: IkTracker::new(&scene.model, &IkOptions::default())?,
+            targets: scene.targets.to_vec(),
+            options,
+            recent: VecDeque::with_capacity(capacity + 1),
+            capacity,
+            frames: 0,
+            travel: [0.0; 2],
+            sums,
+            handed: BTreeMap::new(),
+        })
+    }
+
+    /// Frames taken so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// The time of the last frame taken, s.
+    pub fn time(&self) -> Option<f64> {
+        self.recent.back().map(|r| r.time)
+    }
+
+    /// How many frames are kept (the bound on the stream's history).
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Takes the next frame; returns the windows it completes. A frame not
+    /// after the previous one is refused (and changes nothing).
+    pub fn push(&mut self, frame: &InputFrame) -> Result<Vec<WindowJob>, String> {
+        if let Some(last) = self.time()
+            && frame.time <= last
+        {
+            return Err(format!(
+                "time {} s is not after the previous frame's {last} s",
+                frame.time
+            ));
+        }
+        let solved = self.tracker.push(&frame.joints);
+        if let Some(prev) = self.recent.back() {
+            for k in 0..2 {
+                self.travel[k] += (solved.wrists[k] - prev.wrists[k]).length();
+            }
+        }
+        self.recent.push_back(Recent {
+            time: frame.time,
+            qpos: solved.qpos,
+            wrists: solved.wrists,
+        });
+        if self.recent.len() > self.capacity {
+            self.recent.pop_front();
+        }
+        let current = self.frames;
+        self.frames += 1;
+        let mut jobs = Vec::new();
+        if let Some(b) = &self.options.bodygen {
+            for &q in &b.q {
+                let k = self.handed.get(&q).copied().unwrap_or(0);
+                let start = 1 + k * q;
+                if start + q - 1 == current {
+                    jobs.push(WindowJob {
+                        index: k,
+                        window: self.window(start, q),
+                    });
+                    self.handed.insert(q, k + 1);
+                }
+            }
+        }
+        Ok(jobs)
+    }
+
+    /// Global frame `f` among the kept ones.
+    fn kept(&self, f: usize) -> &Recent {
+        let first = self.frames - self.recent.len();
+        &self.recent[f - first]
+    }
+
+    /// Window `start` of length `q`, which has just completed.
+    fn window(&self, start: usize, q: usize) -> Window {
+        let from = start - 1;
+        // The velocity of frame `from`: frames from − 2 … from + 2 (all kept).
+        let lo = from.saturating_sub(2);
+        let hi = from + 2;
+        let times: Vec<f64> = (lo..=hi).map(|f| self.kept(f).time).collect();
+        let qs: Vec<Vec<f64>> = (lo..=hi).map(|f| self.kept(f).qpos.clone()).collect();
+        let qvel = smoothed_velocity(&times, &qs, from - lo, qs.len());
+        let wrist = usize::from(self.travel[1] > self.travel[0]);
+        let t0 = self.kept(from).time;
+        Window {
+            q,
+            start,
+            state: self
+                .kept(from)
+                .qpos
+                .iter()
+                .chain(&qvel)
+                .map(|&x| x as f32)
+                .collect(),
+            wrist,
+            from: self.kept(from).wrists[wrist],
+            observed: (start..start + q)
+                .map(|f| self.kept(f).wrists[wrist].to_array())
+                .collect(),
+            at: (start..start + q).map(|f| self.kept(f).time - t0).collect(),
+        }
+    }
+
+    /// Folds a planned window's evidence rows into the sums.
+    pub fn add_evidence(&mut self, rows: &[Evidence]) {
+        let mut seen = Vec::new();
+        for e in rows {
+            if let Some((sum, windows)) = self.sums.get_mut(&e.q) {
+                sum[e.goal - 1] += e.mean;
+                if !seen.contains(&e.q) {
+                    *windows += 1;
+                    seen.push(e.q);
+                }
+            }
+        }
+    }
+
+    /// Windows folded in, per length.
+    pub fn windows(&self) -> BTreeMap<usize, usize> {
+        self.sums.iter().map(|(&q, (_, n))| (q, *n)).collect()
+    }
+
+    /// Every model's posterior after the last frame.
+    pub fn posteriors(&self) -> Vec<ModelPosterior> {
+        let mut out = Vec::new();
+        let wrist = usize::from(self.travel[1] > self.travel[0]);
+        let path: Vec<DVec3> = self.recent.iter().map(|r| r.wrists[wrist]).collect();
+        let times: Vec<f64> = self.recent.iter().map(|r| r.time).collect();
+        for h in &self.options.heuristics {
+            let probabilities = path.len().checked_sub(1).and_then(|stop| {
+                h.log_likelihoods(&path, &times, stop, &self.targets)
+                    .ok()
+                    .map(|ll| posterior(&ll))
+            });
+            out.push(ModelPosterior {
+                model: h.name().to_string(),
+                probabilities,
+            });
+        }
+        if let Some(b) = &self.options.bodygen {
+            for (q, (sum, _)) in &self.sums {
+                let ll: Vec<f64> = sum.iter().map(|s| -b.beta3 * s).collect();
+                out.push(ModelPosterior {
+                    model: format!("bodygen-q{q}"),
+                    probabilities: Some(posterior(&ll)),
+                });
+            }
+        }
+        out
+    }
+}
