@@ -117,7 +117,10 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
             heuristics: Vec::new(),
             bodygen: Some(config.clone()),
         },
-        Source::Replay(path),
+        Source::Replay {
+            path,
+            realtime: false,
+        },
         true,
         None,
         &mut out,

@@ -130,6 +130,9 @@ enum Command {
         /// Read the frames of this recording (Panoptic folder or compact CSV) instead of stdin.
         #[arg(long)]
         replay: Option<PathBuf>,
+        /// With --replay: send each frame at its recorded time (as a camera would), not at once.
+        #[arg(long, requires = "replay")]
+        realtime: bool,
         /// Write a frame's line only once its BodyGen windows are planned (every line then equals `bodygen infer`).
         #[arg(long)]
         sync: bool,
@@ -469,6 +472,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             actor,
             models,
             replay,
+            realtime,
             sync,
             adapter,
             stats,
@@ -477,6 +481,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             &actor,
             &models,
             replay,
+            realtime,
             sync,
             adapter,
             stats.as_deref(),

@@ -8,11 +8,13 @@ use crate::stream::StreamOptions;
 use crate::stream::live::{Source, quantile, run};
 
 /// Runs the stream and reports its latencies on stderr (and as JSON in `stats`).
+#[allow(clippy::too_many_arguments, reason = "the command's flags")]
 pub fn stream(
     scene: &str,
     actor: &str,
     models: &[String],
     replay: Option<PathBuf>,
+    realtime: bool,
     sync: bool,
     adapter: Option<String>,
     stats: Option<&Path>,
@@ -28,7 +30,7 @@ pub fn stream(
         .any(|m| m.trim() == "bodygen")
         .then(crate::inference::BodyGenConfig::default);
     let q = bodygen.as_ref().map(|b| b.q.clone()).unwrap_or_default();
-    let source = replay.map_or(Source::Stdin, Source::Replay);
+    let source = replay.map_or(Source::Stdin, |path| Source::Replay { path, realtime });
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let summary = run(
@@ -58,7 +60,7 @@ pub fn stream(
         )));
     }
     eprintln!(
-        "  per frame (taken → update written{}): median {:.2} ms, p99 {:.2} ms — sustains {:.0} frames/s",
+        "  per frame (taken → update written{}): median {:.2} ms, p99 {:.2} ms — sustains {:.1} frames/s",
         if sync {
             ", waiting for its windows"
         } else {

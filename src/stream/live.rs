@@ -3,7 +3,8 @@
 //!
 //! - **Reader**: lines from stdin (or the frames of a recording, `--replay`).
 //! - **Planner**: owns the GPU context and planner; plans each completed
-//!   window alone (see [`super`]) and sends its evidence rows back.
+//!   window (see [`super`]) — the windows that queued while it was busy in
+//!   one call — and sends their evidence rows back.
 //! - **Main**: takes a frame, hands its completed windows to the planner,
 //!   folds in whatever evidence has come back, and writes one JSON line.
 //!   With `sync`, it waits for a frame's windows before writing its line
@@ -35,8 +36,14 @@ use crate::value::ValueEnsemble;
 pub enum Source {
     /// JSON lines on stdin.
     Stdin,
-    /// The frames of a recording, as lines, as fast as they are taken.
-    Replay(std::path::PathBuf),
+    /// The frames of a recording, as lines: as fast as they are taken, or
+    /// (`realtime`) each at its own time after the first.
+    Replay {
+        /// Panoptic folder or compact CSV.
+        path: std::path::PathBuf,
+        /// Pace the frames at their times.
+        realtime: bool,
+    },
 }
 
 /// What the loop measured.
@@ -224,20 +231,39 @@ fn write_update(
 }
 
 fn spawn_reader(source: Source, tx: mpsc::Sender<Event>) -> Result<(), Error> {
-    let lines: Box<dyn Iterator<Item = std::io::Result<String>> + Send> = match source {
-        Source::Stdin => Box::new(std::io::BufReader::new(std::io::stdin()).lines()),
-        Source::Replay(path) => {
-            let rec = crate::recording::Recording::load(&path, None)?;
-            let lines: Vec<std::io::Result<String>> = rec
-                .frames
-                .iter()
-                .map(|f| Ok(frame_line(f.time, &f.joints)))
-                .collect();
-            Box::new(lines.into_iter())
-        }
-    };
+    // Per line: when to send it after the start (None: at once).
+    let lines: Box<dyn Iterator<Item = (std::io::Result<String>, Option<f64>)> + Send> =
+        match source {
+            Source::Stdin => Box::new(
+                std::io::BufReader::new(std::io::stdin())
+                    .lines()
+                    .map(|l| (l, None)),
+            ),
+            Source::Replay { path, realtime } => {
+                let rec = crate::recording::Recording::load(&path, None)?;
+                let t0 = rec.frames.first().map_or(0.0, |f| f.time);
+                let lines: Vec<_> = rec
+                    .frames
+                    .iter()
+                    .map(|f| {
+                        (
+                            Ok(frame_line(f.time, &f.joints)),
+                            realtime.then_some(f.time - t0),
+                        )
+                    })
+                    .collect();
+                Box::new(lines.into_iter())
+            }
+        };
+    let start = Instant::now();
     std::thread::spawn(move || {
-        for (i, line) in lines.enumerate() {
+        for (i, (line, at)) in lines.enumerate() {
+            if let Some(at) = at {
+                let wait = at - start.elapsed().as_secs_f64();
+                if wait > 0.0 {
+                    std::thread::sleep(Duration::from_secs_f64(wait));
+                }
+            }
             let Ok(line) = line else { break };
             if line.trim().is_empty() {
                 continue;
@@ -288,24 +314,75 @@ fn spawn_planner(
         };
         let runs = config.runs as usize;
         let dt = control_dt(&planner, &config.plan);
-        for job in jobs_rx {
-            let plan_window = || -> Result<Vec<Evidence>, Error> {
-                let w = &job.window;
-                let plan_config = PlanConfig {
-                    executed: executed_for(w.span(), dt),
-                    noise_offset: (job.index * goals.len() * runs) as u32,
-                    ..config.plan.clone()
+        let per_window = goals.len() * runs;
+        while let Ok(first) = jobs_rx.recv() {
+            // Windows that queued while the last plan ran go in one call:
+            // consecutive windows of one length draw consecutive noise
+            // streams, so one call from the first's offset gives each its
+            // own numbers, at a fraction of the calls' cost.
+            let mut queued = vec![first];
+            while let Ok(more) = jobs_rx.try_recv() {
+                queued.push(more);
+            }
+            let mut i = 0;
+            while i < queued.len() {
+                let head = &queued[i];
+                let executed = executed_for(head.window.span(), dt);
+                let mut end = i + 1;
+                while end < queued.len()
+                    && queued[end].window.q == head.window.q
+                    && queued[end].index == queued[end - 1].index + 1
+                    && executed_for(queued[end].window.span(), dt) == executed
+                {
+                    end += 1;
+                }
+                let group = &queued[i..end];
+                let plan_group = || -> Result<Vec<Vec<Evidence>>, Error> {
+                    let plan_config = PlanConfig {
+                        executed,
+                        noise_offset: (group[0].index * per_window) as u32,
+                        ..config.plan.clone()
+                    };
+                    let (mut states, mut targets) = (Vec::new(), Vec::new());
+                    for job in group {
+                        let (s, t) = job.window.pairs(&goals, runs);
+                        states.extend(s);
+                        targets.extend(t);
+                    }
+                    let plan = planner.plan_pairs(&ctx, &states, &targets, &plan_config)?;
+                    group
+                        .iter()
+                        .enumerate()
+                        .map(|(k, job)| {
+                            job.window.evidence(
+                                &plan,
+                                k * per_window,
+                                &goals,
+                                runs,
+                                config.timing,
+                                dt,
+                            )
+                        })
+                        .collect()
                 };
-                let (states, targets) = w.pairs(&goals, runs);
-                let plan = planner.plan_pairs(&ctx, &states, &targets, &plan_config)?;
-                w.evidence(&plan, 0, &goals, runs, config.timing, dt)
-            };
-            let event = match plan_window() {
-                Ok(rows) => Event::Evidence(rows, Instant::now()),
-                Err(e) => Event::Failed(format!("window at frame {}: {e}", job.window.start)),
-            };
-            if tx.send(event).is_err() {
-                return;
+                match plan_group() {
+                    Ok(rows) => {
+                        let done = Instant::now();
+                        for r in rows {
+                            if tx.send(Event::Evidence(r, done)).is_err() {
+                                return;
+                            }
+                        }
+                    }
+                    Err(e) => {
+                        let _ = tx.send(Event::Failed(format!(
+                            "window at frame {}: {e}",
+                            group[0].window.start
+                        )));
+                        return;
+                    }
+                }
+                i = end;
             }
         }
     });
