@@ -204,3 +204,121 @@ fn bad_lines_are_skipped_and_the_stream_goes_on() {
         .expect("next");
     assert_eq!(stream.frames(), 2);
 }
+
+fn run_heuristics(scene: &Scene, source: Source) -> String {
+    let mut out = Vec::new();
+    run(
+        scene,
+        StreamOptions {
+            heuristics: ["distance", "linh", "paramh"]
+                .iter()
+                .map(|m| Heuristic::named(m).expect("model"))
+                .collect(),
+            bodygen: None,
+        },
+        source,
+        false,
+        None,
+        &mut out,
+    )
+    .expect("stream");
+    String::from_utf8(out).expect("utf-8")
+}
+
+#[test]
+fn following_a_panoptic_folder_as_its_files_appear_gives_the_replays_lines() {
+    let (scene, rec) = reach(11);
+    let dir = std::env::temp_dir().join(format!("bodygen-follow-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let full = dir.join("full");
+    rec.write_panoptic(&full).expect("write");
+    let replayed = run_heuristics(
+        &scene,
+        Source::Replay {
+            path: full.clone(),
+            realtime: false,
+        },
+    );
+    let live = dir.join("live");
+    std::fs::create_dir_all(&live).expect("dir");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&full)
+        .expect("read")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    files.sort();
+    let writer = {
+        let live = live.clone();
+        std::thread::spawn(move || {
+            for f in files {
+                std::fs::copy(&f, live.join(f.file_name().expect("name"))).expect("copy");
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+        })
+    };
+    let followed = run_heuristics(
+        &scene,
+        Source::Follow {
+            dir: live,
+            body: None,
+            idle: std::time::Duration::from_millis(500),
+        },
+    );
+    writer.join().expect("writer");
+    assert_eq!(followed.lines().count(), rec.frames.len());
+    assert_eq!(followed, replayed);
+}
+
+#[test]
+fn the_command_reads_stdin_reports_bad_lines_and_keeps_going() {
+    use std::io::Write as _;
+    let (_, rec) = reach(2);
+    let mut input = String::new();
+    for (i, f) in rec.frames.iter().take(12).enumerate() {
+        if i == 4 {
+            input.push_str("{\"time\": 0.1, \"joints\": {\"r_wrist\": [NaN, 0, 0]}}\n");
+        }
+        if i == 7 {
+            // A repeat of an earlier frame: out of order.
+            input.push_str(&frame_line(rec.frames[2].time, &rec.frames[2].joints));
+            input.push('\n');
+        }
+        input.push_str(&frame_line(f.time, &f.joints));
+        input.push('\n');
+    }
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bodygen"))
+        .args(["stream", "--models", "distance,linh"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("bodygen stream");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(input.as_bytes())
+        .expect("write");
+    let out = child.wait_with_output().expect("wait");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("line 5: malformed"), "{stderr}");
+    assert!(
+        stderr.contains("line 9: time") && stderr.contains("not after"),
+        "{stderr}"
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    assert_eq!(lines.len(), 12, "one line per good frame");
+    assert_eq!(lines[11]["frame"], 11);
+    assert!(lines[0]["models"]["linh"].is_null(), "LinH needs 5 frames");
+    let best = lines[11]["models"]["distance"]["best"]
+        .as_u64()
+        .expect("best");
+    assert!((1..=18).contains(&best));
+}

@@ -133,6 +133,15 @@ enum Command {
         /// With --replay: send each frame at its recorded time (as a camera would), not at once.
         #[arg(long, requires = "replay")]
         realtime: bool,
+        /// Follow a Panoptic folder: take its body3DScene_*.json files as they appear.
+        #[arg(long, conflicts_with = "replay")]
+        follow: Option<PathBuf>,
+        /// With --follow: the Panoptic body id (default: the only one).
+        #[arg(long, requires = "follow")]
+        body: Option<i64>,
+        /// With --follow: end after this many seconds without a new file.
+        #[arg(long, default_value_t = 5.0)]
+        idle: f64,
         /// Write a frame's line only once its BodyGen windows are planned (every line then equals `bodygen infer`).
         #[arg(long)]
         sync: bool,
@@ -473,6 +482,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             models,
             replay,
             realtime,
+            follow,
+            body,
+            idle,
             sync,
             adapter,
             stats,
@@ -480,8 +492,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             &scene,
             &actor,
             &models,
-            replay,
-            realtime,
+            streaming::source(replay, realtime, follow, body, idle)?,
             sync,
             adapter,
             stats.as_deref(),

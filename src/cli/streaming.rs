@@ -7,14 +7,34 @@ use crate::scene::Scene;
 use crate::stream::StreamOptions;
 use crate::stream::live::{Source, quantile, run};
 
+/// Where the frames come from, as the flags say.
+pub fn source(
+    replay: Option<PathBuf>,
+    realtime: bool,
+    follow: Option<PathBuf>,
+    body: Option<i64>,
+    idle: f64,
+) -> Result<Source, Error> {
+    if !(idle.is_finite() && idle > 0.0) {
+        return Err(Error::Usage(format!("--idle {idle}: seconds > 0")));
+    }
+    Ok(match (replay, follow) {
+        (Some(path), _) => Source::Replay { path, realtime },
+        (None, Some(dir)) => Source::Follow {
+            dir,
+            body,
+            idle: std::time::Duration::from_secs_f64(idle),
+        },
+        (None, None) => Source::Stdin,
+    })
+}
+
 /// Runs the stream and reports its latencies on stderr (and as JSON in `stats`).
-#[allow(clippy::too_many_arguments, reason = "the command's flags")]
 pub fn stream(
     scene: &str,
     actor: &str,
     models: &[String],
-    replay: Option<PathBuf>,
-    realtime: bool,
+    source: Source,
     sync: bool,
     adapter: Option<String>,
     stats: Option<&Path>,
@@ -30,7 +50,6 @@ pub fn stream(
         .any(|m| m.trim() == "bodygen")
         .then(crate::inference::BodyGenConfig::default);
     let q = bodygen.as_ref().map(|b| b.q.clone()).unwrap_or_default();
-    let source = replay.map_or(Source::Stdin, |path| Source::Replay { path, realtime });
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     let summary = run(

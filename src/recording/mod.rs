@@ -147,6 +147,80 @@ struct PanopticBody {
     joints19: Vec<f64>,
 }
 
+/// The frame number of a Panoptic frame file's name (`body3DScene_<n>.json`), if it is one.
+pub fn panoptic_frame_number(path: &Path) -> Option<Result<u64, Error>> {
+    let name = path.file_name()?.to_str()?;
+    let number = name.strip_prefix("body3DScene_")?.strip_suffix(".json")?;
+    Some(number.parse().map_err(|_| {
+        Error::Usage(format!(
+            "{}: the frame number \"{number}\" is not a number",
+            path.display()
+        ))
+    }))
+}
+
+/// Reads one Panoptic frame file (frame `index`); `chosen` is the body to take
+/// (the only one in the first frame with a body, when `None`). Its time is
+/// `univTime` (s), else `index / 29.97`, not yet made relative to the first frame.
+pub fn panoptic_frame(
+    path: &Path,
+    index: u64,
+    chosen: &mut Option<i64>,
+    min_confidence: f64,
+) -> Result<Frame, Error> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let bad = |what: String| Error::Usage(format!("{} (frame {index}): {what}", path.display()));
+    let parsed: PanopticFrame = serde_json::from_str(&text).map_err(|e| {
+        bad(format!(
+            "malformed JSON at line {}, column {}: {e}",
+            e.line(),
+            e.column()
+        ))
+    })?;
+    if chosen.is_none() {
+        let ids: Vec<i64> = parsed.bodies.iter().map(|b| b.id).collect();
+        match ids.as_slice() {
+            [] => {}
+            [one] => *chosen = Some(*one),
+            many => {
+                return Err(bad(format!(
+                    "several bodies ({many:?}): choose one with --body"
+                )));
+            }
+        }
+    }
+    let time = parsed
+        .univ_time
+        .map_or(index as f64 / PANOPTIC_FPS, |ms| ms / 1000.0);
+    let mut joints = [None; 19];
+    if let Some(b) = parsed.bodies.iter().find(|b| Some(b.id) == *chosen) {
+        if b.joints19.len() != 76 {
+            return Err(bad(format!(
+                "body {} has {} joints19 values, expected 76 (19 × x, y, z, confidence)",
+                b.id,
+                b.joints19.len()
+            )));
+        }
+        for (k, slot) in joints.iter_mut().enumerate() {
+            let v = &b.joints19[4 * k..4 * k + 4];
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(bad(format!("joint {} is not finite", JOINTS[k])));
+            }
+            if v[3] >= min_confidence {
+                *slot = Some(Keypoint {
+                    position: from_panoptic_cm(v[0], v[1], v[2]),
+                    confidence: v[3].min(1.0),
+                });
+            }
+        }
+    }
+    Ok(Frame {
+        index,
+        time,
+        joints,
+    })
+}
+
 impl Recording {
     /// Reads a recording: a Panoptic folder, or a compact CSV file. `body`
     /// picks the Panoptic body id (default: the only one, else an error listing them).
@@ -168,21 +242,8 @@ impl Recording {
         let mut files = Vec::new();
         for entry in entries {
             let path = entry.map_err(|e| Error::io(dir, e))?.path();
-            let name = path
-                .file_name()
-                .and_then(|n| n.to_str())
-                .unwrap_or_default();
-            if let Some(number) = name
-                .strip_prefix("body3DScene_")
-                .and_then(|n| n.strip_suffix(".json"))
-            {
-                let index: u64 = number.parse().map_err(|_| {
-                    Error::Usage(format!(
-                        "{}: the frame number \"{number}\" is not a number",
-                        path.display()
-                    ))
-                })?;
-                files.push((index, path));
+            if let Some(index) = panoptic_frame_number(&path) {
+                files.push((index?, path));
             }
         }
         if files.is_empty() {
@@ -195,58 +256,7 @@ impl Recording {
         let mut chosen = body;
         let mut frames = Vec::with_capacity(files.len());
         for (index, path) in &files {
-            let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-            let bad =
-                |what: String| Error::Usage(format!("{} (frame {index}): {what}", path.display()));
-            let parsed: PanopticFrame = serde_json::from_str(&text).map_err(|e| {
-                bad(format!(
-                    "malformed JSON at line {}, column {}: {e}",
-                    e.line(),
-                    e.column()
-                ))
-            })?;
-            if chosen.is_none() {
-                let ids: Vec<i64> = parsed.bodies.iter().map(|b| b.id).collect();
-                match ids.as_slice() {
-                    [] => {}
-                    [one] => chosen = Some(*one),
-                    many => {
-                        return Err(bad(format!(
-                            "several bodies ({many:?}): choose one with --body"
-                        )));
-                    }
-                }
-            }
-            let time = parsed
-                .univ_time
-                .map_or(*index as f64 / PANOPTIC_FPS, |ms| ms / 1000.0);
-            let mut joints = [None; 19];
-            if let Some(b) = parsed.bodies.iter().find(|b| Some(b.id) == chosen) {
-                if b.joints19.len() != 76 {
-                    return Err(bad(format!(
-                        "body {} has {} joints19 values, expected 76 (19 × x, y, z, confidence)",
-                        b.id,
-                        b.joints19.len()
-                    )));
-                }
-                for (k, slot) in joints.iter_mut().enumerate() {
-                    let v = &b.joints19[4 * k..4 * k + 4];
-                    if v.iter().any(|x| !x.is_finite()) {
-                        return Err(bad(format!("joint {} is not finite", JOINTS[k])));
-                    }
-                    if v[3] >= min_confidence {
-                        *slot = Some(Keypoint {
-                            position: from_panoptic_cm(v[0], v[1], v[2]),
-                            confidence: v[3].min(1.0),
-                        });
-                    }
-                }
-            }
-            frames.push(Frame {
-                index: *index,
-                time,
-                joints,
-            });
+            frames.push(panoptic_frame(path, *index, &mut chosen, min_confidence)?);
         }
         let t0 = frames[0].time;
         for f in &mut frames {

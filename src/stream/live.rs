@@ -44,6 +44,16 @@ pub enum Source {
         /// Pace the frames at their times.
         realtime: bool,
     },
+    /// A Panoptic folder as its `body3DScene_*.json` files appear; the
+    /// stream ends when no new file has come for `idle`.
+    Follow {
+        /// The folder.
+        dir: std::path::PathBuf,
+        /// Panoptic body id (default: the only one).
+        body: Option<i64>,
+        /// How long to wait for a new file.
+        idle: Duration,
+    },
 }
 
 /// What the loop measured.
@@ -64,6 +74,7 @@ pub struct Summary {
 
 enum Event {
     Line(usize, String),
+    Bad(String),
     End,
     Ready,
     Evidence(Vec<Evidence>, Instant),
@@ -153,19 +164,25 @@ pub fn run(
                 // Whatever evidence is back already counts; with `sync`, wait for all.
                 while let Ok(e) = rx.try_recv() {
                     match e {
-                        Event::Line(..) | Event::End => deferred.push_back(e),
+                        Event::Line(..) | Event::Bad(_) | Event::End => deferred.push_back(e),
                         other => fold(other, &mut stream, &mut pending, &mut summary)?,
                     }
                 }
                 while sync && !pending.is_empty() {
                     match rx.recv() {
-                        Ok(e @ (Event::Line(..) | Event::End)) => deferred.push_back(e),
+                        Ok(e @ (Event::Line(..) | Event::Bad(_) | Event::End)) => {
+                            deferred.push_back(e)
+                        }
                         Ok(other) => fold(other, &mut stream, &mut pending, &mut summary)?,
                         Err(_) => break,
                     }
                 }
                 write_update(out, &stream, pending.len(), false)?;
                 summary.frame_seconds.push(taken.elapsed().as_secs_f64());
+            }
+            Event::Bad(why) => {
+                eprintln!("stream: {why}; skipped");
+                summary.skipped += 1;
             }
             Event::End => {
                 ended = true;
@@ -239,6 +256,16 @@ fn spawn_reader(source: Source, tx: mpsc::Sender<Event>) -> Result<(), Error> {
                     .lines()
                     .map(|l| (l, None)),
             ),
+            Source::Follow { dir, body, idle } => {
+                if !dir.is_dir() {
+                    return Err(Error::Usage(format!(
+                        "--follow {}: not a folder",
+                        dir.display()
+                    )));
+                }
+                std::thread::spawn(move || follow(&dir, body, idle, &tx));
+                return Ok(());
+            }
             Source::Replay { path, realtime } => {
                 let rec = crate::recording::Recording::load(&path, None)?;
                 let t0 = rec.frames.first().map_or(0.0, |f| f.time);
@@ -275,6 +302,65 @@ fn spawn_reader(source: Source, tx: mpsc::Sender<Event>) -> Result<(), Error> {
         let _ = tx.send(Event::End);
     });
     Ok(())
+}
+
+/// Sends the frames of Panoptic folder `dir` as their files appear, in
+/// frame order. The newest file is taken once a later one exists or its size
+/// has stayed the same over one poll (a writer may still be writing it).
+fn follow(dir: &std::path::Path, body: Option<i64>, idle: Duration, tx: &mpsc::Sender<Event>) {
+    use crate::recording::{MIN_CONFIDENCE, panoptic_frame, panoptic_frame_number};
+    let poll = Duration::from_millis(20);
+    let mut taken: Option<u64> = None;
+    let mut chosen = body;
+    let mut t0: Option<f64> = None;
+    let mut newest_size: Option<(u64, u64)> = None;
+    let mut last_new = Instant::now();
+    let mut number = 0;
+    loop {
+        let mut files: Vec<(u64, std::path::PathBuf, u64)> = std::fs::read_dir(dir)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| {
+                let path = e.path();
+                let index = panoptic_frame_number(&path)?.ok()?;
+                let size = e.metadata().ok()?.len();
+                (taken.is_none_or(|t| index > t)).then_some((index, path, size))
+            })
+            .collect();
+        files.sort();
+        let mut progressed = false;
+        for (k, (index, path, size)) in files.iter().enumerate() {
+            let last = k + 1 == files.len();
+            if last && newest_size != Some((*index, *size)) {
+                // New or still growing: take it at the next poll if it stays so.
+                newest_size = Some((*index, *size));
+                progressed = true;
+                break;
+            }
+            number += 1;
+            taken = Some(*index);
+            progressed = true;
+            let event = match panoptic_frame(path, *index, &mut chosen, MIN_CONFIDENCE) {
+                Ok(frame) => {
+                    let start = *t0.get_or_insert(frame.time);
+                    Event::Line(number, frame_line(frame.time - start, &frame.joints))
+                }
+                Err(e) => Event::Bad(format!("{e}")),
+            };
+            if tx.send(event).is_err() {
+                return;
+            }
+        }
+        if progressed {
+            last_new = Instant::now();
+        }
+        if last_new.elapsed() >= idle {
+            let _ = tx.send(Event::End);
+            return;
+        }
+        std::thread::sleep(poll);
+    }
 }
 
 /// Starts the planner thread; it says `Ready` (or `Failed`) first.
