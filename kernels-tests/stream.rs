@@ -322,3 +322,56 @@ fn the_command_reads_stdin_reports_bad_lines_and_keeps_going() {
         .expect("best");
     assert!((1..=18).contains(&best));
 }
+
+#[test]
+fn a_replayed_recording_streams_what_bodygen_infer_writes_at_its_stops() {
+    let (_, rec) = reach(14);
+    let dir = std::env::temp_dir().join(format!("bodygen-stream-infer-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let recording = dir.join("reach.csv");
+    rec.write_compact(&recording).expect("write");
+    let post = dir.join("post.csv");
+    let bodygen = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bodygen"))
+            .args(args)
+            .output()
+            .expect("bodygen");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).expect("utf-8")
+    };
+    let r = recording.to_str().expect("utf-8");
+    bodygen(&[
+        "infer",
+        "--recording",
+        r,
+        "--out",
+        post.to_str().expect("utf-8"),
+    ]);
+    let lines: Vec<serde_json::Value> = bodygen(&["stream", "--replay", r])
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    let table = std::fs::read_to_string(&post).expect("post.csv");
+    let mut compared = 0;
+    // stop,frame,time,model,target,probability (6 decimals)
+    for row in table.lines().skip(1) {
+        let v: Vec<&str> = row.split(',').collect();
+        let frame: usize = v[1].parse().expect("frame");
+        let target: usize = v[4].parse().expect("target");
+        let want: f64 = v[5].parse().expect("probability");
+        let got = lines[frame]["models"][v[3]]["posterior"][target - 1]
+            .as_f64()
+            .expect("streamed probability");
+        assert!(
+            (got - want).abs() <= 5e-7,
+            "{} at frame {frame}, target {target}: {got} vs {want}",
+            v[3]
+        );
+        compared += 1;
+    }
+    assert_eq!(compared, 5 * 3 * 18, "5 stops × 3 heuristics × 18 targets");
+}
