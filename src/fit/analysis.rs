@@ -192,15 +192,7 @@ pub fn analyse(
 ) -> Result<FitReport, Error> {
     let families = stimuli.families();
     let obs = &answers.observations;
-    let conditions: Vec<String> = {
-        let mut v: Vec<String> = Vec::new();
-        for s in &stimuli.stimuli {
-            if !v.contains(&s.condition) {
-                v.push(s.condition.clone());
-            }
-        }
-        v
-    };
+    let conditions = stimuli.conditions();
     let in_condition = |c: &str, o: &Observation| stimuli.stimuli[o.stimulus].condition == c;
 
     // Group fits: per condition × model × fold (0: odd targets train, 1: even).

@@ -169,6 +169,17 @@ impl Stimuli {
             .collect()
     }
 
+    /// The conditions, in the order the stimuli first show them.
+    pub fn conditions(&self) -> Vec<String> {
+        let mut v: Vec<String> = Vec::new();
+        for s in &self.stimuli {
+            if !v.contains(&s.condition) {
+                v.push(s.condition.clone());
+            }
+        }
+        v
+    }
+
     /// The grid of `family`'s discrete parameter.
     pub fn grid(&self, family: Family) -> &[usize] {
         &self.grids[&family]

@@ -7,14 +7,11 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::chart;
 use crate::cli::write_file;
 use crate::error::Error;
 use crate::fit::analysis::{FitReport, SubjectFit, best_models};
 use crate::fit::stimuli::{Family, Stimuli};
-
-const COLOURS: [&str; 6] = [
-    "#1b6ca8", "#d1495b", "#edae49", "#00798c", "#66a182", "#8d6a9f",
-];
 
 /// The pair of models the scatter plots compare: BodyGen (y) against ParamH
 /// (x) when both were fitted, else the first two.
@@ -67,15 +64,7 @@ pub fn write_figures(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Resul
     );
     write_file(&out.join("subjects.svg"), svg.as_bytes())?;
     // Targets, coloured by condition.
-    let conditions: Vec<String> = {
-        let mut v: Vec<String> = Vec::new();
-        for t in &report.targets {
-            if !v.contains(&t.condition) {
-                v.push(t.condition.clone());
-            }
-        }
-        v
-    };
+    let conditions = stimuli.conditions();
     let mut points = Vec::new();
     for t in report.targets.iter().filter(|t| t.family == x) {
         if let Some(other) = report
@@ -152,7 +141,7 @@ fn scatter_svg(
             r#"<circle cx="{:.1}" cy="{:.1}" r="4" fill="{}" fill-opacity="0.75"/>"#,
             m + at(x),
             m + size - at(y),
-            COLOURS[c % COLOURS.len()]
+            chart::colour(c)
         );
     }
     for (i, l) in legend.iter().enumerate() {
@@ -161,7 +150,7 @@ fn scatter_svg(
             s,
             r#"<circle cx="{}" cy="{y}" r="4" fill="{}"/><text x="{}" y="{}" font-size="11" font-family="sans-serif">{l}</text>"#,
             m + size + 20.0,
-            COLOURS[i % COLOURS.len()],
+            chart::colour(i),
             m + size + 30.0,
             y + 4.0
         );
@@ -173,15 +162,7 @@ fn scatter_svg(
 /// Cross-validated log-likelihood per answer against the stop, one panel per
 /// condition, one line per model with its 95 % intervals; dashed: chance.
 fn crossval_svg(stimuli: &Stimuli, report: &FitReport) -> String {
-    let conditions: Vec<String> = {
-        let mut v: Vec<String> = Vec::new();
-        for c in &report.cells {
-            if !v.contains(&c.condition) {
-                v.push(c.condition.clone());
-            }
-        }
-        v
-    };
+    let conditions = stimuli.conditions();
     let (pw, ph, m) = (260.0, 200.0, 50.0);
     let n = conditions.len().max(1) as f64;
     let (w, h) = ((m + n * (pw + m)).max(620.0), ph + 110.0);
@@ -210,30 +191,20 @@ fn crossval_svg(stimuli: &Stimuli, report: &FitReport) -> String {
         let top = 40.0;
         let x = |stop: f64| left + 10.0 + (stop - slo) / span * (pw - 20.0);
         let y = |v: f64| top + ph - (v - lo) / (hi - lo) * ph;
-        let _ = write!(
-            s,
-            r##"<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="#fbfbf8" stroke="#999"/><text x="{}" y="{}" font-size="12" font-family="sans-serif" text-anchor="middle">{condition}</text>"##,
-            left + pw / 2.0,
-            top + ph + 32.0
+        let ticks: Vec<(String, f64)> = (0..=3)
+            .map(|t| {
+                let v = lo + (hi - lo) * t as f64 / 3.0;
+                (format!("{v:.2}"), y(v))
+            })
+            .collect();
+        chart::panel(
+            &mut s,
+            (left, top, pw, ph),
+            condition,
+            &ticks,
+            &stimuli.stops,
+            x,
         );
-        for t in 0..=3 {
-            let v = lo + (hi - lo) * t as f64 / 3.0;
-            let _ = write!(
-                s,
-                r#"<text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="end">{v:.2}</text>"#,
-                left - 4.0,
-                y(v) + 3.0
-            );
-        }
-        for &stop in &stimuli.stops {
-            let _ = write!(
-                s,
-                r#"<text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="middle">{:.0}%</text>"#,
-                x(stop),
-                top + ph + 14.0,
-                stop * 100.0
-            );
-        }
         let here: Vec<_> = report
             .cells
             .iter()
@@ -250,7 +221,7 @@ fn crossval_svg(stimuli: &Stimuli, report: &FitReport) -> String {
             chance.join(" ")
         );
         for (mi, f) in report.families.iter().enumerate() {
-            let colour = COLOURS[mi % COLOURS.len()];
+            let colour = chart::colour(mi);
             // Models side by side at each stop, so their intervals do not hide each other.
             let dx = (mi as f64 - (report.families.len() as f64 - 1.0) / 2.0) * 4.0;
             let cells: Vec<_> = here.iter().filter(|c| c.family == *f).collect();
@@ -274,18 +245,8 @@ fn crossval_svg(stimuli: &Stimuli, report: &FitReport) -> String {
             }
         }
     }
-    for (mi, f) in report.families.iter().enumerate() {
-        let lx = m + mi as f64 * 150.0;
-        let _ = write!(
-            s,
-            r#"<rect x="{lx}" y="{}" width="14" height="4" fill="{}"/><text x="{}" y="{}" font-size="11" font-family="sans-serif">{}</text>"#,
-            h - 22.0,
-            COLOURS[mi % COLOURS.len()],
-            lx + 18.0,
-            h - 17.0,
-            f.name()
-        );
-    }
+    let names: Vec<&str> = report.families.iter().map(|f| f.name()).collect();
+    chart::legend(&mut s, &names, m, h);
     s.push_str("</svg>");
     s
 }

@@ -1,6 +1,7 @@
 //! Pictures and tables for people to check: scene layouts now, posteriors and
 //! experiment summaries later.
 
+pub mod chart;
 pub mod fit;
 pub mod html;
 pub mod posterior_view;

@@ -11,6 +11,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::chart;
 use crate::cli::write_file;
 use crate::error::Error;
 use crate::experiment::Experiment;
@@ -149,10 +150,6 @@ pub fn write(out: &Path, experiment: &Experiment, results: &[TrialResult]) -> Re
     Ok(())
 }
 
-const COLOURS: [&str; 6] = [
-    "#1b6ca8", "#d1495b", "#edae49", "#00798c", "#66a182", "#8d6a9f",
-];
-
 /// Argmax accuracy against stop, one panel per condition, one line per model.
 fn accuracy_svg(experiment: &Experiment, rows: &[SummaryRow]) -> String {
     let (pw, ph, m) = (260.0, 200.0, 45.0);
@@ -183,30 +180,18 @@ fn accuracy_svg(experiment: &Experiment, rows: &[SummaryRow]) -> String {
         let top = 40.0;
         let x = |stop: f64| left + (stop - lo) / span * pw;
         let y = |v: f64| top + ph - v * ph;
-        let _ = write!(
-            s,
-            r##"<rect x="{left}" y="{top}" width="{pw}" height="{ph}" fill="#fbfbf8" stroke="#999"/><text x="{}" y="{}" font-size="12" font-family="sans-serif" text-anchor="middle">{}</text>"##,
-            left + pw / 2.0,
-            top + ph + 32.0,
-            c.environment
+        let ticks: Vec<(String, f64)> = [0.0, 0.5, 1.0]
+            .iter()
+            .map(|&v| (format!("{v}"), y(v)))
+            .collect();
+        chart::panel(
+            &mut s,
+            (left, top, pw, ph),
+            &c.environment,
+            &ticks,
+            &experiment.stops,
+            x,
         );
-        for v in [0.0, 0.5, 1.0] {
-            let _ = write!(
-                s,
-                r#"<text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="end">{v}</text>"#,
-                left - 4.0,
-                y(v) + 3.0
-            );
-        }
-        for &stop in &experiment.stops {
-            let _ = write!(
-                s,
-                r#"<text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="middle">{:.0}%</text>"#,
-                x(stop),
-                top + ph + 14.0,
-                stop * 100.0
-            );
-        }
         let here: Vec<&SummaryRow> = rows
             .iter()
             .filter(|r| r.environment == c.environment)
@@ -229,21 +214,11 @@ fn accuracy_svg(experiment: &Experiment, rows: &[SummaryRow]) -> String {
                 s,
                 r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
                 pts.join(" "),
-                COLOURS[mi % COLOURS.len()]
+                chart::colour(mi)
             );
         }
     }
-    for (mi, model) in models.iter().enumerate() {
-        let lx = m + mi as f64 * 150.0;
-        let _ = write!(
-            s,
-            r#"<rect x="{lx}" y="{}" width="14" height="4" fill="{}"/><text x="{}" y="{}" font-size="11" font-family="sans-serif">{model}</text>"#,
-            h - 22.0,
-            COLOURS[mi % COLOURS.len()],
-            lx + 18.0,
-            h - 17.0
-        );
-    }
+    chart::legend(&mut s, &models, m, h);
     s.push_str("</svg>");
     s
 }
