@@ -2,26 +2,13 @@
 //! output), scene pictures, bench JSON and the demo.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 mod support;
-use support::gpu_tests_skipped;
-
-fn bodygen(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bodygen"))
-        .args(args)
-        .output()
-        .expect("run bodygen")
-}
+use support::{bodygen, gpu_tests_skipped, temp_dir};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodygen-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
 }
 
 fn stderr(o: &Output) -> String {

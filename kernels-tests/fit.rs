@@ -5,7 +5,6 @@
 //! stimuli of `kernels-tests/data/fit/results`, made by `make-results.sh`).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use bodygen::adam::Adam;
 use bodygen::experiment::run::{read_settings, read_trials};
@@ -14,6 +13,9 @@ use bodygen::fit::mle::{fit_continuous, nelder_mead, softmax};
 use bodygen::fit::observers::{Mix, simulate};
 use bodygen::fit::responses;
 use bodygen::fit::stimuli::{Family, Stimuli};
+
+mod support;
+use support::{bodygen, bodygen_ok, temp_dir};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -186,7 +188,7 @@ fn the_costs_reproduce_the_posteriors_the_run_wrote() {
 #[test]
 fn bad_answers_are_reported_by_line_all_at_once() {
     let stimuli = fixture();
-    let dir = tempdir("answers");
+    let dir = temp_dir("fit-answers");
     let path = dir.join("responses.csv");
     let text = "subject,experiment,condition,actor,target,stop,response
 s1,fit-fixture,standing,male,3,0.5,3
@@ -227,13 +229,6 @@ s2,fit-fixture,standing,male,3,0.5
     assert!(err.contains(":1:") && err.contains("header"), "{err}");
 }
 
-fn tempdir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodygen-fit-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
 /// Small-scale model recovery: 40 subjects of all four models answering the
 /// 36 stimuli once each. The bench (`benches/fit.sh`) runs the full scale.
 #[test]
@@ -241,7 +236,7 @@ fn synthetic_observers_are_recovered() {
     let stimuli = fixture();
     let mix = Mix::parse("bodygen:0.25,paramh:0.25,linh:0.25,distance:0.25").expect("mix");
     let (truth, answers) = simulate(&stimuli, 40, &mix, 11).expect("observers");
-    let dir = tempdir("recovery");
+    let dir = temp_dir("fit-recovery");
     let path = dir.join("responses.csv");
     responses::write(&path, &answers).expect("write");
     let observed = responses::read(&path, &stimuli).expect("read back");
@@ -302,24 +297,13 @@ fn synthetic_observers_are_recovered() {
 
 #[test]
 fn observers_fit_and_report_from_the_command_line() {
-    let dir = tempdir("cli");
-    let bodygen = |args: &[&str]| {
-        let out = Command::new(env!("CARGO_BIN_EXE_bodygen"))
-            .args(args)
-            .output()
-            .expect("run bodygen");
-        assert!(
-            out.status.success(),
-            "bodygen {args:?}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    };
+    let dir = temp_dir("fit-cli");
     let results = data("results");
     let experiment = data("experiment.toml");
     let answers = dir.join("responses.csv");
     let fit = dir.join("fit");
     let report = dir.join("report");
-    bodygen(&[
+    bodygen_ok(&[
         "observers",
         "--experiment",
         experiment.to_str().expect("utf-8"),
@@ -330,7 +314,7 @@ fn observers_fit_and_report_from_the_command_line() {
         "--out",
         answers.to_str().expect("utf-8"),
     ]);
-    bodygen(&[
+    bodygen_ok(&[
         "fit",
         "--results",
         results.to_str().expect("utf-8"),
@@ -357,7 +341,7 @@ fn observers_fit_and_report_from_the_command_line() {
     ] {
         assert!(fit.join(f).exists(), "fit/{f} missing");
     }
-    bodygen(&[
+    bodygen_ok(&[
         "report",
         "--fit",
         fit.to_str().expect("utf-8"),
@@ -367,18 +351,15 @@ fn observers_fit_and_report_from_the_command_line() {
     let page = std::fs::read_to_string(report.join("index.html")).expect("index.html");
     assert!(page.contains("<svg") && page.contains("Cross-validated") && page.contains("<table>"));
     // Another experiment's name is refused.
-    let out = Command::new(env!("CARGO_BIN_EXE_bodygen"))
-        .args([
-            "observers",
-            "--experiment",
-            "exp1",
-            "--results",
-            results.to_str().expect("utf-8"),
-            "--out",
-        ])
-        .arg(dir.join("x.csv"))
-        .output()
-        .expect("run");
+    let out = bodygen(&[
+        "observers",
+        "--experiment",
+        "exp1",
+        "--results",
+        results.to_str().expect("utf-8"),
+        "--out",
+        dir.join("x.csv").to_str().expect("utf-8"),
+    ]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("fit-fixture"));
 }

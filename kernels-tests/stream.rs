@@ -19,7 +19,7 @@ use bodygen::value::ValueEnsemble;
 use glam::DVec3;
 
 mod support;
-use support::device;
+use support::{bodygen_ok, device, temp_dir};
 
 fn reach(target: usize) -> (Scene, bodygen::recording::Recording) {
     let scene = Scene::load("standing", "male").expect("scene");
@@ -106,8 +106,7 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
     let rows = evidence(&ctx, &planner, &offline, &goals, last, &config).expect("offline evidence");
     let ids: Vec<usize> = (1..=18).collect();
 
-    let dir = std::env::temp_dir().join(format!("bodygen-stream-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = temp_dir("stream-bodygen");
     let path: PathBuf = dir.join("reach.csv");
     rec.write_compact(&path).expect("write");
     let mut out = Vec::new();
@@ -228,8 +227,7 @@ fn run_heuristics(scene: &Scene, source: Source) -> String {
 #[test]
 fn following_a_panoptic_folder_as_its_files_appear_gives_the_replays_lines() {
     let (scene, rec) = reach(11);
-    let dir = std::env::temp_dir().join(format!("bodygen-follow-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = temp_dir("stream-follow");
     let full = dir.join("full");
     rec.write_panoptic(&full).expect("write");
     let replayed = run_heuristics(
@@ -326,32 +324,19 @@ fn the_command_reads_stdin_reports_bad_lines_and_keeps_going() {
 #[test]
 fn a_replayed_recording_streams_what_bodygen_infer_writes_at_its_stops() {
     let (_, rec) = reach(14);
-    let dir = std::env::temp_dir().join(format!("bodygen-stream-infer-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = temp_dir("stream-infer");
     let recording = dir.join("reach.csv");
     rec.write_compact(&recording).expect("write");
     let post = dir.join("post.csv");
-    let bodygen = |args: &[&str]| {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_bodygen"))
-            .args(args)
-            .output()
-            .expect("bodygen");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        String::from_utf8(out.stdout).expect("utf-8")
-    };
     let r = recording.to_str().expect("utf-8");
-    bodygen(&[
+    bodygen_ok(&[
         "infer",
         "--recording",
         r,
         "--out",
         post.to_str().expect("utf-8"),
     ]);
-    let lines: Vec<serde_json::Value> = bodygen(&["stream", "--replay", r])
+    let lines: Vec<serde_json::Value> = bodygen_ok(&["stream", "--replay", r])
         .lines()
         .map(|l| serde_json::from_str(l).expect("json"))
         .collect();

@@ -178,6 +178,24 @@ pub struct FitReport {
     pub recovery: Option<Recovery>,
 }
 
+impl FitReport {
+    /// Per subject: its fits (in `families` order) and its best model by test
+    /// log-likelihood and by AIC.
+    pub fn subjects_best<'a>(
+        &'a self,
+        stimuli: &Stimuli,
+    ) -> Vec<(&'a [SubjectFit], Family, Family)> {
+        self.subjects
+            .chunks(self.families.len().max(1))
+            .map(|chunk| {
+                let fits: Vec<&SubjectFit> = chunk.iter().collect();
+                let (by_test, by_aic) = best_models(stimuli, &fits);
+                (chunk, by_test, by_aic)
+            })
+            .collect()
+    }
+}
+
 /// Training answers: odd target ids.
 pub fn is_training(stimuli: &Stimuli, o: &Observation) -> bool {
     stimuli.stimuli[o.stimulus].target % 2 == 1
@@ -484,9 +502,7 @@ pub fn write(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Result<(), Er
     let mut s = String::from(
         "subject,model,best_by_test,best_by_aic,grid_name,grid,beta_name,beta,lapse,answers,log_likelihood,aic,train_answers,test_answers,test_log_likelihood,test_per_answer\n",
     );
-    for chunk in report.subjects.chunks(report.families.len().max(1)) {
-        let fits: Vec<&SubjectFit> = chunk.iter().collect();
-        let (by_test, by_aic) = best_models(stimuli, &fits);
+    for (chunk, by_test, by_aic) in report.subjects_best(stimuli) {
         for r in chunk {
             let f = &r.all;
             let _ = writeln!(

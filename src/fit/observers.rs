@@ -131,6 +131,17 @@ pub fn simulate(
             )));
         }
     }
+    // Each model's reference β per grid value, computed once for all its subjects.
+    let references: std::collections::BTreeMap<Family, Vec<f64>> = mix
+        .0
+        .iter()
+        .map(|&(f, _)| {
+            let per_grid = (0..stimuli.grid(f).len())
+                .map(|g| reference_beta(stimuli, f, g))
+                .collect();
+            (f, per_grid)
+        })
+        .collect();
     let width = subjects.to_string().len().max(2);
     let mut people = Vec::new();
     let mut answers = Vec::new();
@@ -142,7 +153,7 @@ pub fn simulate(
                 seed ^ (number as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15),
             );
             let grid = rng.random_range(0..stimuli.grid(family).len());
-            let beta = reference_beta(stimuli, family, grid)
+            let beta = references[&family][grid]
                 * (rng.random_range(BETA_RANGE.0.ln()..BETA_RANGE.1.ln())).exp();
             let lapse = rng.random_range(0.0..0.1);
             let subject = Subject {

@@ -10,7 +10,7 @@ use std::path::Path;
 use super::chart;
 use crate::cli::write_file;
 use crate::error::Error;
-use crate::fit::analysis::{FitReport, SubjectFit, best_models};
+use crate::fit::analysis::FitReport;
 use crate::fit::stimuli::{Family, Stimuli};
 
 /// The pair of models the scatter plots compare: BodyGen (y) against ParamH
@@ -36,9 +36,7 @@ pub fn write_figures(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Resul
     };
     // Subjects, coloured by their best model (by test log-likelihood).
     let mut points = Vec::new();
-    for chunk in report.subjects.chunks(report.families.len().max(1)) {
-        let fits: Vec<&SubjectFit> = chunk.iter().collect();
-        let (best, _) = best_models(stimuli, &fits);
+    for (chunk, best, _) in report.subjects_best(stimuli) {
         let score = |f: Family| {
             chunk
                 .iter()
