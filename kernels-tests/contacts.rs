@@ -107,8 +107,9 @@ fn wrist_pressed_onto_the_table_stays_within_a_centimetre_of_the_surface() {
 #[test]
 fn arm_driven_at_full_torque_toward_the_panel_does_not_pass_through_it() {
     const PANEL_Y: f64 = 0.1;
-    const PANEL_TOP: f64 = 1.1;
-    for actor in ["male", "female"] {
+    const PANEL_TOP: f64 = 0.95;
+    // Leaning so that the hand is in front of the panel, below its top, clear of the table.
+    for (actor, lean) in [("male", 0.45), ("female", 0.35)] {
         let scene = Scene::load("obstacle", actor).expect("scene");
         let model = &scene.model;
         let wrist = model.site_id("wrist_r").expect("wrist");
@@ -123,8 +124,8 @@ fn arm_driven_at_full_torque_toward_the_panel_does_not_pass_through_it() {
             &mut d,
             &[
                 ("platform_y", 0.1),
-                ("torso_lean_forward", 0.45),
-                ("shoulder_flex_r", 1.2),
+                ("torso_lean_forward", lean),
+                ("shoulder_flex_r", 1.0),
             ],
         );
         forward(model, &mut d);

@@ -1,7 +1,7 @@
 //! The CPU reference against cases worked out by hand: a pendulum's
 //! small-angle period, energy conservation of an undamped chain, a slide in
 //! free fall (the Euler step's closed form), and the limit penalty's
-//! steady state.
+//! steady state; the planner's reach distance over the Obstacle panel.
 
 use std::path::Path;
 
@@ -127,4 +127,54 @@ fn limit_penalty_holds_a_constant_push_at_the_predicted_depth() {
         upper + r
     );
     assert!(d.qvel[0].abs() < 1e-6);
+}
+
+#[test]
+fn reach_distance_goes_over_the_obstacle_panel() {
+    use bodygen::gpu::mirror::rollout::reach_distance;
+    use bodygen::gpu::rollout::{RolloutSetup, WALL_CLEARANCE};
+    use bodygen::scene::Scene;
+    use glam::Vec3;
+    let setup = |env: &str| {
+        let scene = Scene::load(env, "male").unwrap_or_else(|e| panic!("{e}"));
+        RolloutSetup::new(&scene.model, &vec![0.5; scene.model.nu()], 0.75)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .base
+    };
+    // The panel: 1 cm thick at y = 0.1, its top at z = 0.95, 1.4 m long.
+    let p = setup("obstacle");
+    let edge = 0.95 + WALL_CLEARANCE as f32;
+    assert_eq!(p.wall_top, [0.0, 0.1, edge, 1.0]);
+    assert_eq!(p.wall_normal[..2].iter().map(|v| v.abs()).sum::<f32>(), 1.0);
+    assert_eq!(p.wall_along[3], 0.7);
+    let close = |a: f32, b: f32| (a - b).abs() < 1e-5;
+    let goal = Vec3::new(0.0, 0.2, 0.83);
+    // In front of the panel at the goal's height: up to the edge and down again,
+    // each leg √(0.1² + (edge − 0.83)²).
+    let leg = (0.1f32.powi(2) + (edge - 0.83).powi(2)).sqrt();
+    let front = Vec3::new(0.0, 0.0, 0.83);
+    assert!(close(reach_distance(&p, front, goal), 2.0 * leg));
+    // Sideways too: the path unfolds about the edge into a plane.
+    let (left, right) = (Vec3::new(-0.3, 0.0, 0.83), Vec3::new(0.3, 0.2, 0.83));
+    assert!(close(
+        reach_distance(&p, left, right),
+        (0.6f32.powi(2) + (2.0 * leg).powi(2)).sqrt()
+    ));
+    // Behind the panel, or with the straight path clearing the edge: straight.
+    let behind = Vec3::new(0.2, 0.15, 1.0);
+    assert_eq!(reach_distance(&p, behind, goal), behind.distance(goal));
+    let high = Vec3::new(0.0, 0.0, 1.4);
+    assert_eq!(reach_distance(&p, high, goal), high.distance(goal));
+    // Continuous where the straight path grazes the edge.
+    let graze = goal + (Vec3::new(0.0, 0.1, edge) - goal) * 2.0;
+    for dz in [-1e-3, 1e-3] {
+        let w = graze + Vec3::new(0.0, 0.0, dz);
+        assert!((reach_distance(&p, w, goal) - w.distance(goal)).abs() < 1e-4);
+    }
+    // No wall in the other scenes (the chair's back does not stand on the table).
+    for env in ["standing", "sitting"] {
+        let p = setup(env);
+        assert_eq!(p.wall_top[3], 0.0, "{env}");
+        assert_eq!(reach_distance(&p, front, goal), front.distance(goal));
+    }
 }

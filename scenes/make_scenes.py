@@ -166,8 +166,10 @@ STANDING_START = '<site name="actor_start" pos="0 -0.75 0"/>'
 ENVIRONMENTS = {
     "standing": ("Standing: the actor stands 0.4 m behind the table's near edge.", "", STANDING_START, ""),
     "obstacle": (
-        "Obstacle: a transparent panel, 0.35 m tall, across the table between the middle and far rows (y = 0.1); far targets need reaching over it.",
-        '    <geom name="panel" pos="0 0.1 0.925" size="0.7 0.005 0.175" rgba="0.6 0.8 1 0.3"/>',
+        # 0.2 m tall: over a taller one the far row (10 cm behind it) cannot be
+        # reached without the forearm passing through it, as the hand has no wrist joint.
+        "Obstacle: a transparent panel, 0.2 m tall, across the table between the middle and far rows (y = 0.1); far targets need reaching over it.",
+        '    <geom name="panel" pos="0 0.1 0.85" size="0.7 0.005 0.1" rgba="0.6 0.8 1 0.3"/>',
         STANDING_START,
         "",
     ),

@@ -503,6 +503,38 @@ fn value_features(goal: vec3<f32>, wr: vec3<f32>, wl: vec3<f32>) -> u32 {
 }
 // end specialize
 
+// The wrist's distance to the goal, m, along the shortest path that clears
+// the wall (params.wall_*) over its top edge: where the straight path would
+// pass through the wall, the path over the edge, unfolded about it; else the
+// straight distance. Both agree where the straight path grazes the edge, so
+// the cost stays continuous; it tells the planner that a target behind the
+// panel is reached by lifting the hand, not by pressing it against the panel.
+fn reach_distance(wrist: vec3<f32>, goal: vec3<f32>) -> f32 {
+    let straight = distance(wrist, goal);
+    if params.wall_top.w == 0.0 {
+        return straight;
+    }
+    let top = params.wall_top.xyz;
+    let n = params.wall_normal.xyz;
+    let side_w = dot(wrist - top, n);
+    let side_g = dot(goal - top, n);
+    if side_w * side_g >= 0.0 {
+        return straight;
+    }
+    let crossing = wrist + (goal - wrist) * (side_w / (side_w - side_g));
+    let e = params.wall_along.xyz;
+    if crossing.z >= top.z || abs(dot(crossing - top, e)) > params.wall_along.w {
+        return straight;
+    }
+    let along_w = dot(wrist - top, e);
+    let along_g = dot(goal - top, e);
+    let off_w = length(wrist - top - e * along_w);
+    let off_g = length(goal - top - e * along_g);
+    let along = along_g - along_w;
+    let off = off_w + off_g;
+    return sqrt(along * along + off * off);
+}
+
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let local = gid.x;
@@ -548,7 +580,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let wr = sites[0];
         let wl = sites[1];
         let head = sites[2];
-        let d = min(distance(wr, goal), distance(wl, goal));
+        let d = min(reach_distance(wr, goal), reach_distance(wl, goal));
         let w = params.weights;
         cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact;
         if record && (t + 1u) % skip == 0u {

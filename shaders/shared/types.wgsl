@@ -66,6 +66,14 @@ struct Params {
     wrist_r_pos: vec4<f32>,
     wrist_l_pos: vec4<f32>,
     head_pos: vec4<f32>,
+    // A wall standing on the table (the Obstacle panel), for the wrist's
+    // distance to the goal (see reach_distance): the centre of its top edge
+    // raised by the clearance the hand needs, m (w: 1 with a wall, 0 without);
+    // its horizontal unit normal; the unit direction of its top edge (w: half
+    // its length, m).
+    wall_top: vec4<f32>,
+    wall_normal: vec4<f32>,
+    wall_along: vec4<f32>,
 }
 
 struct GpuBody {

@@ -67,6 +67,9 @@ pub struct Params {
     pub wrist_r_pos: [f32; 4],
     pub wrist_l_pos: [f32; 4],
     pub head_pos: [f32; 4],
+    pub wall_top: [f32; 4],
+    pub wall_normal: [f32; 4],
+    pub wall_along: [f32; 4],
 }
 
 /// Parameters of the MPPI update (WGSL `MppiParams`).
@@ -340,7 +343,7 @@ mod tests {
         let host = [
             fields!(Params; rollout_offset, rollout_count, horizon, samples, goals, nbody, nv, nu, npair, flags,
                 path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, control_skip, value_members, noise_pair_offset, timestep, contact_k, contact_c,
-                limit_k, limit_b, table_height, value_kappa, value_weight, gravity, weights, wrist_r_pos, wrist_l_pos, head_pos),
+                limit_k, limit_b, table_height, value_kappa, value_weight, gravity, weights, wrist_r_pos, wrist_l_pos, head_pos, wall_top, wall_normal, wall_along),
             fields!(GpuBody; pos_mass, quat, com, inertia0, inertia1, inertia2, topo),
             fields!(GpuJoint; pos, axis, limits, params, topo),
             fields!(GpuActuator; gear_ctrl, force, topo),

@@ -70,6 +70,69 @@ pub struct RolloutSetup {
     pub value_net: Vec<[f32; 4]>,
 }
 
+/// The hand's clearance over a wall's top edge in the wrist's distance to a
+/// goal behind it, m: the wrist leads the hand's sphere (4.45 cm radius, its
+/// centre 6.7 cm beyond the wrist) over the edge with the forearm level.
+pub const WALL_CLEARANCE: f64 = 0.08;
+
+/// Widest a world box may be across (half its smallest horizontal size, m) to
+/// count as a wall: the Obstacle panel is 1 cm thick.
+const WALL_HALF_THICKNESS: f64 = 0.02;
+
+/// A wall standing on the table, as `Params.wall_*` holds it.
+struct Wall {
+    top: [f32; 4],
+    normal: [f32; 4],
+    along: [f32; 4],
+}
+
+impl Wall {
+    /// The model's wall: a world box whose bottom rests on the table top
+    /// (within 1 cm of `table_height`) and that is at most 4 cm thick across
+    /// a horizontal axis. More than one is refused: `Params` holds one.
+    fn find(model: &Model, table_height: f64) -> Result<Option<Wall>, Error> {
+        let mut walls = model.geoms.iter().filter_map(|g| {
+            let crate::model::GeomShape::Box { half_size } = g.shape else {
+                return None;
+            };
+            if g.body != 0 {
+                return None;
+            }
+            let axes = glam::DMat3::from_quat(g.quat);
+            let half = [half_size.x, half_size.y, half_size.z];
+            let up = (0..3).max_by(|&a, &b| axes.col(a).z.abs().total_cmp(&axes.col(b).z.abs()))?;
+            let bottom = g.pos.z - half[up];
+            let across = (0..3)
+                .filter(|&a| a != up)
+                .min_by(|&a, &b| half[a].total_cmp(&half[b]))?;
+            let along = (0..3).find(|&a| a != up && a != across)?;
+            let level = axes.col(up).z.abs() > 0.999;
+            ((bottom - table_height).abs() < 0.01 && level && half[across] <= WALL_HALF_THICKNESS)
+                .then(|| {
+                    let top = g.pos + glam::DVec3::Z * (half[up] + WALL_CLEARANCE);
+                    let (n, e) = (axes.col(across), axes.col(along));
+                    (
+                        g.name.clone(),
+                        Wall {
+                            top: [top.x as f32, top.y as f32, top.z as f32, 1.0],
+                            normal: [n.x as f32, n.y as f32, 0.0, 0.0],
+                            along: [e.x as f32, e.y as f32, 0.0, half[along] as f32],
+                        },
+                    )
+                })
+        });
+        let first = walls.next();
+        if let Some((second, _)) = walls.next() {
+            return Err(Error::Model(format!(
+                "model {} has two walls on the table (\"{}\" and \"{second}\"); the planner's reach distance handles one",
+                model.name,
+                first.map(|f| f.0).unwrap_or_default()
+            )));
+        }
+        Ok(first.map(|f| f.1))
+    }
+}
+
 impl RolloutSetup {
     /// Prepares `model` (which needs sites `wrist_r`, `wrist_l` and `head`);
     /// `noise` is each actuator's control noise σ; `table_height` in m.
@@ -121,6 +184,15 @@ impl RolloutSetup {
             wrist_l_pos,
             head_pos,
             ..Params::default()
+        };
+        let base = match Wall::find(model, table_height)? {
+            Some(wall) => Params {
+                wall_top: wall.top,
+                wall_normal: wall.normal,
+                wall_along: wall.along,
+                ..base
+            },
+            None => base,
         };
         Ok(RolloutSetup {
             gpu_model,

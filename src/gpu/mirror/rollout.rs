@@ -490,6 +490,35 @@ fn site_positions(k: &Bindings, s: &Private) -> [Vec3; 3] {
     ]
 }
 
+/// `reach_distance` of the kernel: the wrist's distance to the goal along the
+/// shortest path over the wall's top edge where the straight one would pass
+/// through the wall, m.
+pub fn reach_distance(params: &Params, wrist: Vec3, goal: Vec3) -> f32 {
+    let straight = wrist.distance(goal);
+    if params.wall_top[3] == 0.0 {
+        return straight;
+    }
+    let top = xyz(params.wall_top);
+    let n = xyz(params.wall_normal);
+    let side_w = (wrist - top).dot(n);
+    let side_g = (goal - top).dot(n);
+    if side_w * side_g >= 0.0 {
+        return straight;
+    }
+    let crossing = wrist + (goal - wrist) * (side_w / (side_w - side_g));
+    let e = xyz(params.wall_along);
+    if crossing.z >= top.z || (crossing - top).dot(e).abs() > params.wall_along[3] {
+        return straight;
+    }
+    let along_w = (wrist - top).dot(e);
+    let along_g = (goal - top).dot(e);
+    let off_w = (wrist - top - e * along_w).length();
+    let off_g = (goal - top - e * along_g).length();
+    let along = along_g - along_w;
+    let off = off_w + off_g;
+    (along * along + off * off).sqrt()
+}
+
 /// Semi-implicit Euler with the accelerations in qfrc; clears qfrc for the next step.
 fn integrate(k: &Bindings, s: &mut Private) {
     let h = k.params.timestep;
@@ -553,7 +582,7 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
         integrate(k, s);
         kinematics(k, s);
         let [wr, wl, head] = site_positions(k, s);
-        let d = wr.distance(goal).min(wl.distance(goal));
+        let d = reach_distance(params, wr, goal).min(reach_distance(params, wl, goal));
         let w = params.weights;
         cost += w[0] * d - w[1] * (head.z - params.table_height) + w[2] * effort + w[3] * contact;
         if record && (t + 1) % skip == 0 {
