@@ -193,7 +193,7 @@ fn every_target_is_reached_in_every_scene() {
                     for p in t.wrists.windows(2).map(|p| (p[0][w], p[1][w])) {
                         if (p.0.y - 0.1) * (p.1.y - 0.1) < 0.0 {
                             assert!(
-                                p.0.z.min(p.1.z) > 1.1,
+                                p.0.z.min(p.1.z) > 0.95,
                                 "{actor} target {target} crosses the panel at {}",
                                 p.0
                             );

@@ -286,13 +286,21 @@ fn box_distance(p: vec3<f32>, center: vec3<f32>, rot: mat3x3<f32>, half: vec3<f3
     return vec4<f32>(rot * n, d);
 }
 
-fn segment_box_distance(a: vec3<f32>, b: vec3<f32>, t: f32, center: vec3<f32>, rot: mat3x3<f32>, half: vec3<f32>) -> f32 {
-    return box_distance(a + (b - a) * t, center, rot, half).w;
+// Signed distance from a point in a box's frame (`local`, from its centre) to
+// the box, m: box_distance's w without the normal.
+fn local_box_distance(local: vec3<f32>, half: vec3<f32>) -> f32 {
+    let q = abs(local) - half;
+    let outside = length(max(q, vec3<f32>(0.0)));
+    return select(max(q.x, max(q.y, q.z)), outside, outside > 0.0);
 }
 
-// Golden-section search for the deepest point of segment a–b (24 iterations: 1e-5 of the length).
-fn deepest_t(a: vec3<f32>, b: vec3<f32>, center: vec3<f32>, rot: mat3x3<f32>, half: vec3<f32>) -> f32 {
-    if dot(b - a, b - a) == 0.0 {
+// Golden-section search for the deepest point of segment a–b, both in the
+// box's frame, whose ends are fa and fb from it (24 iterations: 1e-5 of the
+// length). The distance along a line is convex (the box is), so this finds
+// the minimum.
+fn deepest_t(a: vec3<f32>, b: vec3<f32>, fa: f32, fb: f32, half: vec3<f32>) -> f32 {
+    let ab = b - a;
+    if dot(ab, ab) == 0.0 {
         return 0.0;
     }
     let inv_phi = 0.618034;
@@ -300,25 +308,23 @@ fn deepest_t(a: vec3<f32>, b: vec3<f32>, center: vec3<f32>, rot: mat3x3<f32>, ha
     var hi = 1.0;
     var x1 = hi - inv_phi * (hi - lo);
     var x2 = lo + inv_phi * (hi - lo);
-    var f1 = segment_box_distance(a, b, x1, center, rot, half);
-    var f2 = segment_box_distance(a, b, x2, center, rot, half);
+    var f1 = local_box_distance(a + ab * x1, half);
+    var f2 = local_box_distance(a + ab * x2, half);
     for (var i = 0; i < 24; i++) {
         if f1 <= f2 {
             hi = x2; x2 = x1; f2 = f1;
             x1 = hi - inv_phi * (hi - lo);
-            f1 = segment_box_distance(a, b, x1, center, rot, half);
+            f1 = local_box_distance(a + ab * x1, half);
         } else {
             lo = x1; x1 = x2; f1 = f2;
             x2 = lo + inv_phi * (hi - lo);
-            f2 = segment_box_distance(a, b, x2, center, rot, half);
+            f2 = local_box_distance(a + ab * x2, half);
         }
     }
     var best = 0.5 * (lo + hi);
-    var fbest = segment_box_distance(a, b, best, center, rot, half);
-    let f0 = segment_box_distance(a, b, 0.0, center, rot, half);
-    if f0 < fbest { best = 0.0; fbest = f0; }
-    let fe = segment_box_distance(a, b, 1.0, center, rot, half);
-    if fe < fbest { best = 1.0; }
+    var fbest = local_box_distance(a + ab * best, half);
+    if fa < fbest { best = 0.0; fbest = fa; }
+    if fb < fbest { best = 1.0; }
     return best;
 }
 
@@ -341,15 +347,28 @@ fn contacts() -> f32 {
         let center = xpos[bb] + xmat[bb] * pair.box_pos.xyz;
         let rot = xmat[bb] * mat3x3<f32>(pair.box_rot0.xyz, pair.box_rot1.xyz, pair.box_rot2.xyz);
         let half = pair.box_half.xyz;
+        let radius = pair.prim_pos.w;
+        let reach = pair.prim_axis.w;
+        let to_box = transpose(rot);
+        let local_m = to_box * (center_p - center);
+        let fm = local_box_distance(local_m, half);
         // The distance to a box changes no faster than the point moves: a
         // segment whose centre is farther than radius + half length cannot touch.
-        if box_distance(center_p, center, rot, half).w > pair.prim_pos.w + pair.prim_axis.w {
+        if fm > radius + reach {
             continue;
         }
-        let t = deepest_t(a, e, center, rot, half);
+        // Nor can one whose halves are each (f(end) + f(centre) − half length) / 2
+        // or more away (a standing actor's legs beside the table, most steps).
+        let local_a = to_box * (a - center);
+        let local_e = to_box * (e - center);
+        let fa = local_box_distance(local_a, half);
+        let fe = local_box_distance(local_e, half);
+        if min(fa, fe) + fm - reach > 2.0 * radius {
+            continue;
+        }
+        let t = deepest_t(local_a, local_e, fa, fe, half);
         let p = a + (e - a) * t;
         let dn = box_distance(p, center, rot, half);
-        let radius = pair.prim_pos.w;
         let depth = radius - dn.w;
         if depth <= 0.0 {
             continue;

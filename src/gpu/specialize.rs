@@ -386,27 +386,34 @@ pub fn specialize(template: &str, setup: &RolloutSetup) -> Result<String, Error>
                 co,
                 "        let a = center_p - axis;\n        let e = center_p + axis;"
             );
-            let _ = writeln!(
-                co,
-                "        let center = xpos[{bb}] + xmat[{bb}] * {};",
-                v3(pair.box_pos)
-            );
-            let _ = writeln!(
-                co,
-                "        let rot = xmat[{bb}] * {};",
-                m3(pair.box_rot0, pair.box_rot1, pair.box_rot2)
-            );
+            let rot = m3(pair.box_rot0, pair.box_rot1, pair.box_rot2);
+            if bb == 0 {
+                // A world box: the world frame is the identity, so its centre and
+                // axes are the literals themselves (exactly what the products give).
+                let _ = writeln!(co, "        let center = {};", v3(pair.box_pos));
+                let _ = writeln!(co, "        let rot = {rot};");
+            } else {
+                let _ = writeln!(
+                    co,
+                    "        let center = xpos[{bb}] + xmat[{bb}] * {};",
+                    v3(pair.box_pos)
+                );
+                let _ = writeln!(co, "        let rot = xmat[{bb}] * {rot};");
+            }
             let _ = writeln!(co, "        let half = {};", v3(pair.box_half));
             let _ = writeln!(
                 co,
-                "        if box_distance(center_p, center, rot, half).w > {} + {} {{\n            break;\n        }}\n        let t = deepest_t(a, e, center, rot, half);\n        let p = a + (e - a) * t;\n        let dn = box_distance(p, center, rot, half);",
+                "        let radius = {};\n        let reach = {};\n        let to_box = transpose(rot);\n        let fm = local_box_distance(to_box * (center_p - center), half);\n        if fm > radius + reach {{\n            break;\n        }}",
                 f(pair.prim_pos[3]),
                 f(pair.prim_axis[3])
             );
             let _ = writeln!(
                 co,
-                "        let radius = {};\n        let depth = radius - dn.w;\n        if depth <= 0.0 {{\n            break;\n        }}",
-                f(pair.prim_pos[3])
+                "        let local_a = to_box * (a - center);\n        let local_e = to_box * (e - center);\n        let fa = local_box_distance(local_a, half);\n        let fe = local_box_distance(local_e, half);\n        if min(fa, fe) + fm - reach > 2.0 * radius {{\n            break;\n        }}\n        let t = deepest_t(local_a, local_e, fa, fe, half);\n        let p = a + (e - a) * t;\n        let dn = box_distance(p, center, rot, half);"
+            );
+            let _ = writeln!(
+                co,
+                "        let depth = radius - dn.w;\n        if depth <= 0.0 {{\n            break;\n        }}"
             );
             let _ = writeln!(
                 co,
@@ -414,8 +421,16 @@ pub fn specialize(template: &str, setup: &RolloutSetup) -> Result<String, Error>
             );
             let _ = writeln!(
                 co,
-                "        let v_prim = cvel_v[{pb}] + cross(cvel_w[{pb}], point);\n        let v_box = cvel_v[{bb}] + cross(cvel_w[{bb}], point);"
+                "        let v_prim = cvel_v[{pb}] + cross(cvel_w[{pb}], point);"
             );
+            if bb == 0 {
+                co.push_str("        let v_box = vec3<f32>(0.0);\n");
+            } else {
+                let _ = writeln!(
+                    co,
+                    "        let v_box = cvel_v[{bb}] + cross(cvel_w[{bb}], point);"
+                );
+            }
             let _ = writeln!(
                 co,
                 "        let force = max(k * depth - c * dot(normal, v_prim - v_box), 0.0);\n        if force == 0.0 {{\n            break;\n        }}\n        total += force;"

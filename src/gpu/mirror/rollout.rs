@@ -246,44 +246,50 @@ fn box_distance(p: Vec3, center: Vec3, rot: Mat3, half: Vec3) -> Vec4 {
     (rot * n).extend(d)
 }
 
-fn segment_box_distance(a: Vec3, b: Vec3, t: f32, center: Vec3, rot: Mat3, half: Vec3) -> f32 {
-    box_distance(a + (b - a) * t, center, rot, half).w
+/// `local_box_distance` of the kernel.
+fn local_box_distance(local: Vec3, half: Vec3) -> f32 {
+    let q = local.abs() - half;
+    let outside = q.max(Vec3::ZERO).length();
+    if outside > 0.0 {
+        outside
+    } else {
+        q.x.max(q.y.max(q.z))
+    }
 }
 
-fn deepest_t(a: Vec3, b: Vec3, center: Vec3, rot: Mat3, half: Vec3) -> f32 {
-    if (b - a).dot(b - a) == 0.0 {
+fn deepest_t(a: Vec3, b: Vec3, fa: f32, fb: f32, half: Vec3) -> f32 {
+    let ab = b - a;
+    if ab.dot(ab) == 0.0 {
         return 0.0;
     }
     let inv_phi = 0.618_034_f32;
     let (mut lo, mut hi) = (0.0_f32, 1.0_f32);
     let mut x1 = hi - inv_phi * (hi - lo);
     let mut x2 = lo + inv_phi * (hi - lo);
-    let mut f1 = segment_box_distance(a, b, x1, center, rot, half);
-    let mut f2 = segment_box_distance(a, b, x2, center, rot, half);
+    let mut f1 = local_box_distance(a + ab * x1, half);
+    let mut f2 = local_box_distance(a + ab * x2, half);
     for _ in 0..24 {
         if f1 <= f2 {
             hi = x2;
             x2 = x1;
             f2 = f1;
             x1 = hi - inv_phi * (hi - lo);
-            f1 = segment_box_distance(a, b, x1, center, rot, half);
+            f1 = local_box_distance(a + ab * x1, half);
         } else {
             lo = x1;
             x1 = x2;
             f1 = f2;
             x2 = lo + inv_phi * (hi - lo);
-            f2 = segment_box_distance(a, b, x2, center, rot, half);
+            f2 = local_box_distance(a + ab * x2, half);
         }
     }
     let mut best = 0.5 * (lo + hi);
-    let mut fbest = segment_box_distance(a, b, best, center, rot, half);
-    let f0 = segment_box_distance(a, b, 0.0, center, rot, half);
-    if f0 < fbest {
+    let mut fbest = local_box_distance(a + ab * best, half);
+    if fa < fbest {
         best = 0.0;
-        fbest = f0;
+        fbest = fa;
     }
-    let fe = segment_box_distance(a, b, 1.0, center, rot, half);
-    if fe < fbest {
+    if fb < fbest {
         best = 1.0;
     }
     best
@@ -303,13 +309,23 @@ fn contacts(k: &Bindings, s: &mut Private) -> f32 {
         let rot = s.xmat[bb]
             * Mat3::from_cols(xyz(pair.box_rot0), xyz(pair.box_rot1), xyz(pair.box_rot2));
         let half = xyz(pair.box_half);
-        if box_distance(center_p, center, rot, half).w > pair.prim_pos[3] + pair.prim_axis[3] {
+        let (radius, reach) = (pair.prim_pos[3], pair.prim_axis[3]);
+        let to_box = rot.transpose();
+        let fm = local_box_distance(to_box * (center_p - center), half);
+        if fm > radius + reach {
             continue;
         }
-        let t = deepest_t(a, e, center, rot, half);
+        let (local_a, local_e) = (to_box * (a - center), to_box * (e - center));
+        let (fa, fe) = (
+            local_box_distance(local_a, half),
+            local_box_distance(local_e, half),
+        );
+        if fa.min(fe) + fm - reach > 2.0 * radius {
+            continue;
+        }
+        let t = deepest_t(local_a, local_e, fa, fe, half);
         let p = a + (e - a) * t;
         let dn = box_distance(p, center, rot, half);
-        let radius = pair.prim_pos[3];
         let depth = radius - dn.w;
         if depth <= 0.0 {
             continue;
