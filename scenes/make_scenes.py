@@ -174,11 +174,14 @@ ENVIRONMENTS = {
         "",
     ),
     "sitting": (
-        "Sitting: the actor sits on a chair at the table's right side, facing the table (-x); left targets need walking.",
-        '    <geom name="chair_seat" pos="0.97 0 0.43" size="0.2 0.15 0.02" rgba="0.3 0.3 0.35 1"/>\n'
-        '    <geom name="chair_back" pos="1.19 0 0.7" size="0.02 0.15 0.25" rgba="0.3 0.3 0.35 1"/>',
-        '<site name="actor_start" pos="0.97 0 0" euler="0 0 90"/>',
-        '\n    <site name="actor_seat" pos="0.97 0 0.45"/>',
+        # Beside the near edge rather than facing the table's end: the platform
+        # slides (the model has no legs to walk around the table's corner), so
+        # the walk to the left targets runs along the near edge, clear of the table.
+        "Sitting: the actor sits on a chair at the table's right end, beside its near edge, facing +y; left targets need walking (along the near edge).",
+        '    <geom name="chair_seat" pos="0.97 -0.6 0.43" size="0.15 0.2 0.02" rgba="0.3 0.3 0.35 1"/>\n'
+        '    <geom name="chair_back" pos="0.97 -0.82 0.7" size="0.15 0.02 0.25" rgba="0.3 0.3 0.35 1"/>',
+        '<site name="actor_start" pos="0.97 -0.6 0"/>',
+        '\n    <site name="actor_seat" pos="0.97 -0.6 0.45"/>',
     ),
 }
 
