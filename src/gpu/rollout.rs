@@ -733,3 +733,36 @@ pub fn read(ctx: &GpuContext, buffer: &wgpu::Buffer, n: usize) -> Result<Vec<f32
     staging.unmap();
     Ok(data)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_wall_on_the_table_is_refused_by_name() {
+        let scene = crate::scene::Scene::load("obstacle", "male").expect("scene");
+        let mut model = scene.model;
+        let panel = model
+            .geoms
+            .iter()
+            .position(|g| g.name == "panel")
+            .expect("panel");
+        let mut second = model.geoms[panel].clone();
+        second.name = "second_panel".into();
+        second.pos.y = -0.1;
+        model.geoms.insert(panel + 1, second);
+        model.refresh_contact_pairs();
+        let noise = vec![0.5; model.nu()];
+        let err = RolloutSetup::new(&model, &noise, 0.75)
+            .err()
+            .expect("two walls are refused")
+            .to_string();
+        assert!(
+            err.contains("\"panel\"") && err.contains("\"second_panel\""),
+            "{err}"
+        );
+        // Lifted off the table it is no wall.
+        model.geoms[panel + 1].pos.z += 0.1;
+        assert!(RolloutSetup::new(&model, &noise, 0.75).is_ok());
+    }
+}
