@@ -754,8 +754,7 @@ mod tests {
         model.refresh_contact_pairs();
         let noise = vec![0.5; model.nu()];
         let err = RolloutSetup::new(&model, &noise, 0.75)
-            .err()
-            .expect("two walls are refused")
+            .expect_err("two walls are refused")
             .to_string();
         assert!(
             err.contains("\"panel\"") && err.contains("\"second_panel\""),
