@@ -2,7 +2,7 @@
 # Makes the results the fitting tests read (kernels-tests/data/fit/results):
 # synthetic recordings of Experiment 1, then `bodygen run` over the fixture's
 # experiment with all four models. Only run.json and trials/ are kept (the
-# tables and figures are derived from them). About 6 minutes on 2 cores (lavapipe).
+# tables and figures are derived from them). About 4–6 minutes on 2 cores (lavapipe).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$here/../../.."
