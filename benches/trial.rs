@@ -3,13 +3,17 @@
 //! target 10 (75 frames), inverse kinematics done beforehand, every 10-frame
 //! window up to the last stop (80 %) planned to all 18 targets × 2 runs with
 //! the default settings (K = 64, H = 15, the shipped value ensemble), DTW and
-//! the evidence table.
+//! the evidence table; beside it, the same pairs planned for the whole
+//! window (what the evidence cost before a pair stopped once its plan held
+//! what the evidence reads).
 
 use std::hint::black_box;
 
 use bodygen::gpu::context::{AdapterRequest, GpuContext, describe};
-use bodygen::inference::{BodyGenConfig, evidence};
-use bodygen::planner::Planner;
+use bodygen::inference::{
+    BodyGenConfig, Window, control_dt, evidence, executed_for, window_starts,
+};
+use bodygen::planner::{PlanConfig, Planner};
 use bodygen::scene::{Scene, TABLE_HEIGHT};
 use bodygen::synth::{SynthOptions, synthesize};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -39,6 +43,31 @@ fn trial(c: &mut Criterion) {
     c.bench_function("bodygen_evidence_one_trial_18_goals", |b| {
         b.iter(|| {
             evidence(&ctx, &planner, &fit, &goals, black_box(last), &config).expect("evidence")
+        })
+    });
+    // The same pairs planned for the whole window, as before pairs stopped
+    // once their plan held what the evidence reads (`plan_pairs_until`).
+    let q = config.q[0];
+    let windows: Vec<Window> = window_starts(q, last)
+        .into_iter()
+        .map(|t| Window::of_fit(&fit, t, q))
+        .collect();
+    let (mut states, mut targets) = (Vec::new(), Vec::new());
+    for w in &windows {
+        let (s, t) = w.pairs(&goals, config.runs as usize);
+        states.extend(s);
+        targets.extend(t);
+    }
+    let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
+    let whole = PlanConfig {
+        executed: executed_for(span, control_dt(&planner, &config.plan)),
+        ..config.plan.clone()
+    };
+    c.bench_function("bodygen_plans_one_trial_18_goals_whole_windows", |b| {
+        b.iter(|| {
+            planner
+                .plan_pairs(&ctx, black_box(&states), &targets, &whole)
+                .expect("plan")
         })
     });
 }

@@ -155,3 +155,111 @@ fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
         );
     }
 }
+
+/// `plan_pairs_until` stops planning each pair when its caller has what it
+/// needs; over the controls a pair was planned for, it gets exactly what
+/// `plan_pairs` gives (the noise of later controls never reaches earlier ones),
+/// and the others go on as if nothing had stopped.
+#[test]
+fn pairs_finished_early_keep_their_plan_bit_for_bit() {
+    let Some(ctx) = device() else { return };
+    let scene = Scene::load("obstacle", "male").expect("scene");
+    let config = PlanConfig {
+        samples: 16,
+        horizon: 5,
+        control_skip: 4,
+        executed: 6,
+        iterations: 2,
+        ..PlanConfig::default()
+    };
+    let planner = Planner::new(&ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
+    let d = Data::new(&scene.model);
+    let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+    let goals: Vec<[f32; 4]> = [0usize, 4, 11, 16]
+        .iter()
+        .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
+        .collect();
+    let starts = start.repeat(goals.len());
+    let full = planner
+        .plan_pairs(&ctx, &starts, &goals, &config)
+        .expect("full plan");
+    let q = config.executed as usize;
+    let prefix = |pair: usize, steps: usize| &full.wrists[pair * q * 6..][..steps * 6];
+    // Pair 0 stops after 2 controls, pair 3 after 4, pair 2 once its right
+    // wrist is 2 cm from where the first control left it; pair 1 never.
+    let moved = |w: &[f32]| {
+        let steps = w.len() / 6;
+        let (a, b) = (&w[..3], &w[(steps - 1) * 6..][..3]);
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f32>()
+            .sqrt()
+            >= 0.02
+    };
+    let mut asked = 0;
+    let until = planner
+        .plan_pairs_until(&ctx, &starts, &goals, &config, &mut |pair, w| {
+            asked += 1;
+            assert_eq!(
+                w,
+                prefix(pair, w.len() / 6),
+                "pair {pair} is shown its plan so far"
+            );
+            match pair {
+                0 => w.len() / 6 >= 2,
+                2 => moved(w),
+                3 => w.len() / 6 >= 4,
+                _ => false,
+            }
+        })
+        .expect("plan until");
+    let second = (1..=q).find(|&s| moved(prefix(2, s))).unwrap_or(q);
+    assert_eq!(until.planned, vec![2, q, second, 4]);
+    assert!(
+        asked < goals.len() * q,
+        "finished pairs are not asked again"
+    );
+    let nv = scene.model.nv();
+    for (pair, &n) in until.planned.iter().enumerate() {
+        let got = &until.wrists[pair * q * 6..(pair + 1) * q * 6];
+        assert_eq!(
+            &got[..n * 6],
+            prefix(pair, n),
+            "pair {pair}'s planned wrists"
+        );
+        assert!(
+            got[n * 6..].iter().all(|x| x.is_nan()),
+            "pair {pair}'s later wrists"
+        );
+        // Its final state is the state after its planned controls.
+        let shorter = planner
+            .plan_pairs(
+                &ctx,
+                &starts,
+                &goals,
+                &PlanConfig {
+                    executed: n as u32,
+                    ..config.clone()
+                },
+            )
+            .expect("shorter plan");
+        let state = |p: &bodygen::planner::Plan| p.final_states[pair * 2 * nv..][..2 * nv].to_vec();
+        assert_eq!(state(&until), state(&shorter), "pair {pair}'s final state");
+    }
+    // Every pair finished after the first control: the plan stops there.
+    let first = planner
+        .plan_pairs_until(&ctx, &starts, &goals, &config, &mut |_, _| true)
+        .expect("one control");
+    assert_eq!(first.planned, vec![1; goals.len()]);
+    for pair in 0..goals.len() {
+        assert_eq!(&first.wrists[pair * q * 6..][..6], prefix(pair, 1));
+    }
+    // w is the finished mark; a caller's goal may not carry one.
+    let mut marked = goals.clone();
+    marked[2][3] = 1.0;
+    let err = planner
+        .plan_pairs(&ctx, &starts, &marked, &config)
+        .expect_err("a goal with w set");
+    assert!(format!("{err}").contains("goal 2 has w = 1"), "{err}");
+}

@@ -108,6 +108,77 @@ fn kernel_matches_its_cpu_mirror() {
     }
 }
 
+/// A goal whose w is set marks a finished pair: on the device and the
+/// mirror alike its rollouts write nothing (their NaN-filled outputs stay
+/// NaN), and the other pairs get what they get without the mark, bit for bit.
+#[test]
+fn a_finished_pair_leaves_its_outputs_and_the_others_alone() {
+    let Some(ctx) = device() else { return };
+    let (scene, setup) = setup("standing");
+    let plain = batch(&scene.model, &scene.targets);
+    let mut marked = plain.clone();
+    marked.goals[1][3] = 1.0;
+    let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
+    let run = |b: &RolloutBatch| {
+        kernel
+            .run(&ctx, &setup, b, None)
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let (gpu_plain, gpu_marked) = (run(&plain), run(&marked));
+    let cpu_marked = setup.mirror(&marked, Split::WHOLE).expect("mirror");
+    let (goals, samples, nv) = (plain.goals.len(), plain.samples as usize, scene.model.nv());
+    let horizon = plain.horizon as usize;
+    for (name, out) in [("device", &gpu_marked), ("mirror", &cpu_marked)] {
+        // Rollout r belongs to (item, goal) pair r / samples; pair p's goal is p % goals.
+        for (r, &cost) in out.costs.iter().enumerate() {
+            let finished = (r / samples) % goals == 1;
+            assert_eq!(cost.is_nan(), finished, "{name}: rollout {r}'s cost {cost}");
+            let state = &out.finals[r * 2 * nv..(r + 1) * 2 * nv];
+            assert!(
+                state.iter().all(|x| x.is_nan() == finished),
+                "{name}: rollout {r}'s state"
+            );
+            if !finished && name == "device" {
+                assert_eq!(
+                    cost.to_bits(),
+                    gpu_plain.costs[r].to_bits(),
+                    "rollout {r}'s cost"
+                );
+                assert_eq!(state, &gpu_plain.finals[r * 2 * nv..(r + 1) * 2 * nv]);
+            }
+        }
+        for (p, path) in out.paths.chunks(horizon * 6).enumerate() {
+            let finished = p % goals == 1;
+            assert!(
+                path.iter().all(|x| x.is_nan() == finished),
+                "{name}: pair {p}'s path"
+            );
+        }
+    }
+    // The rest agrees with the mirror as in `kernel_matches_its_cpu_mirror`.
+    let unfinished = |v: &[f32], per_rollout: usize| -> Vec<f32> {
+        v.chunks(per_rollout)
+            .enumerate()
+            .filter(|(r, _)| (r / samples) % goals != 1)
+            .flat_map(|(_, x)| x.iter().copied())
+            .collect()
+    };
+    close(
+        "costs",
+        &unfinished(&gpu_marked.costs, 1),
+        &unfinished(&cpu_marked.costs, 1),
+        1e-4,
+        1e-4,
+    );
+    close(
+        "final states",
+        &unfinished(&gpu_marked.finals, 2 * nv),
+        &unfinished(&cpu_marked.finals, 2 * nv),
+        0.0,
+        1e-3,
+    );
+}
+
 #[test]
 fn long_horizons_with_contacts_match_the_mirror() {
     // Software adapters cap an invocation's loop iterations; the host splits

@@ -19,7 +19,7 @@ override NPAIR: u32 = MAX_PAIR;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> model: GpuModel;
-// Goal positions (xyz), one per goal.
+// Goal positions (xyz, m), one per goal; w ≠ 0 marks a finished pair (its rollouts do nothing).
 @group(0) @binding(2) var<storage, read> goals: array<vec4<f32>>;
 // Start states: per item, nv positions then nv velocities.
 @group(0) @binding(3) var<storage, read> starts: array<f32>;
@@ -565,7 +565,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let nu = NU;
     let sample = rollout % params.samples;
     let pair_index = rollout / params.samples;
-    let goal = goals[pair_index % params.goals].xyz;
+    let goal_entry = goals[pair_index % params.goals];
+    // A goal with w set belongs to a finished pair (the planner stops
+    // planning a pair once it has what its caller needs): its rollouts leave
+    // every output as it was, and cost nothing but this test.
+    if goal_entry.w != 0.0 {
+        return;
+    }
+    let goal = goal_entry.xyz;
     let item = pair_index / params.goals;
     let h = params.timestep;
     var cost = 0.0;

@@ -23,7 +23,7 @@ pub(crate) const WORKGROUP: u32 = 64;
 pub struct RolloutBatch {
     /// Start states: per item, nv positions then nv velocities.
     pub starts: Vec<f32>,
-    /// Goal positions (xyz, w unused), m.
+    /// Goal positions (xyz), m; w ≠ 0 marks a finished pair, whose rollouts leave every output as it was.
     pub goals: Vec<[f32; 4]>,
     /// Nominal controls: per (item, goal), horizon × nu.
     pub nominal: Vec<f32>,

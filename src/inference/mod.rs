@@ -97,11 +97,13 @@ pub fn window_starts(q: usize, last_frame: usize) -> Vec<usize> {
         .collect()
 }
 
-/// `path` (points at `dt`, `2dt`, … after `from` at time 0) at times `at` (s), linearly.
-fn resample(from: DVec3, path: &[DVec3], dt: f64, at: &[f64]) -> Vec<[f64; 3]> {
+/// `path` (points 1, 2, … controls after `from` at 0) at positions `at`
+/// (in controls; fractions between points), linearly; positions past the
+/// last point take the last point.
+fn resample(from: DVec3, path: &[DVec3], at: &[f64]) -> Vec<[f64; 3]> {
     at.iter()
-        .map(|&t| {
-            let x = (t / dt).max(0.0);
+        .map(|&x| {
+            let x = x.max(0.0);
             let k = x.floor() as usize;
             let point = |i: usize| {
                 if i == 0 {
@@ -116,23 +118,25 @@ fn resample(from: DVec3, path: &[DVec3], dt: f64, at: &[f64]) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// When `path` (points at `dt`, `2dt`, … after `from`) first lies `reach`
-/// from `from` (linearly between points); its whole span if it never does.
-fn time_to_travel(from: DVec3, path: &[DVec3], dt: f64, reach: f64) -> f64 {
-    let mut prev = (0.0_f64, 0.0_f64);
+/// Where (in controls, linearly between points) `path` (points 1, 2, …
+/// controls after `from`) first lies `reach` from `from`; its whole length
+/// if it never does. It reads the path up to that first point only, so a
+/// plan cut there gives the same number.
+fn controls_to_travel(from: DVec3, path: &[DVec3], reach: f64) -> f64 {
+    let mut before = 0.0_f64;
     for (k, p) in path.iter().enumerate() {
         let d = (*p - from).length();
         if d >= reach {
-            let f = if d > prev.1 {
-                (reach - prev.1) / (d - prev.1)
+            let f = if d > before {
+                (reach - before) / (d - before)
             } else {
                 1.0
             };
-            return prev.0 + f.clamp(0.0, 1.0) * dt;
+            return k as f64 + f.clamp(0.0, 1.0);
         }
-        prev = ((k + 1) as f64 * dt, d);
+        before = d;
     }
-    path.len() as f64 * dt
+    path.len() as f64
 }
 
 /// One observed window, ready to be planned from and compared with.
@@ -195,6 +199,31 @@ impl Window {
         (states, targets)
     }
 
+    /// Whether a plan's executed wrists so far (per control: right xyz, left
+    /// xyz) hold all that [`Window::evidence`] reads from them. Matched timing
+    /// reads up to the first control at which the active wrist lies as far
+    /// from the window's start as the observed one ended; the clock reads the
+    /// whole window.
+    pub fn planned_enough(&self, wrists: &[f32], timing: Timing) -> bool {
+        match timing {
+            Timing::Clock => false,
+            Timing::Matched => {
+                let offset = if self.wrist == 1 { 0 } else { 3 };
+                let reach = self.travel();
+                wrists.chunks_exact(6).any(|w| {
+                    let p = &w[offset..offset + 3];
+                    let p = DVec3::new(p[0].into(), p[1].into(), p[2].into());
+                    (p - self.from).length() >= reach
+                })
+            }
+        }
+    }
+
+    /// How far the active wrist ends from where it started, m.
+    fn travel(&self) -> f64 {
+        (DVec3::from_array(self.observed[self.q - 1]) - self.from).length()
+    }
+
     /// The window's evidence rows from `plan`, whose pairs `first..` are this
     /// window's (as [`Window::pairs`] lays them out).
     pub fn evidence(
@@ -215,22 +244,23 @@ impl Window {
                 let pair = first + g * runs + r;
                 // The planner's wrists are (right, left); IK's are (left, right).
                 let offset = if self.wrist == 1 { 0 } else { 3 };
-                let planned: Vec<DVec3> = (0..e)
+                let planned: Vec<DVec3> = (0..plan.planned[pair])
                     .map(|k| {
                         let p = &plan.wrists[(pair * e + k) * 6 + offset..][..3];
                         DVec3::new(p[0].into(), p[1].into(), p[2].into())
                     })
                     .collect();
-                let planned = match timing {
-                    Timing::Clock => resample(self.from, &planned, control_dt, &self.at),
+                let at: Vec<f64> = match timing {
+                    Timing::Clock => self.at.iter().map(|t| t / control_dt).collect(),
                     Timing::Matched => {
-                        let reach = (DVec3::from_array(self.observed[q - 1]) - self.from).length();
-                        let until = time_to_travel(self.from, &planned, control_dt, reach);
+                        let until = controls_to_travel(self.from, &planned, self.travel());
+                        // a / last ≤ 1, so no position passes `until`: the
+                        // points after it are never read.
                         let last = self.at[q - 1].max(1e-9);
-                        let scaled: Vec<f64> = self.at.iter().map(|a| a / last * until).collect();
-                        resample(self.from, &planned, control_dt, &scaled)
+                        self.at.iter().map(|a| a / last * until).collect()
                     }
                 };
+                let planned = resample(self.from, &planned, &at);
                 d.push(crate::dtw::distance(&self.observed, &planned, None)?);
             }
             let mean = d.iter().sum::<f64>() / d.len() as f64;
@@ -303,26 +333,52 @@ pub fn evidence(
             executed: executed_for(span, control_dt),
             ..config.plan.clone()
         };
-        let mut states = Vec::new();
-        let mut targets = Vec::new();
-        for w in &windows {
-            let (s, t) = w.pairs(goals, runs);
-            states.extend(s);
-            targets.extend(t);
-        }
-        let plan = planner.plan_pairs(ctx, &states, &targets, &plan_config)?;
-        for (k, w) in windows.iter().enumerate() {
-            rows.extend(w.evidence(
-                &plan,
-                k * goals.len() * runs,
-                goals,
-                runs,
-                config.timing,
-                control_dt,
-            )?);
-        }
+        let windows: Vec<&Window> = windows.iter().collect();
+        let planned = plan_windows(
+            ctx,
+            planner,
+            &windows,
+            goals,
+            runs,
+            &plan_config,
+            config.timing,
+        )?;
+        rows.extend(planned.into_iter().flatten());
     }
     Ok(rows)
+}
+
+/// The evidence rows of each of `windows`, planned in one call: window `k`
+/// is pairs `k · goals · runs ..` of it (so it draws the noise of those pairs
+/// after `config.noise_offset`'s). A pair stops being planned once it has
+/// all its window's evidence reads ([`Window::planned_enough`]): under
+/// matched timing the plans to most goals cover the observed distance in a
+/// fraction of the window's controls.
+pub fn plan_windows(
+    ctx: &GpuContext,
+    planner: &Planner,
+    windows: &[&Window],
+    goals: &[(usize, DVec3)],
+    runs: usize,
+    config: &PlanConfig,
+    timing: Timing,
+) -> Result<Vec<Vec<Evidence>>, Error> {
+    let per_window = goals.len() * runs;
+    let (mut states, mut targets) = (Vec::new(), Vec::new());
+    for w in windows {
+        let (s, t) = w.pairs(goals, runs);
+        states.extend(s);
+        targets.extend(t);
+    }
+    let plan = planner.plan_pairs_until(ctx, &states, &targets, config, &mut |pair, wrists| {
+        windows[pair / per_window].planned_enough(wrists, timing)
+    })?;
+    let control_dt = control_dt(planner, config);
+    windows
+        .iter()
+        .enumerate()
+        .map(|(k, w)| w.evidence(&plan, k * per_window, goals, runs, timing, control_dt))
+        .collect()
 }
 
 /// BodyGen's posterior over `goals` (target ids) at frame `stop` from the
@@ -351,6 +407,7 @@ pub fn posterior(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planner::Plan;
 
     #[test]
     fn windows_tile_the_frames_after_the_first() {
@@ -362,7 +419,7 @@ mod tests {
     #[test]
     fn resampling_interpolates_from_the_start() {
         let path = [DVec3::X, DVec3::X * 2.0];
-        let got = resample(DVec3::ZERO, &path, 0.02, &[0.01, 0.02, 0.03, 0.05]);
+        let got = resample(DVec3::ZERO, &path, &[0.5, 1.0, 1.5, 2.5]);
         assert_eq!(
             got,
             vec![
@@ -375,12 +432,76 @@ mod tests {
     }
 
     #[test]
-    fn travel_time_interpolates_and_saturates() {
+    fn travel_interpolates_between_controls_and_saturates() {
         let path = [DVec3::X * 0.1, DVec3::X * 0.3];
-        assert!((time_to_travel(DVec3::ZERO, &path, 0.02, 0.2) - 0.03).abs() < 1e-12);
-        assert!((time_to_travel(DVec3::ZERO, &path, 0.02, 0.05) - 0.01).abs() < 1e-12);
-        assert_eq!(time_to_travel(DVec3::ZERO, &path, 0.02, 1.0), 0.04);
-        assert_eq!(time_to_travel(DVec3::ZERO, &path, 0.02, 0.0), 0.0);
+        assert!((controls_to_travel(DVec3::ZERO, &path, 0.2) - 1.5).abs() < 1e-12);
+        assert!((controls_to_travel(DVec3::ZERO, &path, 0.05) - 0.5).abs() < 1e-12);
+        assert_eq!(controls_to_travel(DVec3::ZERO, &path, 1.0), 2.0);
+        assert_eq!(controls_to_travel(DVec3::ZERO, &path, 0.0), 0.0);
+        // Exactly at a point: that point, and nothing after it is needed.
+        assert_eq!(controls_to_travel(DVec3::ZERO, &path, 0.1), 1.0);
+        assert_eq!(controls_to_travel(DVec3::ZERO, &path[..1], 0.1), 1.0);
+    }
+
+    /// What `plan_pairs_until` keeps of a plan (the controls up to the one
+    /// that passes the observed travel, NaN after) gives the evidence of the
+    /// whole plan.
+    #[test]
+    fn a_plan_cut_where_it_has_planned_enough_gives_the_same_evidence() {
+        let window = Window {
+            q: 3,
+            start: 1,
+            state: Vec::new(),
+            wrist: 1,
+            from: DVec3::ZERO,
+            observed: vec![[0.01, 0.0, 0.0], [0.02, 0.0, 0.0], [0.03, 0.0, 0.0]],
+            at: vec![1.0 / 30.0, 2.0 / 30.0, 3.0 / 30.0],
+        };
+        let executed = 8;
+        // Goal 1's plan heads along x at 2.5 cm per control (right wrist, then
+        // the left at rest); goal 2's creeps along y and never travels 3 cm.
+        let mut wrists = Vec::new();
+        for pair in 0..2 {
+            for k in 1..=executed {
+                let s = k as f32;
+                let right = if pair == 0 {
+                    [0.025 * s, 0.0, 0.01 * s]
+                } else {
+                    [0.0, 0.002 * s, 0.0]
+                };
+                wrists.extend(right);
+                wrists.extend([0.3, 0.0, 0.0]);
+            }
+        }
+        let full = Plan {
+            pairs: 2,
+            executed,
+            planned: vec![executed; 2],
+            wrists: wrists.clone(),
+            final_states: Vec::new(),
+        };
+        let enough = |pair: usize| {
+            (1..=executed)
+                .find(|&s| {
+                    window.planned_enough(&wrists[pair * executed * 6..][..s * 6], Timing::Matched)
+                })
+                .unwrap_or(executed)
+        };
+        // 3 cm is passed at the second control.
+        assert_eq!((enough(0), enough(1)), (2, executed));
+        let mut cut = full.clone();
+        cut.planned = vec![2, executed];
+        cut.wrists[2 * 6..executed * 6].fill(f32::NAN);
+        let goals = [(1, DVec3::X), (2, DVec3::Y)];
+        let a = window
+            .evidence(&full, 0, &goals, 1, Timing::Matched, 0.02)
+            .expect("full");
+        let b = window
+            .evidence(&cut, 0, &goals, 1, Timing::Matched, 0.02)
+            .expect("cut");
+        assert_eq!(a, b);
+        assert!(a[0].mean < a[1].mean, "{a:?}");
+        assert!(!window.planned_enough(&wrists[..executed * 6], Timing::Clock));
     }
 
     #[test]

@@ -73,6 +73,10 @@ impl Default for PlanConfig {
     }
 }
 
+/// Whether pair `i` (the first argument) has been planned far enough, given
+/// its executed wrists so far ([`Planner::plan_pairs_until`]).
+pub type Finished<'a> = dyn FnMut(usize, &[f32]) -> bool + 'a;
+
 /// What a plan produced.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Plan {
@@ -80,6 +84,9 @@ pub struct Plan {
     pub pairs: usize,
     /// Executed controls per pair.
     pub executed: usize,
+    /// Per pair, the controls it was planned for: `executed`, or fewer where
+    /// [`Planner::plan_pairs_until`] finished it early (its later wrists are NaN).
+    pub planned: Vec<usize>,
     /// Per pair and executed control: right wrist xyz, left wrist xyz, m.
     pub wrists: Vec<f32>,
     /// Per pair: the final state (positions, velocities).
@@ -249,6 +256,16 @@ impl Planner {
         if let Some(i) = starts.iter().position(|x| !x.is_finite()) {
             return Err(Error::Usage(format!("plan: start value {i} is not finite")));
         }
+        if let Some(i) = goals.iter().flatten().position(|x| !x.is_finite()) {
+            return Err(Error::Usage(format!("plan: goal {} is not finite", i / 4)));
+        }
+        // The kernel reads w ≠ 0 as a finished pair's mark.
+        if let Some(i) = goals.iter().position(|g| g[3] != 0.0) {
+            return Err(Error::Usage(format!(
+                "plan: goal {i} has w = {}; goals are (x, y, z, 0)",
+                goals[i][3]
+            )));
+        }
         Ok(starts.len() / (2 * nv) * goals.len())
     }
 
@@ -326,6 +343,36 @@ impl Planner {
         goals: &[[f32; 4]],
         config: &PlanConfig,
     ) -> Result<Plan, Error> {
+        self.run_pairs(ctx, starts, goals, config, None)
+    }
+
+    /// [`Planner::plan_pairs`], where pair `i` stops being planned as soon as
+    /// `finished(i, wrists)` says it has what the caller needs, given its
+    /// executed wrists so far (per control: right xyz, left xyz, m); from then
+    /// on its rollouts cost nothing. Asked after every executed control (one
+    /// readback each). Over each pair's `planned` controls the plan is
+    /// [`Planner::plan_pairs`]' bit for bit (later controls and noise never
+    /// reach earlier ones); after them its wrists are NaN, and its final state
+    /// is the one it had then.
+    pub fn plan_pairs_until(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+        finished: &mut Finished<'_>,
+    ) -> Result<Plan, Error> {
+        self.run_pairs(ctx, starts, goals, config, Some(finished))
+    }
+
+    fn run_pairs(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+        mut finished: Option<&mut Finished<'_>>,
+    ) -> Result<Plan, Error> {
         let pairs = self.check_pairs(starts, goals, config)?;
         let nv = self.setup.sizes.nv;
         let (h, q) = (config.horizon as usize, config.executed as usize);
@@ -334,11 +381,17 @@ impl Planner {
         let max_steps = RolloutKernel::max_steps_per_dispatch(ctx, &self.setup);
         let skip = config.control_skip.max(1);
         let mut keep = Vec::new();
-        let mut encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("plan"),
-            });
+        let new_encoder = || {
+            ctx.device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("plan"),
+                })
+        };
+        let mut encoder = new_encoder();
+        // Per pair: controls planned, and the state after them once it is finished.
+        let mut planned = vec![q; pairs];
+        let mut finals: Vec<Option<Vec<f32>>> = vec![None; pairs];
+        let mut marked = goals.to_vec();
         for step in 0..config.executed {
             for it in 0..config.iterations {
                 let seed = seed_for(config.seed, step, it);
@@ -380,14 +433,45 @@ impl Planner {
                 0,
                 (pairs * h * self.setup.sizes.nu * 4) as u64,
             );
+            let Some(finished) = finished.as_mut() else {
+                continue;
+            };
+            let done = std::mem::replace(&mut encoder, new_encoder());
+            ctx.checked("plan", || ctx.queue.submit([done.finish()]))?;
+            let wrists = read(ctx, &b.executed, pairs * q * 6)?;
+            let current = read(ctx, &b.current, pairs * 2 * nv)?;
+            let steps = step as usize + 1;
+            let mut newly = false;
+            for pair in 0..pairs {
+                if finals[pair].is_none() && finished(pair, &wrists[pair * q * 6..][..steps * 6]) {
+                    planned[pair] = steps;
+                    finals[pair] = Some(current[pair * 2 * nv..][..2 * nv].to_vec());
+                    marked[pair][3] = 1.0;
+                    newly = true;
+                }
+            }
+            if finals.iter().all(Option::is_some) {
+                break;
+            }
+            if newly {
+                ctx.queue
+                    .write_buffer(&b.goals, 0, bytemuck::cast_slice(&marked));
+            }
         }
         ctx.checked("plan", || ctx.queue.submit([encoder.finish()]))?;
-        let wrists = read(ctx, &b.executed, pairs * q * 6)?;
-        let final_states = read(ctx, &b.current, pairs * 2 * nv)?;
+        let mut wrists = read(ctx, &b.executed, pairs * q * 6)?;
+        let mut final_states = read(ctx, &b.current, pairs * 2 * nv)?;
         drop(keep);
+        for (pair, state) in finals.into_iter().enumerate() {
+            if let Some(state) = state {
+                wrists[(pair * q + planned[pair]) * 6..(pair + 1) * q * 6].fill(f32::NAN);
+                final_states[pair * 2 * nv..][..2 * nv].copy_from_slice(&state);
+            }
+        }
         Ok(Plan {
             pairs,
             executed: q,
+            planned,
             wrists,
             final_states,
         })
@@ -450,9 +534,6 @@ impl Planner {
                 starts.len() / (2 * nv),
                 goals.len()
             )));
-        }
-        if let Some(i) = goals.iter().flatten().position(|x| !x.is_finite()) {
-            return Err(Error::Usage(format!("plan: goal {} is not finite", i / 4)));
         }
         Ok(goals.len())
     }
@@ -681,6 +762,7 @@ impl Planner {
         Ok(Plan {
             pairs,
             executed: q,
+            planned: vec![q; pairs],
             wrists: executed,
             final_states: current,
         })
@@ -705,7 +787,7 @@ pub fn closest_approach(plan: &Plan, pair: usize, goal: glam::DVec3) -> Reach {
         at: 0,
         path: Vec::with_capacity(plan.executed),
     };
-    for step in 0..plan.executed {
+    for step in 0..plan.planned[pair] {
         let w = &plan.wrists[(pair * plan.executed + step) * 6..][..6];
         let r = glam::DVec3::new(w[0].into(), w[1].into(), w[2].into());
         let l = glam::DVec3::new(w[3].into(), w[4].into(), w[5].into());

@@ -26,7 +26,7 @@ use glam::DVec3;
 use super::{Stream, StreamOptions, WindowJob, frame_line, parse_frame};
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext};
-use crate::inference::{Evidence, control_dt, executed_for};
+use crate::inference::{Evidence, Window, control_dt, executed_for, plan_windows};
 use crate::planner::{PlanConfig, Planner};
 use crate::scene::{Scene, TABLE_HEIGHT};
 use crate::value::ValueEnsemble;
@@ -429,27 +429,16 @@ fn spawn_planner(
                         noise_offset: (group[0].index * per_window) as u32,
                         ..config.plan.clone()
                     };
-                    let (mut states, mut targets) = (Vec::new(), Vec::new());
-                    for job in group {
-                        let (s, t) = job.window.pairs(&goals, runs);
-                        states.extend(s);
-                        targets.extend(t);
-                    }
-                    let plan = planner.plan_pairs(&ctx, &states, &targets, &plan_config)?;
-                    group
-                        .iter()
-                        .enumerate()
-                        .map(|(k, job)| {
-                            job.window.evidence(
-                                &plan,
-                                k * per_window,
-                                &goals,
-                                runs,
-                                config.timing,
-                                dt,
-                            )
-                        })
-                        .collect()
+                    let windows: Vec<&Window> = group.iter().map(|job| &job.window).collect();
+                    plan_windows(
+                        &ctx,
+                        &planner,
+                        &windows,
+                        &goals,
+                        runs,
+                        &plan_config,
+                        config.timing,
+                    )
                 };
                 match plan_group() {
                     Ok(rows) => {

@@ -412,7 +412,7 @@ fn site(s: &Private, body: u32, pos: [f32; 4]) -> Vec3 {
 
 /// The buffers of one dispatch, as the kernel binds them.
 pub struct Buffers<'a> {
-    /// Goal positions (xyz, w unused).
+    /// Goal positions (xyz); w ≠ 0 marks a finished pair, whose rollouts leave every output as it was.
     pub goals: &'a [[f32; 4]],
     /// Start states: per item, nv positions then nv velocities.
     pub starts: &'a [f32],
@@ -564,7 +564,12 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     let nv = params.nv as usize;
     let sample = rollout % params.samples;
     let pair_index = rollout / params.samples;
-    let goal = xyz(io.goals[(pair_index % params.goals) as usize]);
+    let goal_entry = io.goals[(pair_index % params.goals) as usize];
+    // A finished pair's rollouts leave every output as it was.
+    if goal_entry[3] != 0.0 {
+        return;
+    }
+    let goal = xyz(goal_entry);
     let item = (pair_index / params.goals) as usize;
     let l = local as usize;
     let mut cost = 0.0_f32;
