@@ -172,6 +172,9 @@ enum Command {
         /// Controls per rollout.
         #[arg(long, default_value_t = 15)]
         horizon: u32,
+        /// MPPI iterations per executed control.
+        #[arg(long, default_value_t = crate::planner::PlanConfig::default().iterations)]
+        iterations: u32,
         /// Physics steps per control.
         #[arg(long, default_value_t = 10)]
         control_skip: u32,
@@ -504,6 +507,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             executed,
             samples,
             horizon,
+            iterations,
             control_skip,
             seed,
             noise,
@@ -526,6 +530,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 executed,
                 samples,
                 horizon,
+                iterations,
                 control_skip,
                 seed,
                 ..Default::default()
