@@ -15,7 +15,9 @@
 //! window's frame times before DTW. The wrist compared is the active one
 //! (the one that has travelled further up to the window's end), planned and
 //! observed alike. Goals are the targets' reach points
-//! ([`crate::scene::Scene::reach_point`]).
+//! ([`crate::scene::Scene::reach_point`]). Under matched timing ([`Timing`])
+//! a pair stops being planned at the control where its wrist has gone as far
+//! as the observed one ([`plan_windows`]): nothing after it is read.
 
 use glam::DVec3;
 
