@@ -47,6 +47,22 @@ fn the_builtin_experiments_parse_and_list_their_trials() {
 }
 
 #[test]
+fn the_planner_weights_reach_bodygen_settings() {
+    let text = "name = \"x\"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n[models]\nbodygen_weights = [5.0, 0.1, 0.05, 0.0005]\n";
+    let e = Experiment::parse(text, "w.toml").expect("parses");
+    assert_eq!(e.models.bodygen().plan.weights, [5.0, 0.1, 0.05, 0.0005]);
+    let plain = Experiment::parse(
+        &text.replace("bodygen_weights = [5.0, 0.1, 0.05, 0.0005]\n", ""),
+        "p.toml",
+    )
+    .expect("parses");
+    assert_eq!(
+        plain.models.bodygen().plan.weights,
+        bodygen::planner::PlanConfig::default().weights
+    );
+}
+
+#[test]
 fn bad_experiment_files_are_named_with_their_line() {
     let cases = [
         (
@@ -62,6 +78,11 @@ fn bad_experiment_files_are_named_with_their_line() {
         (
             "name = \"x\"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\ntargets = [3, 19]\n",
             "target 19",
+            0,
+        ),
+        (
+            "name = \"x\"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n[models]\nbodygen_weights = [5.0, 0.1, -1.0, 0.0]\n",
+            "bodygen_weights: -1",
             0,
         ),
         ("name = \"x\"\nstops = [0.2\n", "", 2),

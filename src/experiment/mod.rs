@@ -126,6 +126,10 @@ pub struct Models {
     pub bodygen_iterations: u32,
     /// See `bodygen_samples`.
     pub bodygen_seed: u32,
+    /// BodyGen's cost weights per physics step: p1 wrist distance (per m), p2
+    /// head height (per m), p3 effort (per squared control), p4 contact (per N).
+    /// The shipped value ensembles were trained with the default weights.
+    pub bodygen_weights: [f32; 4],
     /// Use the shipped value ensemble for each actor and environment.
     pub bodygen_value: bool,
     /// How planned paths meet the observed frames (`matched` or `clock`).
@@ -150,6 +154,7 @@ impl Default for Models {
             bodygen_horizon: b.plan.horizon,
             bodygen_iterations: b.plan.iterations,
             bodygen_seed: b.plan.seed,
+            bodygen_weights: b.plan.weights,
             bodygen_value: true,
             bodygen_timing: b.timing,
         }
@@ -190,6 +195,7 @@ impl Models {
                 horizon: self.bodygen_horizon,
                 iterations: self.bodygen_iterations,
                 seed: self.bodygen_seed,
+                weights: self.bodygen_weights,
                 ..b.plan
             },
         }
@@ -293,6 +299,16 @@ impl Experiment {
             return Err(bad(
                 "bodygen_q must be ≥ 1 frame and bodygen_runs ≥ 1".into()
             ));
+        }
+        if let Some(w) = self
+            .models
+            .bodygen_weights
+            .iter()
+            .find(|w| !w.is_finite() || **w < 0.0)
+        {
+            return Err(bad(format!(
+                "bodygen_weights: {w} is not a weight (finite, ≥ 0)"
+            )));
         }
         Ok(())
     }
