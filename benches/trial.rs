@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 use bodygen::gpu::context::{AdapterRequest, GpuContext, describe};
 use bodygen::inference::{
-    BodyGenConfig, Window, control_dt, evidence, executed_for, window_starts,
+    BodyGenConfig, Window, control_dt, evidence, executed_for, window_pairs, window_starts,
 };
 use bodygen::planner::{PlanConfig, Planner};
 use bodygen::scene::{Scene, TABLE_HEIGHT};
@@ -52,12 +52,11 @@ fn trial(c: &mut Criterion) {
         .into_iter()
         .map(|t| Window::of_fit(&fit, t, q))
         .collect();
-    let (mut states, mut targets) = (Vec::new(), Vec::new());
-    for w in &windows {
-        let (s, t) = w.pairs(&goals, config.runs as usize);
-        states.extend(s);
-        targets.extend(t);
-    }
+    let (states, targets) = window_pairs(
+        &windows.iter().collect::<Vec<_>>(),
+        &goals,
+        config.runs as usize,
+    );
     let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
     let whole = PlanConfig {
         executed: executed_for(span, control_dt(&planner, &config.plan)),

@@ -210,7 +210,7 @@ impl Window {
         match timing {
             Timing::Clock => false,
             Timing::Matched => {
-                let offset = if self.wrist == 1 { 0 } else { 3 };
+                let offset = self.planned_wrist();
                 let reach = self.travel();
                 wrists.chunks_exact(6).any(|w| {
                     let p = &w[offset..offset + 3];
@@ -219,6 +219,12 @@ impl Window {
                 })
             }
         }
+    }
+
+    /// Where the active wrist's xyz starts in a plan's six numbers per
+    /// control: the planner's wrists are (right, left), IK's (left, right).
+    fn planned_wrist(&self) -> usize {
+        if self.wrist == 1 { 0 } else { 3 }
     }
 
     /// How far the active wrist ends from where it started, m.
@@ -244,8 +250,7 @@ impl Window {
             let mut d = Vec::with_capacity(runs);
             for r in 0..runs {
                 let pair = first + g * runs + r;
-                // The planner's wrists are (right, left); IK's are (left, right).
-                let offset = if self.wrist == 1 { 0 } else { 3 };
+                let offset = self.planned_wrist();
                 let planned: Vec<DVec3> = (0..plan.planned[pair])
                     .map(|k| {
                         let p = &plan.wrists[(pair * e + k) * 6 + offset..][..3];
@@ -350,6 +355,22 @@ pub fn evidence(
     Ok(rows)
 }
 
+/// Every window's pairs ([`Window::pairs`]) one after another: the start
+/// states and goals of one planner call for all of them.
+pub fn window_pairs(
+    windows: &[&Window],
+    goals: &[(usize, DVec3)],
+    runs: usize,
+) -> (Vec<f32>, Vec<[f32; 4]>) {
+    let (mut states, mut targets) = (Vec::new(), Vec::new());
+    for w in windows {
+        let (s, t) = w.pairs(goals, runs);
+        states.extend(s);
+        targets.extend(t);
+    }
+    (states, targets)
+}
+
 /// The evidence rows of each of `windows`, planned in one call: window `k`
 /// is pairs `k · goals · runs ..` of it (so it draws the noise of those pairs
 /// after `config.noise_offset`'s). A pair stops being planned once it has
@@ -366,12 +387,7 @@ pub fn plan_windows(
     timing: Timing,
 ) -> Result<Vec<Vec<Evidence>>, Error> {
     let per_window = goals.len() * runs;
-    let (mut states, mut targets) = (Vec::new(), Vec::new());
-    for w in windows {
-        let (s, t) = w.pairs(goals, runs);
-        states.extend(s);
-        targets.extend(t);
-    }
+    let (states, targets) = window_pairs(windows, goals, runs);
     let plan = planner.plan_pairs_until(ctx, &states, &targets, config, &mut |pair, wrists| {
         windows[pair / per_window].planned_enough(wrists, timing)
     })?;

@@ -439,24 +439,27 @@ impl Planner {
             let done = std::mem::replace(&mut encoder, new_encoder());
             ctx.checked("plan", || ctx.queue.submit([done.finish()]))?;
             let wrists = read(ctx, &b.executed, pairs * q * 6)?;
-            let current = read(ctx, &b.current, pairs * 2 * nv)?;
             let steps = step as usize + 1;
-            let mut newly = false;
-            for pair in 0..pairs {
-                if finals[pair].is_none() && finished(pair, &wrists[pair * q * 6..][..steps * 6]) {
-                    planned[pair] = steps;
-                    finals[pair] = Some(current[pair * 2 * nv..][..2 * nv].to_vec());
-                    marked[pair][3] = 1.0;
-                    newly = true;
-                }
+            let newly: Vec<usize> = (0..pairs)
+                .filter(|&pair| {
+                    finals[pair].is_none() && finished(pair, &wrists[pair * q * 6..][..steps * 6])
+                })
+                .collect();
+            if newly.is_empty() {
+                continue;
+            }
+            // The states are read back only at the controls where some pair finishes.
+            let current = read(ctx, &b.current, pairs * 2 * nv)?;
+            for &pair in &newly {
+                planned[pair] = steps;
+                finals[pair] = Some(current[pair * 2 * nv..][..2 * nv].to_vec());
+                marked[pair][3] = 1.0;
             }
             if finals.iter().all(Option::is_some) {
                 break;
             }
-            if newly {
-                ctx.queue
-                    .write_buffer(&b.goals, 0, bytemuck::cast_slice(&marked));
-            }
+            ctx.queue
+                .write_buffer(&b.goals, 0, bytemuck::cast_slice(&marked));
         }
         ctx.checked("plan", || ctx.queue.submit([encoder.finish()]))?;
         let mut wrists = read(ctx, &b.executed, pairs * q * 6)?;
