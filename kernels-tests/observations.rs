@@ -4,8 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use bodygen::Error;
+use bodygen::dynamics::{Data, kinematics};
 use bodygen::heuristics::{Heuristic, active_wrist, posterior};
-use bodygen::ik::{IkOptions, fit};
+use bodygen::ik::{IkOptions, Markers, fit, solve_frame_moving};
 use bodygen::recording::{Recording, joint};
 use bodygen::scene::{ACTORS, ENVIRONMENTS, Scene};
 use bodygen::synth::{Hand, SynthOptions, synthesize};
@@ -168,9 +169,17 @@ fn compact_file_errors_name_the_line() {
 
 #[test]
 fn every_target_is_reached_in_every_scene() {
+    // The built-in table: top at z = 0.75 m, 1.4 × 0.7 m about the origin.
+    const TABLE_TOP: f64 = 0.75;
     for (env, _) in ENVIRONMENTS {
         for (actor, _) in ACTORS {
             let scene = Scene::load(env, actor).expect("scene");
+            let px = scene.model.joint_id("platform_x").expect("slide");
+            let py = scene.model.joint_id("platform_y").expect("slide");
+            let markers = Markers::new(&scene.model).expect("markers");
+            let mut d = Data::new(&scene.model);
+            let mut idle_worst = 0.0_f64;
+            let mut low_worst = f64::INFINITY;
             for target in 1..=18 {
                 let t = synthesize(
                     &scene,
@@ -182,6 +191,28 @@ fn every_target_is_reached_in_every_scene() {
                 )
                 .unwrap_or_else(|e| panic!("{env}/{actor}: {e}"));
                 let w = usize::from(t.hand == Hand::Right);
+                // Where each wrist would be, carried (translated) by the walk alone.
+                let carried: Vec<[DVec3; 2]> = t
+                    .qpos
+                    .iter()
+                    .map(|q| {
+                        let mut walked = t.qpos[0].clone();
+                        (walked[px], walked[py]) = (q[px], q[py]);
+                        d.qpos.copy_from_slice(&walked);
+                        kinematics(&scene.model, &mut d);
+                        markers.wrists(&d)
+                    })
+                    .collect();
+                // The idle hand rests where it started, carried only by the walk,
+                // and the reaching one is never inside or just above the table
+                // but at its end.
+                for (wrists, carried) in t.wrists.iter().zip(&carried) {
+                    idle_worst = idle_worst.max((wrists[1 - w] - carried[1 - w]).length());
+                    let hand = wrists[w];
+                    if hand.x.abs() < 0.7 && hand.y.abs() < 0.35 {
+                        low_worst = low_worst.min(hand.z - TABLE_TOP);
+                    }
+                }
                 let end = t.wrists.last().expect("frames")[w];
                 let goal = scene.targets[target - 1] + DVec3::new(0.0, 0.0, 0.05);
                 assert!(
@@ -201,6 +232,25 @@ fn every_target_is_reached_in_every_scene() {
                     }
                 }
             }
+            eprintln!(
+                "{env}/{actor}: the idle wrist strays at most {:.1} cm; the reaching one comes \
+                 {:.1} cm above the table at the lowest",
+                idle_worst * 100.0,
+                low_worst * 100.0
+            );
+            // Keypoint noise is 1 cm per axis; where the seated body cannot
+            // do both exactly, the two wrists share a miss of 2–3 cm.
+            assert!(
+                idle_worst < 0.04,
+                "{env}/{actor}: the idle wrist strays {:.1} cm from where it rests",
+                idle_worst * 100.0
+            );
+            // Over the table the wrist stays about a hand's thickness up.
+            assert!(
+                low_worst > 0.04,
+                "{env}/{actor}: the wrist comes within {:.1} cm of the table top",
+                low_worst * 100.0
+            );
         }
     }
 }
@@ -257,6 +307,51 @@ fn ik_reconstructs_the_wrists() {
         );
         assert_eq!(f.qvel.len(), f.qpos.len());
     }
+}
+
+#[test]
+fn ik_moves_only_the_joints_it_may() {
+    let scene = Scene::load("standing", "male").expect("scene");
+    let model = &scene.model;
+    let markers = Markers::new(model).expect("markers");
+    let mut d = Data::new(model);
+    let q0 = model.qpos0();
+    d.qpos.copy_from_slice(&q0);
+    kinematics(model, &mut d);
+    // The left wrist 20 cm forward and up: the left arm alone can do it.
+    let goal = markers.wrists(&d)[0] + DVec3::new(0.0, 0.2, 0.2);
+    let arm = model.body_id("upper_arm_l").expect("arm");
+    let moving: Vec<bool> = model
+        .joints
+        .iter()
+        .map(|j| model.is_in_subtree(j.body, arm))
+        .collect();
+    let mut q = q0.clone();
+    let options = IkOptions {
+        max_iterations: 200,
+        tolerance: 1e-12,
+        smoothness: 1e-8,
+    };
+    let residual = solve_frame_moving(
+        model,
+        &markers,
+        &mut d,
+        &mut q,
+        &[(joint::L_WRIST, goal, 1.0)],
+        &options,
+        &moving,
+    );
+    assert!(residual < 1e-4, "the arm alone reaches: {residual} m");
+    for (j, joint) in model.joints.iter().enumerate() {
+        if moving[j] {
+            continue;
+        }
+        assert_eq!(q[j], q0[j], "{} is held", joint.name);
+    }
+    assert!(
+        (0..q.len()).any(|j| moving[j] && (q[j] - q0[j]).abs() > 0.1),
+        "the arm moved"
+    );
 }
 
 #[test]

@@ -90,7 +90,23 @@ pub fn solve_frame(
     observed: &[(usize, DVec3, f64)],
     options: &IkOptions,
 ) -> f64 {
+    let every = vec![true; model.nv()];
+    solve_frame_moving(model, markers, d, q, observed, options, &every)
+}
+
+/// [`solve_frame`] moving only the joints marked in `moving` (one flag per
+/// joint); the others keep their values in `q`.
+pub fn solve_frame_moving(
+    model: &Model,
+    markers: &Markers,
+    d: &mut Data,
+    q: &mut [f64],
+    observed: &[(usize, DVec3, f64)],
+    options: &IkOptions,
+    moving: &[bool],
+) -> f64 {
     let nv = model.nv();
+    assert_eq!(moving.len(), nv, "one flag per joint");
     let m = 3 * observed.len();
     let prior = q.to_vec();
     let mut r = DVector::zeros(m);
@@ -107,7 +123,8 @@ pub fn solve_frame(
     let mut mu = 1e-3;
     for _ in 0..options.max_iterations {
         // Forward-difference Jacobian.
-        for j in 0..nv {
+        // A held joint's column stays zero, so its step is zero too.
+        for j in (0..nv).filter(|&j| moving[j]) {
             let mut qj = q.to_vec();
             let h = 1e-7;
             qj[j] += h;

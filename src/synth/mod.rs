@@ -4,17 +4,30 @@
 //!
 //! A reach is planned in joint space: the end pose puts the chosen wrist at
 //! the target's reach point, 5 cm above its centre ([`Scene::reach_point`]),
-//! plus a 1.5 cm random end-point error, by inverse kinematics from the start pose, moving as little as it must (so the
-//! platform walks only when the arm cannot reach, as for the left targets when
-//! sitting). Every joint follows a minimum-jerk profile
-//! `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`; the platform's joints walk first (about
-//! 0.8 m/s) and the arm starts halfway through the walk. When a panel stands
-//! between the wrist and the target, a smooth bump `16τ²(1−τ)²` through a
-//! via pose (wrist 12 cm above the panel's top, over the panel) lifts the
-//! hand over it. Durations vary by ±15 % from trial to trial. Keypoints come
-//! from the model ([`crate::ik::markers`]) at 29.97 fps with 1 cm Gaussian
-//! noise per axis, as a multi-camera rig reconstructs them, after 0.3 s of
-//! standing still and before 0.2 s of holding at the target.
+//! plus a 1.5 cm random end-point error, by inverse kinematics from the start
+//! pose, moving as little as it must (so the platform walks only when the arm
+//! cannot reach, as for the left targets when sitting). Every joint follows a
+//! minimum-jerk profile `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`; the platform's joints walk
+//! first (about 0.8 m/s) and the arm starts halfway through the walk.
+//! Durations vary by ±15 % from trial to trial.
+//!
+//! Each frame's pose is then corrected by inverse kinematics of the torso and
+//! arms (the walk stays as interpolated), for two things interpolated joints
+//! get wrong:
+//! - **The idle hand stays put**, carried only by the walk: turning the torso
+//!   swung it by up to 40 cm mid-reach (Standing), as far as the reaching hand
+//!   had gone, which people do not do and which misled every model's choice
+//!   of the reaching hand.
+//! - **The reaching hand goes over things, not through them**: wherever its
+//!   path enters the footprint of a box of the scene (the table's near edge
+//!   from a seated lap, the panel) lower than 5 cm above its top, it is
+//!   lifted there, the lift spread smoothly over 0.3 s before and after
+//!   ([`lift_over_boxes`]). Interpolated joints took the seated hand through
+//!   the table's edge in a quarter of the Sitting reaches.
+//!
+//! Keypoints come from the model ([`crate::ik::markers`]) at 29.97 fps with
+//! 1 cm Gaussian noise per axis, as a multi-camera rig reconstructs them,
+//! after 0.3 s of standing still and before 0.2 s of holding at the target.
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -22,7 +35,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
-use crate::ik::{IkOptions, Markers, solve_frame};
+use crate::ik::{IkOptions, Markers, solve_frame, solve_frame_moving};
 use crate::model::Model;
 use crate::recording::{Frame, Keypoint, PANOPTIC_FPS, Recording, joint};
 use crate::scene::Scene;
@@ -79,11 +92,6 @@ fn min_jerk(tau: f64) -> f64 {
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
 }
 
-fn bump(tau: f64) -> f64 {
-    let t = tau.clamp(0.0, 1.0);
-    16.0 * t * t * (1.0 - t) * (1.0 - t)
-}
-
 /// Inverse kinematics for a pose with `wrist` (0 left, 1 right) at `goal`,
 /// the other wrist where it is, moving as little as possible from `from`.
 fn pose_reaching(
@@ -112,6 +120,112 @@ fn pose_reaching(
     solve_frame(model, markers, &mut d, &mut q, &observed, &options);
     let reached = markers.wrists(&d)[wrist];
     (q, (reached - goal).length())
+}
+
+/// Where a wrist rests at a moment of the walk: the start pose translated
+/// by the platform's slides in `q` (not turned), m.
+fn carried_wrist(
+    model: &Model,
+    markers: &Markers,
+    d: &mut Data,
+    q: &[f64],
+    q0: &[f64],
+    walks: &[bool],
+    wrist: usize,
+) -> DVec3 {
+    let carried: Vec<f64> = (0..q.len())
+        .map(|j| if walks[j] { q[j] } else { q0[j] })
+        .collect();
+    d.qpos.copy_from_slice(&carried);
+    kinematics(model, d);
+    markers.wrists(d)[wrist]
+}
+
+/// The pose nearest `q` that puts the reaching wrist (`wrist`) at `reach`
+/// and the idle one at `rest`, moving only the joints marked in `body`
+/// (torso and arms: the platform's walk and turn stay as interpolated).
+/// Leaves `d` at the returned pose.
+fn place_wrists(
+    model: &Model,
+    markers: &Markers,
+    d: &mut Data,
+    mut q: Vec<f64>,
+    wrist: usize,
+    [reach, rest]: [DVec3; 2],
+    body: &[bool],
+) -> Vec<f64> {
+    let (jw, jo) = if wrist == 0 {
+        (joint::L_WRIST, joint::R_WRIST)
+    } else {
+        (joint::R_WRIST, joint::L_WRIST)
+    };
+    let options = IkOptions {
+        max_iterations: 100,
+        tolerance: 1e-10,
+        smoothness: 2e-4,
+    };
+    solve_frame_moving(
+        model,
+        markers,
+        d,
+        &mut q,
+        &[(jw, reach, 1.0), (jo, rest, 1.0)],
+        &options,
+        body,
+    );
+    q
+}
+
+/// How far the wrist passes over a box it would otherwise go through or
+/// graze, m (the hand's thickness and a little air).
+const BOX_CLEARANCE: f64 = 0.05;
+/// How far beyond a box's edges the hand, not a point, still meets it, m.
+const HAND_MARGIN: f64 = 0.03;
+/// How long the hand takes to rise to a lift and to come down from it, s.
+const LIFT_TIME: f64 = 0.3;
+
+/// How far (m) the wrist on `path` (world, one point per frame `dt` s
+/// apart) is lifted at each frame to pass at least [`BOX_CLEARANCE`] over
+/// every box of the world (the table, the panel) whose footprint it enters:
+/// per frame the height it lacks, spread smoothly over [`LIFT_TIME`] on
+/// either side (the upper envelope of `(1 − (Δt/T)²)²` kernels), so the hand
+/// rises before it reaches an edge and comes down after. Boxes the wrist
+/// starts over (a chair's seat under the lap) are not obstacles. Boxes are
+/// taken as upright (turned about z at most), as in the built-in scenes.
+fn lift_over_boxes(model: &Model, d: &Data, start: DVec3, path: &[DVec3], dt: f64) -> Vec<f64> {
+    let mut lacking = vec![0.0_f64; path.len()];
+    for (g, geom) in model.geoms.iter().enumerate() {
+        let crate::model::GeomShape::Box { half_size } = geom.shape else {
+            continue;
+        };
+        if geom.body != 0 {
+            continue;
+        }
+        let local = |p: DVec3| d.geom_xmat[g].transpose() * (p - d.geom_xpos[g]);
+        let over = |l: DVec3| {
+            l.x.abs() < half_size.x + HAND_MARGIN && l.y.abs() < half_size.y + HAND_MARGIN
+        };
+        if over(local(start)) {
+            continue;
+        }
+        for (lack, p) in lacking.iter_mut().zip(path) {
+            let l = local(*p);
+            if over(l) {
+                *lack = lack.max(half_size.z + BOX_CLEARANCE - l.z);
+            }
+        }
+    }
+    let reach = (LIFT_TIME / dt).ceil() as usize;
+    (0..path.len())
+        .map(|i| {
+            let near = i.saturating_sub(reach)..(i + reach + 1).min(path.len());
+            near.map(|j| {
+                let x = (i.abs_diff(j) as f64 * dt / LIFT_TIME).min(1.0);
+                lacking[j] * (1.0 - x * x).powi(2)
+            })
+            .fold(0.0, f64::max)
+        })
+        .collect()
 }
 
 /// Makes one reach of `scene`'s actor to target `target` (1–18).
@@ -159,33 +273,22 @@ pub fn synthesize(
             miss * 100.0
         )));
     }
-    // Over the panel, if one stands between the wrist and the target.
     let start_wrist = markers.wrists(&d)[wrist];
-    let via = model
-        .geoms
-        .iter()
-        .position(|g| g.name == "panel")
-        .and_then(|p| {
-            let (c, g) = (d.geom_xpos[p], &model.geoms[p]);
-            let crate::model::GeomShape::Box { half_size } = g.shape else {
-                return None;
-            };
-            let crosses = (start_wrist.y - c.y) * (goal.y - c.y) < 0.0;
-            crosses.then(|| {
-                let mid = (start_wrist + goal) / 2.0;
-                DVec3::new(mid.x, c.y, c.z + half_size.z + 0.12)
-            })
-        });
-    let qv = via.map(|v| pose_reaching(model, &markers, &q0, wrist, v).0);
-
-    let walk: f64 = model
+    let is_platform: Vec<bool> = model
         .joints
         .iter()
-        .enumerate()
-        .filter(|(_, j)| {
-            j.name.starts_with("platform_") && j.kind == crate::model::JointKind::Slide
-        })
-        .map(|(i, _)| (q1[i] - q0[i]).powi(2))
+        .map(|j| j.name.starts_with("platform_"))
+        .collect();
+    let walks: Vec<bool> = model
+        .joints
+        .iter()
+        .zip(&is_platform)
+        .map(|(j, &p)| p && j.kind == crate::model::JointKind::Slide)
+        .collect();
+    let body: Vec<bool> = is_platform.iter().map(|p| !p).collect();
+    let walk: f64 = (0..model.nv())
+        .filter(|&j| walks[j])
+        .map(|j| (q1[j] - q0[j]).powi(2))
         .sum::<f64>()
         .sqrt();
     let scale = rng.random_range(0.85..1.15);
@@ -199,13 +302,33 @@ pub fn synthesize(
     let arm_time = (0.8 + 0.7 * reach) * scale;
     let total = arm_start + arm_time;
     let (hold_start, hold_end) = (0.3, 0.2);
-    let is_platform: Vec<bool> = model
-        .joints
-        .iter()
-        .map(|j| j.name.starts_with("platform_"))
-        .collect();
     let dt = 1.0 / PANOPTIC_FPS;
     let frames = ((hold_start + total + hold_end) / dt).ceil() as usize + 1;
+    // Joint-space minimum jerk, the prior of each frame's pose: the platform
+    // walks first, the arm starts halfway.
+    let interpolate = |t: f64| -> Vec<f64> {
+        (0..model.nv())
+            .map(|j| {
+                let (t0, span) = if is_platform[j] && walk_time > 0.0 {
+                    (0.0, walk_time)
+                } else {
+                    (arm_start, arm_time)
+                };
+                q0[j] + (q1[j] - q0[j]) * min_jerk((t - t0) / span)
+            })
+            .collect()
+    };
+    // The reaching wrist where the interpolated joints put it, lifted where
+    // it would pass through, or too close above, a box of the scene.
+    let swept: Vec<DVec3> = (0..frames)
+        .map(|i| {
+            d.qpos
+                .copy_from_slice(&interpolate(i as f64 * dt - hold_start));
+            kinematics(model, &mut d);
+            markers.wrists(&d)[wrist]
+        })
+        .collect();
+    let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt);
     let noise = normal(options.noise)?;
     let conf = rand_distr::Uniform::new(0.85, 1.0).map_err(|e| Error::Usage(format!("{e}")))?;
     let mut trial = SynthTrial {
@@ -225,25 +348,25 @@ pub fn synthesize(
     for i in 0..frames {
         let time = i as f64 * dt;
         let t = time - hold_start;
-        let q: Vec<f64> = (0..model.nv())
-            .map(|j| {
-                let (t0, span) = if is_platform[j] && walk_time > 0.0 {
-                    (0.0, walk_time)
-                } else {
-                    (arm_start, arm_time)
-                };
-                let tau = (t - t0) / span;
-                let mut x = q0[j] + (q1[j] - q0[j]) * min_jerk(tau);
-                if let Some(qv) = &qv {
-                    // The via pose less the straight line at mid-reach, bumped in.
-                    let mid = q0[j] + (q1[j] - q0[j]) * min_jerk(0.5);
-                    x += (qv[j] - mid) * bump(tau);
-                }
-                x
-            })
-            .collect();
-        d.qpos.copy_from_slice(&q);
-        kinematics(model, &mut d);
+        let reaching = swept[i] + DVec3::Z * lift[i];
+        let rest = carried_wrist(
+            model,
+            &markers,
+            &mut d,
+            &interpolate(t),
+            &q0,
+            &walks,
+            1 - wrist,
+        );
+        let q = place_wrists(
+            model,
+            &markers,
+            &mut d,
+            interpolate(t),
+            wrist,
+            [reaching, rest],
+            &body,
+        );
         let kp = markers.keypoints(&d);
         let mut joints = [None; 19];
         for (slot, p) in joints.iter_mut().zip(kp) {
