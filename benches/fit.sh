@@ -8,7 +8,7 @@
 #   benches/fit.sh [WORK]     WORK: a folder kept between runs (default
 #                             target/fit-bench); its results are reused, so
 #                             only the first run pays for `bodygen run`
-#                             (about 7 minutes on 2 cores, lavapipe).
+#                             (7–10 minutes on 2 cores, lavapipe).
 # Environment: SUBJECTS (30), SEED (1), MIX (the observers' default).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
