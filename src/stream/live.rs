@@ -18,7 +18,10 @@
 
 use std::collections::VecDeque;
 use std::io::{BufRead, Write};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
@@ -91,11 +94,11 @@ pub fn run(
     out: &mut dyn Write,
 ) -> Result<Summary, Error> {
     let (tx, rx) = mpsc::channel::<Event>();
-    let planner_tx = match &options.bodygen {
+    let mut planner = match &options.bodygen {
         Some(config) => Some(spawn_planner(scene, config, adapter, tx.clone())?),
         None => None,
     };
-    if planner_tx.is_some() {
+    if planner.is_some() {
         match rx.recv() {
             Ok(Event::Ready) => {}
             Ok(Event::Failed(e)) => return Err(Error::Gpu(e)),
@@ -155,10 +158,9 @@ pub fn run(
                     }
                 };
                 for job in jobs {
-                    if let Some(p) = &planner_tx {
+                    if let Some(p) = &planner {
                         pending.push_back(Instant::now());
-                        p.send(job)
-                            .map_err(|_| Error::Gpu("stream: the planner thread stopped".into()))?;
+                        p.send(job)?;
                     }
                 }
                 // Whatever evidence is back already counts; with `sync`, wait for all.
@@ -191,7 +193,10 @@ pub fn run(
             other => fold(other, &mut stream, &mut pending, &mut summary)?,
         }
     }
-    drop(planner_tx);
+    // No more windows: the planner finishes those it has, then stops.
+    if let Some(p) = &mut planner {
+        p.close();
+    }
     if ended && stream.frames() > 0 && !pending.is_empty() {
         while !pending.is_empty() {
             match rx.recv_timeout(Duration::from_secs(600)) {
@@ -202,6 +207,8 @@ pub fn run(
         write_update(out, &stream, pending.len(), true)?;
     }
     summary.frames = stream.frames();
+    // Joined here, so the device is gone before the caller goes on.
+    drop(planner);
     Ok(summary)
 }
 
@@ -363,21 +370,58 @@ fn follow(dir: &std::path::Path, body: Option<i64>, idle: Duration, tx: &mpsc::S
     }
 }
 
+/// The planner thread's end of the jobs channel. Dropping it stops the
+/// thread after the plan in flight and waits for it, so the GPU device is
+/// torn down before [`run`] returns, also on an error: a device left to a
+/// detached thread at process exit crashed lavapipe's teardown (SIGSEGV
+/// after every test had passed, about one run in ten).
+struct PlannerThread {
+    jobs: Option<mpsc::Sender<WindowJob>>,
+    stop: Arc<AtomicBool>,
+    handle: Option<JoinHandle<()>>,
+}
+
+impl PlannerThread {
+    fn send(&self, job: WindowJob) -> Result<(), Error> {
+        self.jobs
+            .as_ref()
+            .and_then(|jobs| jobs.send(job).ok())
+            .ok_or_else(|| Error::Gpu("stream: the planner thread stopped".into()))
+    }
+
+    /// No more jobs: the thread plans those queued, sends them, and ends.
+    fn close(&mut self) {
+        self.jobs = None;
+    }
+}
+
+impl Drop for PlannerThread {
+    fn drop(&mut self) {
+        self.jobs = None;
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(handle) = self.handle.take() {
+            let _ = handle.join();
+        }
+    }
+}
+
 /// Starts the planner thread; it says `Ready` (or `Failed`) first.
 fn spawn_planner(
     scene: &Scene,
     config: &crate::inference::BodyGenConfig,
     adapter: Option<String>,
     tx: mpsc::Sender<Event>,
-) -> Result<mpsc::Sender<WindowJob>, Error> {
+) -> Result<PlannerThread, Error> {
     let (jobs_tx, jobs_rx) = mpsc::channel::<WindowJob>();
+    let stop = Arc::new(AtomicBool::new(false));
+    let stopped = Arc::clone(&stop);
     let model = scene.model.clone();
     let value = ValueEnsemble::builtin(&scene.actor, &scene.environment).transpose()?;
     let config = config.clone();
     let goals: Vec<(usize, DVec3)> = (1..=scene.targets.len())
         .map(|id| (id, scene.reach_point_of(id)))
         .collect();
-    std::thread::spawn(move || {
+    let handle = std::thread::spawn(move || {
         let setup = || -> Result<(GpuContext, Planner), Error> {
             let ctx = GpuContext::new(&AdapterRequest {
                 name: adapter,
@@ -412,6 +456,9 @@ fn spawn_planner(
             }
             let mut i = 0;
             while i < queued.len() {
+                if stopped.load(Ordering::Relaxed) {
+                    return;
+                }
                 let head = &queued[i];
                 let executed = executed_for(head.window.span(), dt);
                 let mut end = i + 1;
@@ -461,7 +508,11 @@ fn spawn_planner(
             }
         }
     });
-    Ok(jobs_tx)
+    Ok(PlannerThread {
+        jobs: Some(jobs_tx),
+        stop,
+        handle: Some(handle),
+    })
 }
 
 /// The p-quantile (0–1) of `x`, s; NaN when empty.
