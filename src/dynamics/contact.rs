@@ -111,33 +111,76 @@ pub fn deepest_point_on_segment(
     a + (b - a) * t
 }
 
+/// Where a sphere's or capsule's core comes nearest a box.
+struct Approach {
+    /// The core's point deepest in (or nearest to) the box, world, m.
+    core: DVec3,
+    /// The box's signed distance at `core`, m (negative inside).
+    distance: f64,
+    /// The box's outward unit normal there.
+    normal: DVec3,
+    /// The primitive's radius, m.
+    radius: f64,
+}
+
+/// The nearest approach of primitive `gp` to box `gb` (needs kinematics);
+/// `None` for other shapes, or where the primitive's centre is so far that
+/// its surface stays more than `beyond` m from the box.
+fn approach(model: &Model, d: &Data, gp: usize, gb: usize, beyond: f64) -> Option<Approach> {
+    let GeomShape::Box { half_size } = model.geoms[gb].shape else {
+        return None;
+    };
+    let (radius, half_length) = match model.geoms[gp].shape {
+        GeomShape::Sphere { radius } => (radius, 0.0),
+        GeomShape::Capsule {
+            radius,
+            half_length,
+        } => (radius, half_length),
+        _ => return None,
+    };
+    let axis = d.geom_xmat[gp].z_axis * half_length;
+    let (a, b) = (d.geom_xpos[gp] - axis, d.geom_xpos[gp] + axis);
+    let (center, rot) = (d.geom_xpos[gb], d.geom_xmat[gb]);
+    // The box's signed distance changes no faster than the point moves:
+    // a segment whose centre is farther than radius + half length cannot touch.
+    if box_signed_distance(d.geom_xpos[gp], center, rot, half_size).0
+        > radius + half_length + beyond
+    {
+        return None;
+    }
+    let core = deepest_point_on_segment(a, b, center, rot, half_size);
+    let (distance, normal) = box_signed_distance(core, center, rot, half_size);
+    Some(Approach {
+        core,
+        distance,
+        normal,
+        radius,
+    })
+}
+
+/// How far primitive `gp`'s surface is from box `gb` (needs kinematics), m:
+/// negative by the overlap where they meet; `None` where it is more than
+/// `beyond` m (or either is not a sphere, capsule or box).
+pub fn separation(model: &Model, d: &Data, gp: usize, gb: usize, beyond: f64) -> Option<f64> {
+    approach(model, d, gp, gb, beyond).map(|a| a.distance - a.radius)
+}
+
 /// Computes the active contacts into `d.contacts` and their joint-space
 /// forces into `d.qfrc_contact` (needs kinematics and velocities).
 pub fn contact_forces(model: &Model, d: &mut Data) {
     let o = &model.options;
     for &(gp, gb) in &model.contact_pairs {
-        let (prim, boxg) = (&model.geoms[gp], &model.geoms[gb]);
-        let GeomShape::Box { half_size } = boxg.shape else {
+        let Some(Approach {
+            core: p,
+            distance: dist,
+            normal,
+            radius,
+        }) = approach(model, d, gp, gb, 0.0)
+        else {
             continue;
         };
-        let (radius, half_length) = match prim.shape {
-            GeomShape::Sphere { radius } => (radius, 0.0),
-            GeomShape::Capsule {
-                radius,
-                half_length,
-            } => (radius, half_length),
-            _ => continue,
-        };
-        let axis = d.geom_xmat[gp].z_axis * half_length;
-        let (a, b) = (d.geom_xpos[gp] - axis, d.geom_xpos[gp] + axis);
-        let (center, rot) = (d.geom_xpos[gb], d.geom_xmat[gb]);
-        // The box's signed distance changes no faster than the point moves:
-        // a segment whose centre is farther than radius + half length cannot touch.
-        if box_signed_distance(d.geom_xpos[gp], center, rot, half_size).0 > radius + half_length {
-            continue;
-        }
-        let p = deepest_point_on_segment(a, b, center, rot, half_size);
-        let (dist, normal) = box_signed_distance(p, center, rot, half_size);
+        let boxg = &model.geoms[gb];
+        let prim = &model.geoms[gp];
         let depth = radius - dist;
         if depth <= 0.0 {
             continue;

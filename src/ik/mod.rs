@@ -27,6 +27,11 @@ pub struct IkOptions {
     pub tolerance: f64,
     /// Regularisation toward the previous frame's solution, per unit of q², m² — keeps
     /// joints that the keypoints do not see (e.g. shoulder rotation of a straight arm) still.
+    /// The default, 3·10⁻³, weighs a 0.1 rad step like 5 mm of one keypoint's
+    /// error. With 10⁻⁶ a straight arm's rotation followed the keypoint noise
+    /// (velocity errors up to 20 rad/s: the planner then starts from a spinning
+    /// arm); from 10⁻² the seated arms lag noise-free keypoints by over a
+    /// centimetre (`kernels-tests/observations.rs` measures both).
     pub smoothness: f64,
 }
 
@@ -35,7 +40,7 @@ impl Default for IkOptions {
         IkOptions {
             max_iterations: 60,
             tolerance: 1e-9,
-            smoothness: 1e-6,
+            smoothness: 3e-3,
         }
     }
 }
@@ -81,6 +86,52 @@ fn residuals(
     }
 }
 
+/// Keeping the actor's spheres and capsules off the world's boxes while
+/// solving: what makes the synthetic actor's poses ones the planner's
+/// physics can start from (tracking observations does without).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Clearance {
+    /// Per pair of [`Model::contact_pairs`]: the least separation allowed, m.
+    least: Vec<f64>,
+}
+
+/// How much a millimetre of lacking clearance weighs against a millimetre
+/// of keypoint error: a wrist gives up its goal by centimetres rather than
+/// let a hand sink millimetres into the table.
+const CLEARANCE_WEIGHT: f64 = 10.0;
+
+impl Clearance {
+    /// No pair closer than `margin` m, or than it is in the pose in `start`
+    /// (kinematics computed): a seat under the pelvis, a hand resting on it.
+    pub fn from_start(model: &Model, start: &Data, margin: f64) -> Clearance {
+        let least = model
+            .contact_pairs
+            .iter()
+            .map(|&(gp, gb)| {
+                crate::dynamics::contact::separation(model, start, gp, gb, margin)
+                    .map_or(margin, |s| s.min(margin))
+            })
+            .collect();
+        Clearance { least }
+    }
+
+    /// The most clearance any pair lacks in the pose in `d` (kinematics
+    /// computed), m; 0 when every pair keeps its least.
+    pub fn lacking(&self, model: &Model, d: &Data) -> f64 {
+        let mut r = vec![0.0; self.least.len()];
+        self.residuals(model, d, &mut r);
+        r.iter().fold(0.0_f64, |a, &b| a.max(b)) / CLEARANCE_WEIGHT
+    }
+
+    /// Weighted clearance lacking per pair, m, into `out` (kinematics computed).
+    fn residuals(&self, model: &Model, d: &Data, out: &mut [f64]) {
+        for ((r, &(gp, gb)), &least) in out.iter_mut().zip(&model.contact_pairs).zip(&self.least) {
+            *r = crate::dynamics::contact::separation(model, d, gp, gb, least)
+                .map_or(0.0, |s| CLEARANCE_WEIGHT * (least - s).max(0.0));
+        }
+    }
+}
+
 /// Solves one frame from `q` (updated in place); returns the RMS residual, m.
 pub fn solve_frame(
     model: &Model,
@@ -91,11 +142,13 @@ pub fn solve_frame(
     options: &IkOptions,
 ) -> f64 {
     let every = vec![true; model.nv()];
-    solve_frame_moving(model, markers, d, q, observed, options, &every)
+    solve_frame_moving(model, markers, d, q, observed, options, &every, None)
 }
 
 /// [`solve_frame`] moving only the joints marked in `moving` (one flag per
-/// joint); the others keep their values in `q`.
+/// joint; the others keep their values in `q`), and, given a `clearance`,
+/// keeping the actor off the world's boxes.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_frame_moving(
     model: &Model,
     markers: &Markers,
@@ -104,10 +157,18 @@ pub fn solve_frame_moving(
     observed: &[(usize, DVec3, f64)],
     options: &IkOptions,
     moving: &[bool],
+    clearance: Option<&Clearance>,
 ) -> f64 {
     let nv = model.nv();
     assert_eq!(moving.len(), nv, "one flag per joint");
-    let m = 3 * observed.len();
+    let fitted = 3 * observed.len();
+    let m = fitted + clearance.map_or(0, |_| model.contact_pairs.len());
+    let residuals = |d: &Data, out: &mut DVector<f64>| {
+        residuals(markers, d, observed, out);
+        if let Some(c) = clearance {
+            c.residuals(model, d, &mut out.as_mut_slice()[fitted..]);
+        }
+    };
     let prior = q.to_vec();
     let mut r = DVector::zeros(m);
     let mut jac = DMatrix::zeros(m, nv);
@@ -115,7 +176,7 @@ pub fn solve_frame_moving(
     let cost = |d: &mut Data, q: &[f64], r: &mut DVector<f64>| {
         d.qpos.copy_from_slice(q);
         kinematics(model, d);
-        residuals(markers, d, observed, r);
+        residuals(d, r);
         let reg: f64 = q.iter().zip(&prior).map(|(a, b)| (a - b).powi(2)).sum();
         r.norm_squared() + options.smoothness * reg
     };
@@ -130,7 +191,7 @@ pub fn solve_frame_moving(
             qj[j] += h;
             d.qpos.copy_from_slice(&qj);
             kinematics(model, d);
-            residuals(markers, d, observed, &mut probe);
+            residuals(d, &mut probe);
             jac.set_column(j, &((&probe - &r) / h));
         }
         let jtj = jac.transpose() * &jac;
@@ -174,8 +235,8 @@ pub fn solve_frame_moving(
     }
     d.qpos.copy_from_slice(q);
     kinematics(model, d);
-    residuals(markers, d, observed, &mut r);
-    (r.norm_squared() / observed.len().max(1) as f64).sqrt()
+    residuals(d, &mut r);
+    (r.rows(0, fitted).norm_squared() / observed.len().max(1) as f64).sqrt()
 }
 
 /// One frame's solution.

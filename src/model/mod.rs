@@ -268,6 +268,11 @@ impl Model {
         self.bodies.iter().position(|b| b.name == name)
     }
 
+    /// Index of the geom called `name`.
+    pub fn geom_id(&self, name: &str) -> Option<usize> {
+        self.geoms.iter().position(|g| g.name == name)
+    }
+
     /// Index of the site called `name`.
     pub fn site_id(&self, name: &str) -> Option<usize> {
         self.sites.iter().position(|s| s.name == name)

@@ -12,7 +12,7 @@
 //! Durations vary by ±15 % from trial to trial.
 //!
 //! Each frame's pose is then corrected by inverse kinematics of the torso and
-//! arms (the walk stays as interpolated), for two things interpolated joints
+//! arms (the walk stays as interpolated), for three things interpolated joints
 //! get wrong:
 //! - **The idle hand stays put**, carried only by the walk: turning the torso
 //!   swung it by up to 40 cm mid-reach (Standing), as far as the reaching hand
@@ -24,6 +24,18 @@
 //!   lifted there, the lift spread smoothly over 0.3 s before and after
 //!   ([`lift_over_boxes`]). Interpolated joints took the seated hand through
 //!   the table's edge in a quarter of the Sitting reaches.
+//! - **No part of the body goes into a box** it does not start on: the end
+//!   pose and every frame's keep each sphere and capsule of the model off the
+//!   table, the panel and the chair ([`crate::ik::Clearance`]), since the
+//!   planner starts from the observed states and its contacts throw a body
+//!   that starts inside a box (a hand hanging into the table's edge as the
+//!   actor walked up, the legs under it, a forearm in the panel: in every
+//!   trial before). Where the model cannot reach a target clear, the reach
+//!   goes through (the seated chest into the table for the far left corner,
+//!   the female's legs under the table behind the panel; [`pose_reaching`]).
+//!   A trial whose frames kept clear would leave a wrist far from where it
+//!   should be is posed without clearance: all of Sitting, whose hands start
+//!   in the lap under the table top's edge and were pushed out below it.
 //!
 //! Keypoints come from the model ([`crate::ik::markers`]) at 29.97 fps with
 //! 1 cm Gaussian noise per axis, as a multi-camera rig reconstructs them,
@@ -35,7 +47,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
-use crate::ik::{IkOptions, Markers, solve_frame, solve_frame_moving};
+use crate::ik::{Clearance, IkOptions, Markers, solve_frame_moving};
 use crate::model::Model;
 use crate::recording::{Frame, Keypoint, PANOPTIC_FPS, Recording, joint};
 use crate::scene::Scene;
@@ -93,14 +105,21 @@ fn min_jerk(tau: f64) -> f64 {
 }
 
 /// Inverse kinematics for a pose with `wrist` (0 left, 1 right) at `goal`,
-/// the other wrist where it is, moving as little as possible from `from`.
+/// the other wrist where it is, moving as little as possible from `from`:
+/// the pose, how far the wrist misses (m), and whether it keeps
+/// `clearance`. The pose kept clear from `from` comes first; where it
+/// misses (the legs meet the table's edge before the body has walked
+/// along it), one solved freely and then pushed clear; where that fails
+/// too (a seated chest meets the table before the wrist reaches a far
+/// target), the free pose, through the box.
 fn pose_reaching(
     model: &Model,
     markers: &Markers,
     from: &[f64],
     wrist: usize,
     goal: DVec3,
-) -> (Vec<f64>, f64) {
+    clearance: &Clearance,
+) -> (Vec<f64>, f64, bool) {
     let mut d = Data::new(model);
     d.qpos.copy_from_slice(from);
     kinematics(model, &mut d);
@@ -111,15 +130,32 @@ fn pose_reaching(
         (joint::R_WRIST, joint::L_WRIST)
     };
     let observed = [(jw, goal, 1.0), (jo, other, 0.05)];
-    let mut q = from.to_vec();
     let options = IkOptions {
         max_iterations: 400,
         tolerance: 1e-10,
         smoothness: 2e-4,
     };
-    solve_frame(model, markers, &mut d, &mut q, &observed, &options);
-    let reached = markers.wrists(&d)[wrist];
-    (q, (reached - goal).length())
+    let every = vec![true; model.nv()];
+    let mut solve = |passes: &[Option<&Clearance>]| {
+        let mut q = from.to_vec();
+        for &keep in passes {
+            solve_frame_moving(
+                model, markers, &mut d, &mut q, &observed, &options, &every, keep,
+            );
+        }
+        let miss = (markers.wrists(&d)[wrist] - goal).length();
+        let clear = clearance.lacking(model, &d) <= CLEAR_ENOUGH;
+        (q, miss, clear)
+    };
+    let kept = solve(&[Some(clearance)]);
+    if kept.1 <= REACHED {
+        return kept;
+    }
+    let pushed = solve(&[None, Some(clearance)]);
+    if pushed.1 <= REACHED && pushed.2 {
+        return pushed;
+    }
+    solve(&[None])
 }
 
 /// Where a wrist rests at a moment of the walk: the start pose translated
@@ -143,8 +179,9 @@ fn carried_wrist(
 
 /// The pose nearest `q` that puts the reaching wrist (`wrist`) at `reach`
 /// and the idle one at `rest`, moving only the joints marked in `body`
-/// (torso and arms: the platform's walk and turn stay as interpolated).
-/// Leaves `d` at the returned pose.
+/// (torso and arms: the platform's walk and turn stay as interpolated) and
+/// keeping `clearance`. Leaves `d` at the returned pose.
+#[allow(clippy::too_many_arguments)]
 fn place_wrists(
     model: &Model,
     markers: &Markers,
@@ -153,6 +190,7 @@ fn place_wrists(
     wrist: usize,
     [reach, rest]: [DVec3; 2],
     body: &[bool],
+    clearance: Option<&Clearance>,
 ) -> Vec<f64> {
     let (jw, jo) = if wrist == 0 {
         (joint::L_WRIST, joint::R_WRIST)
@@ -172,10 +210,27 @@ fn place_wrists(
         &[(jw, reach, 1.0), (jo, rest, 1.0)],
         &options,
         body,
+        clearance,
     );
     q
 }
 
+/// How close any part of the body comes to a box it does not start on, m
+/// (touching, not overlapping): a pose through the table or the panel is
+/// one the planner's physics cannot start from (its contacts throw the
+/// body off).
+const BODY_CLEARANCE: f64 = 0.0;
+/// How far an end pose's wrist may miss the reach point, m.
+const REACHED: f64 = 0.03;
+/// How far a frame kept clear may leave the reaching wrist from where it
+/// should be before the trial is posed without clearance, m: the hand
+/// rising a few centimetres more over the table's edge is what clearance is
+/// for; a hand pushed out under the table top is not.
+const KEPT_CLEAR_REACHING: f64 = 0.08;
+/// The same for the idle wrist, m.
+const KEPT_CLEAR_IDLE: f64 = 0.04;
+/// Overlap with a box still counted as clear, m.
+const CLEAR_ENOUGH: f64 = 0.002;
 /// How far the wrist passes over a box it would otherwise go through or
 /// graze, m (the hand's thickness and a little air).
 const BOX_CLEARANCE: f64 = 0.05;
@@ -263,8 +318,10 @@ pub fn synthesize(
     let end_error = normal(0.015)?;
     let goal = Scene::reach_point(goal_object)
         + DVec3::new(end_error.sample(&mut rng), end_error.sample(&mut rng), 0.0);
-    let (q1, miss) = pose_reaching(model, &markers, &q0, wrist, goal);
-    if miss > 0.03 {
+    kinematics(model, &mut d);
+    let clearance = Clearance::from_start(model, &d, BODY_CLEARANCE);
+    let (q1, miss, clear) = pose_reaching(model, &markers, &q0, wrist, goal, &clearance);
+    if miss > REACHED {
         return Err(Error::Model(format!(
             "target {target} is out of reach for {} in {}: the {} wrist gets no closer than {:.0} cm",
             scene.actor,
@@ -345,28 +402,44 @@ pub fn synthesize(
         qpos: Vec::with_capacity(frames),
         wrists: Vec::with_capacity(frames),
     };
-    for i in 0..frames {
+    // Every frame's pose, kept clear of the boxes where the end pose is; a
+    // trial whose wrists that costs more than a few centimetres (the seated
+    // arms rising from under the table's edge, pushed out below it) is
+    // posed as interpolated and corrected without it.
+    let pose_frames = |keep: Option<&Clearance>, d: &mut Data| -> (Vec<Vec<f64>>, bool) {
+        let mut kept = true;
+        let poses = (0..frames)
+            .map(|i| {
+                let t = i as f64 * dt - hold_start;
+                let reaching = swept[i] + DVec3::Z * lift[i];
+                let rest =
+                    carried_wrist(model, &markers, d, &interpolate(t), &q0, &walks, 1 - wrist);
+                let q = place_wrists(
+                    model,
+                    &markers,
+                    d,
+                    interpolate(t),
+                    wrist,
+                    [reaching, rest],
+                    &body,
+                    keep,
+                );
+                let w = markers.wrists(d);
+                kept &= (w[wrist] - reaching).length() <= KEPT_CLEAR_REACHING
+                    && (w[1 - wrist] - rest).length() <= KEPT_CLEAR_IDLE;
+                q
+            })
+            .collect();
+        (poses, kept)
+    };
+    let poses = match pose_frames(clear.then_some(&clearance), &mut d) {
+        (poses, true) => poses,
+        _ => pose_frames(None, &mut d).0,
+    };
+    for (i, q) in poses.into_iter().enumerate() {
         let time = i as f64 * dt;
-        let t = time - hold_start;
-        let reaching = swept[i] + DVec3::Z * lift[i];
-        let rest = carried_wrist(
-            model,
-            &markers,
-            &mut d,
-            &interpolate(t),
-            &q0,
-            &walks,
-            1 - wrist,
-        );
-        let q = place_wrists(
-            model,
-            &markers,
-            &mut d,
-            interpolate(t),
-            wrist,
-            [reaching, rest],
-            &body,
-        );
+        d.qpos.copy_from_slice(&q);
+        kinematics(model, &mut d);
         let kp = markers.keypoints(&d);
         let mut joints = [None; 19];
         for (slot, p) in joints.iter_mut().zip(kp) {
