@@ -19,6 +19,16 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// The default trial to `target` without keypoint noise.
+fn noise_free(scene: &Scene, target: usize) -> bodygen::synth::SynthTrial {
+    let options = SynthOptions {
+        noise: 0.0,
+        ..SynthOptions::default()
+    };
+    synthesize(scene, target, &options)
+        .unwrap_or_else(|e| panic!("{}/{}: {e}", scene.environment, scene.actor))
+}
+
 fn trial(
     env: &str,
     actor: &str,
@@ -181,15 +191,7 @@ fn every_target_is_reached_in_every_scene() {
             let mut idle_worst = 0.0_f64;
             let mut low_worst = f64::INFINITY;
             for target in 1..=18 {
-                let t = synthesize(
-                    &scene,
-                    target,
-                    &SynthOptions {
-                        noise: 0.0,
-                        ..SynthOptions::default()
-                    },
-                )
-                .unwrap_or_else(|e| panic!("{env}/{actor}: {e}"));
+                let t = noise_free(&scene, target);
                 let w = usize::from(t.hand == Hand::Right);
                 // Where each wrist would be, carried (translated) by the walk alone.
                 let carried: Vec<[DVec3; 2]> = t
@@ -293,15 +295,7 @@ fn synthetic_bodies_keep_off_the_table_and_the_panel() {
         let mut found = Vec::new();
         let mut worst = 0.0_f64;
         for target in 1..=18 {
-            let t = synthesize(
-                &scene,
-                target,
-                &SynthOptions {
-                    noise: 0.0,
-                    ..SynthOptions::default()
-                },
-            )
-            .expect("synth");
+            let t = noise_free(&scene, target);
             let lacking = t.qpos.iter().fold(0.0_f64, |m, q| {
                 d.qpos.copy_from_slice(q);
                 kinematics(model, &mut d);
