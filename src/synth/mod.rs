@@ -403,9 +403,9 @@ pub fn synthesize(
         wrists: Vec::with_capacity(frames),
     };
     // Every frame's pose, kept clear of the boxes where the end pose is; a
-    // trial whose wrists that costs more than a few centimetres (the seated
-    // arms rising from under the table's edge, pushed out below it) is
-    // posed as interpolated and corrected without it.
+    // trial where that takes a wrist more than a few centimetres from where
+    // it should be (the seated arms rising from under the table's edge,
+    // pushed out below it) is posed again without clearance.
     let pose_frames = |keep: Option<&Clearance>, d: &mut Data| -> (Vec<Vec<f64>>, bool) {
         let mut kept = true;
         let poses = (0..frames)
