@@ -184,10 +184,11 @@ fn s(p: &Path) -> &str {
     p.to_str().expect("utf8 path")
 }
 
-const TABLES: [&str; 5] = [
+const TABLES: [&str; 6] = [
     "evidence.csv",
     "posteriors.csv",
     "summary.csv",
+    "steps.csv",
     "targets.csv",
     "summary.svg",
 ];

@@ -607,15 +607,17 @@ fn run(cli: Cli) -> Result<(), Error> {
                 report.seconds,
                 out.display()
             );
+            eprintln!("{}", report.trend);
             Ok(())
         }
         Command::Merge { out, shards } => {
-            let n = crate::experiment::run::merge(&out, &shards)?;
+            let (n, trend) = crate::experiment::run::merge(&out, &shards)?;
             eprintln!(
                 "merged {n} trial(s) from {} shard(s) into {}",
                 shards.len(),
                 out.display()
             );
+            eprintln!("{trend}");
             Ok(())
         }
         Command::Observers {

@@ -8,7 +8,7 @@
 //!   posteriors per stop and model), written atomically (a temporary file,
 //!   then a rename), so a killed run loses at most the trial in flight and
 //!   `--resume` skips the trials already there.
-//! - `evidence.csv`, `posteriors.csv`, `summary.csv`, `targets.csv`,
+//! - `evidence.csv`, `posteriors.csv`, `summary.csv`, `steps.csv`, `targets.csv`,
 //!   `summary.svg`, `targets-<model>.svg`: tables and figures over every trial
 //!   file in the folder, in the experiment's trial order, so that a merged
 //!   set of shards writes exactly what one unsharded run writes.
@@ -208,6 +208,9 @@ pub struct RunReport {
     pub dropped: Vec<String>,
     /// Seconds.
     pub seconds: f64,
+    /// Whether the models' scores rise from stop to stop, in one line
+    /// ([`crate::report::trend::describe`]).
+    pub trend: String,
 }
 
 fn trial_path(out: &Path, name: &str) -> PathBuf {
@@ -533,13 +536,16 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
         bar.inc(1);
     }
     bar.finish_and_clear();
-    write_tables(&options.out, &settings)?;
+    let steps = write_tables(&options.out, &settings)?;
+    report.trend = crate::report::trend::describe(&settings.experiment, &steps);
     report.seconds = t0.elapsed().as_secs_f64();
     Ok(report)
 }
 
-/// Joins the trials of `shards` (results folders of the same settings) into `out`.
-pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize, Error> {
+/// Joins the trials of `shards` (results folders of the same settings) into
+/// `out`: the trial files copied, and whether the models' scores rise from
+/// stop to stop ([`crate::report::trend::describe`]).
+pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, String), Error> {
     let mut settings: Option<RunSettings> = None;
     let mut files = 0;
     std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
@@ -583,8 +589,11 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize, Error> {
     }
     let settings = settings.ok_or_else(|| Error::Usage("merge: no shards given".into()))?;
     claim(out, &settings, true)?;
-    write_tables(out, &settings)?;
-    Ok(files)
+    let steps = write_tables(out, &settings)?;
+    Ok((
+        files,
+        crate::report::trend::describe(&settings.experiment, &steps),
+    ))
 }
 
 /// Reads every finished trial of `out`, in the experiment's order.
@@ -607,8 +616,12 @@ pub fn read_trials(out: &Path, settings: &RunSettings) -> Result<Vec<TrialResult
     Ok(results)
 }
 
-/// Writes the tables and figures of every finished trial in `out`.
-pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<(), Error> {
+/// Writes the tables and figures of every finished trial in `out`; returns
+/// the steps between stops ([`crate::report::trend`]).
+pub fn write_tables(
+    out: &Path,
+    settings: &RunSettings,
+) -> Result<Vec<crate::report::trend::Step>, Error> {
     let results = read_trials(out, settings)?;
     let mut ev =
         String::from("trial,environment,actor,target,q,window_start,goal,mean_dtw,sd_dtw\n");

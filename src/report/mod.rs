@@ -8,3 +8,4 @@ pub mod posterior_view;
 pub mod scene_view;
 pub mod summary;
 pub mod throughput;
+pub mod trend;

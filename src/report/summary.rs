@@ -3,6 +3,9 @@
 //! per condition × model × stop × target, the mean probability of the true
 //! target (the 3 × 6 heatmaps). Tables as CSV, figures as SVG.
 //!
+//! Whether each model's scores rise from stop to stop beyond the trials'
+//! noise is [`super::trend`]'s (`steps.csv`).
+//!
 //! Argmax accuracy counts a trial as `1/k` when the true target ties with
 //! `k − 1` others for the highest probability. `chance` is the mean of
 //! `1 / shown targets`.
@@ -37,7 +40,7 @@ pub struct SummaryRow {
 }
 
 /// P(true target) and the argmax credit of one posterior.
-fn scores(r: &TrialResult, probabilities: &[f64]) -> (f64, f64) {
+pub(super) fn scores(r: &TrialResult, probabilities: &[f64]) -> (f64, f64) {
     let Some(i) = r.shown.iter().position(|(id, _)| *id == r.target) else {
         return (0.0, 0.0);
     };
@@ -51,7 +54,7 @@ fn scores(r: &TrialResult, probabilities: &[f64]) -> (f64, f64) {
 }
 
 /// Models in order of first appearance.
-fn models(results: &[TrialResult]) -> Vec<String> {
+pub(super) fn models(results: &[TrialResult]) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     for r in results {
         for p in &r.posteriors {
@@ -101,8 +104,14 @@ pub fn summarize(experiment: &Experiment, results: &[TrialResult]) -> Vec<Summar
     rows
 }
 
-/// Writes `summary.csv`, `targets.csv`, `summary.svg` and `targets-<model>.svg` into `out`.
-pub fn write(out: &Path, experiment: &Experiment, results: &[TrialResult]) -> Result<(), Error> {
+/// Writes `summary.csv`, `steps.csv`, `targets.csv`, `summary.svg` and
+/// `targets-<model>.svg` into `out`; returns the steps between stops
+/// ([`super::trend`]).
+pub fn write(
+    out: &Path,
+    experiment: &Experiment,
+    results: &[TrialResult],
+) -> Result<Vec<super::trend::Step>, Error> {
     let rows = summarize(experiment, results);
     let mut csv = String::from("environment,stop,model,trials,mean_p_correct,accuracy,chance\n");
     for r in &rows {
@@ -113,6 +122,8 @@ pub fn write(out: &Path, experiment: &Experiment, results: &[TrialResult]) -> Re
         );
     }
     write_file(&out.join("summary.csv"), csv.as_bytes())?;
+    let steps = super::trend::steps(experiment, results);
+    write_file(&out.join("steps.csv"), super::trend::csv(&steps).as_bytes())?;
     // Per target: (environment, model, stop, target) → (sum of P(correct), trials).
     let mut per_target: BTreeMap<(String, String, String, usize), (f64, usize)> = BTreeMap::new();
     for r in results {
@@ -147,7 +158,7 @@ pub fn write(out: &Path, experiment: &Experiment, results: &[TrialResult]) -> Re
         let svg = heatmap_svg(experiment, &m, &per_target);
         write_file(&out.join(format!("targets-{m}.svg")), svg.as_bytes())?;
     }
-    Ok(())
+    Ok(steps)
 }
 
 /// Argmax accuracy against stop, one panel per condition, one line per model.
