@@ -60,6 +60,7 @@ fn trial(c: &mut Criterion) {
     let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
     let whole = PlanConfig {
         executed: executed_for(span, control_dt(&planner, &config.plan)),
+        noise_share: config.noise_share(goals.len()),
         ..config.plan.clone()
     };
     c.bench_function("bodygen_plans_one_trial_18_goals_whole_windows", |b| {

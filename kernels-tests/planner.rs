@@ -24,6 +24,8 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
             iterations: 2,
             lambda: 1.0,
             noise: 0.3,
+            // Each start's three goals draw one noise stream, as BodyGen's do.
+            noise_share: 3,
             ..PlanConfig::default()
         };
         let planner =
@@ -153,6 +155,68 @@ fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
             all_mirror.wrists[i * per_pair..(i + 1) * per_pair],
             "pair {i} on the mirror"
         );
+    }
+}
+
+/// Pairs that share a noise stream (`noise_share`) draw the same noise: two
+/// pairs with one start and one goal in a block plan the same reach, bit for
+/// bit, on the device and on the mirror; the same pair in the next block does
+/// not; and a pair planned alone at its offset draws its block's stream.
+#[test]
+fn pairs_sharing_a_noise_stream_draw_the_same_noise() {
+    let Some(ctx) = device() else { return };
+    let scene = Scene::load("standing", "male").expect("scene");
+    let config = PlanConfig {
+        samples: 16,
+        horizon: 5,
+        control_skip: 4,
+        executed: 4,
+        iterations: 2,
+        noise_share: 3,
+        ..PlanConfig::default()
+    };
+    let planner = Planner::new(&ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
+    let d = Data::new(&scene.model);
+    let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+    // Blocks of three: (goals 0, 4, 4), (4, 11, 17).
+    let goals: Vec<[f32; 4]> = [0usize, 4, 4, 4, 11, 17]
+        .iter()
+        .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
+        .collect();
+    let starts: Vec<f32> = start.repeat(goals.len());
+    let all = planner
+        .plan_pairs(&ctx, &starts, &goals, &config)
+        .expect("all pairs");
+    let mirror = planner
+        .plan_mirror(&start, &goals, &config)
+        .expect("mirror");
+    let n = all.wrists.len() / goals.len();
+    let pair = |p: &bodygen::planner::Plan, i: usize| p.wrists[i * n..(i + 1) * n].to_vec();
+    for plan in [&all, &mirror] {
+        assert_eq!(
+            pair(plan, 1),
+            pair(plan, 2),
+            "one block, one goal: one plan"
+        );
+        assert_ne!(
+            pair(plan, 2),
+            pair(plan, 3),
+            "the next block draws other noise"
+        );
+    }
+    for i in [2usize, 4] {
+        let alone = PlanConfig {
+            noise_offset: i as u32,
+            ..config.clone()
+        };
+        let one = planner
+            .plan_pairs(&ctx, &start, &goals[i..=i], &alone)
+            .expect("one pair");
+        assert_eq!(one.wrists, pair(&all, i), "pair {i} alone on the device");
+        let one = planner
+            .plan_mirror(&start, &goals[i..=i], &alone)
+            .expect("one pair, mirror");
+        assert_eq!(one.wrists, pair(&mirror, i), "pair {i} alone on the mirror");
     }
 }
 

@@ -56,7 +56,8 @@ fn mppi_update(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = 0u; k < mp.samples; k++) {
         if k != mp.noise_free {
             let rollout = pair * mp.samples + k;
-            du += weights[rollout] * act.x * gaussian(mp.seed, rollout + mp.noise_pair_offset * mp.samples, t, a);
+            let stream = noise_stream(pair, k, mp.samples, mp.noise_pair_offset, mp.noise_share);
+            du += weights[rollout] * act.x * gaussian(mp.seed, stream, t, a);
         }
     }
     var u = nominal[i] + du;

@@ -224,7 +224,7 @@ fn forces(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32 {
     var effort = 0.0;
     let base = (pair_index * params.horizon + t) * NU;
     // The noise of pair noise_pair_offset + pair_index (see Params).
-    let noise_rollout = rollout + params.noise_pair_offset * params.samples;
+    let noise_rollout = noise_stream(pair_index, rollout % params.samples, params.samples, params.noise_pair_offset, params.noise_share);
     for (var a = 0u; a < nu; a++) {
         let act = model.actuators[a];
         var u = nominal[base + a];

@@ -41,6 +41,13 @@ fn hash32(v: u32) -> u32 {
     return x;
 }
 
+// The noise stream of sample `sample` (of `samples`) of pair `pair`: pair i
+// draws the stream of pair offset + i, and `share` consecutive pairs draw the
+// same one (0 or 1: each its own).
+fn noise_stream(pair: u32, sample: u32, samples: u32, offset: u32, share: u32) -> u32 {
+    return ((offset + pair) / max(share, 1u)) * samples + sample;
+}
+
 // A standard normal sample keyed by (seed, rollout, step, actuator): Box–Muller
 // on two hashed uniforms in (0, 1).
 fn gaussian(seed: u32, rollout: u32, step: u32, actuator: u32) -> f32 {

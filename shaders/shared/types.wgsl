@@ -47,6 +47,13 @@ struct Params {
     // noise_pair_offset + i (0: its own), so a pair planned in a smaller call
     // can draw what it would in a bigger one.
     noise_pair_offset: u32,
+    // Pairs noise_pair_offset + i that share one noise stream, consecutive
+    // (0 or 1: each its own; see noise_stream): the goals of one planner run
+    // drawing the same noise make their costs differ by the goal alone.
+    noise_share: u32,
+    _pad_share0: u32,
+    _pad_share1: u32,
+    _pad_share2: u32,
     // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.
     timestep: f32,
     contact_k: f32,
@@ -148,9 +155,10 @@ struct MppiParams {
     seed: u32,
     // The noise-free sample (NONE: none).
     noise_free: u32,
-    // As in Params: pair i regenerates the noise of pair noise_pair_offset + i.
+    // As in Params: pair i regenerates the noise of pair noise_pair_offset + i,
+    // noise_share pairs to a stream.
     noise_pair_offset: u32,
-    _pad1: u32,
+    noise_share: u32,
     // Temperature λ of the softmax over costs.
     lambda: f32,
     _pad2: f32,

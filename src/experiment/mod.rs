@@ -134,6 +134,8 @@ pub struct Models {
     pub bodygen_value: bool,
     /// How planned paths meet the observed frames (`matched` or `clock`).
     pub bodygen_timing: crate::inference::Timing,
+    /// Every goal of one planner run draws the same noise (common random numbers).
+    pub bodygen_common_noise: bool,
 }
 
 impl Default for Models {
@@ -157,6 +159,7 @@ impl Default for Models {
             bodygen_weights: b.plan.weights,
             bodygen_value: true,
             bodygen_timing: b.timing,
+            bodygen_common_noise: b.common_noise,
         }
     }
 }
@@ -190,6 +193,7 @@ impl Models {
             runs: self.bodygen_runs,
             beta3: self.bodygen_beta3,
             timing: self.bodygen_timing,
+            common_noise: self.bodygen_common_noise,
             plan: crate::planner::PlanConfig {
                 samples: self.bodygen_samples,
                 horizon: self.bodygen_horizon,

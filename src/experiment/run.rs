@@ -40,7 +40,8 @@ use crate::scene::{Scene, TABLE_HEIGHT};
 use crate::value::ValueEnsemble;
 
 /// The format of the files in a results folder.
-const FORMAT: u32 = 2;
+/// 3: a BodyGen run's goals draw one noise stream (common random numbers).
+const FORMAT: u32 = 3;
 
 /// A part of the trials: `index` of `count` (1-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

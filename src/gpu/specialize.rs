@@ -298,7 +298,7 @@ pub fn specialize(template: &str, setup: &RolloutSetup) -> Result<String, Error>
     }
     let _ = writeln!(
         fo,
-        "    var effort = 0.0;\n    let base = (pair_index * params.horizon + t) * {nu}u;\n    let noise_rollout = rollout + params.noise_pair_offset * params.samples;"
+        "    var effort = 0.0;\n    let base = (pair_index * params.horizon + t) * {nu}u;\n    let noise_rollout = noise_stream(pair_index, rollout % params.samples, params.samples, params.noise_pair_offset, params.noise_share);"
     );
     for a in 0..nu {
         let act = &g.actuators[a];

@@ -18,6 +18,13 @@
 //! ([`crate::scene::Scene::reach_point`]). Under matched timing ([`Timing`])
 //! a pair stops being planned at the control where its wrist has gone as far
 //! as the observed one ([`plan_windows`]): nothing after it is read.
+//!
+//! Run `r` of a window plans to every goal with the same noise (common
+//! random numbers, [`BodyGenConfig::common_noise`]): the posterior compares
+//! goals, and with independent draws the luck of each goal's draw swamped
+//! the differences between goals (at R = 2, K = 64; Standing's 80 % stop:
+//! argmax accuracy 0.28 with independent noise, 0.42 with common, 0.61 with
+//! R = 8 independent runs at four times the pairs).
 
 use glam::DVec3;
 
@@ -56,6 +63,18 @@ pub struct BodyGenConfig {
     pub beta3: f64,
     /// How planned paths meet the observed frames.
     pub timing: Timing,
+    /// Every goal of one run of a window draws the same noise (common random
+    /// numbers, [`PlanConfig::noise_share`]): the posterior rests on the
+    /// differences between goals, which then come from the goals, not from
+    /// independent draws (at R = 2, K = 64 those swamped them).
+    pub common_noise: bool,
+}
+
+impl BodyGenConfig {
+    /// [`PlanConfig::noise_share`] for a window with `goals` goals.
+    pub fn noise_share(&self, goals: usize) -> u32 {
+        if self.common_noise { goals as u32 } else { 1 }
+    }
 }
 
 impl Default for BodyGenConfig {
@@ -69,6 +88,7 @@ impl Default for BodyGenConfig {
             },
             beta3: 20.0,
             timing: Timing::Matched,
+            common_noise: true,
         }
     }
 }
@@ -188,12 +208,14 @@ impl Window {
         self.at.last().copied().unwrap_or(0.0)
     }
 
-    /// The pairs to plan for it: (states, goals), goal-major then run.
+    /// The pairs to plan for it: (states, goals), run-major then goal, so
+    /// that one run's goals are consecutive pairs (and can share a noise
+    /// stream, [`BodyGenConfig::common_noise`]).
     pub fn pairs(&self, goals: &[(usize, DVec3)], runs: usize) -> (Vec<f32>, Vec<[f32; 4]>) {
         let mut states = Vec::with_capacity(goals.len() * runs * self.state.len());
         let mut targets = Vec::with_capacity(goals.len() * runs);
-        for &(_, point) in goals {
-            for _ in 0..runs {
+        for _ in 0..runs {
+            for &(_, point) in goals {
                 states.extend_from_slice(&self.state);
                 targets.push(point.as_vec3().extend(0.0).to_array());
             }
@@ -249,7 +271,7 @@ impl Window {
         for (g, &(id, _)) in goals.iter().enumerate() {
             let mut d = Vec::with_capacity(runs);
             for r in 0..runs {
-                let pair = first + g * runs + r;
+                let pair = first + r * goals.len() + g;
                 let offset = self.planned_wrist();
                 let planned: Vec<DVec3> = (0..plan.planned[pair])
                     .map(|k| {
@@ -301,9 +323,10 @@ pub fn executed_for(span: f64, control_dt: f64) -> u32 {
 /// The evidence of one trial: every window (for each q, up to `last_frame`)
 /// × goal × run planned in one call; `goals` are (target id, reach point).
 ///
-/// Window `k` of a q is pairs `k · goals · runs ..` of that call, and draws
-/// the noise of those pairs, so planning it alone with
-/// `noise_offset = k · goals · runs` (streaming) gives the same rows.
+/// Window `k` of a q is pairs `k · goals · runs ..` of that call (run-major,
+/// [`Window::pairs`]), and draws the noise of those pairs, so planning it
+/// alone with `noise_offset = k · goals · runs` (streaming) gives the same
+/// rows.
 pub fn evidence(
     ctx: &GpuContext,
     planner: &Planner,
@@ -338,6 +361,7 @@ pub fn evidence(
         let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
         let plan_config = PlanConfig {
             executed: executed_for(span, control_dt),
+            noise_share: config.noise_share(goals.len()),
             ..config.plan.clone()
         };
         let windows: Vec<&Window> = windows.iter().collect();

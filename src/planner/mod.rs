@@ -51,6 +51,12 @@ pub struct PlanConfig {
     /// own): a window planned alone (streaming) then gets the numbers it gets
     /// in a call with every window (`bodygen infer`).
     pub noise_offset: u32,
+    /// Consecutive pairs (after `noise_offset`) that draw one noise stream
+    /// (0 or 1: each its own). The BodyGen likelihood lays a window's pairs
+    /// out run by run, every goal of a run together, and shares a run's
+    /// noise among its goals (common random numbers): their DTW distances
+    /// then differ by the goal, not by the luck of the draw.
+    pub noise_share: u32,
 }
 
 impl Default for PlanConfig {
@@ -69,6 +75,7 @@ impl Default for PlanConfig {
             seed: 1,
             value_weight: 1.0,
             noise_offset: 0,
+            noise_share: 1,
         }
     }
 }
@@ -281,6 +288,7 @@ impl Planner {
         p.control_skip = config.control_skip.max(1);
         p.flags |= FLAG_STARTS_PER_PAIR;
         p.noise_pair_offset = config.noise_offset;
+        p.noise_share = config.noise_share;
         p
     }
 
@@ -293,6 +301,7 @@ impl Planner {
             seed,
             noise_free: 0,
             noise_pair_offset: config.noise_offset,
+            noise_share: config.noise_share,
             lambda: config.lambda,
             ..MppiParams::default()
         }

@@ -474,6 +474,7 @@ fn spawn_planner(
                     let plan_config = PlanConfig {
                         executed,
                         noise_offset: (group[0].index * per_window) as u32,
+                        noise_share: config.noise_share(goals.len()),
                         ..config.plan.clone()
                     };
                     let windows: Vec<&Window> = group.iter().map(|job| &job.window).collect();

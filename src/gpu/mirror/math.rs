@@ -58,6 +58,15 @@ pub fn hash32(v: u32) -> u32 {
     x
 }
 
+/// The noise stream of sample `sample` (of `samples`) of pair `pair`: pair
+/// i draws the stream of pair `offset + i`, and `share` consecutive pairs
+/// draw the same one (0 or 1: each its own). WGSL `noise_stream`.
+pub fn noise_stream(pair: u32, sample: u32, samples: u32, offset: u32, share: u32) -> u32 {
+    (offset.wrapping_add(pair) / share.max(1))
+        .wrapping_mul(samples)
+        .wrapping_add(sample)
+}
+
 /// A standard normal sample keyed by (seed, rollout, step, actuator).
 pub fn gaussian(seed: u32, rollout: u32, step: u32, actuator: u32) -> f32 {
     let key = hash32(seed ^ hash32(rollout ^ hash32(step ^ hash32(actuator))));

@@ -1,6 +1,6 @@
 //! Mirror of `shaders/mppi.wgsl`: the MPPI weights, update and shift.
 
-use super::math::gaussian;
+use super::math::{gaussian, noise_stream};
 use crate::gpu::layout::MppiParams;
 
 /// `mppi_weights` for every pair.
@@ -40,14 +40,16 @@ pub fn mppi_update(mp: &MppiParams, actuators: &[[f32; 4]], weights: &[f32], nom
         for k in 0..mp.samples {
             if k != mp.noise_free {
                 let rollout = pair as u32 * mp.samples + k;
+                let stream = noise_stream(
+                    pair as u32,
+                    k,
+                    mp.samples,
+                    mp.noise_pair_offset,
+                    mp.noise_share,
+                );
                 du += weights[rollout as usize]
                     * act[0]
-                    * gaussian(
-                        mp.seed,
-                        rollout.wrapping_add(mp.noise_pair_offset.wrapping_mul(mp.samples)),
-                        t as u32,
-                        a as u32,
-                    );
+                    * gaussian(mp.seed, stream, t as u32, a as u32);
             }
         }
         let mut u = *slot + du;

@@ -3,7 +3,7 @@
 
 use glam::{Mat3, Vec3, Vec4};
 
-use super::math::{gaussian, quat_axis_angle, quat_mul, quat_rotate, quat_to_mat};
+use super::math::{gaussian, noise_stream, quat_axis_angle, quat_mul, quat_rotate, quat_to_mat};
 use super::value;
 use crate::gpu::layout::{
     FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, MAX_BODY, MAX_DOF,
@@ -461,8 +461,13 @@ fn forces(
         let act = &k.model.actuators[a];
         let mut u = nominal[base + a];
         if noisy {
-            let stream =
-                rollout.wrapping_add(params.noise_pair_offset.wrapping_mul(params.samples));
+            let stream = noise_stream(
+                pair_index,
+                rollout % params.samples,
+                params.samples,
+                params.noise_pair_offset,
+                params.noise_share,
+            );
             u += act.gear_ctrl[3] * gaussian(params.seed, stream, t, a as u32);
         }
         if act.topo[1] == 1 {
