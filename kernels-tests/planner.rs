@@ -98,12 +98,14 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
     }
 }
 
-/// Streaming plans one window at a time: a pair planned alone with
-/// `noise_offset = i` must give what pair `i` of the bigger call gives, on
-/// the device bit for bit and on the mirror.
-#[test]
-fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
-    let Some(ctx) = device() else { return };
+/// A small plan of the standing male (K = 16, H = 5, 4 controls executed,
+/// 2 iterations) drawing noise `noise_share` pairs to a stream: its config,
+/// planner, neutral start state and the goals at `targets` (0-based).
+fn small_standing(
+    ctx: &bodygen::gpu::context::GpuContext,
+    noise_share: u32,
+    targets: &[usize],
+) -> (PlanConfig, Planner, Vec<f32>, Vec<[f32; 4]>) {
     let scene = Scene::load("standing", "male").expect("scene");
     let config = PlanConfig {
         samples: 16,
@@ -111,15 +113,26 @@ fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
         control_skip: 4,
         executed: 4,
         iterations: 2,
+        noise_share,
         ..PlanConfig::default()
     };
-    let planner = Planner::new(&ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
+    let planner = Planner::new(ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
     let d = Data::new(&scene.model);
     let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
-    let goals: Vec<[f32; 4]> = [0usize, 4, 4, 11, 17]
+    let goals: Vec<[f32; 4]> = targets
         .iter()
         .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
         .collect();
+    (config, planner, start, goals)
+}
+
+/// Streaming plans one window at a time: a pair planned alone with
+/// `noise_offset = i` must give what pair `i` of the bigger call gives, on
+/// the device bit for bit and on the mirror.
+#[test]
+fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
+    let Some(ctx) = device() else { return };
+    let (config, planner, start, goals) = small_standing(&ctx, 1, &[0, 4, 4, 11, 17]);
     let starts: Vec<f32> = start.repeat(goals.len());
     let all = planner
         .plan_pairs(&ctx, &starts, &goals, &config)
@@ -165,24 +178,8 @@ fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
 #[test]
 fn pairs_sharing_a_noise_stream_draw_the_same_noise() {
     let Some(ctx) = device() else { return };
-    let scene = Scene::load("standing", "male").expect("scene");
-    let config = PlanConfig {
-        samples: 16,
-        horizon: 5,
-        control_skip: 4,
-        executed: 4,
-        iterations: 2,
-        noise_share: 3,
-        ..PlanConfig::default()
-    };
-    let planner = Planner::new(&ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
-    let d = Data::new(&scene.model);
-    let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
     // Blocks of three: (goals 0, 4, 4), (4, 11, 17).
-    let goals: Vec<[f32; 4]> = [0usize, 4, 4, 4, 11, 17]
-        .iter()
-        .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
-        .collect();
+    let (config, planner, start, goals) = small_standing(&ctx, 3, &[0, 4, 4, 4, 11, 17]);
     let starts: Vec<f32> = start.repeat(goals.len());
     let all = planner
         .plan_pairs(&ctx, &starts, &goals, &config)
