@@ -126,6 +126,36 @@ fn small_standing(
     (config, planner, start, goals)
 }
 
+/// Every pair of `goals` from `start` planned on the device and on the mirror,
+/// and pair `i` alone at `noise_offset = i` on both: (all, all on the mirror,
+/// alone, alone on the mirror), each pair's wrists apart.
+fn all_and_alone(
+    ctx: &bodygen::gpu::context::GpuContext,
+    planner: &Planner,
+    config: &PlanConfig,
+    start: &[f32],
+    goals: &[[f32; 4]],
+    i: usize,
+) -> [Vec<Vec<f32>>; 4] {
+    let starts: Vec<f32> = start.repeat(goals.len());
+    let alone = PlanConfig {
+        noise_offset: i as u32,
+        ..config.clone()
+    };
+    let plans = [
+        planner.plan_pairs(ctx, &starts, goals, config),
+        // The mirror's one start × the goals is the same pairs.
+        planner.plan_mirror(start, goals, config),
+        planner.plan_pairs(ctx, start, &goals[i..=i], &alone),
+        planner.plan_mirror(start, &goals[i..=i], &alone),
+    ];
+    plans.map(|p| {
+        let p = p.unwrap_or_else(|e| panic!("{e}"));
+        let n = p.wrists.len() / p.pairs;
+        p.wrists.chunks(n).map(<[f32]>::to_vec).collect()
+    })
+}
+
 /// Streaming plans one window at a time: a pair planned alone with
 /// `noise_offset = i` must give what pair `i` of the bigger call gives, on
 /// the device bit for bit and on the mirror.
@@ -133,41 +163,13 @@ fn small_standing(
 fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
     let Some(ctx) = device() else { return };
     let (config, planner, start, goals) = small_standing(&ctx, 1, &[0, 4, 4, 11, 17]);
-    let starts: Vec<f32> = start.repeat(goals.len());
-    let all = planner
-        .plan_pairs(&ctx, &starts, &goals, &config)
-        .expect("all pairs");
-    // The mirror's one start × five goals is the same five pairs.
-    let all_mirror = planner
-        .plan_mirror(&start, &goals, &config)
-        .expect("mirror");
-    let per_pair = all.wrists.len() / goals.len();
-    // Pairs 1 and 2 share a goal and a start: only their noise tells them apart.
-    assert_ne!(
-        all.wrists[per_pair..2 * per_pair],
-        all.wrists[2 * per_pair..3 * per_pair]
-    );
     for i in [0usize, 2, 4] {
-        let alone = PlanConfig {
-            noise_offset: i as u32,
-            ..config.clone()
-        };
-        let one = planner
-            .plan_pairs(&ctx, &start, &goals[i..=i], &alone)
-            .expect("one pair");
-        assert_eq!(
-            one.wrists,
-            all.wrists[i * per_pair..(i + 1) * per_pair],
-            "pair {i} on the device"
-        );
-        let mirror = planner
-            .plan_mirror(&start, &goals[i..=i], &alone)
-            .expect("one pair, mirror");
-        assert_eq!(
-            mirror.wrists,
-            all_mirror.wrists[i * per_pair..(i + 1) * per_pair],
-            "pair {i} on the mirror"
-        );
+        let [all, mirror, alone, alone_mirror] =
+            all_and_alone(&ctx, &planner, &config, &start, &goals, i);
+        // Pairs 1 and 2 share a goal and a start: only their noise tells them apart.
+        assert_ne!(all[1], all[2]);
+        assert_eq!(alone[0], all[i], "pair {i} on the device");
+        assert_eq!(alone_mirror[0], mirror[i], "pair {i} on the mirror");
     }
 }
 
@@ -180,40 +182,15 @@ fn pairs_sharing_a_noise_stream_draw_the_same_noise() {
     let Some(ctx) = device() else { return };
     // Blocks of three: (goals 0, 4, 4), (4, 11, 17).
     let (config, planner, start, goals) = small_standing(&ctx, 3, &[0, 4, 4, 4, 11, 17]);
-    let starts: Vec<f32> = start.repeat(goals.len());
-    let all = planner
-        .plan_pairs(&ctx, &starts, &goals, &config)
-        .expect("all pairs");
-    let mirror = planner
-        .plan_mirror(&start, &goals, &config)
-        .expect("mirror");
-    let n = all.wrists.len() / goals.len();
-    let pair = |p: &bodygen::planner::Plan, i: usize| p.wrists[i * n..(i + 1) * n].to_vec();
-    for plan in [&all, &mirror] {
-        assert_eq!(
-            pair(plan, 1),
-            pair(plan, 2),
-            "one block, one goal: one plan"
-        );
-        assert_ne!(
-            pair(plan, 2),
-            pair(plan, 3),
-            "the next block draws other noise"
-        );
-    }
     for i in [2usize, 4] {
-        let alone = PlanConfig {
-            noise_offset: i as u32,
-            ..config.clone()
-        };
-        let one = planner
-            .plan_pairs(&ctx, &start, &goals[i..=i], &alone)
-            .expect("one pair");
-        assert_eq!(one.wrists, pair(&all, i), "pair {i} alone on the device");
-        let one = planner
-            .plan_mirror(&start, &goals[i..=i], &alone)
-            .expect("one pair, mirror");
-        assert_eq!(one.wrists, pair(&mirror, i), "pair {i} alone on the mirror");
+        let [all, mirror, alone, alone_mirror] =
+            all_and_alone(&ctx, &planner, &config, &start, &goals, i);
+        for plan in [&all, &mirror] {
+            assert_eq!(plan[1], plan[2], "one block, one goal: one plan");
+            assert_ne!(plan[2], plan[3], "the next block draws other noise");
+        }
+        assert_eq!(alone[0], all[i], "pair {i} alone on the device");
+        assert_eq!(alone_mirror[0], mirror[i], "pair {i} alone on the mirror");
     }
 }
 
