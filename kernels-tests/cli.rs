@@ -349,6 +349,10 @@ fn plan_writes_wrist_paths_and_a_picture() {
         s(&svg),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // Three runs by default; one path per target comes out, the cheapest's.
+    let said = stderr(&o);
+    assert!(said.contains("3 times each, the cheapest kept"), "{said}");
+    assert!(said.contains(" of 3; at "), "{said}");
     let csv = std::fs::read_to_string(&out).expect("csv");
     assert_eq!(csv.lines().count(), 1 + 5, "{csv}");
     assert!(csv.starts_with("target,step,time,wrist_r.x"));
@@ -359,6 +363,8 @@ fn plan_writes_wrist_paths_and_a_picture() {
     );
     let o = bodygen(&["plan", "--target", "19", "--out", s(&out)]);
     assert!(!o.status.success() && stderr(&o).contains("targets are 1 to 18"));
+    let o = bodygen(&["plan", "--restarts", "0", "--out", s(&out)]);
+    assert!(!o.status.success() && stderr(&o).contains("--restarts must be at least 1"));
 }
 
 #[test]

@@ -71,6 +71,15 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
         eprintln!(
             "{env}: worst wrist difference {worst:e} m, worst state difference {worst_state:e}"
         );
+        // The executed controls' running costs (p1 · cm-scale distances over
+        // 4 physics steps: a few units), within 1e-3 of the mirror's, relative.
+        assert_eq!(gpu.costs.len(), 2 * 3 * 6);
+        for (i, (g, c)) in gpu.costs.iter().zip(&cpu.costs).enumerate() {
+            assert!(
+                g.is_finite() && (g - c).abs() <= 1e-3 * c.abs().max(1.0),
+                "{env}: executed cost {i}: gpu {g} vs mirror {c}"
+            );
+        }
         let nv = scene.model.nv();
         for (i, (g, c)) in gpu.final_states.iter().zip(&cpu.final_states).enumerate() {
             // Positions within 1 mm or mrad, velocities within 1 cm/s or 10 mrad/s.
@@ -173,6 +182,39 @@ fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
     }
 }
 
+/// A configuration the planner cannot run (no samples, a negative or NaN
+/// noise, a zero temperature) is refused with what was asked, not planned.
+#[test]
+fn an_unusable_configuration_is_refused() {
+    let Some(ctx) = device() else { return };
+    let (config, planner, start, goals) = small_standing(&ctx, 1, &[0]);
+    let bad = [
+        PlanConfig {
+            samples: 1,
+            ..config.clone()
+        },
+        PlanConfig {
+            noise: -0.1,
+            ..config.clone()
+        },
+        PlanConfig {
+            platform_noise: f64::NAN,
+            ..config.clone()
+        },
+        PlanConfig {
+            lambda: 0.0,
+            ..config.clone()
+        },
+    ];
+    for c in bad {
+        let error = planner
+            .plan(&ctx, &start, &goals, &c)
+            .expect_err("refused")
+            .to_string();
+        assert!(error.contains("unusable configuration"), "{error}");
+    }
+}
+
 /// Pairs that share a noise stream (`noise_share`) draw the same noise: two
 /// pairs with one start and one goal in a block plan the same reach, bit for
 /// bit, on the device and on the mirror; the same pair in the next block does
@@ -269,6 +311,16 @@ fn pairs_finished_early_keep_their_plan_bit_for_bit() {
         assert!(
             got[n * 6..].iter().all(|x| x.is_nan()),
             "pair {pair}'s later wrists"
+        );
+        let costs = &until.costs[pair * q..(pair + 1) * q];
+        assert_eq!(
+            &costs[..n],
+            &full.costs[pair * q..][..n],
+            "pair {pair}'s costs"
+        );
+        assert!(
+            costs[n..].iter().all(|x| x.is_nan()),
+            "pair {pair}'s later costs"
         );
         // Its final state is the state after its planned controls.
         let shorter = planner

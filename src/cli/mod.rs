@@ -181,13 +181,21 @@ enum Command {
         /// Seed of the noise.
         #[arg(long, default_value_t = 1)]
         seed: u32,
-        /// Control noise σ of the MPPI samples (controls are −1…1).
+        /// Control noise σ of the MPPI samples on the torso's and arms' motors (controls are −1…1).
         #[arg(long, default_value_t = crate::planner::PlanConfig::default().noise)]
         noise: f64,
+        /// Control noise σ on the platform's motors (the walk).
+        #[arg(long, default_value_t = crate::planner::PlanConfig::default().platform_noise)]
+        platform_noise: f64,
         /// Cost weights p1 (wrist distance, per m), p2 (head height, per m),
         /// p3 (effort, per squared control), p4 (contact, per N), per physics step.
         #[arg(long, value_delimiter = ',', default_values_t = crate::planner::PlanConfig::default().weights)]
         weights: Vec<f32>,
+        /// Runs per target, each with its own noise: the one whose executed
+        /// reach cost least is kept (MPPI is local; which route it commits to
+        /// moves with the noise).
+        #[arg(long, default_value_t = 3)]
+        restarts: u32,
         /// Start state: a trajectory CSV (as `simulate` writes; its last row),
         /// columns <joint> and optionally <joint>.v. Default: standing still
         /// in the scene's start pose.
@@ -511,7 +519,9 @@ fn run(cli: Cli) -> Result<(), Error> {
             control_skip,
             seed,
             noise,
+            platform_noise,
             weights,
+            restarts,
             from,
             value,
             adapter,
@@ -527,6 +537,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let config = crate::planner::PlanConfig {
                 weights,
                 noise,
+                platform_noise,
                 executed,
                 samples,
                 horizon,
@@ -542,6 +553,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     target,
                     from: from.as_deref(),
                     value: &value,
+                    restarts,
                 },
                 &config,
                 adapter,

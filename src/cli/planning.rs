@@ -8,7 +8,7 @@ use super::write_file;
 use crate::dynamics::Data;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext, describe};
-use crate::planner::{PlanConfig, Planner, closest_approach};
+use crate::planner::{PlanConfig, Planner, best_of_restarts, closest_approach};
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::{Scene, TABLE_HEIGHT};
 use crate::value::ValueEnsemble;
@@ -26,6 +26,8 @@ pub struct PlanRequest<'a> {
     pub from: Option<&'a Path>,
     /// "builtin", "none" or a safetensors file.
     pub value: &'a str,
+    /// Runs per target, each with its own noise; the cheapest is kept.
+    pub restarts: u32,
 }
 
 /// The value ensemble named by `--value` for `scene` (None: plan without one).
@@ -63,7 +65,8 @@ fn context(adapter: Option<String>) -> Result<GpuContext, Error> {
 }
 
 /// `bodygen plan`: MPPI reaches from the start state to the targets' reach
-/// points (5 cm above their centres; see [`Scene::reach_point`]).
+/// points (5 cm above their centres; see [`Scene::reach_point`]), each
+/// target `restarts` times in one call, the cheapest run kept.
 pub fn plan(
     request: &PlanRequest,
     config: &PlanConfig,
@@ -71,6 +74,9 @@ pub fn plan(
     out: &Path,
     svg: Option<&Path>,
 ) -> Result<(), Error> {
+    if request.restarts == 0 {
+        return Err(Error::Usage("--restarts must be at least 1".into()));
+    }
     let scene = Scene::load(request.scene, request.actor)?;
     let model = &scene.model;
     let ids: Vec<usize> = match request.target {
@@ -94,23 +100,25 @@ pub fn plan(
     let ctx = context(adapter)?;
     let planner = Planner::with_value(&ctx, model, config, TABLE_HEIGHT, value.as_ref())?;
     let starts: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
-    let goals: Vec<[f32; 4]> = ids
-        .iter()
+    // Run-major: pair r · targets + g is run r to target g (each its own noise).
+    let goals: Vec<[f32; 4]> = (0..request.restarts)
+        .flat_map(|_| ids.iter())
         .map(|&i| scene.reach_point_of(i).as_vec3().extend(0.0).to_array())
         .collect();
     let t0 = std::time::Instant::now();
     let plan = planner.plan(&ctx, &starts, &goals, config)?;
     let seconds = t0.elapsed().as_secs_f64();
+    let kept = best_of_restarts(&plan, ids.len());
     let dt = model.options.timestep * f64::from(config.control_skip.max(1));
     let mut csv = String::from(
         "target,step,time,wrist_r.x,wrist_r.y,wrist_r.z,wrist_l.x,wrist_l.y,wrist_l.z\n",
     );
     let mut paths = Vec::new();
     let mut summary = Vec::new();
-    for (g, &id) in ids.iter().enumerate() {
+    for (&pair, &id) in kept.iter().zip(&ids) {
         let goal = scene.reach_point_of(id);
         for step in 0..plan.executed {
-            let w = &plan.wrists[(g * plan.executed + step) * 6..][..6];
+            let w = &plan.wrists[(pair * plan.executed + step) * 6..][..6];
             let _ = writeln!(
                 csv,
                 "{id},{},{:.4},{},{},{},{},{},{}",
@@ -124,9 +132,14 @@ pub fn plan(
                 w[5]
             );
         }
-        let reach = closest_approach(&plan, g, goal);
+        let reach = closest_approach(&plan, pair, goal);
+        let run = if request.restarts > 1 {
+            format!("run {} of {}; ", pair / ids.len() + 1, request.restarts)
+        } else {
+            String::new()
+        };
         summary.push(format!(
-            "{id}: {:.1} cm (at {:.2} s; {:.1} cm from the centre)",
+            "{id}: {:.1} cm ({run}at {:.2} s; {:.1} cm from the centre)",
             reach.distance * 100.0,
             reach.at as f64 * dt,
             (reach.path[reach.at - 1] - scene.targets[id - 1]).length() * 100.0
@@ -146,8 +159,13 @@ pub fn plan(
         )?;
     }
     eprintln!(
-        "planned {} reach(es) of {} controls in {seconds:.2} s ({}); the nearer wrist's closest approach to each reach point: {}",
+        "planned {} reach(es){} of {} controls in {seconds:.2} s ({}); the nearer wrist's closest approach to each reach point: {}",
         ids.len(),
+        if request.restarts > 1 {
+            format!(" {} times each, the cheapest kept,", request.restarts)
+        } else {
+            String::new()
+        },
         plan.executed,
         if value.is_some() {
             "with the value ensemble"

@@ -126,6 +126,11 @@ pub struct Models {
     pub bodygen_iterations: u32,
     /// See `bodygen_samples`.
     pub bodygen_seed: u32,
+    /// BodyGen's planner: control noise σ of the torso's and arms' motors,
+    /// and of the platform's (controls are −1…1).
+    pub bodygen_noise: f64,
+    /// See `bodygen_noise`.
+    pub bodygen_platform_noise: f64,
     /// BodyGen's cost weights per physics step: p1 wrist distance (per m), p2
     /// head height (per m), p3 effort (per squared control), p4 contact (per N).
     /// The shipped value ensembles were trained with the default weights.
@@ -156,6 +161,8 @@ impl Default for Models {
             bodygen_horizon: b.plan.horizon,
             bodygen_iterations: b.plan.iterations,
             bodygen_seed: b.plan.seed,
+            bodygen_noise: b.plan.noise,
+            bodygen_platform_noise: b.plan.platform_noise,
             bodygen_weights: b.plan.weights,
             bodygen_value: true,
             bodygen_timing: b.timing,
@@ -199,6 +206,8 @@ impl Models {
                 horizon: self.bodygen_horizon,
                 iterations: self.bodygen_iterations,
                 seed: self.bodygen_seed,
+                noise: self.bodygen_noise,
+                platform_noise: self.bodygen_platform_noise,
                 weights: self.bodygen_weights,
                 ..b.plan
             },

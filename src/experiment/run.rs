@@ -41,7 +41,8 @@ use crate::value::ValueEnsemble;
 
 /// The format of the files in a results folder.
 /// 3: a BodyGen run's goals draw one noise stream (common random numbers).
-const FORMAT: u32 = 3;
+/// 4: the planner's platform motors draw their own noise σ (`bodygen_platform_noise`).
+const FORMAT: u32 = 4;
 
 /// A part of the trials: `index` of `count` (1-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

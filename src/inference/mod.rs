@@ -521,6 +521,7 @@ mod tests {
             planned: vec![executed; 2],
             wrists: wrists.clone(),
             final_states: Vec::new(),
+            costs: vec![0.0; 2 * executed],
         };
         let enough = |pair: usize| {
             (1..=executed)

@@ -34,8 +34,15 @@ pub struct PlanConfig {
     pub control_skip: u32,
     /// MPPI temperature λ, in cost units.
     pub lambda: f32,
-    /// Control noise σ of every actuator (controls are −1…1).
+    /// Control noise σ of the motors of the torso and arms (controls are −1…1).
     pub noise: f64,
+    /// Control noise σ of the motors that carry the whole body: those of the
+    /// root body's joints (the actor's platform, its walk). A walk needs a push
+    /// sustained over many controls, which white noise of σ = 0.5 rarely
+    /// draws: seated at the table's end, the planner then reaches round its
+    /// corner instead of walking along its edge (sitting male: 15/18 targets
+    /// within 5 cm at σ = 0.5, 18/18 at 1.0).
+    pub platform_noise: f64,
     /// MPPI iterations per executed step.
     pub iterations: u32,
     /// Cost weights per physics step: p1 wrist distance (per m), p2 head height
@@ -69,6 +76,7 @@ impl Default for PlanConfig {
             // approach of the nearer wrist 7 cm (the hand's sphere meets the table).
             lambda: 0.05,
             noise: 0.5,
+            platform_noise: 1.0,
             iterations: 1,
             weights: [5.0, 0.1, 0.001, 0.0005],
             executed: 10,
@@ -77,6 +85,25 @@ impl Default for PlanConfig {
             noise_offset: 0,
             noise_share: 1,
         }
+    }
+}
+
+impl PlanConfig {
+    /// The noise σ of each of `model`'s actuators: `platform_noise` for the
+    /// motors of the root body's joints (bodies whose parent is the world),
+    /// `noise` for the rest.
+    pub fn actuator_noise(&self, model: &Model) -> Vec<f64> {
+        model
+            .actuators
+            .iter()
+            .map(|a| {
+                if model.bodies[model.joints[a.joint].body].parent == 0 {
+                    self.platform_noise
+                } else {
+                    self.noise
+                }
+            })
+            .collect()
     }
 }
 
@@ -98,6 +125,11 @@ pub struct Plan {
     pub wrists: Vec<f32>,
     /// Per pair: the final state (positions, velocities).
     pub final_states: Vec<f32>,
+    /// Per pair and executed control: the running cost of executing it (its
+    /// `control_skip` physics steps, with the weights of [`PlanConfig::weights`];
+    /// NaN after the pair's `planned`). Their sum over a pair is the cost the
+    /// planner's reach paid, the measure by which [`best_of_restarts`] keeps one.
+    pub costs: Vec<f32>,
 }
 
 /// A model ready to plan on a device.
@@ -125,6 +157,8 @@ struct PlanBuffers {
     shifted: wgpu::Buffer,
     /// Per pair and executed control: the wrists.
     executed: wgpu::Buffer,
+    /// Per executed control and pair (control-major): its running cost.
+    executed_costs: wgpu::Buffer,
     actuators: wgpu::Buffer,
 }
 
@@ -170,7 +204,8 @@ impl Planner {
         table_height: f64,
         value: Option<&ValueEnsemble>,
     ) -> Result<Planner, Error> {
-        let mut setup = RolloutSetup::new(model, &vec![config.noise; model.nu()], table_height)?;
+        let noise = config.actuator_noise(model);
+        let mut setup = RolloutSetup::new(model, &noise, table_height)?;
         if let Some(v) = value {
             setup = setup.with_value(v, config.value_weight)?;
         }
@@ -215,10 +250,11 @@ impl Planner {
         let actuators = model
             .actuators
             .iter()
-            .map(|a| {
+            .zip(&noise)
+            .map(|(a, &sigma)| {
                 let (lo, hi) = a.ctrlrange.unwrap_or((0.0, 0.0));
                 [
-                    config.noise as f32,
+                    sigma as f32,
                     lo as f32,
                     hi as f32,
                     if a.ctrlrange.is_some() { 1.0 } else { 0.0 },
@@ -255,6 +291,8 @@ impl Planner {
             || config.executed == 0
             || config.iterations == 0
             || config.lambda <= 0.0
+            || !(config.noise >= 0.0 && config.noise.is_finite())
+            || !(config.platform_noise >= 0.0 && config.platform_noise.is_finite())
         {
             return Err(Error::Usage(format!(
                 "plan: unusable configuration {config:?}"
@@ -420,6 +458,9 @@ impl Planner {
                 max_steps,
             )?);
             encoder.copy_buffer_to_buffer(&b.states, 0, &b.current, 0, (pairs * 2 * nv * 4) as u64);
+            // One sample per pair: the first `pairs` costs are the executed ones.
+            let at = (step as usize * pairs * 4) as u64;
+            encoder.copy_buffer_to_buffer(&b.costs, 0, &b.executed_costs, at, (pairs * 4) as u64);
             for pair in 0..pairs {
                 let from = (pair * h * 6 * 4) as u64;
                 let to = ((pair * q + step as usize) * 6 * 4) as u64;
@@ -473,10 +514,12 @@ impl Planner {
         ctx.checked("plan", || ctx.queue.submit([encoder.finish()]))?;
         let mut wrists = read(ctx, &b.executed, pairs * q * 6)?;
         let mut final_states = read(ctx, &b.current, pairs * 2 * nv)?;
+        let mut costs = pair_major(&read(ctx, &b.executed_costs, pairs * q)?, pairs, q);
         drop(keep);
         for (pair, state) in finals.into_iter().enumerate() {
             if let Some(state) = state {
                 wrists[(pair * q + planned[pair]) * 6..(pair + 1) * q * 6].fill(f32::NAN);
+                costs[pair * q + planned[pair]..(pair + 1) * q].fill(f32::NAN);
                 final_states[pair * 2 * nv..][..2 * nv].copy_from_slice(&state);
             }
         }
@@ -486,6 +529,7 @@ impl Planner {
             planned,
             wrists,
             final_states,
+            costs,
         })
     }
 
@@ -592,6 +636,7 @@ impl Planner {
             states: init("states", &zeros(rollouts * 2 * nv)),
             shifted: init("shifted", &zeros(pairs * h * nu)),
             executed: init("executed", &zeros(pairs * executed * 6)),
+            executed_costs: init("executed costs", &zeros(pairs * executed)),
             actuators: init("actuators", &actuators),
         })
     }
@@ -718,6 +763,7 @@ impl Planner {
         let mut states = vec![0.0_f32; pairs * k * 2 * nv];
         let mut shifted = vec![0.0_f32; pairs * h * nu];
         let mut executed = vec![0.0_f32; pairs * q * 6];
+        let mut executed_costs = vec![0.0_f32; pairs * q];
         for step in 0..config.executed {
             for it in 0..config.iterations {
                 let seed = seed_for(config.seed, step, it);
@@ -764,6 +810,7 @@ impl Planner {
             );
             current.copy_from_slice(&states[..pairs * 2 * nv]);
             for pair in 0..pairs {
+                executed_costs[pair * q + step as usize] = costs[pair];
                 let to = (pair * q + step as usize) * 6;
                 executed[to..to + 6].copy_from_slice(&paths[pair * h * 6..pair * h * 6 + 6]);
             }
@@ -777,8 +824,41 @@ impl Planner {
             planned: vec![q; pairs],
             wrists: executed,
             final_states: current,
+            costs: executed_costs,
         })
     }
+}
+
+/// `values` laid out control-major (per control, every pair) as pair-major.
+fn pair_major(values: &[f32], pairs: usize, controls: usize) -> Vec<f32> {
+    (0..pairs * controls)
+        .map(|i| values[(i % controls) * pairs + i / controls])
+        .collect()
+}
+
+/// Of a plan whose pairs are `restarts` runs of the same `goals` (run-major:
+/// pair `r · goals + g`, each drawing its own noise), the run kept for each
+/// goal: the one whose executed reach cost least (the sum of
+/// [`Plan::costs`]). MPPI is local: from one start a short horizon can commit
+/// to a route that ends short of the goal (seated at the table's end, walking
+/// up its side instead of along its edge), and which route it takes moves
+/// with the noise; of several runs the cheapest is the planner's best answer.
+pub fn best_of_restarts(plan: &Plan, goals: usize) -> Vec<usize> {
+    let restarts = plan.pairs / goals.max(1);
+    let total = |pair: usize| -> f64 {
+        plan.costs[pair * plan.executed..][..plan.planned[pair]]
+            .iter()
+            .map(|&c| f64::from(c))
+            .sum()
+    };
+    (0..goals)
+        .map(|g| {
+            (0..restarts)
+                .map(|r| r * goals + g)
+                .min_by(|&a, &b| total(a).total_cmp(&total(b)))
+                .unwrap_or(g)
+        })
+        .collect()
 }
 
 /// How close a planned reach came to its goal.
@@ -815,4 +895,81 @@ pub fn closest_approach(plan: &Plan, pair: usize, goal: glam::DVec3) -> Reach {
         reach.path.push(p);
     }
     reach
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The platform's three motors (x, y slides and yaw, on the body whose
+    /// parent is the world) draw `platform_noise`; the torso's and arms' draw `noise`.
+    #[test]
+    fn the_platform_motors_draw_their_own_noise() {
+        let scene = crate::scene::Scene::load("sitting", "male").expect("scene");
+        let config = PlanConfig {
+            noise: 0.3,
+            platform_noise: 0.9,
+            ..PlanConfig::default()
+        };
+        let noise = config.actuator_noise(&scene.model);
+        assert_eq!(noise.len(), scene.model.nu());
+        for (a, sigma) in scene.model.actuators.iter().zip(noise) {
+            let expected = if a.name.starts_with("platform_") {
+                0.9
+            } else {
+                0.3
+            };
+            assert_eq!(sigma, expected, "actuator {}", a.name);
+        }
+        let platform = scene
+            .model
+            .actuators
+            .iter()
+            .filter(|a| a.name.starts_with("platform_"));
+        assert_eq!(platform.count(), 3);
+    }
+
+    /// Two runs of three goals: per goal the run whose executed controls cost
+    /// least in all is kept, counting only the controls it was planned for.
+    #[test]
+    fn the_cheapest_run_of_each_goal_is_kept() {
+        let nan = f32::NAN;
+        // Pairs run-major: run 0 goals 0–2, then run 1 goals 0–2; 3 controls.
+        let costs = vec![
+            1.0, 1.0, 1.0, // run 0, goal 0: 3
+            5.0, 0.0, 0.0, // run 0, goal 1: 5
+            2.0, 2.0, nan, // run 0, goal 2: 4 (finished after 2 controls)
+            1.0, 1.0, 2.0, // run 1, goal 0: 4
+            1.0, 1.0, 1.0, // run 1, goal 1: 3
+            -1.0, 9.0, 0.0, // run 1, goal 2: 8
+        ];
+        let plan = Plan {
+            pairs: 6,
+            executed: 3,
+            planned: vec![3, 3, 2, 3, 3, 3],
+            wrists: vec![0.0; 6 * 3 * 6],
+            final_states: Vec::new(),
+            costs,
+        };
+        assert_eq!(best_of_restarts(&plan, 3), vec![0, 4, 2]);
+        // One run: every goal keeps it.
+        let one = Plan {
+            pairs: 3,
+            costs: plan.costs[..9].to_vec(),
+            planned: vec![3, 3, 2],
+            ..plan.clone()
+        };
+        assert_eq!(best_of_restarts(&one, 3), vec![0, 1, 2]);
+    }
+
+    /// Control-major values (per control, every pair) laid out pair by pair.
+    #[test]
+    fn costs_read_control_major_come_out_pair_major() {
+        // 2 pairs × 3 controls: control c of pair p is 10 p + c.
+        let control_major = [0.0, 10.0, 1.0, 11.0, 2.0, 12.0];
+        assert_eq!(
+            pair_major(&control_major, 2, 3),
+            vec![0.0, 1.0, 2.0, 10.0, 11.0, 12.0]
+        );
+    }
 }

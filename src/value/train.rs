@@ -151,7 +151,7 @@ fn spread_like_rollouts(
     }
     let setup = crate::gpu::rollout::RolloutSetup::new(
         model,
-        &vec![plan.noise; model.nu()],
+        &plan.actuator_noise(model),
         crate::scene::TABLE_HEIGHT,
     )?;
     let batch = crate::gpu::rollout::RolloutBatch {
@@ -561,6 +561,11 @@ fn training_notes(config: &TrainConfig, report: &TrainReport) -> Vec<(String, St
         ("rounds".into(), config.rounds.to_string()),
         ("mppi_samples".into(), config.plan.samples.to_string()),
         ("mppi_iterations".into(), config.plan.iterations.to_string()),
+        ("mppi_noise".into(), config.plan.noise.to_string()),
+        (
+            "mppi_platform_noise".into(),
+            config.plan.platform_noise.to_string(),
+        ),
         ("epochs".into(), config.epochs.to_string()),
         ("plan_seconds".into(), format!("{:.0}", report.plan_seconds)),
         ("fit_seconds".into(), format!("{:.0}", report.fit_seconds)),
