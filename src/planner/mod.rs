@@ -39,9 +39,9 @@ pub struct PlanConfig {
     /// Control noise σ of the motors that carry the whole body: those of the
     /// root body's joints (the actor's platform, its walk). A walk needs a push
     /// sustained over many controls, which white noise of σ = 0.5 rarely
-    /// draws: seated at the table's end, the planner then reaches round its
-    /// corner instead of walking along its edge (sitting male: 15/18 targets
-    /// within 5 cm at σ = 0.5, 18/18 at 1.0).
+    /// draws, so the planner reached with the arms alone (one run from the
+    /// neutral start, seed 1: 7 targets missed by over 5 cm in the six scene ×
+    /// actor plans at σ = 0.5, 2 at 1.0; 1.5 misses more).
     pub platform_noise: f64,
     /// MPPI iterations per executed step.
     pub iterations: u32,
