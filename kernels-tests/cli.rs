@@ -349,10 +349,12 @@ fn plan_writes_wrist_paths_and_a_picture() {
         s(&svg),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    // Three runs by default; one path per target comes out, the cheapest's.
+    // Five runs of two iterations by default; one path per target comes
+    // out, the cheapest's.
     let said = stderr(&o);
-    assert!(said.contains("3 times each, the cheapest kept"), "{said}");
-    assert!(said.contains(" of 3; at "), "{said}");
+    assert!(said.contains("5 times each, the cheapest kept"), "{said}");
+    assert!(said.contains(" of 5; at "), "{said}");
+    assert!(said.contains("(2 MPPI iteration(s) each)"), "{said}");
     let csv = std::fs::read_to_string(&out).expect("csv");
     assert_eq!(csv.lines().count(), 1 + 5, "{csv}");
     assert!(csv.starts_with("target,step,time,wrist_r.x"));

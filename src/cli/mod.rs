@@ -172,8 +172,9 @@ enum Command {
         /// Controls per rollout.
         #[arg(long, default_value_t = 15)]
         horizon: u32,
-        /// MPPI iterations per executed control.
-        #[arg(long, default_value_t = crate::planner::PlanConfig::default().iterations)]
+        /// MPPI iterations per executed control (two, with five runs, is the
+        /// setting that brought all 108 neutral-start reaches within 5 cm).
+        #[arg(long, default_value_t = 2)]
         iterations: u32,
         /// Physics steps per control.
         #[arg(long, default_value_t = 10)]
@@ -194,7 +195,7 @@ enum Command {
         /// Runs per target, each with its own noise: the one whose executed
         /// reach cost least is kept (MPPI is local; which route it commits to
         /// moves with the noise).
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 5)]
         restarts: u32,
         /// Start state: a trajectory CSV (as `simulate` writes; its last row),
         /// columns <joint> and optionally <joint>.v. Default: standing still

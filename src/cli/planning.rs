@@ -159,7 +159,7 @@ pub fn plan(
         )?;
     }
     eprintln!(
-        "planned {} reach(es){} of {} controls in {seconds:.2} s ({}); the nearer wrist's closest approach to each reach point: {}",
+        "planned {} reach(es){} of {} controls ({} MPPI iteration(s) each) in {seconds:.2} s ({}); the nearer wrist's closest approach to each reach point: {}",
         ids.len(),
         if request.restarts > 1 {
             format!(" {} times each, the cheapest kept,", request.restarts)
@@ -167,6 +167,7 @@ pub fn plan(
             String::new()
         },
         plan.executed,
+        config.iterations,
         if value.is_some() {
             "with the value ensemble"
         } else {
