@@ -355,6 +355,10 @@ fn plan_writes_wrist_paths_and_a_picture() {
     assert!(said.contains("5 times each, the cheapest kept"), "{said}");
     assert!(said.contains(" of 5; at "), "{said}");
     assert!(said.contains("(2 MPPI iteration(s) each)"), "{said}");
+    assert!(
+        said.contains("no wrist path passes through a fixed box of the scene"),
+        "{said}"
+    );
     let csv = std::fs::read_to_string(&out).expect("csv");
     assert_eq!(csv.lines().count(), 1 + 5, "{csv}");
     assert!(csv.starts_with("target,step,time,wrist_r.x"));

@@ -4,12 +4,15 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use glam::DVec3;
+
 use super::write_file;
 use crate::dynamics::Data;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext, describe};
-use crate::planner::{PlanConfig, Planner, best_of_restarts, closest_approach};
+use crate::planner::{Plan, PlanConfig, Planner, best_of_restarts, closest_approach};
 use crate::report::scene_view::scene_svg_with_paths;
+use crate::scene::passage::passages_through_boxes;
 use crate::scene::{Scene, TABLE_HEIGHT};
 use crate::value::ValueEnsemble;
 use crate::value::train::{TrainConfig, train};
@@ -115,7 +118,11 @@ pub fn plan(
     );
     let mut paths = Vec::new();
     let mut summary = Vec::new();
+    let mut through = Vec::new();
     for (&pair, &id) in kept.iter().zip(&ids) {
+        for passage in wrists_through_boxes(model, &d, &plan, pair, dt) {
+            through.push(format!("{id}: {passage}"));
+        }
         let goal = scene.reach_point_of(id);
         for step in 0..plan.executed {
             let w = &plan.wrists[(pair * plan.executed + step) * 6..][..6];
@@ -175,7 +182,50 @@ pub fn plan(
         },
         summary.join(", ")
     );
+    if through.is_empty() {
+        eprintln!("no wrist path passes through a fixed box of the scene");
+    } else {
+        eprintln!(
+            "warning: wrist paths through fixed boxes of the scene: {}",
+            through.join(", ")
+        );
+    }
     Ok(())
+}
+
+/// Where each wrist of pair `pair`'s executed reach, from its start `d`,
+/// passes through one of the scene's fixed boxes ("the right wrist through
+/// \"panel\" by 0.42 s").
+/// `dt`: seconds per executed control.
+fn wrists_through_boxes(
+    model: &crate::model::Model,
+    d: &Data,
+    plan: &Plan,
+    pair: usize,
+    dt: f64,
+) -> Vec<String> {
+    [("right", "wrist_r", 0), ("left", "wrist_l", 3)]
+        .into_iter()
+        .flat_map(|(side, site, at)| {
+            let start = model.site_id(site).map(|s| d.site_xpos[s]);
+            let path: Vec<DVec3> = start
+                .into_iter()
+                .chain((0..plan.planned[pair]).map(|step| {
+                    let w = &plan.wrists[(pair * plan.executed + step) * 6 + at..][..3];
+                    DVec3::new(w[0].into(), w[1].into(), w[2].into())
+                }))
+                .collect();
+            passages_through_boxes(model, &path)
+                .into_iter()
+                .map(move |p| {
+                    format!(
+                        "the {side} wrist through \"{}\" by {:.2} s",
+                        p.geom,
+                        p.at as f64 * dt
+                    )
+                })
+        })
+        .collect()
 }
 
 /// `bodygen train-value`: trains and writes a value ensemble.
@@ -201,4 +251,40 @@ pub fn train_value(
         report.fit_seconds
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A hand-made plan whose right wrist steps through the Obstacle panel
+    /// (y = 0.1, top at z = 0.95) at its second control, below its top, while
+    /// the left wrist stays in front of it: the right wrist is named, with the
+    /// time at the end of that control.
+    #[test]
+    fn a_wrist_stepping_through_the_panel_is_named() {
+        let scene = Scene::load("obstacle", "female").expect("scene");
+        let mut d = Data::new(&scene.model);
+        crate::dynamics::kinematics(&scene.model, &mut d);
+        let right = [[0.2, 0.0, 0.9], [0.2, 0.2, 0.9]];
+        let left = [[-0.2, -0.1, 0.9], [-0.2, 0.0, 0.9]];
+        let wrists = right
+            .iter()
+            .zip(&left)
+            .flat_map(|(r, l)| r.iter().chain(l))
+            .copied()
+            .collect();
+        let plan = Plan {
+            pairs: 1,
+            executed: 2,
+            planned: vec![2],
+            wrists,
+            final_states: Vec::new(),
+            costs: vec![0.0; 2],
+        };
+        assert_eq!(
+            wrists_through_boxes(&scene.model, &d, &plan, 0, 0.02),
+            vec!["the right wrist through \"panel\" by 0.04 s".to_string()]
+        );
+    }
 }

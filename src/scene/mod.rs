@@ -24,6 +24,8 @@
 //! `actor_seat`, the actor sits: its `torso` body is lowered so that the torso's
 //! lowest geom (the pelvis) rests 5 mm above the seat.
 
+pub mod passage;
+
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
