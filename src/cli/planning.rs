@@ -194,9 +194,9 @@ pub fn plan(
 }
 
 /// Where each wrist of pair `pair`'s executed reach, from its start `d`,
-/// passes through one of the scene's fixed boxes ("the right wrist through
-/// \"panel\" by 0.42 s").
-/// `dt`: seconds per executed control.
+/// passes through one of the scene's fixed boxes, with the end of the
+/// executed control (`dt` s each) in which it does: "the right wrist through
+/// \"panel\" by 0.42 s".
 fn wrists_through_boxes(
     model: &crate::model::Model,
     d: &Data,
