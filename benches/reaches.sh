@@ -4,7 +4,7 @@
 # MPPI iterations per control), executed for 2.0 s (3.2 s seated), then
 # benches/reaches.py's table of them: closest approaches, the least slack to
 # the end of Experiment 1's trial of the same target, and (over the panel)
-# paths through and over it. About 37 min on 2 cores with lavapipe.
+# paths through and over it. About 36 min on 2 cores with lavapipe.
 #
 #   benches/reaches.sh [WORK]        (default target/reaches)
 # Environment: ADAPTER (a substring of the adapter's name), EXTRA (more
