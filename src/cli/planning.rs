@@ -10,7 +10,7 @@ use super::write_file;
 use crate::dynamics::Data;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext, describe};
-use crate::planner::{Plan, PlanConfig, Planner, best_of_restarts, closest_approach};
+use crate::planner::{Plan, PlanConfig, Planner, Wrist, best_of_restarts, closest_approach};
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::passage::passages_through_boxes;
 use crate::scene::{Scene, TABLE_HEIGHT};
@@ -204,28 +204,28 @@ fn wrists_through_boxes(
     pair: usize,
     dt: f64,
 ) -> Vec<String> {
-    [("right", "wrist_r", 0), ("left", "wrist_l", 3)]
-        .into_iter()
-        .flat_map(|(side, site, at)| {
-            let start = model.site_id(site).map(|s| d.site_xpos[s]);
-            let path: Vec<DVec3> = start
-                .into_iter()
-                .chain((0..plan.planned[pair]).map(|step| {
-                    let w = &plan.wrists[(pair * plan.executed + step) * 6 + at..][..3];
-                    DVec3::new(w[0].into(), w[1].into(), w[2].into())
-                }))
-                .collect();
-            passages_through_boxes(model, &path)
-                .into_iter()
-                .map(move |p| {
-                    format!(
-                        "the {side} wrist through \"{}\" by {:.2} s",
-                        p.geom,
-                        p.at as f64 * dt
-                    )
-                })
-        })
-        .collect()
+    [
+        ("right", "wrist_r", Wrist::Right),
+        ("left", "wrist_l", Wrist::Left),
+    ]
+    .into_iter()
+    .flat_map(|(side, site, wrist)| {
+        let start = model.site_id(site).map(|s| d.site_xpos[s]);
+        let path: Vec<DVec3> = start
+            .into_iter()
+            .chain(plan.wrist_path(pair, wrist))
+            .collect();
+        passages_through_boxes(model, &path)
+            .into_iter()
+            .map(move |p| {
+                format!(
+                    "the {side} wrist through \"{}\" by {:.2} s",
+                    p.geom,
+                    p.at as f64 * dt
+                )
+            })
+    })
+    .collect()
 }
 
 /// `bodygen train-value`: trains and writes a value ensemble.

@@ -32,7 +32,7 @@ use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
 use crate::ik::IkFit;
-use crate::planner::{PlanConfig, Planner};
+use crate::planner::{PlanConfig, Planner, Wrist};
 
 /// How a planned path is laid against an observed window's frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -232,7 +232,7 @@ impl Window {
         match timing {
             Timing::Clock => false,
             Timing::Matched => {
-                let offset = self.planned_wrist();
+                let offset = self.planned_wrist().offset();
                 let reach = self.travel();
                 wrists.chunks_exact(6).any(|w| {
                     let p = &w[offset..offset + 3];
@@ -243,10 +243,14 @@ impl Window {
         }
     }
 
-    /// Where the active wrist's xyz starts in a plan's six numbers per
-    /// control: the planner's wrists are (right, left), IK's (left, right).
-    fn planned_wrist(&self) -> usize {
-        if self.wrist == 1 { 0 } else { 3 }
+    /// The active wrist among the planner's: IK numbers its wrists (left,
+    /// right), the planner (right, left).
+    fn planned_wrist(&self) -> Wrist {
+        if self.wrist == 1 {
+            Wrist::Right
+        } else {
+            Wrist::Left
+        }
     }
 
     /// How far the active wrist ends from where it started, m.
@@ -265,20 +269,13 @@ impl Window {
         timing: Timing,
         control_dt: f64,
     ) -> Result<Vec<Evidence>, Error> {
-        let e = plan.executed;
         let q = self.q;
         let mut rows = Vec::with_capacity(goals.len());
         for (g, &(id, _)) in goals.iter().enumerate() {
             let mut d = Vec::with_capacity(runs);
             for r in 0..runs {
                 let pair = first + r * goals.len() + g;
-                let offset = self.planned_wrist();
-                let planned: Vec<DVec3> = (0..plan.planned[pair])
-                    .map(|k| {
-                        let p = &plan.wrists[(pair * e + k) * 6 + offset..][..3];
-                        DVec3::new(p[0].into(), p[1].into(), p[2].into())
-                    })
-                    .collect();
+                let planned = plan.wrist_path(pair, self.planned_wrist());
                 let at: Vec<f64> = match timing {
                     Timing::Clock => self.at.iter().map(|t| t / control_dt).collect(),
                     Timing::Matched => {

@@ -132,6 +132,37 @@ pub struct Plan {
     pub costs: Vec<f32>,
 }
 
+/// One of the two wrists a plan records per control, in its order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrist {
+    /// Site `wrist_r`: the first xyz of each control's six numbers.
+    Right,
+    /// Site `wrist_l`: the last xyz.
+    Left,
+}
+
+impl Wrist {
+    /// Where its xyz starts in each control's six numbers of [`Plan::wrists`].
+    pub fn offset(self) -> usize {
+        match self {
+            Wrist::Right => 0,
+            Wrist::Left => 3,
+        }
+    }
+}
+
+impl Plan {
+    /// Pair `pair`'s `wrist` after each control it was planned for, m.
+    pub fn wrist_path(&self, pair: usize, wrist: Wrist) -> Vec<glam::DVec3> {
+        (0..self.planned[pair])
+            .map(|step| {
+                let p = &self.wrists[(pair * self.executed + step) * 6 + wrist.offset()..][..3];
+                glam::DVec3::new(p[0].into(), p[1].into(), p[2].into())
+            })
+            .collect()
+    }
+}
+
 /// A model ready to plan on a device.
 pub struct Planner {
     /// The rollout setup (model and fixed parameters).
@@ -879,10 +910,13 @@ pub fn closest_approach(plan: &Plan, pair: usize, goal: glam::DVec3) -> Reach {
         at: 0,
         path: Vec::with_capacity(plan.executed),
     };
-    for step in 0..plan.planned[pair] {
-        let w = &plan.wrists[(pair * plan.executed + step) * 6..][..6];
-        let r = glam::DVec3::new(w[0].into(), w[1].into(), w[2].into());
-        let l = glam::DVec3::new(w[3].into(), w[4].into(), w[5].into());
+    let left = plan.wrist_path(pair, Wrist::Left);
+    for (step, (r, l)) in plan
+        .wrist_path(pair, Wrist::Right)
+        .into_iter()
+        .zip(left)
+        .enumerate()
+    {
         let p = if (r - goal).length() <= (l - goal).length() {
             r
         } else {
