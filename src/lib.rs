@@ -21,6 +21,7 @@ pub mod gpu;
 pub mod heuristics;
 pub mod ik;
 pub mod inference;
+pub mod io;
 pub mod mjcf;
 pub mod model;
 pub mod planner;

@@ -13,6 +13,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::dynamics::{Data, step};
 use crate::error::Error;
+use crate::io::write_file;
 use crate::scene::Scene;
 use crate::trajectory::{TrajectoryWriter, read_controls};
 use crate::{bench, mjcf, report};
@@ -798,16 +799,6 @@ fn run(cli: Cli) -> Result<(), Error> {
             Ok(())
         }
     }
-}
-
-/// Writes a file atomically (a temporary beside it, then a rename).
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
 fn simulate(model_path: &Path, ctrl: &Path, out: &Path) -> Result<(), Error> {

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use super::write_file;
+use crate::io::write_file;
 use crate::dynamics::Data;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext, describe};

@@ -112,7 +112,7 @@ pub fn stream(
             "window_ms": {"count": summary.window_seconds.len(), "median": ms(w50), "p99": ms(w99)},
             "sync": sync,
         });
-        super::write_file(path, format!("{json}\n").as_bytes())?;
+        crate::io::write_file(path, format!("{json}\n").as_bytes())?;
     }
     Ok(())
 }

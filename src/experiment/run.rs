@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use super::{
     Experiment, Shown, TargetLayout, Trial, distractors, fixed_targets, name_seed, on_table,
 };
-use crate::cli::write_file;
+use crate::io::write_file;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext};
 use crate::heuristics::{Heuristic, active_wrist, posterior, summed_distances};

@@ -30,7 +30,7 @@ use super::mle::{Fit, fit, log_likelihood};
 use super::observers::Subject;
 use super::responses::{Observation, Observations};
 use super::stimuli::{Family, Stimuli};
-use crate::cli::write_file;
+use crate::io::write_file;
 use crate::error::Error;
 
 /// Settings of an analysis.

@@ -213,7 +213,7 @@ pub fn write_truth(
             s.params.lapse
         );
     }
-    crate::cli::write_file(path, text.as_bytes())
+    crate::io::write_file(path, text.as_bytes())
 }
 
 /// Reads what [`write_truth`] wrote.

@@ -66,7 +66,7 @@ pub fn write(path: &Path, responses: &[Response]) -> Result<(), Error> {
             r.subject, r.experiment, r.condition, r.actor, r.target, r.stop, r.response
         );
     }
-    crate::cli::write_file(path, text.as_bytes())
+    crate::io::write_file(path, text.as_bytes())
 }
 
 /// Reads `path` and resolves every row against `stimuli`.

@@ -372,7 +372,7 @@ impl Recording {
         let bytes = w
             .into_inner()
             .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
-        crate::cli::write_file(path, &bytes)
+        crate::io::write_file(path, &bytes)
     }
 
     /// Writes a Panoptic folder (one `body3DScene_<frame>.json` per frame, body id 0).
@@ -398,7 +398,7 @@ impl Recording {
             };
             let doc = serde_json::json!({"version": 0.7, "univTime": f.time * 1000.0, "fpsType": "hd_29_97", "bodies": bodies});
             let path = dir.join(format!("body3DScene_{:08}.json", f.index));
-            crate::cli::write_file(&path, doc.to_string().as_bytes())?;
+            crate::io::write_file(&path, doc.to_string().as_bytes())?;
         }
         Ok(())
     }

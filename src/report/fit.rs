@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::chart;
-use crate::cli::write_file;
+use crate::io::write_file;
 use crate::error::Error;
 use crate::fit::analysis::FitReport;
 use crate::fit::stimuli::{Family, Stimuli};

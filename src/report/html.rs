@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::cli::write_file;
+use crate::io::write_file;
 use crate::error::Error;
 
 /// The page's sections: (file in the fit folder, heading, what it shows).

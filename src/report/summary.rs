@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::chart;
-use crate::cli::write_file;
+use crate::io::write_file;
 use crate::error::Error;
 use crate::experiment::Experiment;
 use crate::experiment::run::TrialResult;

@@ -349,7 +349,7 @@ impl ValueEnsemble {
         info.extend(meta.notes.iter().cloned());
         let data = safetensors::serialize(views, Some(info))
             .map_err(|e| Error::Model(format!("value ensemble {}: {e}", path.display())))?;
-        crate::cli::write_file(path, &data)
+        crate::io::write_file(path, &data)
     }
 
     /// Reads an ensemble written by [`ValueEnsemble::save`].
