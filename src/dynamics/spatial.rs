@@ -7,6 +7,12 @@
 
 use glam::{DMat3, DVec3};
 
+/// The outer product a bᵀ (the parallel-axis term of an inertia; the MJCF
+/// compiler uses it too).
+pub fn outer(a: DVec3, b: DVec3) -> DMat3 {
+    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
+}
+
 /// A spatial motion vector (velocity, acceleration or joint axis).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Motion {
@@ -112,8 +118,7 @@ pub struct SpatialInertia {
 impl SpatialInertia {
     /// From mass, world centre of mass and world-axes inertia about the centre.
     pub fn from_body(mass: f64, com: DVec3, inertia_com: DMat3) -> Self {
-        let shift =
-            DMat3::from_diagonal(DVec3::splat(com.dot(com))) - crate::mjcf::frames::outer(com, com);
+        let shift = DMat3::from_diagonal(DVec3::splat(com.dot(com))) - outer(com, com);
         SpatialInertia {
             m: mass,
             h: com * mass,

@@ -4,6 +4,7 @@
 
 use glam::{DMat3, DQuat, DVec3};
 
+use crate::dynamics::spatial::outer;
 use crate::model::GeomShape;
 
 /// Quaternion from MuJoCo's `w x y z` order, normalised.
@@ -184,11 +185,6 @@ impl MassProperties {
             inertia: shift(&self) + shift(&other),
         }
     }
-}
-
-/// The outer product a bᵀ.
-pub fn outer(a: DVec3, b: DVec3) -> DMat3 {
-    DMat3::from_cols(a * b.x, a * b.y, a * b.z)
 }
 
 #[cfg(test)]
