@@ -28,6 +28,7 @@ pub mod planner;
 pub mod recording;
 pub mod report;
 pub mod scene;
+pub mod stats;
 pub mod stream;
 pub mod synth;
 pub mod trajectory;

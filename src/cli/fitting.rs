@@ -5,10 +5,11 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::Error;
-use crate::fit::analysis::{FitOptions, analyse, write};
+use crate::fit::analysis::{FitOptions, analyse};
 use crate::fit::observers::{Mix, read_truth, simulate, write_truth};
 use crate::fit::responses;
 use crate::fit::stimuli::Stimuli;
+use crate::report::fit::write_tables;
 
 /// `bodygen observers`.
 pub fn observers(
@@ -63,7 +64,7 @@ pub fn fit(
     let truth = truth.map(|t| read_truth(t, &stimuli)).transpose()?;
     let report = analyse(&stimuli, &answers, truth.as_deref(), options)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    write(out, &stimuli, &report)?;
+    write_tables(out, &stimuli, &report)?;
     eprintln!(
         "fitted {} model(s) to {} answers of {} subjects in {:.1} s; tables and figures in {}",
         report.families.len(),

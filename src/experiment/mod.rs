@@ -18,6 +18,7 @@
 //!   of the 3 × 6 grid, drawn per trial from `seed` and the trial's name.
 
 pub mod run;
+pub mod scores;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -20,18 +20,15 @@
 //!   fitted β with the true β.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
-use std::path::Path;
 
-use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
 use super::mle::{Fit, fit, log_likelihood};
 use super::observers::Subject;
 use super::responses::{Observation, Observations};
 use super::stimuli::{Family, Stimuli};
-use crate::io::write_file;
 use crate::error::Error;
+use crate::stats::{bootstrap_mean, mean, pearson};
 
 /// Settings of an analysis.
 #[derive(Clone, Copy, Debug)]
@@ -421,156 +418,4 @@ fn recover(
         subjects: rows,
         parameters,
     })
-}
-
-fn mean(x: &[f64]) -> f64 {
-    x.iter().sum::<f64>() / x.len().max(1) as f64
-}
-
-/// Pearson's correlation (NaN with fewer than 2 points or no spread).
-pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
-    let (mx, my) = (mean(x), mean(y));
-    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
-    for (a, b) in x.iter().zip(y) {
-        sxy += (a - mx) * (b - my);
-        sxx += (a - mx).powi(2);
-        syy += (b - my).powi(2);
-    }
-    sxy / (sxx * syy).sqrt()
-}
-
-/// The 2.5 and 97.5 percentiles of the mean of `x` over `resamples` bootstrap resamples.
-pub fn bootstrap_mean(x: &[f64], resamples: usize, seed: u64) -> (f64, f64) {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let mut means: Vec<f64> = (0..resamples.max(1))
-        .map(|_| {
-            (0..x.len())
-                .map(|_| x[rng.random_range(0..x.len())])
-                .sum::<f64>()
-                / x.len() as f64
-        })
-        .collect();
-    means.sort_by(f64::total_cmp);
-    let at = |q: f64| means[((means.len() - 1) as f64 * q).round() as usize];
-    (at(0.025), at(0.975))
-}
-
-/// Writes the tables and figures of `report` into `out`.
-pub fn write(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Result<(), Error> {
-    let value = |f: &Fit| stimuli.grid(f.family)[f.params.grid];
-    let mut g = String::from(
-        "condition,model,grid_name,grid,beta_name,beta,lapse,train_answers,train_log_likelihood,test_answers,test_log_likelihood,test_per_answer\n",
-    );
-    for r in &report.group {
-        let f = &r.fit;
-        let _ = writeln!(
-            g,
-            "{},{},{},{},{},{:.6},{:.6},{},{:.4},{},{:.4},{:.6}",
-            r.condition,
-            f.family.name(),
-            f.family.grid_name(),
-            value(f),
-            f.family.beta_name(),
-            f.params.beta,
-            f.params.lapse,
-            f.answers,
-            f.log_likelihood,
-            r.test_answers,
-            r.test_log_likelihood,
-            r.test_log_likelihood / r.test_answers.max(1) as f64
-        );
-    }
-    write_file(&out.join("group.csv"), g.as_bytes())?;
-    let mut c = String::from(
-        "condition,stop,model,test_answers,log_likelihood_per_answer,low95,high95,chance\n",
-    );
-    for r in &report.cells {
-        let _ = writeln!(
-            c,
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.6}",
-            r.condition,
-            r.stop,
-            r.family.name(),
-            r.answers,
-            r.mean,
-            r.low,
-            r.high,
-            r.chance
-        );
-    }
-    write_file(&out.join("crossval.csv"), c.as_bytes())?;
-    let mut s = String::from(
-        "subject,model,best_by_test,best_by_aic,grid_name,grid,beta_name,beta,lapse,answers,log_likelihood,aic,train_answers,test_answers,test_log_likelihood,test_per_answer\n",
-    );
-    for (chunk, by_test, by_aic) in report.subjects_best(stimuli) {
-        for r in chunk {
-            let f = &r.all;
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{:.6},{:.6},{},{:.4},{:.4},{},{},{:.4},{:.6}",
-                r.subject,
-                f.family.name(),
-                u8::from(f.family == by_test),
-                u8::from(f.family == by_aic),
-                f.family.grid_name(),
-                value(f),
-                f.family.beta_name(),
-                f.params.beta,
-                f.params.lapse,
-                f.answers,
-                f.log_likelihood,
-                r.aic(stimuli),
-                r.train.answers,
-                r.test_answers,
-                r.test_log_likelihood,
-                r.test_log_likelihood / r.test_answers.max(1) as f64
-            );
-        }
-    }
-    write_file(&out.join("subjects.csv"), s.as_bytes())?;
-    let mut t = String::from("condition,target,model,answers,log_likelihood_per_answer\n");
-    for r in &report.targets {
-        let _ = writeln!(
-            t,
-            "{},{},{},{},{:.6}",
-            r.condition,
-            r.target,
-            r.family.name(),
-            r.answers,
-            r.mean
-        );
-    }
-    write_file(&out.join("targets.csv"), t.as_bytes())?;
-    if let Some(rec) = &report.recovery {
-        let mut r = String::from("subject,true_model,best_by_test,best_by_aic\n");
-        for (s, t, cv, aic) in &rec.subjects {
-            let _ = writeln!(r, "{s},{},{},{}", t.name(), cv.name(), aic.name());
-        }
-        write_file(&out.join("recovery.csv"), r.as_bytes())?;
-        let (cv, aic) = rec.rates();
-        let rates = format!(
-            "subjects,recovered_by_test,recovered_by_aic\n{},{cv:.4},{aic:.4}\n",
-            rec.subjects.len()
-        );
-        write_file(&out.join("recovery-rates.csv"), rates.as_bytes())?;
-        let mut p = String::from(
-            "model,subjects,beta_name,beta_r,log_beta_r,log_scale_r,grid_name,grid_exact\n",
-        );
-        for r in &rec.parameters {
-            let _ = writeln!(
-                p,
-                "{},{},{},{:.4},{:.4},{:.4},{},{:.4}",
-                r.family.name(),
-                r.subjects,
-                r.family.beta_name(),
-                r.beta_r,
-                r.log_beta_r,
-                r.log_scale_r,
-                r.family.grid_name(),
-                r.grid_exact
-            );
-        }
-        write_file(&out.join("parameters.csv"), p.as_bytes())?;
-    }
-    crate::report::fit::write_figures(out, stimuli, report)
 }

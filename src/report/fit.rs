@@ -1,17 +1,21 @@
-//! Figures of a fit (like the paper's Fig. 4): `subjects.svg` (each
-//! subject's test log-likelihood per answer under BodyGen against ParamH),
-//! `targets.svg` (the same per target) and `crossval.svg` (the
-//! cross-validated log-likelihood per answer against the stop, per condition,
-//! with 95 % intervals).
+//! The tables and figures of a fit (`bodygen fit`): `group.csv`,
+//! `crossval.csv`, `subjects.csv`, `targets.csv` and, with the truth,
+//! `recovery.csv`, `recovery-rates.csv`, `parameters.csv`
+//! ([`crate::fit::analysis`] says what each holds); and like the paper's
+//! Fig. 4, `subjects.svg` (each subject's test log-likelihood per answer
+//! under BodyGen against ParamH), `targets.svg` (the same per target) and
+//! `crossval.svg` (the cross-validated log-likelihood per answer against the
+//! stop, per condition, with 95 % intervals).
 
 use std::fmt::Write as _;
 use std::path::Path;
 
 use super::chart;
-use crate::io::write_file;
 use crate::error::Error;
 use crate::fit::analysis::FitReport;
+use crate::fit::mle::Fit;
 use crate::fit::stimuli::{Family, Stimuli};
+use crate::io::write_file;
 
 /// The pair of models the scatter plots compare: BodyGen (y) against ParamH
 /// (x) when both were fitted, else the first two.
@@ -247,4 +251,124 @@ fn crossval_svg(stimuli: &Stimuli, report: &FitReport) -> String {
     chart::legend(&mut s, &names, m, h);
     s.push_str("</svg>");
     s
+}
+
+/// Writes the tables and figures of `report` into `out`.
+pub fn write_tables(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Result<(), Error> {
+    let value = |f: &Fit| stimuli.grid(f.family)[f.params.grid];
+    let mut g = String::from(
+        "condition,model,grid_name,grid,beta_name,beta,lapse,train_answers,train_log_likelihood,test_answers,test_log_likelihood,test_per_answer\n",
+    );
+    for r in &report.group {
+        let f = &r.fit;
+        let _ = writeln!(
+            g,
+            "{},{},{},{},{},{:.6},{:.6},{},{:.4},{},{:.4},{:.6}",
+            r.condition,
+            f.family.name(),
+            f.family.grid_name(),
+            value(f),
+            f.family.beta_name(),
+            f.params.beta,
+            f.params.lapse,
+            f.answers,
+            f.log_likelihood,
+            r.test_answers,
+            r.test_log_likelihood,
+            r.test_log_likelihood / r.test_answers.max(1) as f64
+        );
+    }
+    write_file(&out.join("group.csv"), g.as_bytes())?;
+    let mut c = String::from(
+        "condition,stop,model,test_answers,log_likelihood_per_answer,low95,high95,chance\n",
+    );
+    for r in &report.cells {
+        let _ = writeln!(
+            c,
+            "{},{},{},{},{:.6},{:.6},{:.6},{:.6}",
+            r.condition,
+            r.stop,
+            r.family.name(),
+            r.answers,
+            r.mean,
+            r.low,
+            r.high,
+            r.chance
+        );
+    }
+    write_file(&out.join("crossval.csv"), c.as_bytes())?;
+    let mut s = String::from(
+        "subject,model,best_by_test,best_by_aic,grid_name,grid,beta_name,beta,lapse,answers,log_likelihood,aic,train_answers,test_answers,test_log_likelihood,test_per_answer\n",
+    );
+    for (chunk, by_test, by_aic) in report.subjects_best(stimuli) {
+        for r in chunk {
+            let f = &r.all;
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{:.6},{:.6},{},{:.4},{:.4},{},{},{:.4},{:.6}",
+                r.subject,
+                f.family.name(),
+                u8::from(f.family == by_test),
+                u8::from(f.family == by_aic),
+                f.family.grid_name(),
+                value(f),
+                f.family.beta_name(),
+                f.params.beta,
+                f.params.lapse,
+                f.answers,
+                f.log_likelihood,
+                r.aic(stimuli),
+                r.train.answers,
+                r.test_answers,
+                r.test_log_likelihood,
+                r.test_log_likelihood / r.test_answers.max(1) as f64
+            );
+        }
+    }
+    write_file(&out.join("subjects.csv"), s.as_bytes())?;
+    let mut t = String::from("condition,target,model,answers,log_likelihood_per_answer\n");
+    for r in &report.targets {
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{:.6}",
+            r.condition,
+            r.target,
+            r.family.name(),
+            r.answers,
+            r.mean
+        );
+    }
+    write_file(&out.join("targets.csv"), t.as_bytes())?;
+    if let Some(rec) = &report.recovery {
+        let mut r = String::from("subject,true_model,best_by_test,best_by_aic\n");
+        for (s, t, cv, aic) in &rec.subjects {
+            let _ = writeln!(r, "{s},{},{},{}", t.name(), cv.name(), aic.name());
+        }
+        write_file(&out.join("recovery.csv"), r.as_bytes())?;
+        let (cv, aic) = rec.rates();
+        let rates = format!(
+            "subjects,recovered_by_test,recovered_by_aic\n{},{cv:.4},{aic:.4}\n",
+            rec.subjects.len()
+        );
+        write_file(&out.join("recovery-rates.csv"), rates.as_bytes())?;
+        let mut p = String::from(
+            "model,subjects,beta_name,beta_r,log_beta_r,log_scale_r,grid_name,grid_exact\n",
+        );
+        for r in &rec.parameters {
+            let _ = writeln!(
+                p,
+                "{},{},{},{:.4},{:.4},{:.4},{},{:.4}",
+                r.family.name(),
+                r.subjects,
+                r.family.beta_name(),
+                r.beta_r,
+                r.log_beta_r,
+                r.log_scale_r,
+                r.family.grid_name(),
+                r.grid_exact
+            );
+        }
+        write_file(&out.join("parameters.csv"), p.as_bytes())?;
+    }
+    write_figures(out, stimuli, report)
 }

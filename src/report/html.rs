@@ -5,8 +5,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::io::write_file;
 use crate::error::Error;
+use crate::io::write_file;
 
 /// The page's sections: (file in the fit folder, heading, what it shows).
 const SECTIONS: [(&str, &str, &str); 10] = [

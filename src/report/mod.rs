@@ -5,6 +5,7 @@ pub mod chart;
 pub mod fit;
 pub mod html;
 pub mod posterior_view;
+pub mod results;
 pub mod scene_view;
 pub mod summary;
 pub mod throughput;

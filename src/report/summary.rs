@@ -1,108 +1,20 @@
-//! Experiment summaries (like the paper's Fig. 2): per condition × stop ×
-//! model, the mean probability of the true target and the argmax accuracy;
-//! per condition × model × stop × target, the mean probability of the true
-//! target (the 3 × 6 heatmaps). Tables as CSV, figures as SVG.
-//!
-//! Whether each model's scores rise from stop to stop beyond the trials'
-//! noise is [`super::trend`]'s (`steps.csv`).
-//!
-//! Argmax accuracy counts a trial as `1/k` when the true target ties with
-//! `k − 1` others for the highest probability. `chance` is the mean of
-//! `1 / shown targets`.
+//! Experiment summaries (like the paper's Fig. 2) as tables and figures:
+//! `summary.csv` and `summary.svg` (per condition × stop × model, the mean
+//! probability of the true target and the argmax accuracy, from
+//! [`crate::experiment::scores`]), `steps.csv` ([`super::trend`]), and per
+//! condition × model × stop × target the mean probability of the true target
+//! (`targets.csv`, the 3 × 6 heatmaps `targets-<model>.svg`).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
 use super::chart;
-use crate::io::write_file;
 use crate::error::Error;
 use crate::experiment::Experiment;
 use crate::experiment::run::TrialResult;
-
-/// One row of `summary.csv`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SummaryRow {
-    /// Environment.
-    pub environment: String,
-    /// The experiment's stop.
-    pub stop: f64,
-    /// Model.
-    pub model: String,
-    /// Trials.
-    pub trials: usize,
-    /// Mean P(true target).
-    pub mean_p_correct: f64,
-    /// Argmax accuracy.
-    pub accuracy: f64,
-    /// Mean 1/shown.
-    pub chance: f64,
-}
-
-/// P(true target) and the argmax credit of one posterior.
-pub(super) fn scores(r: &TrialResult, probabilities: &[f64]) -> (f64, f64) {
-    let Some(i) = r.shown.iter().position(|(id, _)| *id == r.target) else {
-        return (0.0, 0.0);
-    };
-    let p = probabilities[i];
-    let best = probabilities
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let ties = probabilities.iter().filter(|&&x| x == best).count();
-    (p, if p == best { 1.0 / ties as f64 } else { 0.0 })
-}
-
-/// Models in order of first appearance.
-pub(super) fn models(results: &[TrialResult]) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    for r in results {
-        for p in &r.posteriors {
-            if !out.contains(&p.model) {
-                out.push(p.model.clone());
-            }
-        }
-    }
-    out
-}
-
-/// The summary rows, in experiment order (environment, stop, model).
-pub fn summarize(experiment: &Experiment, results: &[TrialResult]) -> Vec<SummaryRow> {
-    let models = models(results);
-    let mut rows = Vec::new();
-    for c in &experiment.conditions {
-        for &stop in &experiment.stops {
-            for m in &models {
-                let (mut n, mut p, mut acc, mut chance) = (0, 0.0, 0.0, 0.0);
-                for r in results.iter().filter(|r| r.environment == c.environment) {
-                    for post in r
-                        .posteriors
-                        .iter()
-                        .filter(|x| x.stop == stop && &x.model == m)
-                    {
-                        let (pc, a) = scores(r, &post.probabilities);
-                        n += 1;
-                        p += pc;
-                        acc += a;
-                        chance += 1.0 / r.shown.len() as f64;
-                    }
-                }
-                if n > 0 {
-                    rows.push(SummaryRow {
-                        environment: c.environment.clone(),
-                        stop,
-                        model: m.clone(),
-                        trials: n,
-                        mean_p_correct: p / n as f64,
-                        accuracy: acc / n as f64,
-                        chance: chance / n as f64,
-                    });
-                }
-            }
-        }
-    }
-    rows
-}
+use crate::experiment::scores::{Step, SummaryRow, models, scores, steps, summarize};
+use crate::io::write_file;
 
 /// Writes `summary.csv`, `steps.csv`, `targets.csv`, `summary.svg` and
 /// `targets-<model>.svg` into `out`; returns the steps between stops
@@ -111,7 +23,7 @@ pub fn write(
     out: &Path,
     experiment: &Experiment,
     results: &[TrialResult],
-) -> Result<Vec<super::trend::Step>, Error> {
+) -> Result<Vec<Step>, Error> {
     let rows = summarize(experiment, results);
     let mut csv = String::from("environment,stop,model,trials,mean_p_correct,accuracy,chance\n");
     for r in &rows {
@@ -122,7 +34,7 @@ pub fn write(
         );
     }
     write_file(&out.join("summary.csv"), csv.as_bytes())?;
-    let steps = super::trend::steps(experiment, results);
+    let steps = steps(experiment, results);
     write_file(&out.join("steps.csv"), super::trend::csv(&steps).as_bytes())?;
     // Per target: (environment, model, stop, target) → (sum of P(correct), trials).
     let mut per_target: BTreeMap<(String, String, String, usize), (f64, usize)> = BTreeMap::new();
