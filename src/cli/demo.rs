@@ -10,12 +10,12 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use crate::io::write_file;
 use crate::dynamics::Data;
 use crate::error::Error;
 use crate::experiment::run::{RunOptions, RunSettings, Shard, read_trials};
 use crate::experiment::{Condition, Experiment, Models, TargetLayout, trial_name};
 use crate::ik;
+use crate::io::write_file;
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::Scene;
 use crate::synth::{Hand, SynthOptions, synthesize};
@@ -118,6 +118,7 @@ pub fn run(out: &Path) -> Result<(), Error> {
     };
     crate::experiment::run::run(&exp, &options)?;
     let settings = RunSettings::new(&exp, &options.models);
+    crate::report::results::write_tables(&results_dir, &settings)?;
     let results = read_trials(&results_dir, &settings)?;
     for (r, (w, rms)) in results.iter().zip(&hands) {
         let mut models: Vec<&str> = Vec::new();

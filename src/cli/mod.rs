@@ -604,6 +604,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
             };
             let report = crate::experiment::run::run(&exp, &options)?;
+            let settings = crate::experiment::run::RunSettings::new(&exp, &options.models);
+            let steps = report::results::write_tables(&out, &settings)?;
             eprintln!(
                 "{}: {} trial(s) computed, {} already done{} in {:.1} s; tables and figures in {}",
                 exp.name,
@@ -621,11 +623,13 @@ fn run(cli: Cli) -> Result<(), Error> {
                 report.seconds,
                 out.display()
             );
-            eprintln!("{}", report.trend);
+            eprintln!("{}", report::trend::describe(&exp, &steps));
             Ok(())
         }
         Command::Merge { out, shards } => {
-            let (n, trend) = crate::experiment::run::merge(&out, &shards)?;
+            let (n, settings) = crate::experiment::run::merge(&out, &shards)?;
+            let steps = report::results::write_tables(&out, &settings)?;
+            let trend = report::trend::describe(&settings.experiment, &steps);
             eprintln!(
                 "merged {n} trial(s) from {} shard(s) into {}",
                 shards.len(),

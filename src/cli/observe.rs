@@ -6,13 +6,16 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use crate::io::write_file;
 use crate::dynamics::Data;
 use crate::error::Error;
-use crate::heuristics::{Heuristic, active_wrist, posterior};
+use crate::gpu::context::{AdapterRequest, GpuContext, describe};
+use crate::heuristics::Heuristic;
 use crate::ik;
+use crate::inference::{BodyGen, BodyGenConfig, Observer, stop_frame};
+use crate::io::write_file;
+use crate::planner::Planner;
 use crate::recording::Recording;
-use crate::report::posterior_view::posterior_svg;
+use crate::report::posterior_view::{PosteriorCurve, posterior_svg};
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::{ACTORS, Scene};
 use crate::synth::{Hand, SynthOptions, SynthTrial, synthesize};
@@ -161,83 +164,61 @@ pub fn infer(
     let with_bodygen = models.iter().any(|m| m.trim() == "bodygen");
     let fit = ik::fit(&scene.model, &rec, &ik::IkOptions::default())?;
     let n = fit.times.len();
-    let targets = scene.targets.to_vec();
-    // The posterior of every model at every frame where it can be computed (for the picture).
-    let mut curves: Vec<crate::report::posterior_view::PosteriorCurve> = Vec::new();
+    let frames: Vec<usize> = stops.iter().map(|&s| stop_frame(n, s)).collect();
+    let config = BodyGenConfig::default();
+    let device = if with_bodygen {
+        let ctx = GpuContext::new(&AdapterRequest::default())?;
+        eprintln!("adapter: {}", describe(&ctx.info));
+        let planner = Planner::with_shipped_value(&ctx, &scene, &config.plan)?;
+        Some((ctx, planner))
+    } else {
+        None
+    };
+    let bodygen = device.as_ref().map(|(ctx, planner)| BodyGen {
+        config: config.clone(),
+        ctx,
+        planner,
+    });
+    let observer = Observer::of_scene(&scene, heuristics, bodygen)?;
+    let observed = observer.observe(&fit, &frames)?;
     let mut table = String::from("stop,frame,time,model,target,probability\n");
-    for h in &heuristics {
-        let mut curve = Vec::new();
-        for stop in 0..n {
-            let wrist = active_wrist(&fit.wrists[..=stop]);
-            let path: Vec<DVec3> = fit.wrists.iter().map(|w| w[wrist]).collect();
-            if let Ok(ll) = h.log_likelihoods(&path, &fit.times, stop, &targets) {
-                curve.push((fit.times[stop], posterior(&ll)));
-            }
-        }
-        for &s in stops {
-            let stop = ((n - 1) as f64 * s).round() as usize;
-            let wrist = active_wrist(&fit.wrists[..=stop]);
-            let path: Vec<DVec3> = fit.wrists.iter().map(|w| w[wrist]).collect();
-            let ll = h.log_likelihoods(&path, &fit.times, stop, &targets)?;
-            for (t, p) in posterior(&ll).iter().enumerate() {
+    for (model, at) in &observed.posteriors {
+        for ((&s, &stop), p) in stops.iter().zip(&frames).zip(at) {
+            for (id, p) in observer.ids().iter().zip(p) {
                 let _ = writeln!(
                     table,
-                    "{s},{stop},{:.4},{},{},{p:.6}",
-                    fit.times[stop],
-                    h.name(),
-                    t + 1
+                    "{s},{stop},{:.4},{model},{id},{p:.6}",
+                    fit.times[stop]
                 );
             }
         }
+    }
+    // The posterior of every model at every frame where it can be computed (for the picture).
+    let mut curves: Vec<PosteriorCurve> = Vec::new();
+    for h in observer.heuristics() {
+        let curve = (0..n)
+            .filter_map(|f| {
+                let p = observer.heuristic_posterior_at(h, &fit, f).ok()?;
+                Some((fit.times[f], p))
+            })
+            .collect();
         curves.push((h.name().to_string(), curve));
     }
-    if with_bodygen {
-        let config = crate::inference::BodyGenConfig::default();
-        let value =
-            crate::value::ValueEnsemble::builtin(&scene.actor, &scene.environment).transpose()?;
-        let ctx =
-            crate::gpu::context::GpuContext::new(&crate::gpu::context::AdapterRequest::default())?;
-        eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
-        let planner = crate::planner::Planner::with_value(
-            &ctx,
-            &scene.model,
-            &config.plan,
-            crate::scene::TABLE_HEIGHT,
-            value.as_ref(),
-        )?;
-        let goals: Vec<(usize, DVec3)> = (1..=targets.len())
-            .map(|id| (id, scene.reach_point_of(id)))
+    let last = frames.iter().copied().max().unwrap_or(0);
+    for (&q, name) in config
+        .q
+        .iter()
+        .zip(observer.bodygen().map(BodyGen::models).unwrap_or_default())
+    {
+        let curve = (0..=last)
+            .map(|f| {
+                (
+                    fit.times[f],
+                    observer.bodygen_posterior(&observed.evidence, q, f),
+                )
+            })
             .collect();
-        let ids: Vec<usize> = (1..=targets.len()).collect();
-        let frames: Vec<usize> = stops
-            .iter()
-            .map(|s| ((n - 1) as f64 * s).round() as usize)
-            .collect();
-        let last = frames.iter().copied().max().unwrap_or(0);
-        let evidence = crate::inference::evidence(&ctx, &planner, &fit, &goals, last, &config)?;
-        for &q in &config.q {
-            let name = format!("bodygen-q{q}");
-            let curve = (0..=last)
-                .map(|f| {
-                    (
-                        fit.times[f],
-                        crate::inference::posterior(&evidence, q, f, config.beta3, &ids),
-                    )
-                })
-                .collect();
-            for (&s, &stop) in stops.iter().zip(&frames) {
-                let p = crate::inference::posterior(&evidence, q, stop, config.beta3, &ids);
-                for (t, p) in p.iter().enumerate() {
-                    let _ = writeln!(
-                        table,
-                        "{s},{stop},{:.4},{name},{},{p:.6}",
-                        fit.times[stop],
-                        t + 1
-                    );
-                }
-            }
-            curves.push((name, curve));
-        }
+        curves.push((name, curve));
     }
     write_file(out, table.as_bytes())?;
     if let Some(svg) = svg {

@@ -6,10 +6,10 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use crate::io::write_file;
 use crate::dynamics::Data;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext, describe};
+use crate::io::write_file;
 use crate::planner::{Plan, PlanConfig, Planner, Wrist, best_of_restarts, closest_approach};
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::passage::passages_through_boxes;

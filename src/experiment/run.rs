@@ -19,7 +19,6 @@
 //! same numbers in any shard.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -28,12 +27,12 @@ use serde::{Deserialize, Serialize};
 use super::{
     Experiment, Shown, TargetLayout, Trial, distractors, fixed_targets, name_seed, on_table,
 };
-use crate::io::write_file;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext};
-use crate::heuristics::{Heuristic, active_wrist, posterior, summed_distances};
+use crate::heuristics::{Heuristic, active_wrist};
 use crate::ik::{IkFit, IkOptions};
-use crate::inference::{Evidence, evidence};
+use crate::inference::{BodyGen, Evidence, Observer, stop_frame};
+use crate::io::write_file;
 use crate::planner::Planner;
 use crate::recording::Recording;
 use crate::scene::{Scene, TABLE_HEIGHT};
@@ -210,9 +209,6 @@ pub struct RunReport {
     pub dropped: Vec<String>,
     /// Seconds.
     pub seconds: f64,
-    /// Whether the models' scores rise from stop to stop, in one line
-    /// ([`crate::report::trend::describe`]).
-    pub trend: String,
 }
 
 fn trial_path(out: &Path, name: &str) -> PathBuf {
@@ -390,66 +386,66 @@ fn compute(
             Stop {
                 fraction,
                 stop: s,
-                frame: ((n - 1) as f64 * fraction).round() as usize,
+                frame: stop_frame(n, fraction),
             }
         })
         .collect();
-    let ids: Vec<usize> = shown.keys().copied().collect();
-    let positions: Vec<DVec3> = shown.values().copied().collect();
+    let targets: Vec<(usize, DVec3)> = shown.iter().map(|(&id, &p)| (id, p)).collect();
+    let heuristics: Vec<Heuristic> = cache
+        .experiment
+        .models
+        .heuristics()
+        .into_iter()
+        .filter(|h| models.iter().any(|m| m == h.name()))
+        .collect();
+    let with_bodygen = models.iter().any(|m| m == "bodygen");
+    if with_bodygen {
+        cache.planner(&trial.environment, &trial.actor)?;
+    }
+    let mut config = cache.experiment.models.bodygen();
+    config.plan.seed ^= name_seed(&trial.name) as u32;
+    let key = (trial.environment.clone(), trial.actor.clone());
+    let bodygen = match (&cache.ctx, cache.planners.get(&key)) {
+        (Some(ctx), Some(planner)) if with_bodygen => Some(BodyGen {
+            config: config.clone(),
+            ctx,
+            planner,
+        }),
+        _ => None,
+    };
+    let observer = Observer::new(&targets, heuristics, bodygen)?;
     let mut posteriors = Vec::new();
     let mut heuristic_evidence = Vec::new();
-    for h in cache.experiment.models.heuristics() {
-        if !models.iter().any(|m| m == h.name()) {
-            continue;
-        }
+    for h in observer.heuristics() {
         for s in &stops {
-            let wrist = active_wrist(&fit.wrists[..=s.frame]);
-            let path: Vec<DVec3> = fit.wrists.iter().map(|w| w[wrist]).collect();
             let shifts = h.shifts().max(Heuristic::FIT_SHIFTS);
             let evidence = HeuristicEvidence {
                 stop: s.stop,
                 model: h.name().to_string(),
-                distances: h
-                    .distances(&path, &fit.times, s.frame, &positions, shifts)?
+                distances: observer
+                    .heuristic_distances(h, &fit, s.frame, shifts)?
                     .into_iter()
                     .map(|w| w.map(|d| d.iter().map(|&x| x as f32).collect()))
                     .collect(),
             };
-            let summed = summed_distances(&evidence.windows(), h.shifts(), positions.len());
-            let ll: Vec<f64> = summed.iter().map(|d| -h.beta() * d).collect();
             posteriors.push(Posterior {
                 stop: s.stop,
                 model: h.name().to_string(),
-                probabilities: posterior(&ll),
+                probabilities: observer.posterior_of_distances(h, &evidence.windows()),
             });
             heuristic_evidence.push(evidence);
         }
     }
     let mut rows = Vec::new();
-    if models.iter().any(|m| m == "bodygen") {
-        cache.planner(&trial.environment, &trial.actor)?;
-        let mut config = cache.experiment.models.bodygen();
-        config.plan.seed ^= name_seed(&trial.name) as u32;
-        let goals: Vec<(usize, DVec3)> = shown
-            .iter()
-            .map(|(&id, &p)| (id, Scene::reach_point(p)))
-            .collect();
+    if let Some(b) = observer.bodygen() {
         let last = stops.iter().map(|s| s.frame).max().unwrap_or(0);
-        let key = (trial.environment.clone(), trial.actor.clone());
-        let ctx = cache.ctx.as_ref().expect("the planner made the context");
-        rows = evidence(ctx, &cache.planners[&key], &fit, &goals, last, &config)?;
-        for &q in &config.q {
+        rows = observer.evidence(&fit, last)?;
+        for (&q, model) in b.config.q.iter().zip(b.models()) {
             for s in &stops {
                 posteriors.push(Posterior {
                     stop: s.stop,
-                    model: format!("bodygen-q{q}"),
-                    probabilities: crate::inference::posterior(
-                        &rows,
-                        q,
-                        s.frame,
-                        config.beta3,
-                        &ids,
-                    ),
+                    model: model.clone(),
+                    probabilities: observer.bodygen_posterior(&rows, q, s.frame),
                 });
             }
         }
@@ -538,16 +534,13 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let steps = write_tables(&options.out, &settings)?;
-    report.trend = crate::report::trend::describe(&settings.experiment, &steps);
     report.seconds = t0.elapsed().as_secs_f64();
     Ok(report)
 }
 
 /// Joins the trials of `shards` (results folders of the same settings) into
-/// `out`: the trial files copied, and whether the models' scores rise from
-/// stop to stop ([`crate::report::trend::describe`]).
-pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, String), Error> {
+/// `out`; returns how many trial files were copied, and the settings.
+pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Error> {
     let mut settings: Option<RunSettings> = None;
     let mut files = 0;
     std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
@@ -591,11 +584,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, String), Error> {
     }
     let settings = settings.ok_or_else(|| Error::Usage("merge: no shards given".into()))?;
     claim(out, &settings, true)?;
-    let steps = write_tables(out, &settings)?;
-    Ok((
-        files,
-        crate::report::trend::describe(&settings.experiment, &steps),
-    ))
+    Ok((files, settings))
 }
 
 /// Reads every finished trial of `out`, in the experiment's order.
@@ -616,43 +605,4 @@ pub fn read_trials(out: &Path, settings: &RunSettings) -> Result<Vec<TrialResult
         results.push(r);
     }
     Ok(results)
-}
-
-/// Writes the tables and figures of every finished trial in `out`; returns
-/// the steps between stops ([`crate::report::trend`]).
-pub fn write_tables(
-    out: &Path,
-    settings: &RunSettings,
-) -> Result<Vec<crate::report::trend::Step>, Error> {
-    let results = read_trials(out, settings)?;
-    let mut ev =
-        String::from("trial,environment,actor,target,q,window_start,goal,mean_dtw,sd_dtw\n");
-    let mut post =
-        String::from("trial,environment,actor,target,stop,frame,model,shown_target,probability\n");
-    for r in &results {
-        for e in &r.evidence {
-            let _ = writeln!(
-                ev,
-                "{},{},{},{},{},{},{},{},{}",
-                r.trial, r.environment, r.actor, r.target, e.q, e.start, e.goal, e.mean, e.sd
-            );
-        }
-        for p in &r.posteriors {
-            let frame = r
-                .stops
-                .iter()
-                .find(|s| s.stop == p.stop)
-                .map_or(0, |s| s.frame);
-            for ((id, _), prob) in r.shown.iter().zip(&p.probabilities) {
-                let _ = writeln!(
-                    post,
-                    "{},{},{},{},{},{frame},{},{id},{prob}",
-                    r.trial, r.environment, r.actor, r.target, p.stop, p.model
-                );
-            }
-        }
-    }
-    write_file(&out.join("evidence.csv"), ev.as_bytes())?;
-    write_file(&out.join("posteriors.csv"), post.as_bytes())?;
-    crate::report::summary::write(out, &settings.experiment, &results)
 }

@@ -1,30 +1,6 @@
-//! The BodyGen likelihood (paper eq. 2–3): cut the observed reach into
-//! windows of `q` frames; from the observed state just before each window,
-//! plan `R` times to every goal; compare each planned wrist path with the
-//! observed one by DTW. The **evidence table** holds, per (window, goal), the
-//! mean and standard deviation of the DTW distance over the runs; the
-//! posterior at a stopping point multiplies the windows that end by then:
-//! `log Pr(g) = −β3 · Σ_windows mean DTW(g)`, normalised over the targets
-//! present with a uniform prior.
-//!
-//! Window `t` covers frames `t … t+q−1` (t = 1, 1+q, 1+2q, … while the
-//! window fits before `last_frame`) and is planned from frame `t−1`'s state
-//! (IK positions and smoothed velocities). The planner runs in controls of
-//! `timestep × control_skip` (20 ms by default), so it executes enough
-//! controls to cover the window and its path is interpolated linearly at the
-//! window's frame times before DTW. The wrist compared is the active one
-//! (the one that has travelled further up to the window's end), planned and
-//! observed alike. Goals are the targets' reach points
-//! ([`crate::scene::Scene::reach_point`]). Under matched timing ([`Timing`])
-//! a pair stops being planned at the control where its wrist has gone as far
-//! as the observed one ([`plan_windows`]): nothing after it is read.
-//!
-//! Run `r` of a window plans to every goal with the same noise (common
-//! random numbers, [`BodyGenConfig::common_noise`]): the posterior compares
-//! goals, and with independent draws the luck of each goal's draw swamped
-//! the differences between goals (at R = 2, K = 64; Standing's 80 % stop:
-//! argmax accuracy 0.28 with independent noise, 0.42 with common, 0.61 with
-//! R = 8 independent runs at four times the pairs).
+//! BodyGen's evidence table: the observed reach cut into windows, each
+//! planned from its start state to every goal, and compared by DTW (see the
+//! module above for the model).
 
 use glam::DVec3;
 
@@ -429,17 +405,23 @@ pub fn posterior(
     beta3: f64,
     goals: &[usize],
 ) -> Vec<f64> {
-    let log: Vec<f64> = goals
+    let sums: Vec<f64> = goals
         .iter()
         .map(|&g| {
-            -beta3
-                * evidence
-                    .iter()
-                    .filter(|e| e.q == q && e.goal == g && e.start + q - 1 <= stop)
-                    .map(|e| e.mean)
-                    .sum::<f64>()
+            evidence
+                .iter()
+                .filter(|e| e.q == q && e.goal == g && e.start + q - 1 <= stop)
+                .map(|e| e.mean)
+                .sum::<f64>()
         })
         .collect();
+    posterior_of_sums(&sums, beta3)
+}
+
+/// BodyGen's posterior from each goal's mean DTW summed over the windows so
+/// far (m): `log Pr(g) = −β3 · sum(g)`, normalised.
+pub fn posterior_of_sums(sums: &[f64], beta3: f64) -> Vec<f64> {
+    let log: Vec<f64> = sums.iter().map(|s| -beta3 * s).collect();
     crate::heuristics::posterior(&log)
 }
 

@@ -10,6 +10,10 @@
 //! nominal is shifted (warm start). [`Planner::plan_mirror`] runs the same on
 //! the CPU mirrors.
 
+mod for_scene;
+
+pub use for_scene::ValueChoice;
+
 use wgpu::util::DeviceExt;
 
 use crate::error::Error;

@@ -24,15 +24,12 @@ use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use glam::DVec3;
-
 use super::{Stream, StreamOptions, WindowJob, frame_line, parse_frame};
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext};
-use crate::inference::{Evidence, Window, control_dt, executed_for, plan_windows};
-use crate::planner::{PlanConfig, Planner};
-use crate::scene::{Scene, TABLE_HEIGHT};
-use crate::value::ValueEnsemble;
+use crate::inference::{BodyGen, Evidence, Observer, Window, executed_for};
+use crate::planner::Planner;
+use crate::scene::Scene;
 
 /// Where frames come from.
 #[derive(Clone, Debug)]
@@ -415,12 +412,8 @@ fn spawn_planner(
     let (jobs_tx, jobs_rx) = mpsc::channel::<WindowJob>();
     let stop = Arc::new(AtomicBool::new(false));
     let stopped = Arc::clone(&stop);
-    let model = scene.model.clone();
-    let value = ValueEnsemble::builtin(&scene.actor, &scene.environment).transpose()?;
+    let scene = scene.clone();
     let config = config.clone();
-    let goals: Vec<(usize, DVec3)> = (1..=scene.targets.len())
-        .map(|id| (id, scene.reach_point_of(id)))
-        .collect();
     let handle = std::thread::spawn(move || {
         let setup = || -> Result<(GpuContext, Planner), Error> {
             let ctx = GpuContext::new(&AdapterRequest {
@@ -428,8 +421,7 @@ fn spawn_planner(
                 backends: None,
             })?;
             eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
-            let planner =
-                Planner::with_value(&ctx, &model, &config.plan, TABLE_HEIGHT, value.as_ref())?;
+            let planner = Planner::with_shipped_value(&ctx, &scene, &config.plan)?;
             Ok((ctx, planner))
         };
         let (ctx, planner) = match setup() {
@@ -442,9 +434,25 @@ fn spawn_planner(
                 return;
             }
         };
-        let runs = config.runs as usize;
-        let dt = control_dt(&planner, &config.plan);
-        let per_window = goals.len() * runs;
+        let bodygen = BodyGen {
+            config,
+            ctx: &ctx,
+            planner: &planner,
+        };
+        let observer = match Observer::of_scene(&scene, Vec::new(), Some(bodygen)) {
+            Ok(o) => o,
+            Err(e) => {
+                let _ = tx.send(Event::Failed(format!("{e}")));
+                return;
+            }
+        };
+        let dt = match observer.control_dt() {
+            Ok(dt) => dt,
+            Err(e) => {
+                let _ = tx.send(Event::Failed(format!("{e}")));
+                return;
+            }
+        };
         while let Ok(first) = jobs_rx.recv() {
             // Windows that queued while the last plan ran go in one call:
             // consecutive windows of one length draw consecutive noise
@@ -470,25 +478,8 @@ fn spawn_planner(
                     end += 1;
                 }
                 let group = &queued[i..end];
-                let plan_group = || -> Result<Vec<Vec<Evidence>>, Error> {
-                    let plan_config = PlanConfig {
-                        executed,
-                        noise_offset: (group[0].index * per_window) as u32,
-                        noise_share: config.noise_share(goals.len()),
-                        ..config.plan.clone()
-                    };
-                    let windows: Vec<&Window> = group.iter().map(|job| &job.window).collect();
-                    plan_windows(
-                        &ctx,
-                        &planner,
-                        &windows,
-                        &goals,
-                        runs,
-                        &plan_config,
-                        config.timing,
-                    )
-                };
-                match plan_group() {
+                let windows: Vec<&Window> = group.iter().map(|job| &job.window).collect();
+                match observer.plan_windows(&windows, group[0].index) {
                     Ok(rows) => {
                         let done = Instant::now();
                         for r in rows {

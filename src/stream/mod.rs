@@ -31,9 +31,9 @@ use glam::DVec3;
 use serde::Deserialize;
 
 use crate::error::Error;
-use crate::heuristics::{Heuristic, posterior};
+use crate::heuristics::Heuristic;
 use crate::ik::{FITTED, IkOptions, IkTracker, smoothed_velocity};
-use crate::inference::{BodyGenConfig, Evidence, Window};
+use crate::inference::{BodyGenConfig, Evidence, Observer, Window, posterior_of_sums};
 use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint};
 use crate::scene::Scene;
 
@@ -164,7 +164,8 @@ pub struct ModelPosterior {
 pub struct Stream<'m> {
     tracker: IkTracker<'m>,
     options: StreamOptions,
-    targets: Vec<DVec3>,
+    /// The heuristics' observer (BodyGen's plans on the planner's thread).
+    observer: Observer<'m>,
     recent: VecDeque<Recent>,
     capacity: usize,
     frames: usize,
@@ -201,7 +202,7 @@ impl<'m> Stream<'m> {
         }
         Ok(Stream {
             tracker: IkTracker::new(&scene.model, &IkOptions::default())?,
-            targets: scene.targets.to_vec(),
+            observer: Observer::of_scene(scene, options.heuristics.clone(), None)?,
             options,
             recent: VecDeque::with_capacity(capacity + 1),
             capacity,
@@ -332,11 +333,11 @@ impl<'m> Stream<'m> {
         let wrist = usize::from(self.travel[1] > self.travel[0]);
         let path: Vec<DVec3> = self.recent.iter().map(|r| r.wrists[wrist]).collect();
         let times: Vec<f64> = self.recent.iter().map(|r| r.time).collect();
-        for h in &self.options.heuristics {
+        for h in self.observer.heuristics() {
             let probabilities = path.len().checked_sub(1).and_then(|stop| {
-                h.log_likelihoods(&path, &times, stop, &self.targets)
+                self.observer
+                    .heuristic_posterior(h, &path, &times, stop)
                     .ok()
-                    .map(|ll| posterior(&ll))
             });
             out.push(ModelPosterior {
                 model: h.name().to_string(),
@@ -345,10 +346,9 @@ impl<'m> Stream<'m> {
         }
         if let Some(b) = &self.options.bodygen {
             for (q, (sum, _)) in &self.sums {
-                let ll: Vec<f64> = sum.iter().map(|s| -b.beta3 * s).collect();
                 out.push(ModelPosterior {
                     model: format!("bodygen-q{q}"),
-                    probabilities: Some(posterior(&ll)),
+                    probabilities: Some(posterior_of_sums(sum, b.beta3)),
                 });
             }
         }

@@ -1,0 +1,43 @@
+//! Inference: every model's posterior over the targets from an observed
+//! reach. An [`Observer`] of a scene holds the targets, the heuristics with
+//! their settings and BodyGen with its planner; `bodygen infer`, `run` and
+//! `stream` all ask it, so each step (the active wrist, its path, each
+//! model's log-likelihood, the posterior, the frame of a stop) is written
+//! once, in [`observer`], and BodyGen's evidence table in [`evidence`].
+//!
+//! The BodyGen likelihood (paper eq. 2–3): cut the observed reach into
+//! windows of `q` frames; from the observed state just before each window,
+//! plan `R` times to every goal; compare each planned wrist path with the
+//! observed one by DTW. The **evidence table** holds, per (window, goal), the
+//! mean and standard deviation of the DTW distance over the runs; the
+//! posterior at a stopping point multiplies the windows that end by then:
+//! `log Pr(g) = −β3 · Σ_windows mean DTW(g)`, normalised over the targets
+//! present with a uniform prior.
+//!
+//! Window `t` covers frames `t … t+q−1` (t = 1, 1+q, 1+2q, … while the
+//! window fits before `last_frame`) and is planned from frame `t−1`'s state
+//! (IK positions and smoothed velocities). The planner runs in controls of
+//! `timestep × control_skip` (20 ms by default), so it executes enough
+//! controls to cover the window and its path is interpolated linearly at the
+//! window's frame times before DTW. The wrist compared is the active one
+//! (the one that has travelled further up to the window's end), planned and
+//! observed alike. Goals are the targets' reach points
+//! ([`crate::scene::Scene::reach_point`]). Under matched timing ([`Timing`])
+//! a pair stops being planned at the control where its wrist has gone as far
+//! as the observed one ([`plan_windows`]): nothing after it is read.
+//!
+//! Run `r` of a window plans to every goal with the same noise (common
+//! random numbers, [`BodyGenConfig::common_noise`]): the posterior compares
+//! goals, and with independent draws the luck of each goal's draw swamped
+//! the differences between goals (at R = 2, K = 64; Standing's 80 % stop:
+//! argmax accuracy 0.28 with independent noise, 0.42 with common, 0.61 with
+//! R = 8 independent runs at four times the pairs).
+
+pub mod evidence;
+pub mod observer;
+
+pub use evidence::{
+    BodyGenConfig, Evidence, Timing, Window, control_dt, evidence, executed_for, plan_windows,
+    posterior, posterior_of_sums, window_pairs, window_starts,
+};
+pub use observer::{BodyGen, Observation, Observer, reaching_path, stop_frame};
