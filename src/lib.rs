@@ -31,6 +31,7 @@ pub mod scene;
 pub mod stats;
 pub mod stream;
 pub mod synth;
+pub mod train;
 pub mod trajectory;
 pub mod value;
 

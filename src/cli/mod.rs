@@ -574,7 +574,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             adapter,
             out,
         } => {
-            let config = crate::value::train::TrainConfig {
+            let config = crate::train::TrainConfig {
                 samples,
                 heldout,
                 rounds,

@@ -10,12 +10,14 @@ use crate::dynamics::Data;
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext, describe};
 use crate::io::write_file;
-use crate::planner::{Plan, PlanConfig, Planner, Wrist, best_of_restarts, closest_approach};
+use crate::planner::{
+    Plan, PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts, closest_approach,
+};
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::passage::passages_through_boxes;
-use crate::scene::{Scene, TABLE_HEIGHT};
+use crate::scene::Scene;
 use crate::value::ValueEnsemble;
-use crate::value::train::{TrainConfig, train};
+use crate::train::{TrainConfig, train};
 
 /// What `bodygen plan` plans.
 pub struct PlanRequest<'a> {
@@ -33,29 +35,14 @@ pub struct PlanRequest<'a> {
     pub restarts: u32,
 }
 
-/// The value ensemble named by `--value` for `scene` (None: plan without one).
+/// The value ensemble named by `--value` for `scene` (None: plan without
+/// one), its notes said on stderr.
 pub fn value_for(scene: &Scene, value: &str) -> Result<Option<ValueEnsemble>, Error> {
-    let v = match value {
-        "none" => return Ok(None),
-        "builtin" => match ValueEnsemble::builtin(&scene.actor, &scene.environment) {
-            Some(v) => v?,
-            None => {
-                eprintln!(
-                    "note: no value ensemble ships for {} in {}; planning without one",
-                    scene.actor, scene.environment
-                );
-                return Ok(None);
-            }
-        },
-        path => ValueEnsemble::load(Path::new(path))?,
-    };
-    if v.meta.actor != scene.actor || v.meta.environment != scene.environment {
-        eprintln!(
-            "warning: the value ensemble was trained for {} in {}, not {} in {}",
-            v.meta.actor, v.meta.environment, scene.actor, scene.environment
-        );
+    let (value, notes) = ValueChoice::parse(value).resolve(scene)?;
+    for note in notes {
+        eprintln!("{note}");
     }
-    Ok(Some(v))
+    Ok(value)
 }
 
 fn context(adapter: Option<String>) -> Result<GpuContext, Error> {
@@ -101,7 +88,7 @@ pub fn plan(
     crate::dynamics::kinematics(model, &mut d);
     let value = value_for(&scene, request.value)?;
     let ctx = context(adapter)?;
-    let planner = Planner::with_value(&ctx, model, config, TABLE_HEIGHT, value.as_ref())?;
+    let planner = Planner::for_scene(&ctx, &scene, config, value.as_ref())?;
     let starts: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
     // Run-major: pair r · targets + g is run r to target g (each its own noise).
     let goals: Vec<[f32; 4]> = (0..request.restarts)

@@ -35,7 +35,7 @@ use crate::inference::{BodyGen, Evidence, Observer, stop_frame};
 use crate::io::write_file;
 use crate::planner::Planner;
 use crate::recording::Recording;
-use crate::scene::{Scene, TABLE_HEIGHT};
+use crate::scene::Scene;
 use crate::value::ValueEnsemble;
 
 /// The format of the files in a results folder.
@@ -299,9 +299,9 @@ impl Cache<'_> {
         } else {
             None
         };
-        let model = self.scene(env, actor)?.model.clone();
+        let scene = self.scene(env, actor)?.clone();
         let ctx = self.ctx()?;
-        let planner = Planner::with_value(ctx, &model, &config, TABLE_HEIGHT, value.as_ref())?;
+        let planner = Planner::for_scene(ctx, &scene, &config, value.as_ref())?;
         self.planners.insert(key, planner);
         Ok(())
     }

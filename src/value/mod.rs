@@ -25,7 +25,6 @@
 //! `feature_std`, `target_mean`, `target_std`, and metadata saying what they
 //! were trained for ([`ValueMeta`]).
 
-pub mod train;
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -506,37 +505,3 @@ const BUILTIN: [(&str, &[u8]); 6] = [
         include_bytes!("../../scenes/values/female-obstacle.safetensors"),
     ),
 ];
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Every shipped ensemble loads, fits its body and says what it was trained for.
-    #[test]
-    fn the_shipped_ensembles_load_and_match_their_scenes() {
-        for (env, _) in crate::scene::ENVIRONMENTS {
-            for (actor, _) in crate::scene::ACTORS {
-                let v = ValueEnsemble::builtin(actor, env)
-                    .unwrap_or_else(|| panic!("no ensemble for {actor}-{env}"))
-                    .unwrap_or_else(|e| panic!("{e}"));
-                let scene = crate::scene::Scene::load(env, actor).expect("scene");
-                assert_eq!(v.inputs(), feature_count(scene.model.nv()));
-                assert_eq!(
-                    (v.meta.actor.as_str(), v.meta.environment.as_str()),
-                    (actor, env)
-                );
-                assert_eq!(v.members.len(), MEMBERS);
-                assert_eq!(
-                    v.meta.weights,
-                    crate::planner::PlanConfig::default().weights
-                );
-                assert!(
-                    v.meta
-                        .notes
-                        .iter()
-                        .any(|(k, _)| k == "heldout_rmse_long_horizon")
-                );
-            }
-        }
-    }
-}

@@ -1,4 +1,5 @@
-//! Training the value ensemble by fitted value iteration with MPPI-improved
+//! Training the planner's value ensemble ([`crate::value`]) by fitted value
+//! iteration with MPPI-improved
 //! targets (POLO): round `r` plans from every training state toward its goal
 //! with the round-`r − 1` ensemble at the horizon's end, takes the improved
 //! plan's cost as the target, and fits a fresh ensemble to it with Adam. So
@@ -19,7 +20,7 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal, Uniform};
 use rayon::prelude::*;
 
-use super::{HIDDEN, MEMBERS, Mlp, ValueEnsemble, ValueMeta, features};
+use crate::value::{HIDDEN, MEMBERS, Mlp, ValueEnsemble, ValueMeta, features, nearer_distance};
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
@@ -336,7 +337,7 @@ pub fn fit_with_baseline(
             if baseline == 0.0 {
                 *t
             } else {
-                t - baseline * super::nearer_distance(x)
+                t - baseline * nearer_distance(x)
             }
         })
         .collect();
@@ -584,4 +585,38 @@ fn training_notes(config: &TrainConfig, report: &TrainReport) -> Vec<(String, St
         ));
     }
     notes
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every shipped ensemble loads, fits its body and says what it was trained for.
+    #[test]
+    fn the_shipped_ensembles_load_and_match_their_scenes() {
+        for (env, _) in crate::scene::ENVIRONMENTS {
+            for (actor, _) in crate::scene::ACTORS {
+                let v = ValueEnsemble::builtin(actor, env)
+                    .unwrap_or_else(|| panic!("no ensemble for {actor}-{env}"))
+                    .unwrap_or_else(|e| panic!("{e}"));
+                let scene = crate::scene::Scene::load(env, actor).expect("scene");
+                assert_eq!(v.inputs(), crate::value::feature_count(scene.model.nv()));
+                assert_eq!(
+                    (v.meta.actor.as_str(), v.meta.environment.as_str()),
+                    (actor, env)
+                );
+                assert_eq!(v.members.len(), MEMBERS);
+                assert_eq!(
+                    v.meta.weights,
+                    PlanConfig::default().weights
+                );
+                assert!(
+                    v.meta
+                        .notes
+                        .iter()
+                        .any(|(k, _)| k == "heldout_rmse_long_horizon")
+                );
+            }
+        }
+    }
 }
