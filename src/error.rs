@@ -61,6 +61,10 @@ pub enum Error {
     /// A command-line argument that cannot be used.
     #[error("{0}")]
     Usage(String),
+    /// A value the library cannot use: the message names it, where it came
+    /// from and what is allowed.
+    #[error("{0}")]
+    Invalid(String),
 }
 
 /// Shorthand for results with [`Error`].

@@ -1,6 +1,7 @@
-//! Statistics shared by the layers above: the paired bootstrap of a mean
-//! change (an experiment's steps between stops), the bootstrap interval of a
-//! mean and Pearson's correlation (model fitting).
+//! Statistics shared by the layers above, each written once: the softmax
+//! (every model's posterior, the observers' answers), quantiles (latencies,
+//! bootstrap intervals), the bootstrap of a mean (an experiment's steps
+//! between stops, a fit's intervals) and Pearson's correlation.
 
 use rand::{Rng, SeedableRng};
 
@@ -20,16 +21,50 @@ pub struct Change {
 pub fn paired_bootstrap(changes: &[f64], resamples: usize, rng: &mut impl Rng) -> Change {
     let n = changes.len();
     let mean = changes.iter().sum::<f64>() / n as f64;
-    let mut means: Vec<f64> = (0..resamples)
-        .map(|_| (0..n).map(|_| changes[rng.random_range(0..n)]).sum::<f64>() / n as f64)
-        .collect();
-    means.sort_by(f64::total_cmp);
-    let at = |q: f64| means[((q * (resamples - 1) as f64).round() as usize).min(resamples - 1)];
+    let means = bootstrap_means(changes, resamples, rng);
     Change {
         mean,
-        low: at(0.025),
-        high: at(0.975),
+        low: quantile_of_sorted(&means, 0.025),
+        high: quantile_of_sorted(&means, 0.975),
     }
+}
+
+/// The means of `resamples` bootstrap resamples of `x` (drawn with
+/// replacement from `rng`), sorted.
+pub fn bootstrap_means(x: &[f64], resamples: usize, rng: &mut impl Rng) -> Vec<f64> {
+    let n = x.len();
+    let mut means: Vec<f64> = (0..resamples)
+        .map(|_| (0..n).map(|_| x[rng.random_range(0..n)]).sum::<f64>() / n as f64)
+        .collect();
+    means.sort_by(f64::total_cmp);
+    means
+}
+
+/// The `p`-quantile (0–1) of sorted `x`: the nearest-rank value.
+pub fn quantile_of_sorted(x: &[f64], p: f64) -> f64 {
+    x[((x.len() - 1) as f64 * p).round() as usize]
+}
+
+/// The `p`-quantile (0–1) of `x` (nearest rank); NaN when empty.
+pub fn quantile(x: &[f64], p: f64) -> f64 {
+    if x.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    quantile_of_sorted(&v, p)
+}
+
+/// Probabilities from log-weights: `exp(l − max l)`, normalised (a uniform
+/// prior over what the weights score).
+pub fn softmax(log_weights: &[f64]) -> Vec<f64> {
+    let max = log_weights
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let w: Vec<f64> = log_weights.iter().map(|l| (l - max).exp()).collect();
+    let total: f64 = w.iter().sum();
+    w.iter().map(|x| x / total).collect()
 }
 
 /// The mean of `x` (0 when empty).
@@ -49,20 +84,15 @@ pub fn pearson(x: &[f64], y: &[f64]) -> f64 {
     sxy / (sxx * syy).sqrt()
 }
 
-/// The 2.5 and 97.5 percentiles of the mean of `x` over `resamples` bootstrap resamples.
+/// The 2.5 and 97.5 percentiles of the mean of `x` over `resamples`
+/// bootstrap resamples (at least one), seeded with `seed`.
 pub fn bootstrap_mean(x: &[f64], resamples: usize, seed: u64) -> (f64, f64) {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let mut means: Vec<f64> = (0..resamples.max(1))
-        .map(|_| {
-            (0..x.len())
-                .map(|_| x[rng.random_range(0..x.len())])
-                .sum::<f64>()
-                / x.len() as f64
-        })
-        .collect();
-    means.sort_by(f64::total_cmp);
-    let at = |q: f64| means[((means.len() - 1) as f64 * q).round() as usize];
-    (at(0.025), at(0.975))
+    let means = bootstrap_means(x, resamples.max(1), &mut rng);
+    (
+        quantile_of_sorted(&means, 0.025),
+        quantile_of_sorted(&means, 0.975),
+    )
 }
 
 #[cfg(test)]
@@ -76,5 +106,21 @@ mod tests {
         let mut rng = rand::rngs::StdRng::seed_from_u64(1);
         let c = paired_bootstrap(&[0.25; 12], 1000, &mut rng);
         assert_eq!((c.mean, c.low, c.high), (0.25, 0.25, 0.25));
+    }
+
+    #[test]
+    fn quantiles_by_nearest_rank() {
+        let x = [3.0, 1.0, 2.0, 5.0, 4.0];
+        assert_eq!(quantile(&x, 0.5), 3.0);
+        assert_eq!((quantile(&x, 0.0), quantile(&x, 1.0)), (1.0, 5.0));
+        assert!(quantile(&[], 0.5).is_nan());
+    }
+
+    #[test]
+    fn softmax_by_hand() {
+        let p = softmax(&[0.0, (2.0_f64).ln()]);
+        assert!((p[0] - 1.0 / 3.0).abs() < 1e-15 && (p[1] - 2.0 / 3.0).abs() < 1e-15);
+        // Shifted log-weights give the same probabilities, and huge ones do not overflow.
+        assert_eq!(softmax(&[1000.0, 1000.0]), vec![0.5, 0.5]);
     }
 }

@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 
 use crate::error::Error;
 use crate::scene::Scene;
+use crate::stats::quantile;
 use crate::stream::StreamOptions;
-use crate::stream::live::{Source, quantile, run};
+use crate::stream::live::{Source, run};
 
 /// Where the frames come from, as the flags say.
 pub fn source(

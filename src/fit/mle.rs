@@ -64,11 +64,12 @@ pub fn answer_probability(costs: &[f64], beta: f64, lapse: f64, choice: usize) -
 }
 
 /// `softmax(−β · costs)`.
+/// The costs are shifted by their least first, so that for β ≥ 0 the
+/// largest log-weight is 0 exactly.
 pub fn softmax(costs: &[f64], beta: f64) -> Vec<f64> {
     let min = costs.iter().copied().fold(f64::INFINITY, f64::min);
-    let w: Vec<f64> = costs.iter().map(|c| (-beta * (c - min)).exp()).collect();
-    let total: f64 = w.iter().sum();
-    w.into_iter().map(|x| x / total).collect()
+    let log_weights: Vec<f64> = costs.iter().map(|c| -beta * (c - min)).collect();
+    crate::stats::softmax(&log_weights)
 }
 
 /// Total log-likelihood of `answers` under `family` with `params`.

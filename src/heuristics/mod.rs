@@ -340,13 +340,7 @@ pub fn summed_distances(per_shift: &[Option<Vec<f64>>], shifts: usize, targets: 
 
 /// Normalised probabilities from log-likelihoods with a uniform prior.
 pub fn posterior(log_likelihoods: &[f64]) -> Vec<f64> {
-    let max = log_likelihoods
-        .iter()
-        .copied()
-        .fold(f64::NEG_INFINITY, f64::max);
-    let w: Vec<f64> = log_likelihoods.iter().map(|l| (l - max).exp()).collect();
-    let total: f64 = w.iter().sum();
-    w.iter().map(|x| x / total).collect()
+    crate::stats::softmax(log_likelihoods)
 }
 
 #[cfg(test)]

@@ -7,10 +7,13 @@
 //! `crossval.svg` (the cross-validated log-likelihood per answer against the
 //! stop, per condition, with 95 % intervals).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
+use serde::Serialize;
+use svg::node::element::{Line, Polyline, Rectangle};
+
 use super::chart;
+use super::table::{fixed4, fixed6, shortest, write_csv};
 use crate::error::Error;
 use crate::fit::analysis::FitReport;
 use crate::fit::mle::Fit;
@@ -57,12 +60,14 @@ pub fn write_figures(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Resul
         .iter()
         .map(|f| format!("best: {}", f.name()))
         .collect();
+    let names: Vec<&str> = report.families.iter().map(|f| f.name()).collect();
     let svg = scatter_svg(
         "Subjects: test log-likelihood per answer",
         x.name(),
         y.name(),
         &points,
         &legend,
+        &chart::looks(&names),
     );
     write_file(&out.join("subjects.svg"), svg.as_bytes())?;
     // Targets, coloured by condition.
@@ -87,17 +92,20 @@ pub fn write_figures(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Resul
         y.name(),
         &points,
         &conditions,
+        &chart::category_looks(conditions.len()),
     );
     write_file(&out.join("targets.svg"), svg.as_bytes())
 }
 
-/// A square scatter plot with the diagonal; `points` are (x, y, colour index).
+/// A square scatter plot with the diagonal; `points` are (x, y, category),
+/// each category drawn in its look and named in `legend`.
 fn scatter_svg(
     title: &str,
     x_label: &str,
     y_label: &str,
     points: &[(f64, f64, usize)],
     legend: &[String],
+    looks: &[chart::Look],
 ) -> String {
     let (size, m) = (320.0, 55.0);
     let (w, h) = (size + 2.0 * m + 120.0, size + 2.0 * m);
@@ -112,53 +120,52 @@ fn scatter_svg(
     let pad = ((hi - lo) * 0.05).max(1e-3);
     let (lo, hi) = (lo - pad, hi + pad);
     let at = |v: f64| (v - lo) / (hi - lo) * size;
-    let mut s = format!(
-        r##"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="20" font-size="13" font-family="sans-serif" text-anchor="middle">{title}</text><rect x="{m}" y="{m}" width="{size}" height="{size}" fill="#fbfbf8" stroke="#999"/><line x1="{m}" y1="{}" x2="{}" y2="{m}" stroke="#777" stroke-dasharray="4 3"/>"##,
-        w / 2.0,
-        m + size,
-        m + size
-    );
-    let _ = write!(
-        s,
-        r#"<text x="{}" y="{}" font-size="12" font-family="sans-serif" text-anchor="middle">{x_label}</text><text x="16" y="{}" font-size="12" font-family="sans-serif" text-anchor="middle" transform="rotate(-90 16 {})">{y_label}</text>"#,
-        m + size / 2.0,
-        m + size + 38.0,
-        m + size / 2.0,
-        m + size / 2.0
-    );
+    let mut doc = chart::figure(w, h, title)
+        .add(
+            Rectangle::new()
+                .set("x", m)
+                .set("y", m)
+                .set("width", size)
+                .set("height", size)
+                .set("fill", "#fbfbf8")
+                .set("stroke", "#999999"),
+        )
+        .add(chart::reference_line(m, m + size, m + size, m))
+        .add(chart::text(
+            m + size / 2.0,
+            m + size + 38.0,
+            x_label,
+            12.0,
+            "middle",
+        ))
+        .add(
+            chart::text(16.0, m + size / 2.0, y_label, 12.0, "middle")
+                .set("transform", format!("rotate(-90 16 {})", m + size / 2.0)),
+        );
     for k in 0..=4 {
         let v = lo + (hi - lo) * k as f64 / 4.0;
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="middle">{v:.2}</text><text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="end">{v:.2}</text>"#,
-            m + at(v),
-            m + size + 14.0,
-            m - 4.0,
-            m + size - at(v) + 3.0
-        );
+        doc = doc
+            .add(chart::text(
+                m + at(v),
+                m + size + 14.0,
+                format!("{v:.2}"),
+                10.0,
+                "middle",
+            ))
+            .add(chart::text(
+                m - 4.0,
+                m + size - at(v) + 3.0,
+                format!("{v:.2}"),
+                10.0,
+                "end",
+            ));
     }
     for &(x, y, c) in points {
-        let _ = write!(
-            s,
-            r#"<circle cx="{:.1}" cy="{:.1}" r="4" fill="{}" fill-opacity="0.75"/>"#,
-            m + at(x),
-            m + size - at(y),
-            chart::colour(c)
-        );
+        if let Some(look) = looks.get(c) {
+            doc = chart::marker(doc, m + at(x), m + size - at(y), *look, 4.0);
+        }
     }
-    for (i, l) in legend.iter().enumerate() {
-        let y = m + 10.0 + 18.0 * i as f64;
-        let _ = write!(
-            s,
-            r#"<circle cx="{}" cy="{y}" r="4" fill="{}"/><text x="{}" y="{}" font-size="11" font-family="sans-serif">{l}</text>"#,
-            m + size + 20.0,
-            chart::colour(i),
-            m + size + 30.0,
-            y + 4.0
-        );
-    }
-    s.push_str("</svg>");
-    s
+    chart::marker_legend(doc, legend, looks, m + size + 20.0, m + 10.0).to_string()
 }
 
 /// Cross-validated log-likelihood per answer against the stop, one panel per
@@ -183,10 +190,15 @@ fn crossval_svg(stimuli: &Stimuli, report: &FitReport) -> String {
         .iter()
         .fold((1.0_f64, 0.0_f64), |(a, b), &x| (a.min(x), b.max(x)));
     let span = (shi - slo).max(1e-6);
-    let mut s = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="20" font-size="13" font-family="sans-serif" text-anchor="middle">{}: cross-validated log-likelihood per answer (95 % intervals; dashed: chance)</text>"#,
-        w / 2.0,
-        stimuli.experiment
+    let names: Vec<&str> = report.families.iter().map(|f| f.name()).collect();
+    let looks = chart::looks(&names);
+    let mut doc = chart::figure(
+        w,
+        h,
+        &format!(
+            "{}: cross-validated log-likelihood per answer (95 % intervals; dashed: chance)",
+            stimuli.experiment
+        ),
     );
     for (k, condition) in conditions.iter().enumerate() {
         let left = m + k as f64 * (pw + m);
@@ -199,8 +211,8 @@ fn crossval_svg(stimuli: &Stimuli, report: &FitReport) -> String {
                 (format!("{v:.2}"), y(v))
             })
             .collect();
-        chart::panel(
-            &mut s,
+        doc = chart::panel(
+            doc,
             (left, top, pw, ph),
             condition,
             &ticks,
@@ -217,158 +229,260 @@ fn crossval_svg(stimuli: &Stimuli, report: &FitReport) -> String {
             .filter(|c| Some(c.family) == report.families.first().copied())
             .map(|c| format!("{:.1},{:.1}", x(c.stop), y(c.chance)))
             .collect();
-        let _ = write!(
-            s,
-            r##"<polyline points="{}" fill="none" stroke="#777" stroke-dasharray="4 3"/>"##,
-            chance.join(" ")
+        doc = doc.add(
+            Polyline::new()
+                .set("points", chance.join(" "))
+                .set("fill", "none")
+                .set("stroke", chart::REFERENCE)
+                .set("stroke-dasharray", "4 3"),
         );
-        for (mi, f) in report.families.iter().enumerate() {
-            let colour = chart::colour(mi);
+        for (mi, (f, look)) in report.families.iter().zip(&looks).enumerate() {
             // Models side by side at each stop, so their intervals do not hide each other.
             let dx = (mi as f64 - (report.families.len() as f64 - 1.0) / 2.0) * 4.0;
             let cells: Vec<_> = here.iter().filter(|c| c.family == *f).collect();
-            let pts: Vec<String> = cells
-                .iter()
-                .map(|c| format!("{:.1},{:.1}", x(c.stop) + dx, y(c.mean)))
-                .collect();
-            let _ = write!(
-                s,
-                r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2"/>"#,
-                pts.join(" ")
-            );
+            let points: Vec<(f64, f64)> =
+                cells.iter().map(|c| (x(c.stop) + dx, y(c.mean))).collect();
+            doc = chart::series(doc, &points, *look);
             for c in cells {
-                let _ = write!(
-                    s,
-                    r#"<line x1="{0:.1}" y1="{1:.1}" x2="{0:.1}" y2="{2:.1}" stroke="{colour}"/>"#,
-                    x(c.stop) + dx,
-                    y(c.low),
-                    y(c.high)
+                doc = doc.add(
+                    Line::new()
+                        .set("x1", format!("{:.1}", x(c.stop) + dx))
+                        .set("y1", format!("{:.1}", y(c.low)))
+                        .set("x2", format!("{:.1}", x(c.stop) + dx))
+                        .set("y2", format!("{:.1}", y(c.high)))
+                        .set("stroke", look.colour),
                 );
             }
         }
     }
-    let names: Vec<&str> = report.families.iter().map(|f| f.name()).collect();
-    chart::legend(&mut s, &names, m, h);
-    s.push_str("</svg>");
-    s
+    chart::legend(doc, &names, &looks, m, h).to_string()
+}
+
+/// A row of `group.csv`: one condition × model fitted to every subject.
+#[derive(Default, Serialize)]
+struct GroupLine<'a> {
+    condition: &'a str,
+    model: &'a str,
+    grid_name: &'a str,
+    grid: usize,
+    beta_name: &'a str,
+    #[serde(serialize_with = "fixed6")]
+    beta: f64,
+    #[serde(serialize_with = "fixed6")]
+    lapse: f64,
+    train_answers: usize,
+    #[serde(serialize_with = "fixed4")]
+    train_log_likelihood: f64,
+    test_answers: usize,
+    #[serde(serialize_with = "fixed4")]
+    test_log_likelihood: f64,
+    #[serde(serialize_with = "fixed6")]
+    test_per_answer: f64,
+}
+
+/// A row of `crossval.csv`: one condition × stop × model, out of sample.
+#[derive(Default, Serialize)]
+struct CrossvalLine<'a> {
+    condition: &'a str,
+    #[serde(serialize_with = "shortest")]
+    stop: f64,
+    model: &'a str,
+    test_answers: usize,
+    #[serde(serialize_with = "fixed6")]
+    log_likelihood_per_answer: f64,
+    #[serde(serialize_with = "fixed6")]
+    low95: f64,
+    #[serde(serialize_with = "fixed6")]
+    high95: f64,
+    #[serde(serialize_with = "fixed6")]
+    chance: f64,
+}
+
+/// A row of `subjects.csv`: one subject × model.
+#[derive(Default, Serialize)]
+struct SubjectLine<'a> {
+    subject: &'a str,
+    model: &'a str,
+    best_by_test: u8,
+    best_by_aic: u8,
+    grid_name: &'a str,
+    grid: usize,
+    beta_name: &'a str,
+    #[serde(serialize_with = "fixed6")]
+    beta: f64,
+    #[serde(serialize_with = "fixed6")]
+    lapse: f64,
+    answers: usize,
+    #[serde(serialize_with = "fixed4")]
+    log_likelihood: f64,
+    #[serde(serialize_with = "fixed4")]
+    aic: f64,
+    train_answers: usize,
+    test_answers: usize,
+    #[serde(serialize_with = "fixed4")]
+    test_log_likelihood: f64,
+    #[serde(serialize_with = "fixed6")]
+    test_per_answer: f64,
+}
+
+/// A row of `targets.csv`: one condition × target × model, out of fold.
+#[derive(Default, Serialize)]
+struct TargetLine<'a> {
+    condition: &'a str,
+    target: usize,
+    model: &'a str,
+    answers: usize,
+    #[serde(serialize_with = "fixed6")]
+    log_likelihood_per_answer: f64,
+}
+
+/// A row of `recovery.csv`: a subject's true model and the best fits.
+#[derive(Default, Serialize)]
+struct RecoveryLine<'a> {
+    subject: &'a str,
+    true_model: &'a str,
+    best_by_test: &'a str,
+    best_by_aic: &'a str,
+}
+
+/// The one row of `recovery-rates.csv`.
+#[derive(Default, Serialize)]
+struct RatesLine {
+    subjects: usize,
+    #[serde(serialize_with = "fixed4")]
+    recovered_by_test: f64,
+    #[serde(serialize_with = "fixed4")]
+    recovered_by_aic: f64,
+}
+
+/// A row of `parameters.csv`: how well one model's parameters are recovered.
+#[derive(Default, Serialize)]
+struct ParameterLine<'a> {
+    model: &'a str,
+    subjects: usize,
+    beta_name: &'a str,
+    #[serde(serialize_with = "fixed4")]
+    beta_r: f64,
+    #[serde(serialize_with = "fixed4")]
+    log_beta_r: f64,
+    #[serde(serialize_with = "fixed4")]
+    log_scale_r: f64,
+    grid_name: &'a str,
+    #[serde(serialize_with = "fixed4")]
+    grid_exact: f64,
 }
 
 /// Writes the tables and figures of `report` into `out`.
 pub fn write_tables(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Result<(), Error> {
     let value = |f: &Fit| stimuli.grid(f.family)[f.params.grid];
-    let mut g = String::from(
-        "condition,model,grid_name,grid,beta_name,beta,lapse,train_answers,train_log_likelihood,test_answers,test_log_likelihood,test_per_answer\n",
-    );
-    for r in &report.group {
-        let f = &r.fit;
-        let _ = writeln!(
-            g,
-            "{},{},{},{},{},{:.6},{:.6},{},{:.4},{},{:.4},{:.6}",
-            r.condition,
-            f.family.name(),
-            f.family.grid_name(),
-            value(f),
-            f.family.beta_name(),
-            f.params.beta,
-            f.params.lapse,
-            f.answers,
-            f.log_likelihood,
-            r.test_answers,
-            r.test_log_likelihood,
-            r.test_log_likelihood / r.test_answers.max(1) as f64
-        );
-    }
-    write_file(&out.join("group.csv"), g.as_bytes())?;
-    let mut c = String::from(
-        "condition,stop,model,test_answers,log_likelihood_per_answer,low95,high95,chance\n",
-    );
-    for r in &report.cells {
-        let _ = writeln!(
-            c,
-            "{},{},{},{},{:.6},{:.6},{:.6},{:.6}",
-            r.condition,
-            r.stop,
-            r.family.name(),
-            r.answers,
-            r.mean,
-            r.low,
-            r.high,
-            r.chance
-        );
-    }
-    write_file(&out.join("crossval.csv"), c.as_bytes())?;
-    let mut s = String::from(
-        "subject,model,best_by_test,best_by_aic,grid_name,grid,beta_name,beta,lapse,answers,log_likelihood,aic,train_answers,test_answers,test_log_likelihood,test_per_answer\n",
-    );
+    let group: Vec<GroupLine> = report
+        .group
+        .iter()
+        .map(|r| {
+            let f = &r.fit;
+            GroupLine {
+                condition: &r.condition,
+                model: f.family.name(),
+                grid_name: f.family.grid_name(),
+                grid: value(f),
+                beta_name: f.family.beta_name(),
+                beta: f.params.beta,
+                lapse: f.params.lapse,
+                train_answers: f.answers,
+                train_log_likelihood: f.log_likelihood,
+                test_answers: r.test_answers,
+                test_log_likelihood: r.test_log_likelihood,
+                test_per_answer: r.test_log_likelihood / r.test_answers.max(1) as f64,
+            }
+        })
+        .collect();
+    write_csv(&out.join("group.csv"), &group)?;
+    let cells: Vec<CrossvalLine> = report
+        .cells
+        .iter()
+        .map(|r| CrossvalLine {
+            condition: &r.condition,
+            stop: r.stop,
+            model: r.family.name(),
+            test_answers: r.answers,
+            log_likelihood_per_answer: r.mean,
+            low95: r.low,
+            high95: r.high,
+            chance: r.chance,
+        })
+        .collect();
+    write_csv(&out.join("crossval.csv"), &cells)?;
+    let mut subjects = Vec::new();
     for (chunk, by_test, by_aic) in report.subjects_best(stimuli) {
         for r in chunk {
             let f = &r.all;
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{:.6},{:.6},{},{:.4},{:.4},{},{},{:.4},{:.6}",
-                r.subject,
-                f.family.name(),
-                u8::from(f.family == by_test),
-                u8::from(f.family == by_aic),
-                f.family.grid_name(),
-                value(f),
-                f.family.beta_name(),
-                f.params.beta,
-                f.params.lapse,
-                f.answers,
-                f.log_likelihood,
-                r.aic(stimuli),
-                r.train.answers,
-                r.test_answers,
-                r.test_log_likelihood,
-                r.test_log_likelihood / r.test_answers.max(1) as f64
-            );
+            subjects.push(SubjectLine {
+                subject: &r.subject,
+                model: f.family.name(),
+                best_by_test: u8::from(f.family == by_test),
+                best_by_aic: u8::from(f.family == by_aic),
+                grid_name: f.family.grid_name(),
+                grid: value(f),
+                beta_name: f.family.beta_name(),
+                beta: f.params.beta,
+                lapse: f.params.lapse,
+                answers: f.answers,
+                log_likelihood: f.log_likelihood,
+                aic: r.aic(stimuli),
+                train_answers: r.train.answers,
+                test_answers: r.test_answers,
+                test_log_likelihood: r.test_log_likelihood,
+                test_per_answer: r.test_log_likelihood / r.test_answers.max(1) as f64,
+            });
         }
     }
-    write_file(&out.join("subjects.csv"), s.as_bytes())?;
-    let mut t = String::from("condition,target,model,answers,log_likelihood_per_answer\n");
-    for r in &report.targets {
-        let _ = writeln!(
-            t,
-            "{},{},{},{},{:.6}",
-            r.condition,
-            r.target,
-            r.family.name(),
-            r.answers,
-            r.mean
-        );
-    }
-    write_file(&out.join("targets.csv"), t.as_bytes())?;
+    write_csv(&out.join("subjects.csv"), &subjects)?;
+    let targets: Vec<TargetLine> = report
+        .targets
+        .iter()
+        .map(|r| TargetLine {
+            condition: &r.condition,
+            target: r.target,
+            model: r.family.name(),
+            answers: r.answers,
+            log_likelihood_per_answer: r.mean,
+        })
+        .collect();
+    write_csv(&out.join("targets.csv"), &targets)?;
     if let Some(rec) = &report.recovery {
-        let mut r = String::from("subject,true_model,best_by_test,best_by_aic\n");
-        for (s, t, cv, aic) in &rec.subjects {
-            let _ = writeln!(r, "{s},{},{},{}", t.name(), cv.name(), aic.name());
-        }
-        write_file(&out.join("recovery.csv"), r.as_bytes())?;
+        let lines: Vec<RecoveryLine> = rec
+            .subjects
+            .iter()
+            .map(|(s, t, cv, aic)| RecoveryLine {
+                subject: s,
+                true_model: t.name(),
+                best_by_test: cv.name(),
+                best_by_aic: aic.name(),
+            })
+            .collect();
+        write_csv(&out.join("recovery.csv"), &lines)?;
         let (cv, aic) = rec.rates();
-        let rates = format!(
-            "subjects,recovered_by_test,recovered_by_aic\n{},{cv:.4},{aic:.4}\n",
-            rec.subjects.len()
-        );
-        write_file(&out.join("recovery-rates.csv"), rates.as_bytes())?;
-        let mut p = String::from(
-            "model,subjects,beta_name,beta_r,log_beta_r,log_scale_r,grid_name,grid_exact\n",
-        );
-        for r in &rec.parameters {
-            let _ = writeln!(
-                p,
-                "{},{},{},{:.4},{:.4},{:.4},{},{:.4}",
-                r.family.name(),
-                r.subjects,
-                r.family.beta_name(),
-                r.beta_r,
-                r.log_beta_r,
-                r.log_scale_r,
-                r.family.grid_name(),
-                r.grid_exact
-            );
-        }
-        write_file(&out.join("parameters.csv"), p.as_bytes())?;
+        let rates = RatesLine {
+            subjects: rec.subjects.len(),
+            recovered_by_test: cv,
+            recovered_by_aic: aic,
+        };
+        write_csv(&out.join("recovery-rates.csv"), &[rates])?;
+        let parameters: Vec<ParameterLine> = rec
+            .parameters
+            .iter()
+            .map(|r| ParameterLine {
+                model: r.family.name(),
+                subjects: r.subjects,
+                beta_name: r.family.beta_name(),
+                beta_r: r.beta_r,
+                log_beta_r: r.log_beta_r,
+                log_scale_r: r.log_scale_r,
+                grid_name: r.family.grid_name(),
+                grid_exact: r.grid_exact,
+            })
+            .collect();
+        write_csv(&out.join("parameters.csv"), &parameters)?;
     }
     write_figures(out, stimuli, report)
 }

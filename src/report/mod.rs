@@ -1,5 +1,7 @@
-//! Pictures and tables for people to check: scene layouts now, posteriors and
-//! experiment summaries later.
+//! Tables and figures for people, from the types below: scene layouts,
+//! posteriors over a reach, an experiment's results folder, a fit's tables,
+//! the throughput sweep. Tables go through [`table`] (the `csv` crate),
+//! figures through [`chart`] (the `svg` crate, one look per model).
 
 pub mod chart;
 pub mod fit;
@@ -8,5 +10,6 @@ pub mod posterior_view;
 pub mod results;
 pub mod scene_view;
 pub mod summary;
+pub mod table;
 pub mod throughput;
 pub mod trend;

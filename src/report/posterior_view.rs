@@ -1,7 +1,11 @@
 //! Each model's posterior over the course of a reach: one panel per model,
 //! the probability of every target against time, the stopping points marked.
+//! The target the model favours at the end is drawn bold in the model's
+//! colour, the others thin and grey, so the panel reads at a glance.
 
-use std::fmt::Write as _;
+use svg::node::element::{Polyline, Rectangle};
+
+use super::chart;
 
 /// One model's posterior over time: the model's name and `(time s, P(target) per target)`.
 pub type PosteriorCurve = (String, Vec<(f64, Vec<f64>)>);
@@ -15,75 +19,80 @@ pub fn posterior_svg(
 ) -> String {
     let (w, ph, m) = (720.0, 180.0, 50.0);
     let h = 40.0 + curves.len() as f64 * (ph + 30.0) + 20.0;
-    let mut s = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="22" font-size="13" font-family="sans-serif" text-anchor="middle">{}</text>"#,
-        w / 2.0,
-        xml_escape(title)
-    );
+    let names: Vec<&str> = curves.iter().map(|c| c.0.as_str()).collect();
+    let looks = chart::looks(&names);
+    let mut doc = chart::figure(w, h, title);
     let duration = duration.max(1e-6);
-    for (k, (name, curve)) in curves.iter().enumerate() {
+    for (k, ((name, curve), look)) in curves.iter().zip(&looks).enumerate() {
         let top = 40.0 + k as f64 * (ph + 30.0);
         let x = |t: f64| m + t / duration * (w - 2.0 * m);
         let y = |p: f64| top + ph - p * ph;
-        let _ = write!(
-            s,
-            r##"<rect x="{m}" y="{top}" width="{}" height="{ph}" fill="#fbfbf8" stroke="#999"/><text x="{}" y="{}" font-size="12" font-family="sans-serif">{name}: P(target) against time (s); dashed: stopping points</text>"##,
-            w - 2.0 * m,
-            m,
-            top - 5.0
-        );
+        doc = doc
+            .add(
+                Rectangle::new()
+                    .set("x", m)
+                    .set("y", top)
+                    .set("width", w - 2.0 * m)
+                    .set("height", ph)
+                    .set("fill", "#fbfbf8")
+                    .set("stroke", "#999999"),
+            )
+            .add(chart::text(
+                m,
+                top - 5.0,
+                format!("{name}: P(target) against time (s); dashed: stopping points"),
+                12.0,
+                "start",
+            ));
         for p in [0.0, 0.5, 1.0] {
-            let _ = write!(
-                s,
-                r#"<text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="end">{p}</text>"#,
+            doc = doc.add(chart::text(
                 m - 4.0,
-                y(p) + 3.0
-            );
+                y(p) + 3.0,
+                format!("{p}"),
+                10.0,
+                "end",
+            ));
         }
         for &f in stops {
             let xs = x(f * duration);
-            let _ = write!(
-                s,
-                r##"<line x1="{xs}" y1="{top}" x2="{xs}" y2="{}" stroke="#555" stroke-dasharray="4 3"/>"##,
-                top + ph
-            );
+            doc = doc.add(chart::reference_line(xs, top, xs, top + ph));
         }
         let targets = curve.first().map_or(0, |c| c.1.len());
-        // The target most probable at the end is drawn bold.
         let winner = curve.last().map_or(0, |(_, p)| {
             p.iter()
                 .enumerate()
                 .fold(0, |b, (i, v)| if *v > p[b] { i } else { b })
         });
-        for t in 0..targets {
+        // The others first, so the favoured target lies on top.
+        for t in (0..targets).filter(|&t| t != winner).chain([winner]) {
             let pts: Vec<String> = curve
                 .iter()
                 .map(|(time, p)| format!("{:.1},{:.1}", x(*time), y(p[t])))
                 .collect();
-            let hue = t * 20;
-            let width = if t == winner { 2.5 } else { 1.0 };
-            let _ = write!(
-                s,
-                r#"<polyline points="{}" fill="none" stroke="hsl({hue},65%,45%)" stroke-width="{width}"/>"#,
-                pts.join(" ")
-            );
+            let (stroke, width) = if t == winner {
+                (look.colour, 2.5)
+            } else {
+                ("#bbbbbb", 1.0)
+            };
+            let mut line = Polyline::new()
+                .set("points", pts.join(" "))
+                .set("fill", "none")
+                .set("stroke", stroke)
+                .set("stroke-width", width);
+            if let (true, Some(dash)) = (t == winner, look.dash) {
+                line = line.set("stroke-dasharray", dash);
+            }
+            doc = doc.add(line);
         }
         if let Some((time, _)) = curve.last() {
-            let _ = write!(
-                s,
-                r#"<text x="{}" y="{}" font-size="11" font-family="sans-serif">target {} (bold)</text>"#,
+            doc = doc.add(chart::text(
                 x(*time) - 70.0,
                 top + 14.0,
-                winner + 1
-            );
+                format!("target {} (bold)", winner + 1),
+                11.0,
+                "start",
+            ));
         }
     }
-    s.push_str("</svg>");
-    s
-}
-
-fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    doc.to_string()
 }

@@ -3,29 +3,66 @@
 //! experiment's trial order (so a merged set of shards writes what one
 //! unsharded run writes), then the summaries ([`super::summary`]).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
+use serde::Serialize;
+
+use super::table::{shortest, write_csv};
 use crate::error::Error;
 use crate::experiment::run::{RunSettings, read_trials};
 use crate::experiment::scores::Step;
-use crate::io::write_file;
+
+/// A row of `evidence.csv`: one (trial, window, goal) of BodyGen's evidence.
+#[derive(Default, Serialize)]
+struct EvidenceRow<'a> {
+    trial: &'a str,
+    environment: &'a str,
+    actor: &'a str,
+    target: usize,
+    q: usize,
+    window_start: usize,
+    goal: usize,
+    #[serde(serialize_with = "shortest")]
+    mean_dtw: f64,
+    #[serde(serialize_with = "shortest")]
+    sd_dtw: f64,
+}
+
+/// A row of `posteriors.csv`: one model's probability of one shown target at one stop.
+#[derive(Default, Serialize)]
+struct PosteriorRow<'a> {
+    trial: &'a str,
+    environment: &'a str,
+    actor: &'a str,
+    target: usize,
+    #[serde(serialize_with = "shortest")]
+    stop: f64,
+    frame: usize,
+    model: &'a str,
+    shown_target: usize,
+    #[serde(serialize_with = "shortest")]
+    probability: f64,
+}
 
 /// Writes the tables and figures of every finished trial in `out`; returns
 /// the steps between stops ([`crate::experiment::scores::steps`]).
 pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<Vec<Step>, Error> {
     let results = read_trials(out, settings)?;
-    let mut ev =
-        String::from("trial,environment,actor,target,q,window_start,goal,mean_dtw,sd_dtw\n");
-    let mut post =
-        String::from("trial,environment,actor,target,stop,frame,model,shown_target,probability\n");
+    let mut evidence = Vec::new();
+    let mut posteriors = Vec::new();
     for r in &results {
         for e in &r.evidence {
-            let _ = writeln!(
-                ev,
-                "{},{},{},{},{},{},{},{},{}",
-                r.trial, r.environment, r.actor, r.target, e.q, e.start, e.goal, e.mean, e.sd
-            );
+            evidence.push(EvidenceRow {
+                trial: &r.trial,
+                environment: &r.environment,
+                actor: &r.actor,
+                target: r.target,
+                q: e.q,
+                window_start: e.start,
+                goal: e.goal,
+                mean_dtw: e.mean,
+                sd_dtw: e.sd,
+            });
         }
         for p in &r.posteriors {
             let frame = r
@@ -33,16 +70,22 @@ pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<Vec<Step>, Err
                 .iter()
                 .find(|s| s.stop == p.stop)
                 .map_or(0, |s| s.frame);
-            for ((id, _), prob) in r.shown.iter().zip(&p.probabilities) {
-                let _ = writeln!(
-                    post,
-                    "{},{},{},{},{},{frame},{},{id},{prob}",
-                    r.trial, r.environment, r.actor, r.target, p.stop, p.model
-                );
+            for ((id, _), &probability) in r.shown.iter().zip(&p.probabilities) {
+                posteriors.push(PosteriorRow {
+                    trial: &r.trial,
+                    environment: &r.environment,
+                    actor: &r.actor,
+                    target: r.target,
+                    stop: p.stop,
+                    frame,
+                    model: &p.model,
+                    shown_target: *id,
+                    probability,
+                });
             }
         }
     }
-    write_file(&out.join("evidence.csv"), ev.as_bytes())?;
-    write_file(&out.join("posteriors.csv"), post.as_bytes())?;
+    write_csv(&out.join("evidence.csv"), &evidence)?;
+    write_csv(&out.join("posteriors.csv"), &posteriors)?;
     super::summary::write(out, &settings.experiment, &results)
 }

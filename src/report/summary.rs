@@ -6,15 +6,45 @@
 //! (`targets.csv`, the 3 × 6 heatmaps `targets-<model>.svg`).
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::Path;
 
+use serde::Serialize;
+
 use super::chart;
+use super::table::{fixed6, shortest, write_csv};
 use crate::error::Error;
 use crate::experiment::Experiment;
 use crate::experiment::run::TrialResult;
 use crate::experiment::scores::{Step, SummaryRow, models, scores, steps, summarize};
 use crate::io::write_file;
+
+/// A row of `summary.csv`.
+#[derive(Default, Serialize)]
+struct SummaryLine<'a> {
+    environment: &'a str,
+    #[serde(serialize_with = "shortest")]
+    stop: f64,
+    model: &'a str,
+    trials: usize,
+    #[serde(serialize_with = "fixed6")]
+    mean_p_correct: f64,
+    #[serde(serialize_with = "fixed6")]
+    accuracy: f64,
+    #[serde(serialize_with = "fixed6")]
+    chance: f64,
+}
+
+/// A row of `targets.csv`: one condition × model × stop × target.
+#[derive(Default, Serialize)]
+struct TargetLine<'a> {
+    environment: &'a str,
+    model: &'a str,
+    stop: &'a str,
+    target: usize,
+    trials: usize,
+    #[serde(serialize_with = "fixed6")]
+    mean_p_correct: f64,
+}
 
 /// Writes `summary.csv`, `steps.csv`, `targets.csv`, `summary.svg` and
 /// `targets-<model>.svg` into `out`; returns the steps between stops
@@ -25,17 +55,24 @@ pub fn write(
     results: &[TrialResult],
 ) -> Result<Vec<Step>, Error> {
     let rows = summarize(experiment, results);
-    let mut csv = String::from("environment,stop,model,trials,mean_p_correct,accuracy,chance\n");
-    for r in &rows {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{:.6},{:.6},{:.6}",
-            r.environment, r.stop, r.model, r.trials, r.mean_p_correct, r.accuracy, r.chance
-        );
-    }
-    write_file(&out.join("summary.csv"), csv.as_bytes())?;
+    let lines: Vec<SummaryLine> = rows
+        .iter()
+        .map(|r| SummaryLine {
+            environment: &r.environment,
+            stop: r.stop,
+            model: &r.model,
+            trials: r.trials,
+            mean_p_correct: r.mean_p_correct,
+            accuracy: r.accuracy,
+            chance: r.chance,
+        })
+        .collect();
+    write_csv(&out.join("summary.csv"), &lines)?;
     let steps = steps(experiment, results);
-    write_file(&out.join("steps.csv"), super::trend::csv(&steps).as_bytes())?;
+    write_file(
+        &out.join("steps.csv"),
+        super::trend::csv(&steps)?.as_bytes(),
+    )?;
     // Per target: (environment, model, stop, target) → (sum of P(correct), trials).
     let mut per_target: BTreeMap<(String, String, String, usize), (f64, usize)> = BTreeMap::new();
     for r in results {
@@ -53,18 +90,23 @@ pub fn write(
             e.1 += 1;
         }
     }
-    let mut tcsv = String::from("environment,model,stop,target,trials,mean_p_correct\n");
-    for ((env, model, stop, target), (sum, n)) in &per_target {
-        let _ = writeln!(
-            tcsv,
-            "{env},{model},{stop},{target},{n},{:.6}",
-            sum / *n as f64
-        );
-    }
-    write_file(&out.join("targets.csv"), tcsv.as_bytes())?;
+    let targets: Vec<TargetLine> = per_target
+        .iter()
+        .map(
+            |((environment, model, stop, target), (sum, n))| TargetLine {
+                environment,
+                model,
+                stop,
+                target: *target,
+                trials: *n,
+                mean_p_correct: sum / *n as f64,
+            },
+        )
+        .collect();
+    write_csv(&out.join("targets.csv"), &targets)?;
     write_file(
         &out.join("summary.svg"),
-        accuracy_svg(experiment, &rows).as_bytes(),
+        scores_svg(experiment, &rows).as_bytes(),
     )?;
     for m in models(results) {
         let svg = heatmap_svg(experiment, &m, &per_target);
@@ -73,80 +115,92 @@ pub fn write(
     Ok(steps)
 }
 
-/// Argmax accuracy against stop, one panel per condition, one line per model.
-fn accuracy_svg(experiment: &Experiment, rows: &[SummaryRow]) -> String {
-    let (pw, ph, m) = (260.0, 200.0, 45.0);
+/// A measure a summary row is drawn by: its name and how to read it.
+type Measure = (&'static str, fn(&SummaryRow) -> f64);
+
+/// Mean P(true target) (top row) and argmax accuracy (bottom row) against
+/// the stop, one panel per condition, one line per model; dashed: chance.
+/// The mean probability says something even of one trial a condition (the
+/// demo's), where the accuracy is 0 or 1 and the models' lines coincide.
+fn scores_svg(experiment: &Experiment, rows: &[SummaryRow]) -> String {
+    let (pw, ph, m, gap) = (260.0, 170.0, 45.0, 60.0);
     let n = experiment.conditions.len().max(1) as f64;
     // Wide enough for the title even with one condition.
-    let (w, h) = ((m + n * (pw + m)).max(620.0), ph + 110.0);
-    let mut s = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="20" font-size="13" font-family="sans-serif" text-anchor="middle">{}: argmax accuracy against the stopping point (dashed: chance)</text>"#,
-        w / 2.0,
-        experiment.name
+    let (w, h) = (
+        (m + n * (pw + m)).max(620.0),
+        40.0 + 2.0 * (ph + gap) + 30.0,
     );
-    let models: Vec<&String> = {
-        let mut v: Vec<&String> = Vec::new();
-        for r in rows {
-            if !v.contains(&&r.model) {
-                v.push(&r.model);
-            }
+    let mut doc = chart::figure(
+        w,
+        h,
+        &format!(
+            "{}: mean P(true target) and argmax accuracy against the stopping point (dashed: chance)",
+            experiment.name
+        ),
+    );
+    let mut models: Vec<&str> = Vec::new();
+    for r in rows {
+        if !models.contains(&r.model.as_str()) {
+            models.push(&r.model);
         }
-        v
-    };
+    }
+    let looks = chart::looks(&models);
     let (lo, hi) = experiment
         .stops
         .iter()
         .fold((1.0_f64, 0.0_f64), |(a, b), &x| (a.min(x), b.max(x)));
     let span = (hi - lo).max(1e-6);
-    for (k, c) in experiment.conditions.iter().enumerate() {
-        let left = m + k as f64 * (pw + m);
-        let top = 40.0;
-        let x = |stop: f64| left + (stop - lo) / span * pw;
-        let y = |v: f64| top + ph - v * ph;
-        let ticks: Vec<(String, f64)> = [0.0, 0.5, 1.0]
-            .iter()
-            .map(|&v| (format!("{v}"), y(v)))
-            .collect();
-        chart::panel(
-            &mut s,
-            (left, top, pw, ph),
-            &c.environment,
-            &ticks,
-            &experiment.stops,
-            x,
-        );
-        let here: Vec<&SummaryRow> = rows
-            .iter()
-            .filter(|r| r.environment == c.environment)
-            .collect();
-        if let Some(first) = here.first() {
-            let _ = write!(
-                s,
-                r##"<line x1="{left}" y1="{0}" x2="{1}" y2="{0}" stroke="#777" stroke-dasharray="4 3"/>"##,
-                y(first.chance),
-                left + pw
-            );
-        }
-        for (mi, model) in models.iter().enumerate() {
-            let pts: Vec<String> = here
+    let measures: [Measure; 2] = [
+        ("mean P(true target)", |r| r.mean_p_correct),
+        ("argmax accuracy", |r| r.accuracy),
+    ];
+    for (row, (measure, value)) in measures.iter().enumerate() {
+        let top = 40.0 + row as f64 * (ph + gap);
+        for (k, c) in experiment.conditions.iter().enumerate() {
+            let left = m + k as f64 * (pw + m);
+            let x = |stop: f64| left + 10.0 + (stop - lo) / span * (pw - 20.0);
+            let y = |v: f64| top + ph - v * ph;
+            let ticks: Vec<(String, f64)> = [0.0, 0.5, 1.0]
                 .iter()
-                .filter(|r| &&r.model == model)
-                .map(|r| format!("{:.1},{:.1}", x(r.stop), y(r.accuracy)))
+                .map(|&v| (format!("{v}"), y(v)))
                 .collect();
-            let _ = write!(
-                s,
-                r#"<polyline points="{}" fill="none" stroke="{}" stroke-width="2"/>"#,
-                pts.join(" "),
-                chart::colour(mi)
+            let label = format!("{}: {measure}", c.environment);
+            doc = chart::panel(
+                doc,
+                (left, top, pw, ph),
+                &label,
+                &ticks,
+                &experiment.stops,
+                x,
             );
+            let here: Vec<&SummaryRow> = rows
+                .iter()
+                .filter(|r| r.environment == c.environment)
+                .collect();
+            if let Some(first) = here.first() {
+                doc = doc.add(chart::reference_line(
+                    left,
+                    y(first.chance),
+                    left + pw,
+                    y(first.chance),
+                ));
+            }
+            for (model, look) in models.iter().zip(&looks) {
+                let points: Vec<(f64, f64)> = here
+                    .iter()
+                    .filter(|r| r.model == *model)
+                    .map(|r| (x(r.stop), y(value(r))))
+                    .collect();
+                doc = chart::series(doc, &points, *look);
+            }
         }
     }
-    chart::legend(&mut s, &models, m, h);
-    s.push_str("</svg>");
-    s
+    chart::legend(doc, &models, &looks, m, h).to_string()
 }
 
-/// One model's 3 × 6 heatmaps of mean P(true target), averaged over stops, one per condition.
+/// One model's 3 × 6 heatmaps of mean P(true target), averaged over stops,
+/// one per condition; darker is surer of the true target (one hue, so it
+/// reads the same to every eye and in grey).
 fn heatmap_svg(
     experiment: &Experiment,
     model: &str,
@@ -155,10 +209,13 @@ fn heatmap_svg(
     let (cell, m) = (40.0, 30.0);
     let n = experiment.conditions.len().max(1) as f64;
     let (w, h) = ((m + n * (6.0 * cell + m)).max(620.0), 3.0 * cell + 90.0);
-    let mut s = format!(
-        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 {w} {h}" width="{w}" height="{h}"><rect width="100%" height="100%" fill="white"/><text x="{}" y="18" font-size="13" font-family="sans-serif" text-anchor="middle">{}: {model}, mean P(true target) per target, over all stops (far row on top)</text>"#,
-        w / 2.0,
-        experiment.name
+    let mut doc = chart::figure(
+        w,
+        h,
+        &format!(
+            "{}: {model}, mean P(true target) per target, over all stops (far row on top)",
+            experiment.name
+        ),
     );
     for (k, c) in experiment.conditions.iter().enumerate() {
         let left = m + k as f64 * (6.0 * cell + m);
@@ -170,30 +227,36 @@ fn heatmap_svg(
                 .fold((0.0, 0), |(s, c), (_, (v, n))| (s + v, c + n));
             let (row, col) = ((target - 1) / 6, (target - 1) % 6);
             let (x, y) = (left + col as f64 * cell, top + (2 - row) as f64 * cell);
-            let (fill, label) = if count > 0 {
+            let (fill, label, ink) = if count > 0 {
                 let v = sum / count as f64;
-                (
-                    format!("hsl(210,70%,{:.0}%)", 95.0 - 60.0 * v),
-                    format!("{v:.2}"),
-                )
+                let light = 95.0 - 60.0 * v;
+                let ink = if light < 55.0 { "white" } else { "black" };
+                (format!("hsl(210,70%,{light:.0}%)"), format!("{v:.2}"), ink)
             } else {
-                ("#eee".to_string(), "–".to_string())
+                ("#eeeeee".to_string(), "–".to_string(), "black")
             };
-            let _ = write!(
-                s,
-                r##"<rect x="{x}" y="{y}" width="{cell}" height="{cell}" fill="{fill}" stroke="white"/><text x="{}" y="{}" font-size="10" font-family="sans-serif" text-anchor="middle">{label}</text>"##,
-                x + cell / 2.0,
-                y + cell / 2.0 + 3.0
-            );
+            doc = doc
+                .add(
+                    svg::node::element::Rectangle::new()
+                        .set("x", x)
+                        .set("y", y)
+                        .set("width", cell)
+                        .set("height", cell)
+                        .set("fill", fill)
+                        .set("stroke", "white"),
+                )
+                .add(
+                    chart::text(x + cell / 2.0, y + cell / 2.0 + 3.0, label, 10.0, "middle")
+                        .set("fill", ink),
+                );
         }
-        let _ = write!(
-            s,
-            r#"<text x="{}" y="{}" font-size="12" font-family="sans-serif" text-anchor="middle">{}</text>"#,
+        doc = doc.add(chart::text(
             left + 3.0 * cell,
             top + 3.0 * cell + 20.0,
-            c.environment
-        );
+            c.environment.as_str(),
+            12.0,
+            "middle",
+        ));
     }
-    s.push_str("</svg>");
-    s
+    doc.to_string()
 }

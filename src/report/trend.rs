@@ -6,35 +6,58 @@
 
 use std::fmt::Write as _;
 
+use serde::Serialize;
+
+use super::table::{fixed6, shortest, to_csv};
+use crate::error::Error;
 use crate::experiment::Experiment;
 use crate::experiment::scores::{Step, Verdict};
 
+/// A row of `steps.csv`.
+#[derive(Default, Serialize)]
+struct StepLine<'a> {
+    environment: &'a str,
+    model: &'a str,
+    #[serde(serialize_with = "shortest")]
+    from_stop: f64,
+    #[serde(serialize_with = "shortest")]
+    to_stop: f64,
+    trials: usize,
+    #[serde(serialize_with = "fixed6")]
+    mean_p_change: f64,
+    #[serde(serialize_with = "fixed6")]
+    mean_p_low: f64,
+    #[serde(serialize_with = "fixed6")]
+    mean_p_high: f64,
+    #[serde(serialize_with = "fixed6")]
+    accuracy_change: f64,
+    #[serde(serialize_with = "fixed6")]
+    accuracy_low: f64,
+    #[serde(serialize_with = "fixed6")]
+    accuracy_high: f64,
+    verdict: &'a str,
+}
+
 /// `steps.csv`.
-pub fn csv(steps: &[Step]) -> String {
-    let mut s = String::from(
-        "environment,model,from_stop,to_stop,trials,mean_p_change,mean_p_low,mean_p_high,\
-         accuracy_change,accuracy_low,accuracy_high,verdict\n",
-    );
-    for st in steps {
-        let (p, a) = (st.p_correct, st.accuracy);
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
-            st.environment,
-            st.model,
-            st.from,
-            st.to,
-            st.trials,
-            p.mean,
-            p.low,
-            p.high,
-            a.mean,
-            a.low,
-            a.high,
-            st.verdict().name()
-        );
-    }
-    s
+pub fn csv(steps: &[Step]) -> Result<String, Error> {
+    let lines: Vec<StepLine> = steps
+        .iter()
+        .map(|st| StepLine {
+            environment: &st.environment,
+            model: &st.model,
+            from_stop: st.from,
+            to_stop: st.to,
+            trials: st.trials,
+            mean_p_change: st.p_correct.mean,
+            mean_p_low: st.p_correct.low,
+            mean_p_high: st.p_correct.high,
+            accuracy_change: st.accuracy.mean,
+            accuracy_low: st.accuracy.low,
+            accuracy_high: st.accuracy.high,
+            verdict: st.verdict().name(),
+        })
+        .collect();
+    to_csv(&lines)
 }
 
 /// One line for people: the steps between neighbouring stops that fall, and
@@ -153,7 +176,7 @@ mod tests {
                 && line.contains("no rise from the first stop to the last: standing falling 0.2→0.8, standing noisy 0.2→0.8"),
             "{line}"
         );
-        let table = csv(&steps);
+        let table = csv(&steps).expect("steps.csv");
         assert_eq!(table.lines().count(), 1 + 9);
         assert!(table.contains("standing,falling,0.5,0.8,36,-0.500000,-0.500000,-0.500000,-1.000000,-1.000000,-1.000000,falls"), "{table}");
     }

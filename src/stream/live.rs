@@ -506,13 +506,3 @@ fn spawn_planner(
         handle: Some(handle),
     })
 }
-
-/// The p-quantile (0–1) of `x`, s; NaN when empty.
-pub fn quantile(x: &[f64], p: f64) -> f64 {
-    if x.is_empty() {
-        return f64::NAN;
-    }
-    let mut v = x.to_vec();
-    v.sort_by(f64::total_cmp);
-    v[((v.len() - 1) as f64 * p).round() as usize]
-}
