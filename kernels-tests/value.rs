@@ -8,7 +8,7 @@ use bodygen::dynamics::{Data, kinematics};
 use bodygen::gpu::mirror::value::{ensemble_value, pack_features};
 use bodygen::gpu::rollout::{RolloutBatch, RolloutKernel, RolloutSetup, Split};
 use bodygen::scene::Scene;
-use bodygen::value::train::{TrainConfig, fit, fit_error};
+use bodygen::train::{TrainConfig, fit, fit_error};
 use bodygen::value::{HIDDEN, Mlp, ValueEnsemble, ValueMeta, combine, feature_count, features};
 use rand::{Rng, SeedableRng};
 
