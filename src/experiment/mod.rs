@@ -17,6 +17,7 @@
 //!   distractors, no two of the shown targets neighbours in a row or column
 //!   of the 3 × 6 grid, drawn per trial from `seed` and the trial's name.
 
+pub mod agreement;
 pub mod run;
 pub mod scores;
 

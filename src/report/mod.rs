@@ -3,6 +3,7 @@
 //! the throughput sweep. Tables go through [`table`] (the `csv` crate),
 //! figures through [`chart`] (the `svg` crate, one look per model).
 
+pub mod agreement;
 pub mod chart;
 pub mod fit;
 pub mod html;
