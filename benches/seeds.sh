@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Does BodyGen's answer belong to the model or to the planner's seed? Runs
+# Experiment 1 (or one condition of it) twice, with bodygen_seed 1 and 2 and
+# every other setting the same, then `bodygen agreement` on the two results
+# folders: per condition × stop × model the share of trials with the same
+# most probable target, r of the log-posteriors and the mean total-variation
+# distance (the heuristics draw nothing, so they agree perfectly).
+#
+#   benches/seeds.sh [CONDITION] [WORK]     CONDITION: standing, sitting,
+#                                           obstacle or all (default all);
+#                                           WORK default target/seeds
+# Environment: ADAPTER (a substring of the adapter's name), MODELS (extra
+# lines for the experiment's [models] table, e.g. "bodygen_samples = 128").
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+condition="${1:-all}"
+work="${2:-$root/target/seeds}"
+mkdir -p "$work"
+cargo build --release --manifest-path "$root/Cargo.toml"
+bodygen="$root/target/release/bodygen"
+adapter=()
+if [ -n "${ADAPTER:-}" ]; then adapter=(--adapter "$ADAPTER"); fi
+"$bodygen" synth --experiment exp1 --out "$work/stimuli" >/dev/null
+for seed in 1 2; do
+  toml="$work/exp1-seed$seed.toml"
+  {
+    echo 'name = "exp1"'
+    echo 'description = "Experiment 1, BodyGen seed '"$seed"'"'
+    echo 'stops = [0.2, 0.35, 0.5, 0.65, 0.8]'
+    echo '[targets]'
+    echo 'layout = "fixed"'
+    for env in standing sitting obstacle; do
+      if [ "$condition" = all ] || [ "$condition" = "$env" ]; then
+        echo '[[conditions]]'
+        echo "environment = \"$env\""
+        echo 'actors = ["male", "female"]'
+      fi
+    done
+    echo '[models]'
+    echo "bodygen_seed = $seed"
+    echo "${MODELS:-}"
+  } >"$toml"
+  rm -rf "$work/seed$seed"
+  start=$(date +%s)
+  "$bodygen" run --experiment "$toml" --recordings "$work/stimuli" \
+    --out "$work/seed$seed" "${adapter[@]}" 2>"$work/seed$seed.log"
+  echo "seed $seed: $(( $(date +%s) - start )) s"
+done
+"$bodygen" agreement "$work/seed1" "$work/seed2" --out "$work/agreement.csv"
+column -s, -t <"$work/agreement.csv"
