@@ -33,10 +33,9 @@ use crate::heuristics::{Heuristic, active_wrist};
 use crate::ik::{IkFit, IkOptions};
 use crate::inference::{BodyGen, Evidence, Observer, stop_frame};
 use crate::io::write_file;
-use crate::planner::Planner;
+use crate::planner::{Planner, ValueChoice};
 use crate::recording::Recording;
 use crate::scene::Scene;
-use crate::value::ValueEnsemble;
 
 /// The format of the files in a results folder.
 /// 3: a BodyGen run's goals draw one noise stream (common random numbers).
@@ -294,12 +293,14 @@ impl Cache<'_> {
         }
         let models = &self.experiment.models;
         let config = models.bodygen().plan;
-        let value = if models.bodygen_value {
-            ValueEnsemble::builtin(actor, env).transpose()?
+        let choice = if models.bodygen_value {
+            ValueChoice::Builtin
         } else {
-            None
+            ValueChoice::None
         };
         let scene = self.scene(env, actor)?.clone();
+        // Where none ships, BodyGen plans without one (as `bodygen plan` says on stderr).
+        let (value, _notes) = choice.resolve(&scene)?;
         let ctx = self.ctx()?;
         let planner = Planner::for_scene(ctx, &scene, &config, value.as_ref())?;
         self.planners.insert(key, planner);
