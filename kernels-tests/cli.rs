@@ -1,22 +1,14 @@
 //! The `bodygen` binary as a user runs it: simulate (formats, errors, partial
 //! output), scene pictures, bench JSON and the demo.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 
 mod support;
-use support::{bodygen, gpu_tests_skipped, temp_dir};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use support::{bodygen, gpu_tests_skipped, root, s, temp_dir};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf8 path")
 }
 
 #[test]

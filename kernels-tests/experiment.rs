@@ -4,22 +4,15 @@
 //! and merged, writes exactly what one uninterrupted run writes. The runs
 //! need the GPU (lavapipe in CI); `BODYGEN_SKIP_GPU_TESTS=1` skips them.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 
 use bodygen::experiment::{Experiment, TargetLayout, Trial, adjacent, distractors};
 use bodygen::scene::Scene;
 use bodygen::synth::{SynthOptions, synthesize};
 
 mod support;
-use support::gpu_tests_skipped;
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodygen-exp-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+use support::{bodygen, gpu_tests_skipped, s, temp_dir};
 
 #[test]
 fn the_builtin_experiments_parse_and_list_their_trials() {
@@ -172,17 +165,6 @@ bodygen_iterations = 1
 bodygen_q = [8]
 bodygen_value = false
 "#;
-
-fn bodygen(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bodygen"))
-        .args(args)
-        .output()
-        .expect("run bodygen")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf8 path")
-}
 
 const TABLES: [&str; 6] = [
     "evidence.csv",

@@ -4,17 +4,16 @@
 //!
 //! The references were written by `kernels-tests/oracle/make_mujoco_reference.py`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use bodygen::dynamics::{Data, step};
 use bodygen::mjcf;
 use bodygen::trajectory::{TrajectoryWriter, read_controls};
 
-const TOLERANCE: f64 = 1e-6;
+mod support;
+use support::root;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+const TOLERANCE: f64 = 1e-6;
 
 struct Reference {
     header: Vec<String>,

@@ -1,7 +1,7 @@
 //! Observations: recordings (Panoptic and compact, with bad input), the
 //! synthetic actor, inverse kinematics and the heuristics' posteriors.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use bodygen::Error;
 use bodygen::dynamics::{Data, kinematics};
@@ -12,12 +12,8 @@ use bodygen::scene::{ACTORS, ENVIRONMENTS, Scene};
 use bodygen::synth::{Hand, SynthOptions, synthesize};
 use glam::DVec3;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodygen-obs-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+mod support;
+use support::temp_dir;
 
 /// The default trial to `target` without keypoint noise.
 fn noise_free(scene: &Scene, target: usize) -> bodygen::synth::SynthTrial {

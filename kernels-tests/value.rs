@@ -13,7 +13,7 @@ use bodygen::value::{HIDDEN, Mlp, ValueEnsemble, ValueMeta, combine, feature_cou
 use rand::{Rng, SeedableRng};
 
 mod support;
-use support::device;
+use support::{device, temp_dir};
 
 /// An ensemble with random weights and scalings for `nv` dofs.
 fn random_ensemble(nv: usize, members: usize, kappa: f32, seed: u64) -> ValueEnsemble {
@@ -87,7 +87,7 @@ fn the_soft_minimum_lies_between_the_minimum_and_the_mean() {
 
 #[test]
 fn safetensors_files_round_trip_and_bad_ones_are_named() {
-    let dir = std::env::temp_dir().join(format!("bodygen-value-{}", std::process::id()));
+    let dir = temp_dir("value");
     let path = dir.join("v.safetensors");
     let e = random_ensemble(13, 5, 0.0, 4);
     e.save(&path).expect("save");

@@ -1,10 +1,12 @@
 //! What the tests share: whether the GPU tests run and the device they run
-//! on, the `bodygen` binary, and fresh temporary folders. Each test file
-//! includes this module; not every file needs all of it.
+//! on, the `bodygen` binary, the repository's files, and fresh temporary
+//! folders. Each test file includes this module; not every file needs all
+//! of it.
 #![allow(dead_code, reason = "each test crate uses what it needs")]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use bodygen::gpu::context::{AdapterRequest, GpuContext};
 
@@ -27,9 +29,24 @@ pub fn bodygen_ok(args: &[&str]) -> String {
     String::from_utf8(out.stdout).expect("utf-8 output")
 }
 
-/// An empty folder `bodygen-<name>-<pid>` in the system's temporary folder.
+/// The repository's root (where `Cargo.toml` is).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `p` as a command-line argument.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("utf8 path")
+}
+
+/// A fresh, empty folder `bodygen-<name>-<pid>-<n>` in the system's temporary
+/// folder: `n` counts this process's calls, so no two calls (no two tests
+/// running in parallel, nor two test binaries) share one, whatever names they
+/// pass. A leftover of an earlier process with the same id is emptied.
 pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodygen-{name}-{}", std::process::id()));
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("bodygen-{name}-{}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
