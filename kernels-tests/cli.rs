@@ -1,5 +1,6 @@
 //! The `bodygen` binary as a user runs it: simulate (formats, errors, partial
-//! output), scene pictures, bench JSON and the demo.
+//! output), scene pictures, bench JSON, the demo, plan and train-value, and
+//! synth and infer.
 
 use std::path::Path;
 use std::process::Output;
@@ -481,4 +482,85 @@ fn train_value_writes_an_ensemble_that_plan_reads() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn cli_synth_and_infer() {
+    let dir = temp_dir("cli");
+    let o = bodygen(&[
+        "synth",
+        "--scene",
+        "obstacle",
+        "--actor",
+        "female",
+        "--target",
+        "15",
+        "--seed",
+        "3",
+        "--out",
+        s(&dir),
+        "--svg",
+        s(&dir.join("paths.svg")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        dir.join("obstacle-female-t15").is_dir() && dir.join("obstacle-female-t15.csv").is_file()
+    );
+    let out = dir.join("post.csv");
+    let rec = dir.join("obstacle-female-t15");
+    let o = bodygen(&[
+        "infer",
+        "--scene",
+        "obstacle",
+        "--actor",
+        "female",
+        "--recording",
+        s(&rec),
+        "--models",
+        "distance,linh,paramh",
+        "--out",
+        s(&out),
+        "--svg",
+        s(&dir.join("post.svg")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = std::fs::read_to_string(&out).expect("posterior");
+    assert_eq!(table.lines().count(), 1 + 3 * 5 * 18);
+    for stop in ["0.2", "0.8"] {
+        for model in ["distance", "linh", "paramh"] {
+            let total: f64 = table
+                .lines()
+                .filter(|l| l.starts_with(&format!("{stop},")) && l.contains(&format!(",{model},")))
+                .map(|l| {
+                    l.rsplit(',')
+                        .next()
+                        .and_then(|p| p.parse::<f64>().ok())
+                        .unwrap_or(0.0)
+                })
+                .sum();
+            assert!(
+                (total - 1.0).abs() < 1e-4,
+                "{model} at {stop}: probabilities sum to {total}"
+            );
+        }
+    }
+    assert!(
+        std::fs::read_to_string(dir.join("post.svg"))
+            .expect("svg")
+            .contains("paramh")
+    );
+    let o = bodygen(&[
+        "infer",
+        "--recording",
+        s(&rec),
+        "--models",
+        "bogus",
+        "--out",
+        s(&out),
+    ]);
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no model \"bogus\"")
+    );
+    let o = bodygen(&["infer", "--recording", "no/such/dir", "--out", s(&out)]);
+    assert!(!o.status.success());
 }

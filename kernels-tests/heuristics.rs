@@ -1,8 +1,13 @@
-//! The heuristics' building blocks against numpy and scipy: the 3-D line fit
-//! (SVD), the per-axis parabola (polyfit) and the point-to-curve distance
-//! (minimize_scalar). References by `kernels-tests/oracle/make_heuristics_reference.py`.
+//! The heuristics: their building blocks against numpy and scipy (the 3-D
+//! line fit (SVD), the per-axis parabola (polyfit) and the point-to-curve
+//! distance (minimize_scalar); references by
+//! `kernels-tests/oracle/make_heuristics_reference.py`), and their posteriors
+//! on synthetic reaches.
 
-use bodygen::heuristics::{fit_line, fit_parabola};
+use bodygen::heuristics::{Heuristic, active_wrist, fit_line, fit_parabola, posterior};
+use bodygen::ik::{IkOptions, fit};
+use bodygen::scene::Scene;
+use bodygen::synth::{SynthOptions, synthesize};
 use glam::DVec3;
 
 #[derive(serde::Deserialize)]
@@ -56,5 +61,56 @@ fn line_parabola_and_curve_distance_match_numpy_and_scipy() {
                 "case {i}: distance {got} vs scipy {want}"
             );
         }
+    }
+}
+
+#[test]
+fn heuristics_grow_surer_of_the_true_target_as_the_reach_unfolds() {
+    let scene = Scene::load("standing", "male").expect("scene");
+    let models = [
+        Heuristic::Distance { theta: 10.0 },
+        Heuristic::LinH {
+            history: 5,
+            shifts: 2,
+            beta: 10.0,
+        },
+        Heuristic::ParamH {
+            history: 8,
+            shifts: 2,
+            beta: 10.0,
+            extrapolate: 1.0,
+        },
+    ];
+    for h in models {
+        let (mut early, mut late) = (0.0, 0.0);
+        for target in 1..=18 {
+            let t = synthesize(
+                &scene,
+                target,
+                &SynthOptions {
+                    seed: 9,
+                    ..SynthOptions::default()
+                },
+            )
+            .expect("synth");
+            let f = fit(&scene.model, &t.recording, &IkOptions::default()).expect("ik");
+            let n = f.times.len();
+            let prob = |fraction: f64| {
+                let stop = ((n - 1) as f64 * fraction).round() as usize;
+                let w = active_wrist(&f.wrists[..=stop]);
+                let path: Vec<DVec3> = f.wrists.iter().map(|x| x[w]).collect();
+                posterior(
+                    &h.log_likelihoods(&path, &f.times, stop, &scene.targets)
+                        .expect("ll"),
+                )[target - 1]
+            };
+            early += prob(0.35) / 18.0;
+            late += prob(0.8) / 18.0;
+        }
+        assert!(
+            late > early && late > 2.0 / 18.0,
+            "{}: mean P(true target) {early:.3} at 35 %, {late:.3} at 80 %",
+            h.name()
+        );
     }
 }

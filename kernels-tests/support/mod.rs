@@ -1,7 +1,7 @@
 //! What the tests share: whether the GPU tests run and the device they run
-//! on, the `bodygen` binary, the repository's files, and fresh temporary
-//! folders. Each test file includes this module; not every file needs all
-//! of it.
+//! on, the `bodygen` binary, the repository's files, fresh temporary folders
+//! and synthetic trials. Each test file includes this module; not every file
+//! needs all of it.
 #![allow(dead_code, reason = "each test crate uses what it needs")]
 
 use std::path::{Path, PathBuf};
@@ -9,6 +9,8 @@ use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use bodygen::gpu::context::{AdapterRequest, GpuContext};
+use bodygen::scene::Scene;
+use bodygen::synth::{Hand, SynthOptions, synthesize};
 
 /// Runs the `bodygen` binary with `args`.
 pub fn bodygen(args: &[&str]) -> Output {
@@ -71,4 +73,37 @@ pub fn device() -> Option<GpuContext> {
         Ok(ctx) => Some(ctx),
         Err(e) => panic!("{e} (set BODYGEN_SKIP_GPU_TESTS=1 to skip the GPU tests)"),
     }
+}
+
+/// The default trial to `target` without keypoint noise.
+pub fn noise_free(scene: &Scene, target: usize) -> bodygen::synth::SynthTrial {
+    let options = SynthOptions {
+        noise: 0.0,
+        ..SynthOptions::default()
+    };
+    synthesize(scene, target, &options)
+        .unwrap_or_else(|e| panic!("{}/{}: {e}", scene.environment, scene.actor))
+}
+
+/// `env`'s `actor` reaching for `target`, the hand chosen as usual, with
+/// keypoint noise `noise` (m per axis) and seed `seed`.
+pub fn trial(
+    env: &str,
+    actor: &str,
+    target: usize,
+    noise: f64,
+    seed: u64,
+) -> (Scene, bodygen::synth::SynthTrial) {
+    let scene = Scene::load(env, actor).expect("scene");
+    let t = synthesize(
+        &scene,
+        target,
+        &SynthOptions {
+            hand: Hand::Auto,
+            seed,
+            noise,
+        },
+    )
+    .expect("synth");
+    (scene, t)
 }
