@@ -1,12 +1,12 @@
 //! The `bodygen` binary as a user runs it: simulate (formats, errors, partial
-//! output), scene pictures, bench JSON, the demo, plan and train-value, and
-//! synth and infer.
+//! output), scene pictures, bench JSON, the demo, plan and train-value, synth
+//! and infer, and observers, fit and report.
 
 use std::path::Path;
 use std::process::Output;
 
 mod support;
-use support::{bodygen, gpu_tests_skipped, root, s, temp_dir};
+use support::{bodygen, bodygen_ok, fit_data, gpu_tests_skipped, root, s, temp_dir};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -563,4 +563,73 @@ fn cli_synth_and_infer() {
     );
     let o = bodygen(&["infer", "--recording", "no/such/dir", "--out", s(&out)]);
     assert!(!o.status.success());
+}
+
+#[test]
+fn observers_fit_and_report_from_the_command_line() {
+    let dir = temp_dir("fit-cli");
+    let results = fit_data("results");
+    let experiment = fit_data("experiment.toml");
+    let answers = dir.join("responses.csv");
+    let fit = dir.join("fit");
+    let report = dir.join("report");
+    bodygen_ok(&[
+        "observers",
+        "--experiment",
+        experiment.to_str().expect("utf-8"),
+        "--results",
+        results.to_str().expect("utf-8"),
+        "--subjects",
+        "8",
+        "--out",
+        answers.to_str().expect("utf-8"),
+    ]);
+    bodygen_ok(&[
+        "fit",
+        "--results",
+        results.to_str().expect("utf-8"),
+        "--responses",
+        answers.to_str().expect("utf-8"),
+        "--truth",
+        dir.join("responses.truth.csv").to_str().expect("utf-8"),
+        "--bootstrap",
+        "100",
+        "--out",
+        fit.to_str().expect("utf-8"),
+    ]);
+    for f in [
+        "group.csv",
+        "crossval.csv",
+        "subjects.csv",
+        "targets.csv",
+        "recovery.csv",
+        "recovery-rates.csv",
+        "parameters.csv",
+        "crossval.svg",
+        "subjects.svg",
+        "targets.svg",
+    ] {
+        assert!(fit.join(f).exists(), "fit/{f} missing");
+    }
+    bodygen_ok(&[
+        "report",
+        "--fit",
+        fit.to_str().expect("utf-8"),
+        "--out",
+        report.to_str().expect("utf-8"),
+    ]);
+    let page = std::fs::read_to_string(report.join("index.html")).expect("index.html");
+    assert!(page.contains("<svg") && page.contains("Cross-validated") && page.contains("<table>"));
+    // Another experiment's name is refused.
+    let out = bodygen(&[
+        "observers",
+        "--experiment",
+        "exp1",
+        "--results",
+        results.to_str().expect("utf-8"),
+        "--out",
+        dir.join("x.csv").to_str().expect("utf-8"),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fit-fixture"));
 }

@@ -4,8 +4,6 @@
 //! and parameter recovery on synthetic observers (small scale: the 36
 //! stimuli of `kernels-tests/data/fit/results`, made by `make-results.sh`).
 
-use std::path::{Path, PathBuf};
-
 use bodygen::adam::Adam;
 use bodygen::experiment::run::{read_settings, read_trials};
 use bodygen::fit::analysis::{FitOptions, analyse};
@@ -15,16 +13,10 @@ use bodygen::fit::responses;
 use bodygen::fit::stimuli::{Family, Stimuli};
 
 mod support;
-use support::{bodygen, bodygen_ok, temp_dir};
-
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("kernels-tests/data/fit")
-        .join(name)
-}
+use support::{fit_data, temp_dir};
 
 fn rows(name: &str) -> Vec<Vec<String>> {
-    let text = std::fs::read_to_string(data(name)).expect("reference file");
+    let text = std::fs::read_to_string(fit_data(name)).expect("reference file");
     text.lines()
         .skip(1)
         .map(|l| l.split(',').map(str::to_string).collect())
@@ -140,12 +132,12 @@ fn the_response_models_fit_matches_scipy() {
 }
 
 fn fixture() -> Stimuli {
-    Stimuli::load(&data("results")).expect("the fitting fixture (make-results.sh)")
+    Stimuli::load(&fit_data("results")).expect("the fitting fixture (make-results.sh)")
 }
 
 #[test]
 fn the_costs_reproduce_the_posteriors_the_run_wrote() {
-    let dir = data("results");
+    let dir = fit_data("results");
     let settings = read_settings(&dir).expect("run.json");
     let trials = read_trials(&dir, &settings).expect("trials");
     let stimuli = Stimuli::new(&settings, &trials).expect("stimuli");
@@ -295,73 +287,4 @@ fn synthetic_observers_are_recovered() {
     for c in &report.cells {
         assert!(c.low <= c.mean && c.mean <= c.high, "{c:?}");
     }
-}
-
-#[test]
-fn observers_fit_and_report_from_the_command_line() {
-    let dir = temp_dir("fit-cli");
-    let results = data("results");
-    let experiment = data("experiment.toml");
-    let answers = dir.join("responses.csv");
-    let fit = dir.join("fit");
-    let report = dir.join("report");
-    bodygen_ok(&[
-        "observers",
-        "--experiment",
-        experiment.to_str().expect("utf-8"),
-        "--results",
-        results.to_str().expect("utf-8"),
-        "--subjects",
-        "8",
-        "--out",
-        answers.to_str().expect("utf-8"),
-    ]);
-    bodygen_ok(&[
-        "fit",
-        "--results",
-        results.to_str().expect("utf-8"),
-        "--responses",
-        answers.to_str().expect("utf-8"),
-        "--truth",
-        dir.join("responses.truth.csv").to_str().expect("utf-8"),
-        "--bootstrap",
-        "100",
-        "--out",
-        fit.to_str().expect("utf-8"),
-    ]);
-    for f in [
-        "group.csv",
-        "crossval.csv",
-        "subjects.csv",
-        "targets.csv",
-        "recovery.csv",
-        "recovery-rates.csv",
-        "parameters.csv",
-        "crossval.svg",
-        "subjects.svg",
-        "targets.svg",
-    ] {
-        assert!(fit.join(f).exists(), "fit/{f} missing");
-    }
-    bodygen_ok(&[
-        "report",
-        "--fit",
-        fit.to_str().expect("utf-8"),
-        "--out",
-        report.to_str().expect("utf-8"),
-    ]);
-    let page = std::fs::read_to_string(report.join("index.html")).expect("index.html");
-    assert!(page.contains("<svg") && page.contains("Cross-validated") && page.contains("<table>"));
-    // Another experiment's name is refused.
-    let out = bodygen(&[
-        "observers",
-        "--experiment",
-        "exp1",
-        "--results",
-        results.to_str().expect("utf-8"),
-        "--out",
-        dir.join("x.csv").to_str().expect("utf-8"),
-    ]);
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("fit-fixture"));
 }

@@ -36,6 +36,11 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `name` in `kernels-tests/data/fit`: the fitting's fixture and references.
+pub fn fit_data(name: &str) -> PathBuf {
+    root().join("kernels-tests/data/fit").join(name)
+}
+
 /// `p` as a command-line argument.
 pub fn s(p: &Path) -> &str {
     p.to_str().expect("utf8 path")
