@@ -1,22 +1,15 @@
 //! The `bodygen` binary as a user runs it: simulate (formats, errors, partial
-//! output), scene pictures, bench JSON and the demo.
+//! output), scene pictures, bench JSON, the demo, plan and train-value, synth
+//! and infer, and observers, fit and report.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 
 mod support;
-use support::{bodygen, gpu_tests_skipped, temp_dir};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use support::{bodygen, bodygen_ok, fit_data, gpu_tests_skipped, root, s, temp_dir};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf8 path")
 }
 
 #[test]
@@ -489,4 +482,154 @@ fn train_value_writes_an_ensemble_that_plan_reads() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn cli_synth_and_infer() {
+    let dir = temp_dir("cli");
+    let o = bodygen(&[
+        "synth",
+        "--scene",
+        "obstacle",
+        "--actor",
+        "female",
+        "--target",
+        "15",
+        "--seed",
+        "3",
+        "--out",
+        s(&dir),
+        "--svg",
+        s(&dir.join("paths.svg")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        dir.join("obstacle-female-t15").is_dir() && dir.join("obstacle-female-t15.csv").is_file()
+    );
+    let out = dir.join("post.csv");
+    let rec = dir.join("obstacle-female-t15");
+    let o = bodygen(&[
+        "infer",
+        "--scene",
+        "obstacle",
+        "--actor",
+        "female",
+        "--recording",
+        s(&rec),
+        "--models",
+        "distance,linh,paramh",
+        "--out",
+        s(&out),
+        "--svg",
+        s(&dir.join("post.svg")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = std::fs::read_to_string(&out).expect("posterior");
+    assert_eq!(table.lines().count(), 1 + 3 * 5 * 18);
+    for stop in ["0.2", "0.8"] {
+        for model in ["distance", "linh", "paramh"] {
+            let total: f64 = table
+                .lines()
+                .filter(|l| l.starts_with(&format!("{stop},")) && l.contains(&format!(",{model},")))
+                .map(|l| {
+                    l.rsplit(',')
+                        .next()
+                        .and_then(|p| p.parse::<f64>().ok())
+                        .unwrap_or(0.0)
+                })
+                .sum();
+            assert!(
+                (total - 1.0).abs() < 1e-4,
+                "{model} at {stop}: probabilities sum to {total}"
+            );
+        }
+    }
+    assert!(
+        std::fs::read_to_string(dir.join("post.svg"))
+            .expect("svg")
+            .contains("paramh")
+    );
+    let o = bodygen(&[
+        "infer",
+        "--recording",
+        s(&rec),
+        "--models",
+        "bogus",
+        "--out",
+        s(&out),
+    ]);
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no model \"bogus\"")
+    );
+    let o = bodygen(&["infer", "--recording", "no/such/dir", "--out", s(&out)]);
+    assert!(!o.status.success());
+}
+
+#[test]
+fn observers_fit_and_report_from_the_command_line() {
+    let dir = temp_dir("fit-cli");
+    let results = fit_data("results");
+    let experiment = fit_data("experiment.toml");
+    let answers = dir.join("responses.csv");
+    let fit = dir.join("fit");
+    let report = dir.join("report");
+    bodygen_ok(&[
+        "observers",
+        "--experiment",
+        experiment.to_str().expect("utf-8"),
+        "--results",
+        results.to_str().expect("utf-8"),
+        "--subjects",
+        "8",
+        "--out",
+        answers.to_str().expect("utf-8"),
+    ]);
+    bodygen_ok(&[
+        "fit",
+        "--results",
+        results.to_str().expect("utf-8"),
+        "--responses",
+        answers.to_str().expect("utf-8"),
+        "--truth",
+        dir.join("responses.truth.csv").to_str().expect("utf-8"),
+        "--bootstrap",
+        "100",
+        "--out",
+        fit.to_str().expect("utf-8"),
+    ]);
+    for f in [
+        "group.csv",
+        "crossval.csv",
+        "subjects.csv",
+        "targets.csv",
+        "recovery.csv",
+        "recovery-rates.csv",
+        "parameters.csv",
+        "crossval.svg",
+        "subjects.svg",
+        "targets.svg",
+    ] {
+        assert!(fit.join(f).exists(), "fit/{f} missing");
+    }
+    bodygen_ok(&[
+        "report",
+        "--fit",
+        fit.to_str().expect("utf-8"),
+        "--out",
+        report.to_str().expect("utf-8"),
+    ]);
+    let page = std::fs::read_to_string(report.join("index.html")).expect("index.html");
+    assert!(page.contains("<svg") && page.contains("Cross-validated") && page.contains("<table>"));
+    // Another experiment's name is refused.
+    let out = bodygen(&[
+        "observers",
+        "--experiment",
+        "exp1",
+        "--results",
+        results.to_str().expect("utf-8"),
+        "--out",
+        dir.join("x.csv").to_str().expect("utf-8"),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("fit-fixture"));
 }

@@ -1,12 +1,16 @@
 //! What the tests share: whether the GPU tests run and the device they run
-//! on, the `bodygen` binary, and fresh temporary folders. Each test file
-//! includes this module; not every file needs all of it.
+//! on, the `bodygen` binary, the repository's files, fresh temporary folders
+//! and synthetic trials. Each test file includes this module; not every file
+//! needs all of it.
 #![allow(dead_code, reason = "each test crate uses what it needs")]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use bodygen::gpu::context::{AdapterRequest, GpuContext};
+use bodygen::scene::Scene;
+use bodygen::synth::{Hand, SynthOptions, synthesize};
 
 /// Runs the `bodygen` binary with `args`.
 pub fn bodygen(args: &[&str]) -> Output {
@@ -27,9 +31,29 @@ pub fn bodygen_ok(args: &[&str]) -> String {
     String::from_utf8(out.stdout).expect("utf-8 output")
 }
 
-/// An empty folder `bodygen-<name>-<pid>` in the system's temporary folder.
+/// The repository's root (where `Cargo.toml` is).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `name` in `kernels-tests/data/fit`: the fitting's fixture and references.
+pub fn fit_data(name: &str) -> PathBuf {
+    root().join("kernels-tests/data/fit").join(name)
+}
+
+/// `p` as a command-line argument.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("utf8 path")
+}
+
+/// A fresh, empty folder `bodygen-<name>-<pid>-<n>` in the system's temporary
+/// folder: `n` counts this process's calls, so no two calls (no two tests
+/// running in parallel, nor two test binaries) share one, whatever names they
+/// pass. A leftover of an earlier process with the same id is emptied.
 pub fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("bodygen-{name}-{}", std::process::id()));
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("bodygen-{name}-{}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
@@ -54,4 +78,37 @@ pub fn device() -> Option<GpuContext> {
         Ok(ctx) => Some(ctx),
         Err(e) => panic!("{e} (set BODYGEN_SKIP_GPU_TESTS=1 to skip the GPU tests)"),
     }
+}
+
+/// The default trial to `target` without keypoint noise.
+pub fn noise_free(scene: &Scene, target: usize) -> bodygen::synth::SynthTrial {
+    let options = SynthOptions {
+        noise: 0.0,
+        ..SynthOptions::default()
+    };
+    synthesize(scene, target, &options)
+        .unwrap_or_else(|e| panic!("{}/{}: {e}", scene.environment, scene.actor))
+}
+
+/// `env`'s `actor` reaching for `target`, the hand chosen as usual, with
+/// keypoint noise `noise` (m per axis) and seed `seed`.
+pub fn trial(
+    env: &str,
+    actor: &str,
+    target: usize,
+    noise: f64,
+    seed: u64,
+) -> (Scene, bodygen::synth::SynthTrial) {
+    let scene = Scene::load(env, actor).expect("scene");
+    let t = synthesize(
+        &scene,
+        target,
+        &SynthOptions {
+            hand: Hand::Auto,
+            seed,
+            noise,
+        },
+    )
+    .expect("synth");
+    (scene, t)
 }
