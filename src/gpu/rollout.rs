@@ -12,6 +12,7 @@ use super::layout::{
     FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, NONE, Params, Sizes,
 };
 use super::mirror;
+use super::specialize::Block;
 use crate::error::Error;
 use crate::model::Model;
 
@@ -428,10 +429,36 @@ pub(crate) fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLay
 }
 
 impl RolloutKernel {
-    /// Compiles the kernel and uploads `setup`'s model.
+    /// Compiles the kernel specialised to `setup`'s model and uploads the model.
     pub fn new(ctx: &GpuContext, setup: &RolloutSetup) -> Result<RolloutKernel, Error> {
+        Self::with_specialised_blocks(ctx, setup, &Block::ALL)
+    }
+
+    /// Compiles the generic kernel, which walks `setup`'s model from its
+    /// buffer, and uploads the model: the reference the specialised kernel
+    /// is checked against. On a software adapter its loops count against
+    /// the limit [`RolloutKernel::max_steps_per_dispatch`] sizes for the
+    /// specialised kernel, so run it with a [`Split`] of one step.
+    pub fn generic(ctx: &GpuContext, setup: &RolloutSetup) -> Result<RolloutKernel, Error> {
+        Self::with_specialised_blocks(ctx, setup, &[])
+    }
+
+    /// Compiles the kernel with only `blocks` specialised to `setup`'s model
+    /// (the rest generic) and uploads the model: to find which block's
+    /// specialisation departs from the generic kernel.
+    pub fn with_specialised_blocks(
+        ctx: &GpuContext,
+        setup: &RolloutSetup,
+        blocks: &[Block],
+    ) -> Result<RolloutKernel, Error> {
         super::shaders::validate("rollout")?;
-        let source = super::specialize::specialize(&super::shaders::source("rollout")?, setup)?;
+        let source = super::specialize::specialize_blocks(
+            &super::shaders::source("rollout")?,
+            &setup.gpu_model,
+            &setup.sizes,
+            &setup.base,
+            blocks,
+        )?;
         super::shaders::validate_source("rollout (specialised)", &source)?;
         let device = &ctx.device;
         ctx.checked("rollout", || {
