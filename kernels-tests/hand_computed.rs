@@ -132,8 +132,9 @@ fn limit_penalty_holds_a_constant_push_at_the_predicted_depth() {
 #[test]
 fn reach_distance_goes_over_the_obstacle_panel() {
     use bodygen::gpu::mirror::rollout::reach_distance;
-    use bodygen::gpu::rollout::{RolloutSetup, WALL_CLEARANCE};
+    use bodygen::gpu::rollout::RolloutSetup;
     use bodygen::scene::Scene;
+    use bodygen::scene::wall::WALL_CLEARANCE;
     use glam::Vec3;
     let setup = |env: &str| {
         let scene = Scene::load(env, "male").unwrap_or_else(|e| panic!("{e}"));

@@ -1,13 +1,17 @@
 //! The GPU side: adapter and device ([`context`]), the WGSL kernels and their
 //! validation ([`shaders`]), the host mirrors of their structs ([`layout`]),
-//! the rollout kernel's host ([`rollout`]) and its CPU mirror ([`mirror`]).
+//! the kernels' hosts ([`rollout`], [`mppi`]) with the binding and read-back
+//! helpers they share ([`buffers`]), and the kernels' CPU mirrors ([`mirror`]).
 //!
 //! Data flow: [`crate::model::Model`] → [`layout::GpuModel`] → `shaders/rollout.wgsl`
-//! → per-rollout costs, wrist paths and final states.
+//! → per-rollout costs, wrist paths and final states → `shaders/mppi.wgsl` →
+//! the planner's nominal controls.
 
+pub mod buffers;
 pub mod context;
 pub mod layout;
 pub mod mirror;
+pub mod mppi;
 pub mod rollout;
 pub mod shaders;
 pub mod specialize;

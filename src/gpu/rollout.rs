@@ -7,6 +7,7 @@
 
 use wgpu::util::DeviceExt;
 
+use super::buffers::{bind_buffers, read, storage_entry, uniform_entry};
 use super::context::GpuContext;
 use super::layout::{
     FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, NONE, Params, Sizes,
@@ -14,6 +15,7 @@ use super::layout::{
 use super::mirror;
 use crate::error::Error;
 use crate::model::Model;
+use crate::scene::wall::Wall;
 
 /// Threads per workgroup (`@workgroup_size` in the kernel).
 pub(crate) const WORKGROUP: u32 = 64;
@@ -70,69 +72,6 @@ pub struct RolloutSetup {
     pub value_net: Vec<[f32; 4]>,
 }
 
-/// The hand's clearance over a wall's top edge in the wrist's distance to a
-/// goal behind it, m: the wrist leads the hand's sphere (4.45 cm radius, its
-/// centre 6.7 cm beyond the wrist) over the edge with the forearm level.
-pub const WALL_CLEARANCE: f64 = 0.08;
-
-/// Widest a world box may be across (half its smallest horizontal size, m) to
-/// count as a wall: the Obstacle panel is 1 cm thick.
-const WALL_HALF_THICKNESS: f64 = 0.02;
-
-/// A wall standing on the table, as `Params.wall_*` holds it.
-struct Wall {
-    top: [f32; 4],
-    normal: [f32; 4],
-    along: [f32; 4],
-}
-
-impl Wall {
-    /// The model's wall: a world box whose bottom rests on the table top
-    /// (within 1 cm of `table_height`) and that is at most 4 cm thick across
-    /// a horizontal axis. More than one is refused: `Params` holds one.
-    fn find(model: &Model, table_height: f64) -> Result<Option<Wall>, Error> {
-        let mut walls = model.geoms.iter().filter_map(|g| {
-            let crate::model::GeomShape::Box { half_size } = g.shape else {
-                return None;
-            };
-            if g.body != 0 {
-                return None;
-            }
-            let axes = glam::DMat3::from_quat(g.quat);
-            let half = [half_size.x, half_size.y, half_size.z];
-            let up = (0..3).max_by(|&a, &b| axes.col(a).z.abs().total_cmp(&axes.col(b).z.abs()))?;
-            let bottom = g.pos.z - half[up];
-            let across = (0..3)
-                .filter(|&a| a != up)
-                .min_by(|&a, &b| half[a].total_cmp(&half[b]))?;
-            let along = (0..3).find(|&a| a != up && a != across)?;
-            let level = axes.col(up).z.abs() > 0.999;
-            ((bottom - table_height).abs() < 0.01 && level && half[across] <= WALL_HALF_THICKNESS)
-                .then(|| {
-                    let top = g.pos + glam::DVec3::Z * (half[up] + WALL_CLEARANCE);
-                    let (n, e) = (axes.col(across), axes.col(along));
-                    (
-                        g.name.clone(),
-                        Wall {
-                            top: [top.x as f32, top.y as f32, top.z as f32, 1.0],
-                            normal: [n.x as f32, n.y as f32, 0.0, 0.0],
-                            along: [e.x as f32, e.y as f32, 0.0, half[along] as f32],
-                        },
-                    )
-                })
-        });
-        let first = walls.next();
-        if let Some((second, _)) = walls.next() {
-            return Err(Error::Model(format!(
-                "model {} has two walls on the table (\"{}\" and \"{second}\"); the planner's reach distance handles one",
-                model.name,
-                first.map(|f| f.0).unwrap_or_default()
-            )));
-        }
-        Ok(first.map(|f| f.1))
-    }
-}
-
 impl RolloutSetup {
     /// Prepares `model` (which needs sites `wrist_r`, `wrist_l` and `head`);
     /// `noise` is each actuator's control noise σ; `table_height` in m.
@@ -187,9 +126,14 @@ impl RolloutSetup {
         };
         let base = match Wall::find(model, table_height)? {
             Some(wall) => Params {
-                wall_top: wall.top,
-                wall_normal: wall.normal,
-                wall_along: wall.along,
+                wall_top: [wall.top.x as f32, wall.top.y as f32, wall.top.z as f32, 1.0],
+                wall_normal: [wall.normal.x as f32, wall.normal.y as f32, 0.0, 0.0],
+                wall_along: [
+                    wall.along.x as f32,
+                    wall.along.y as f32,
+                    0.0,
+                    wall.half_length as f32,
+                ],
                 ..base
             },
             None => base,
@@ -376,55 +320,6 @@ pub struct RolloutKernel {
     layout: wgpu::BindGroupLayout,
     model: wgpu::Buffer,
     value_net: wgpu::Buffer,
-}
-
-/// A uniform-buffer binding of a compute kernel.
-pub(crate) fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-/// A bind group of whole buffers at bindings 0, 1, 2, … in order.
-pub(crate) fn bind_buffers(
-    device: &wgpu::Device,
-    layout: &wgpu::BindGroupLayout,
-    label: &str,
-    buffers: &[&wgpu::Buffer],
-) -> wgpu::BindGroup {
-    let entries: Vec<wgpu::BindGroupEntry> = buffers
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout,
-        entries: &entries,
-    })
-}
-
-pub(crate) fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
 }
 
 impl RolloutKernel {
@@ -690,78 +585,5 @@ impl RolloutKernel {
             uniforms.push(uniform);
         }
         Ok(uniforms)
-    }
-}
-
-/// Copies the first `n` floats of `buffer` back to the host.
-pub fn read(ctx: &GpuContext, buffer: &wgpu::Buffer, n: usize) -> Result<Vec<f32>, Error> {
-    let bytes = (n * 4) as u64;
-    let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: bytes.max(4),
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let mut encoder = ctx
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("readback"),
-        });
-    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, bytes);
-    ctx.queue.submit([encoder.finish()]);
-    let slice = staging.slice(..bytes);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    ctx.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| {
-            Error::Gpu(format!(
-                "kernel rollout: waiting for the device failed: {e}"
-            ))
-        })?;
-    ctx.alive("rollout")?;
-    rx.recv()
-        .map_err(|_| Error::Gpu("kernel rollout: the readback was dropped".into()))?
-        .map_err(|e| Error::Gpu(format!("kernel rollout: reading results back failed: {e}")))?;
-    let view = slice
-        .get_mapped_range()
-        .map_err(|e| Error::Gpu(format!("kernel rollout: mapping results failed: {e}")))?;
-    let data = bytemuck::cast_slice::<u8, f32>(&view).to_vec();
-    drop(view);
-    staging.unmap();
-    Ok(data)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_second_wall_on_the_table_is_refused_by_name() {
-        let scene = crate::scene::Scene::load("obstacle", "male").expect("scene");
-        let mut model = scene.model;
-        let panel = model
-            .geoms
-            .iter()
-            .position(|g| g.name == "panel")
-            .expect("panel");
-        let mut second = model.geoms[panel].clone();
-        second.name = "second_panel".into();
-        second.pos.y = -0.1;
-        model.geoms.insert(panel + 1, second);
-        model.refresh_contact_pairs();
-        let noise = vec![0.5; model.nu()];
-        let err = RolloutSetup::new(&model, &noise, 0.75)
-            .expect_err("two walls are refused")
-            .to_string();
-        assert!(
-            err.contains("\"panel\"") && err.contains("\"second_panel\""),
-            "{err}"
-        );
-        // Lifted off the table it is no wall.
-        model.geoms[panel + 1].pos.z += 0.1;
-        assert!(RolloutSetup::new(&model, &noise, 0.75).is_ok());
     }
 }

@@ -25,6 +25,7 @@
 //! lowest geom (the pelvis) rests 5 mm above the seat.
 
 pub mod passage;
+pub mod wall;
 
 use std::path::{Path, PathBuf};
 

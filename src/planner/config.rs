@@ -1,0 +1,123 @@
+//! The planner's parameters: how many rollouts of how many controls, the
+//! noise and temperature of MPPI, the cost weights, the seed and how pairs
+//! share noise streams. Every caller of [`super::Planner`] builds one; the
+//! loop ([`super::mppi_loop`]) and its backends read it.
+
+use crate::model::Model;
+
+/// The planner's parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanConfig {
+    /// K: noisy rollouts per (start, goal) and iteration.
+    pub samples: u32,
+    /// H: controls per rollout.
+    pub horizon: u32,
+    /// Physics steps each control is held for (10 × 2 ms = 20 ms).
+    pub control_skip: u32,
+    /// MPPI temperature λ, in cost units.
+    pub lambda: f32,
+    /// Control noise σ of the motors of the torso and arms (controls are −1…1).
+    pub noise: f64,
+    /// Control noise σ of the motors that carry the whole body: those of the
+    /// root body's joints (the actor's platform, its walk). A walk needs a push
+    /// sustained over many controls, which white noise of σ = 0.5 rarely
+    /// draws, so the planner reached with the arms alone (one run from the
+    /// neutral start, seed 1: 7 targets missed by over 5 cm in the six scene ×
+    /// actor plans at σ = 0.5, 2 at 1.0; 1.5 misses more).
+    pub platform_noise: f64,
+    /// MPPI iterations per executed step.
+    pub iterations: u32,
+    /// Cost weights per physics step: p1 wrist distance (per m), p2 head height
+    /// (per m), p3 effort (per squared control), p4 contact (per N).
+    pub weights: [f32; 4],
+    /// q: executed controls.
+    pub executed: u32,
+    /// Seed of the noise.
+    pub seed: u32,
+    /// Weight of the value ensemble's terminal cost (when the planner has one).
+    pub value_weight: f32,
+    /// Pair i of a call draws the noise of pair `noise_offset + i` (0: its
+    /// own): a window planned alone (streaming) then gets the numbers it gets
+    /// in a call with every window (`bodygen infer`).
+    pub noise_offset: u32,
+    /// Consecutive pairs (after `noise_offset`) that draw one noise stream
+    /// (0 or 1: each its own). The BodyGen likelihood lays a window's pairs
+    /// out run by run, every goal of a run together, and shares a run's
+    /// noise among its goals (common random numbers): their DTW distances
+    /// then differ by the goal, not by the luck of the draw.
+    pub noise_share: u32,
+}
+
+impl Default for PlanConfig {
+    fn default() -> Self {
+        PlanConfig {
+            samples: 256,
+            horizon: 15,
+            control_skip: 10,
+            // Tuned on the standing scene (18 targets, 1.5 s): mean closest
+            // approach of the nearer wrist 7 cm (the hand's sphere meets the table).
+            lambda: 0.05,
+            noise: 0.5,
+            platform_noise: 1.0,
+            iterations: 1,
+            weights: [5.0, 0.1, 0.001, 0.0005],
+            executed: 10,
+            seed: 1,
+            value_weight: 1.0,
+            noise_offset: 0,
+            noise_share: 1,
+        }
+    }
+}
+
+impl PlanConfig {
+    /// The noise σ of each of `model`'s actuators: `platform_noise` for the
+    /// motors of the root body's joints (bodies whose parent is the world),
+    /// `noise` for the rest.
+    pub fn actuator_noise(&self, model: &Model) -> Vec<f64> {
+        model
+            .actuators
+            .iter()
+            .map(|a| {
+                if model.bodies[model.joints[a.joint].body].parent == 0 {
+                    self.platform_noise
+                } else {
+                    self.noise
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The platform's three motors (x, y slides and yaw, on the body whose
+    /// parent is the world) draw `platform_noise`; the torso's and arms' draw `noise`.
+    #[test]
+    fn the_platform_motors_draw_their_own_noise() {
+        let scene = crate::scene::Scene::load("sitting", "male").expect("scene");
+        let config = PlanConfig {
+            noise: 0.3,
+            platform_noise: 0.9,
+            ..PlanConfig::default()
+        };
+        let noise = config.actuator_noise(&scene.model);
+        assert_eq!(noise.len(), scene.model.nu());
+        for (a, sigma) in scene.model.actuators.iter().zip(noise) {
+            let expected = if a.name.starts_with("platform_") {
+                0.9
+            } else {
+                0.3
+            };
+            assert_eq!(sigma, expected, "actuator {}", a.name);
+        }
+        let platform = scene
+            .model
+            .actuators
+            .iter()
+            .filter(|a| a.name.starts_with("platform_"));
+        assert_eq!(platform.count(), 3);
+    }
+}

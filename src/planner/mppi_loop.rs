@@ -1,0 +1,107 @@
+//! The MPPI loop, written once for the device and the CPU mirrors (its
+//! backends, [`super::backend::MppiBackend`]). Each executed step:
+//! `iterations` × (K noisy rollouts of H controls from the current state of
+//! every pair → softmax weights → nominal update), then the first control is
+//! executed noise-free for `control_skip` physics steps and the nominal is
+//! shifted (warm start). Where the caller asks, a pair stops being planned
+//! as soon as its executed wrists say it is finished.
+
+use crate::error::Error;
+use crate::gpu::mirror::math::hash32;
+
+use super::backend::{Executed, MppiBackend};
+use super::config::PlanConfig;
+use super::plan::Plan;
+
+/// Whether pair `i` (the first argument) has been planned far enough, given
+/// its executed wrists so far ([`super::Planner::plan_pairs_until`]).
+pub type Finished<'a> = dyn FnMut(usize, &[f32]) -> bool + 'a;
+
+/// The noise seed of MPPI iteration `iteration` of executed step `step`.
+fn seed_for(seed: u32, step: u32, iteration: u32) -> u32 {
+    hash32(seed ^ hash32(step.wrapping_mul(0x9e37_79b9) ^ hash32(iteration)))
+}
+
+/// Plans `goals.len()` pairs (the backend's, whose goals are `goals`) for
+/// `config.executed` controls; with `finished`, each pair stops being
+/// planned once it says so, after an executed control (the executed wrists
+/// are read back after each, the states only where some pair finishes). A
+/// finished pair's later wrists and costs are NaN and its final state is the
+/// one it had when it finished.
+pub(super) fn plan<B: MppiBackend>(
+    mut backend: B,
+    goals: &[[f32; 4]],
+    config: &PlanConfig,
+    nv: usize,
+    mut finished: Option<&mut Finished<'_>>,
+) -> Result<Plan, Error> {
+    let pairs = goals.len();
+    let q = config.executed as usize;
+    // Per pair: controls planned, and the state after them once it is finished.
+    let mut planned = vec![q; pairs];
+    let mut finals: Vec<Option<Vec<f32>>> = vec![None; pairs];
+    let mut marked = goals.to_vec();
+    for step in 0..config.executed {
+        for it in 0..config.iterations {
+            backend.iterate(seed_for(config.seed, step, it))?;
+        }
+        backend.execute(step)?;
+        backend.shift()?;
+        let Some(finished) = finished.as_mut() else {
+            continue;
+        };
+        let wrists = backend.executed_wrists()?;
+        let steps = step as usize + 1;
+        let newly: Vec<usize> = (0..pairs)
+            .filter(|&pair| {
+                finals[pair].is_none() && finished(pair, &wrists[pair * q * 6..][..steps * 6])
+            })
+            .collect();
+        if newly.is_empty() {
+            continue;
+        }
+        let current = backend.current_states()?;
+        for &pair in &newly {
+            planned[pair] = steps;
+            finals[pair] = Some(current[pair * 2 * nv..][..2 * nv].to_vec());
+            marked[pair][3] = 1.0;
+        }
+        if finals.iter().all(Option::is_some) {
+            break;
+        }
+        backend.mark_finished(&marked)?;
+    }
+    let Executed {
+        mut wrists,
+        mut final_states,
+        mut costs,
+    } = backend.executed()?;
+    for (pair, state) in finals.into_iter().enumerate() {
+        if let Some(state) = state {
+            wrists[(pair * q + planned[pair]) * 6..(pair + 1) * q * 6].fill(f32::NAN);
+            costs[pair * q + planned[pair]..(pair + 1) * q].fill(f32::NAN);
+            final_states[pair * 2 * nv..][..2 * nv].copy_from_slice(&state);
+        }
+    }
+    Ok(Plan {
+        pairs,
+        executed: q,
+        planned,
+        wrists,
+        final_states,
+        costs,
+    })
+}
+
+/// `config.iterations` MPPI iterations improve every pair's zero nominal
+/// (nothing is executed); per pair, the improved nominal's noise-free cost
+/// over the horizon, the value at its end included.
+pub(super) fn improve<B: MppiBackend>(
+    mut backend: B,
+    config: &PlanConfig,
+) -> Result<Vec<f32>, Error> {
+    for it in 0..config.iterations {
+        backend.iterate(seed_for(config.seed, 0, it))?;
+    }
+    backend.nominal_costs()
+}
