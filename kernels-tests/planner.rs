@@ -353,3 +353,173 @@ fn pairs_finished_early_keep_their_plan_bit_for_bit() {
         .expect_err("a goal with w set");
     assert!(format!("{err}").contains("goal 2 has w = 1"), "{err}");
 }
+
+/// The small obstacle plan of the early-stopping tests (K = 16, H = 5,
+/// 6 controls executed, 2 iterations) from the male's neutral start toward
+/// four targets: its config, planner, start state and goals.
+fn small_obstacle(
+    ctx: &bodygen::gpu::context::GpuContext,
+) -> (PlanConfig, Planner, Vec<f32>, Vec<[f32; 4]>) {
+    let scene = Scene::load("obstacle", "male").expect("scene");
+    let config = PlanConfig {
+        samples: 16,
+        horizon: 5,
+        control_skip: 4,
+        executed: 6,
+        iterations: 2,
+        ..PlanConfig::default()
+    };
+    let planner = Planner::new(ctx, &scene.model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
+    let d = Data::new(&scene.model);
+    let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+    let goals: Vec<[f32; 4]> = [0usize, 4, 11, 16]
+        .iter()
+        .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
+        .collect();
+    (config, planner, start, goals)
+}
+
+/// The mirror stops pairs early as the device does: over each pair's planned
+/// controls its plan is the full mirror plan's bit for bit, its later wrists
+/// and costs are NaN, its final state is the state after its planned
+/// controls; and the device's early-stopped plan of the same pairs stops at
+/// the same controls and agrees with it to the mirror's tolerance.
+#[test]
+fn the_mirror_finishes_pairs_early_as_the_device_does() {
+    let Some(ctx) = device() else { return };
+    let (config, planner, start, goals) = small_obstacle(&ctx);
+    let nv = planner.setup.sizes.nv;
+    let q = config.executed as usize;
+    let full = planner
+        .plan_mirror(&start, &goals, &config)
+        .expect("full mirror plan");
+    let prefix = |pair: usize, steps: usize| &full.wrists[pair * q * 6..][..steps * 6];
+    // Pair 0 stops after 2 controls, pair 2 after 3, pair 3 after 4; pair 1 never.
+    let done = |pair: usize, w: &[f32]| match pair {
+        0 => w.len() / 6 >= 2,
+        2 => w.len() / 6 >= 3,
+        3 => w.len() / 6 >= 4,
+        _ => false,
+    };
+    let mut asked = 0;
+    let until = planner
+        .plan_mirror_until(&start, &goals, &config, &mut |pair, w| {
+            asked += 1;
+            assert_eq!(
+                w,
+                prefix(pair, w.len() / 6),
+                "pair {pair} is shown its plan so far"
+            );
+            done(pair, w)
+        })
+        .expect("mirror plan until");
+    assert_eq!(until.planned, vec![2, q, 3, 4]);
+    assert!(
+        asked < goals.len() * q,
+        "finished pairs are not asked again"
+    );
+    let state = |p: &bodygen::planner::Plan, pair: usize| {
+        p.final_states[pair * 2 * nv..][..2 * nv].to_vec()
+    };
+    for (pair, &n) in until.planned.iter().enumerate() {
+        let got = &until.wrists[pair * q * 6..(pair + 1) * q * 6];
+        assert_eq!(
+            &got[..n * 6],
+            prefix(pair, n),
+            "pair {pair}'s planned wrists"
+        );
+        assert!(
+            got[n * 6..].iter().all(|x| x.is_nan()),
+            "pair {pair}'s later wrists"
+        );
+        let costs = &until.costs[pair * q..(pair + 1) * q];
+        assert_eq!(
+            &costs[..n],
+            &full.costs[pair * q..][..n],
+            "pair {pair}'s costs"
+        );
+        assert!(
+            costs[n..].iter().all(|x| x.is_nan()),
+            "pair {pair}'s later costs"
+        );
+        let shorter = planner
+            .plan_mirror(
+                &start,
+                &goals,
+                &PlanConfig {
+                    executed: n as u32,
+                    ..config.clone()
+                },
+            )
+            .expect("shorter mirror plan");
+        assert_eq!(
+            state(&until, pair),
+            state(&shorter, pair),
+            "pair {pair}'s final state"
+        );
+    }
+    // The device, asked the same, stops the same pairs at the same controls.
+    let starts = start.repeat(goals.len());
+    let gpu = planner
+        .plan_pairs_until(&ctx, &starts, &goals, &config, &mut |pair, w| done(pair, w))
+        .expect("device plan until");
+    assert_eq!(gpu.planned, until.planned);
+    for (i, (g, c)) in gpu.wrists.iter().zip(&until.wrists).enumerate() {
+        assert!(
+            (g.is_nan() && c.is_nan()) || (g - c).abs() < 1e-3,
+            "wrist value {i}: gpu {g} vs mirror {c}"
+        );
+    }
+    for (i, (g, c)) in gpu.costs.iter().zip(&until.costs).enumerate() {
+        assert!(
+            (g.is_nan() && c.is_nan()) || (g - c).abs() <= 1e-3 * c.abs().max(1.0),
+            "executed cost {i}: gpu {g} vs mirror {c}"
+        );
+    }
+    for (i, (g, c)) in gpu.final_states.iter().zip(&until.final_states).enumerate() {
+        // Positions within 1 mm or mrad, velocities within 1 cm/s or 10 mrad/s.
+        let tol = if i % (2 * nv) < nv { 1e-3 } else { 1e-2 };
+        assert!((g - c).abs() < tol, "final state value {i}: {g} vs {c}");
+    }
+}
+
+/// The value's training targets (MPPI-improved costs, the value at the
+/// horizon's end included) on the device agree with the mirror's.
+#[test]
+fn improved_costs_match_the_mirror() {
+    let Some(ctx) = device() else { return };
+    let scene = Scene::load("standing", "male").expect("scene");
+    // A mild temperature, as in the plan's comparison with the mirror.
+    let config = PlanConfig {
+        samples: 13,
+        horizon: 5,
+        control_skip: 4,
+        iterations: 2,
+        lambda: 1.0,
+        noise: 0.3,
+        ..PlanConfig::default()
+    };
+    let planner =
+        Planner::with_shipped_value(&ctx, &scene, &config).unwrap_or_else(|e| panic!("{e}"));
+    assert!(planner.setup.base.value_members > 0, "a value ships");
+    let d = Data::new(&scene.model);
+    let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+    let goals: Vec<[f32; 4]> = [1usize, 8, 15]
+        .iter()
+        .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
+        .collect();
+    let starts = start.repeat(goals.len());
+    let gpu = planner
+        .improved_costs(&ctx, &starts, &goals, &config)
+        .expect("device");
+    let cpu = planner
+        .improved_costs_mirror(&starts, &goals, &config)
+        .expect("mirror");
+    assert_eq!(gpu.len(), goals.len());
+    for (i, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+        assert!(
+            g.is_finite() && (g - c).abs() <= 1e-3 * c.abs().max(1.0),
+            "pair {i}: gpu {g} vs mirror {c}"
+        );
+    }
+}
