@@ -20,13 +20,13 @@ use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal, Uniform};
 use rayon::prelude::*;
 
-use crate::value::{HIDDEN, MEMBERS, Mlp, ValueEnsemble, ValueMeta, features, nearer_distance};
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::planner::{PlanConfig, Planner};
 use crate::scene::Scene;
 use crate::synth::{Hand, SynthOptions, synthesize};
+use crate::value::{HIDDEN, MEMBERS, Mlp, ValueEnsemble, ValueMeta, features, nearer_distance};
 
 /// What and how long to train.
 #[derive(Clone, Debug)]
@@ -606,10 +606,7 @@ mod tests {
                     (actor, env)
                 );
                 assert_eq!(v.members.len(), MEMBERS);
-                assert_eq!(
-                    v.meta.weights,
-                    PlanConfig::default().weights
-                );
+                assert_eq!(v.meta.weights, PlanConfig::default().weights);
                 assert!(
                     v.meta
                         .notes

@@ -14,10 +14,10 @@ use crate::planner::{
     Plan, PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts, closest_approach,
 };
 use crate::report::scene_view::scene_svg_with_paths;
-use crate::scene::passage::passages_through_boxes;
 use crate::scene::Scene;
-use crate::value::ValueEnsemble;
+use crate::scene::passage::passages_through_boxes;
 use crate::train::{TrainConfig, train};
+use crate::value::ValueEnsemble;
 
 /// What `bodygen plan` plans.
 pub struct PlanRequest<'a> {

@@ -25,7 +25,6 @@
 //! `feature_std`, `target_mean`, `target_std`, and metadata saying what they
 //! were trained for ([`ValueMeta`]).
 
-
 use std::collections::HashMap;
 use std::path::Path;
 
