@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use bodygen::Error;
 use bodygen::dynamics::{Data, kinematics};
 use bodygen::heuristics::{Heuristic, active_wrist, posterior};
-use bodygen::ik::{Clearance, IkOptions, Markers, fit, solve_frame_moving};
+use bodygen::ik::{Clearance, IkOptions, Markers, Moving, fit, solve_frame_moving};
 use bodygen::recording::{Recording, joint};
 use bodygen::scene::{ACTORS, ENVIRONMENTS, Scene};
 use bodygen::synth::{Hand, SynthOptions, synthesize};
@@ -416,8 +416,10 @@ fn ik_kept_clear_stops_the_hand_on_the_table_top() {
             &mut q,
             &[(joint::R_WRIST, goal, 1.0)],
             &options,
-            &every,
-            keep,
+            Moving {
+                joints: &every,
+                clearance: keep,
+            },
         );
         let gap = bodygen::dynamics::contact::separation(model, d, hand, table, 1.0)
             .expect("the hand is near the table");
@@ -500,8 +502,10 @@ fn ik_moves_only_the_joints_it_may() {
         &mut q,
         &[(joint::L_WRIST, goal, 1.0)],
         &options,
-        &moving,
-        None,
+        Moving {
+            joints: &moving,
+            clearance: None,
+        },
     );
     assert!(residual < 1e-4, "the arm alone reaches: {residual} m");
     for (j, joint) in model.joints.iter().enumerate() {

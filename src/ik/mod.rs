@@ -142,13 +142,26 @@ pub fn solve_frame(
     options: &IkOptions,
 ) -> f64 {
     let every = vec![true; model.nv()];
-    solve_frame_moving(model, markers, d, q, observed, options, &every, None)
+    let moving = Moving {
+        joints: &every,
+        clearance: None,
+    };
+    solve_frame_moving(model, markers, d, q, observed, options, moving)
 }
 
-/// [`solve_frame`] moving only the joints marked in `moving` (one flag per
-/// joint; the others keep their values in `q`), and, given a `clearance`,
-/// keeping the actor off the world's boxes.
-#[allow(clippy::too_many_arguments)]
+/// What a frame's solve may change: which joints move, and whether the body
+/// keeps clear of the world's boxes while they do.
+#[derive(Clone, Copy, Debug)]
+pub struct Moving<'a> {
+    /// One flag per joint: the joints the solve moves (the others keep
+    /// their values in `q`).
+    pub joints: &'a [bool],
+    /// Given one, the actor is kept off the world's boxes.
+    pub clearance: Option<&'a Clearance>,
+}
+
+/// [`solve_frame`] moving only the joints marked in `moving.joints`, and,
+/// given a `moving.clearance`, keeping the actor off the world's boxes.
 pub fn solve_frame_moving(
     model: &Model,
     markers: &Markers,
@@ -156,9 +169,12 @@ pub fn solve_frame_moving(
     q: &mut [f64],
     observed: &[(usize, DVec3, f64)],
     options: &IkOptions,
-    moving: &[bool],
-    clearance: Option<&Clearance>,
+    moving: Moving,
 ) -> f64 {
+    let Moving {
+        joints: moving,
+        clearance,
+    } = moving;
     let nv = model.nv();
     assert_eq!(moving.len(), nv, "one flag per joint");
     let fitted = 3 * observed.len();

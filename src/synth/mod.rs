@@ -47,7 +47,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
-use crate::ik::{Clearance, IkOptions, Markers, solve_frame_moving};
+use crate::ik::{Clearance, IkOptions, Markers, Moving, solve_frame_moving};
 use crate::model::Model;
 use crate::recording::{Frame, Keypoint, PANOPTIC_FPS, Recording, joint};
 use crate::scene::Scene;
@@ -139,9 +139,11 @@ fn pose_reaching(
     let mut solve = |passes: &[Option<&Clearance>]| {
         let mut q = from.to_vec();
         for &keep in passes {
-            solve_frame_moving(
-                model, markers, &mut d, &mut q, &observed, &options, &every, keep,
-            );
+            let moving = Moving {
+                joints: &every,
+                clearance: keep,
+            };
+            solve_frame_moving(model, markers, &mut d, &mut q, &observed, &options, moving);
         }
         let miss = (markers.wrists(&d)[wrist] - goal).length();
         let clear = clearance.lacking(model, &d) <= CLEAR_ENOUGH;
@@ -178,10 +180,9 @@ fn carried_wrist(
 }
 
 /// The pose nearest `q` that puts the reaching wrist (`wrist`) at `reach`
-/// and the idle one at `rest`, moving only the joints marked in `body`
-/// (torso and arms: the platform's walk and turn stay as interpolated) and
-/// keeping `clearance`. Leaves `d` at the returned pose.
-#[allow(clippy::too_many_arguments)]
+/// and the idle one at `rest`, moving only the joints `body` marks (torso
+/// and arms: the platform's walk and turn stay as interpolated) and keeping
+/// its clearance. Leaves `d` at the returned pose.
 fn place_wrists(
     model: &Model,
     markers: &Markers,
@@ -189,8 +190,7 @@ fn place_wrists(
     mut q: Vec<f64>,
     wrist: usize,
     [reach, rest]: [DVec3; 2],
-    body: &[bool],
-    clearance: Option<&Clearance>,
+    body: Moving,
 ) -> Vec<f64> {
     let (jw, jo) = if wrist == 0 {
         (joint::L_WRIST, joint::R_WRIST)
@@ -210,7 +210,6 @@ fn place_wrists(
         &[(jw, reach, 1.0), (jo, rest, 1.0)],
         &options,
         body,
-        clearance,
     );
     q
 }
@@ -421,8 +420,10 @@ pub fn synthesize(
                     interpolate(t),
                     wrist,
                     [reaching, rest],
-                    &body,
-                    keep,
+                    Moving {
+                        joints: &body,
+                        clearance: keep,
+                    },
                 );
                 let w = markers.wrists(d);
                 kept &= (w[wrist] - reaching).length() <= KEPT_CLEAR_REACHING
