@@ -110,7 +110,7 @@ fn panoptic_bodies_missing_joints_dropped_frames_and_bad_files() {
     write(11, format!("{},{}", frame(1, &weak), frame(4, &joints)));
     write(12, frame(4, &joints));
     match Recording::load(&dir, None) {
-        Err(Error::Usage(m)) => assert!(
+        Err(Error::Invalid(m)) => assert!(
             m.contains("several bodies") && m.contains("frame 10"),
             "{m}"
         ),
@@ -136,7 +136,7 @@ fn panoptic_bodies_missing_joints_dropped_frames_and_bad_files() {
     )
     .expect("write");
     match Recording::load(&dir, Some(1)) {
-        Err(Error::Usage(m)) => assert!(
+        Err(Error::Invalid(m)) => assert!(
             m.contains("body3DScene_00000013.json") && m.contains("frame 13") && m.contains("76"),
             "{m}"
         ),
@@ -148,7 +148,7 @@ fn panoptic_bodies_missing_joints_dropped_frames_and_bad_files() {
     )
     .expect("write");
     match Recording::load(&dir, Some(1)) {
-        Err(Error::Usage(m)) => assert!(
+        Err(Error::Invalid(m)) => assert!(
             m.contains("frame 13") && m.contains("malformed JSON"),
             "{m}"
         ),

@@ -72,7 +72,7 @@ pub fn cpu_throughput(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.max(1))
         .build()
-        .map_err(|e| Error::Usage(format!("cannot start {threads} threads: {e}")))?;
+        .map_err(|e| Error::Invalid(format!("cannot start {threads} threads: {e}")))?;
     let start = Data::new(model);
     let t0 = Instant::now();
     pool.install(|| {
@@ -118,7 +118,7 @@ pub fn gpu_throughput(
         goals: vec![[goal.x as f32, goal.y as f32, goal.z as f32, 0.0]],
         nominal: vec![0.0; horizon * model.nu()],
         samples: u32::try_from(rollouts)
-            .map_err(|_| Error::Usage(format!("{rollouts} rollouts is too many")))?,
+            .map_err(|_| Error::Invalid(format!("{rollouts} rollouts is too many")))?,
         horizon: horizon as u32,
         seed,
         weights: [1.0, 0.5, 0.01, 0.001],

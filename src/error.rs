@@ -58,9 +58,14 @@ pub enum Error {
     /// validation; the message names the adapter or kernel and the fix.
     #[error("{0}")]
     Gpu(String),
-    /// A command-line argument that cannot be used.
+    /// A command-line argument that cannot be used (only the CLI's own
+    /// checks of its flags give this).
     #[error("{0}")]
     Usage(String),
+    /// A value the library cannot use: the message names it, where it came
+    /// from and what is allowed.
+    #[error("{0}")]
+    Invalid(String),
 }
 
 /// Shorthand for results with [`Error`].

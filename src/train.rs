@@ -103,10 +103,14 @@ pub fn training_set(scene: &Scene, n: usize, seed: u64) -> Result<Vec<Sample>, E
         }
     }
     let fps = crate::recording::PANOPTIC_FPS;
-    let jitter = |sd: f64| Normal::new(0.0, sd).map_err(|e| Error::Usage(format!("{e}")));
+    let jitter = |sd: f64| {
+        Normal::new(0.0, sd).map_err(|e| Error::Invalid(format!("the samples' jitter σ {sd}: {e}")))
+    };
     let (dq, dv, dg) = (jitter(0.03)?, jitter(0.1)?, jitter(0.03)?);
-    let table_x = Uniform::new(-0.65, 0.65).map_err(|e| Error::Usage(format!("{e}")))?;
-    let table_y = Uniform::new(-0.3, 0.3).map_err(|e| Error::Usage(format!("{e}")))?;
+    let table_x = Uniform::new(-0.65, 0.65)
+        .map_err(|e| Error::Invalid(format!("the goals' x on the table, −0.65 to 0.65 m: {e}")))?;
+    let table_y = Uniform::new(-0.3, 0.3)
+        .map_err(|e| Error::Invalid(format!("the goals' y on the table, −0.3 to 0.3 m: {e}")))?;
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let qpos = &trials[i % trials.len()];
@@ -344,7 +348,7 @@ pub fn fit_with_baseline(
     let targets = &residual[..];
     let n = features.len();
     if n < 2 || targets.len() != n {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "value fit: {n} feature rows and {} targets",
             targets.len()
         )));
@@ -515,7 +519,7 @@ pub fn train(
         value = Some(fitted);
     }
     let mut value =
-        value.ok_or_else(|| Error::Usage("train-value: at least one round is needed".into()))?;
+        value.ok_or_else(|| Error::Invalid("train-value: at least one round is needed".into()))?;
     let covers = config.rounds * config.plan.horizon;
     if config.heldout > 0 {
         // The reference: plans over the controls the value covers, no value.

@@ -18,7 +18,7 @@ pub fn distance<const D: usize>(
 ) -> Result<f64, Error> {
     let (n, m) = (a.len(), b.len());
     if n == 0 || m == 0 {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "DTW needs two non-empty paths (got {n} and {m} points)"
         )));
     }
@@ -27,7 +27,7 @@ pub fn distance<const D: usize>(
         .chain(b)
         .position(|p| p.iter().any(|x| !x.is_finite()))
     {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "DTW: point {i} of the paths is not finite"
         )));
     }

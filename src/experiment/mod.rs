@@ -277,7 +277,7 @@ impl Experiment {
     }
 
     fn check(&self, what: &str) -> Result<(), Error> {
-        let bad = |m: String| Error::Usage(format!("experiment {what}: {m}"));
+        let bad = |m: String| Error::Invalid(format!("experiment {what}: {m}"));
         if let Some(s) = self.stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
             return Err(bad(format!(
                 "stop {s} is not a fraction of a recording (0 to 1)"

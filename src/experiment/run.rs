@@ -58,7 +58,7 @@ impl Shard {
 
     /// Parses `i/n`.
     pub fn parse(text: &str) -> Result<Shard, Error> {
-        let bad = || Error::Usage(format!("--shard {text}: expected i/n with 1 ≤ i ≤ n"));
+        let bad = || Error::Invalid(format!("--shard {text}: expected i/n with 1 ≤ i ≤ n"));
         let (i, n) = text.split_once('/').ok_or_else(bad)?;
         let (index, count) = (
             i.trim().parse().map_err(|_| bad())?,
@@ -220,7 +220,7 @@ pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
     let path = dir.join("run.json");
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
     serde_json::from_str(&text).map_err(|e| {
-        Error::Usage(format!(
+        Error::Invalid(format!(
             "{}: not a bodygen run.json of this version ({e})",
             path.display()
         ))
@@ -230,11 +230,16 @@ pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
 /// Writes `run.json`, or checks that the one there matches.
 fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<(), Error> {
     let path = out.join("run.json");
-    let text = serde_json::to_string_pretty(settings).map_err(|e| Error::Usage(format!("{e}")))?;
+    let text = serde_json::to_string_pretty(settings).map_err(|e| {
+        Error::Invalid(format!(
+            "{}: the run's settings cannot be written as JSON ({e})",
+            path.display()
+        ))
+    })?;
     if path.exists() {
         let there = read_settings(out)?;
         if &there != settings {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "{} holds results of other settings (experiment {} with models {}); use another --out",
                 out.display(),
                 there.experiment.name,
@@ -245,7 +250,7 @@ fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<(), Error> 
             .map(|mut d| d.next().is_some())
             .unwrap_or(false);
         if any && !resume {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "{} already holds finished trials: pass --resume to continue, or use another --out",
                 out.display()
             )));
@@ -352,9 +357,9 @@ impl Cache<'_> {
 fn fit_trial(scene: &Scene, trial: &Trial, recordings: &Path) -> Result<IkFit, Error> {
     let path = trial.recording(recordings);
     let rec = Recording::load(&path, None)
-        .map_err(|e| Error::Usage(format!("trial {}: {e}", trial.name)))?;
+        .map_err(|e| Error::Invalid(format!("trial {}: {e}", trial.name)))?;
     if rec.frames.len() < 3 {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "trial {}: {} has {} frames; a reach needs at least 3",
             trial.name,
             path.display(),
@@ -476,7 +481,7 @@ fn compute(
 pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, Error> {
     let known = ["bodygen", "distance", "linh", "paramh"];
     if let Some(m) = options.models.iter().find(|m| !known.contains(&m.as_str())) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "no model \"{m}\": use {}",
             known.join(", ")
         )));
@@ -511,7 +516,7 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
         indicatif::ProgressStyle::with_template(
             "{elapsed_precise} [{bar:30}] {pos}/{len} trials, {per_sec}, ETA {eta} {msg}",
         )
-        .map_err(|e| Error::Usage(format!("{e}")))?,
+        .map_err(|e| Error::Invalid(format!("the progress bar's template: {e}")))?,
     );
     let mut report = RunReport::default();
     for trial in &trials {
@@ -524,8 +529,12 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
         bar.set_message(trial.name.clone());
         match compute(&mut cache, trial, &options.models)? {
             Some(result) => {
-                let text =
-                    serde_json::to_string(&result).map_err(|e| Error::Usage(format!("{e}")))?;
+                let text = serde_json::to_string(&result).map_err(|e| {
+                    Error::Invalid(format!(
+                        "trial {}: its result cannot be written as JSON ({e})",
+                        trial.name
+                    ))
+                })?;
                 write_file(&path, text.as_bytes())?;
                 report.computed += 1;
             }
@@ -548,7 +557,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
         let s = read_settings(dir)?;
         match &settings {
             Some(first) if first != &s => {
-                return Err(Error::Usage(format!(
+                return Err(Error::Invalid(format!(
                     "{} was run with other settings than {}; only shards of one run merge",
                     dir.display(),
                     shards[0].display()
@@ -569,7 +578,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
             if target.exists() {
                 let there = std::fs::read(&target).map_err(|e| Error::io(&target, e))?;
                 if there != bytes {
-                    return Err(Error::Usage(format!(
+                    return Err(Error::Invalid(format!(
                         "trial {} differs between shards ({} and {})",
                         name.to_string_lossy(),
                         entry.path().display(),
@@ -582,7 +591,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
             files += 1;
         }
     }
-    let settings = settings.ok_or_else(|| Error::Usage("merge: no shards given".into()))?;
+    let settings = settings.ok_or_else(|| Error::Invalid("merge: no shards given".into()))?;
     claim(out, &settings, true)?;
     Ok((files, settings))
 }
@@ -597,7 +606,7 @@ pub fn read_trials(out: &Path, settings: &RunSettings) -> Result<Vec<TrialResult
         }
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
         let r: TrialResult = serde_json::from_str(&text).map_err(|e| {
-            Error::Usage(format!(
+            Error::Invalid(format!(
                 "{}: not a trial result ({e}); delete it and run with --resume",
                 path.display()
             ))

@@ -379,7 +379,7 @@ fn recover(
     for t in truth {
         let fits: Vec<&SubjectFit> = subjects.iter().filter(|s| s.subject == t.name).collect();
         if fits.is_empty() {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "the truth names subject {}, who has no answers",
                 t.name
             )));

@@ -207,7 +207,7 @@ pub fn fit(stimuli: &Stimuli, family: Family, answers: &[Observation]) -> Result
     for start in [top / 4.0, 3.0 * top / 4.0] {
         let step = (top / 4.0).max(0.5);
         nelder_mead(objective, vec![vec![start], vec![start + step]], 1e-6, 60)
-            .map_err(|e| Error::Usage(format!("Nelder–Mead over {}: {e}", family.grid_name())))?;
+            .map_err(|e| Error::Invalid(format!("Nelder–Mead over {}: {e}", family.grid_name())))?;
     }
     Ok(best_of(&cache.into_inner()))
 }

@@ -34,7 +34,7 @@ impl Mix {
         let mut shares = Vec::new();
         for part in text.split(',').filter(|p| !p.trim().is_empty()) {
             let (name, share) = part.split_once(':').ok_or_else(|| {
-                Error::Usage(format!(
+                Error::Invalid(format!(
                     "--mix {text}: expected model:share, got \"{part}\""
                 ))
             })?;
@@ -45,17 +45,21 @@ impl Mix {
                 .ok()
                 .filter(|s: &f64| s.is_finite() && *s >= 0.0)
                 .ok_or_else(|| {
-                    Error::Usage(format!(
+                    Error::Invalid(format!(
                         "--mix {text}: the share of {name} must be a number ≥ 0"
                     ))
                 })?;
             if shares.iter().any(|(f, _)| *f == family) {
-                return Err(Error::Usage(format!("--mix {text}: {name} appears twice")));
+                return Err(Error::Invalid(format!(
+                    "--mix {text}: {name} appears twice"
+                )));
             }
             shares.push((family, share));
         }
         if shares.iter().map(|(_, s)| s).sum::<f64>() <= 0.0 {
-            return Err(Error::Usage(format!("--mix {text}: no model has a share")));
+            return Err(Error::Invalid(format!(
+                "--mix {text}: no model has a share"
+            )));
         }
         Ok(Mix(shares))
     }
@@ -125,7 +129,7 @@ pub fn simulate(
 ) -> Result<(Vec<Subject>, Vec<Response>), Error> {
     for (f, _) in &mix.0 {
         if !stimuli.grids.contains_key(f) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "--mix has {}, but the results were run without it",
                 f.name()
             )));

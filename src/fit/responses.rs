@@ -129,10 +129,10 @@ pub fn read(path: &Path, stimuli: &Stimuli) -> Result<Observations, Error> {
         if bad.len() > shown {
             let _ = write!(message, "\n  … and {} more", bad.len() - shown);
         }
-        return Err(Error::Usage(message));
+        return Err(Error::Invalid(message));
     }
     if observations.is_empty() {
-        return Err(Error::Usage(format!("{}: no responses", path.display())));
+        return Err(Error::Invalid(format!("{}: no responses", path.display())));
     }
     Ok(Observations {
         subjects,

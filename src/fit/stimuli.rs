@@ -57,7 +57,7 @@ impl Family {
             .into_iter()
             .find(|f| f.name() == name.trim())
             .ok_or_else(|| {
-                Error::Usage(format!(
+                Error::Invalid(format!(
                     "no model \"{name}\": use bodygen, paramh, linh or distance"
                 ))
             })
@@ -127,7 +127,7 @@ impl Stimuli {
         let settings = read_settings(results)?;
         let trials = read_trials(results, &settings)?;
         if trials.is_empty() {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "{}: no finished trials to fit",
                 results.display()
             )));
@@ -205,7 +205,7 @@ fn stimulus(
 ) -> Result<Stimulus, Error> {
     let shown: Vec<usize> = r.shown.iter().map(|(id, _)| *id).collect();
     let missing = |what: &str| {
-        Error::Usage(format!(
+        Error::Invalid(format!(
             "trial {}: no {what} in its results; rerun it with this version of bodygen",
             r.trial
         ))

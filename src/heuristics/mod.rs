@@ -210,7 +210,7 @@ impl Heuristic {
                 beta: 10.0,
                 extrapolate: DEFAULT_EXTRAPOLATION,
             }),
-            other => Err(Error::Usage(format!(
+            other => Err(Error::Invalid(format!(
                 "no model \"{other}\": use bodygen, distance, linh, paramh"
             ))),
         }
@@ -275,14 +275,14 @@ impl Heuristic {
         shifts: usize,
     ) -> Result<Vec<Option<Vec<f64>>>, Error> {
         if stop >= path.len() || path.len() != times.len() {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "stop {stop} is past the {} samples of the path",
                 path.len()
             )));
         }
         let windows = |history: usize| -> Result<Vec<Option<std::ops::Range<usize>>>, Error> {
             if history < 2 || stop + 1 < history {
-                return Err(Error::Usage(format!(
+                return Err(Error::Invalid(format!(
                     "{}: {history} samples per fit do not fit in the {} samples before the stop",
                     self.name(),
                     stop + 1

@@ -310,14 +310,16 @@ pub fn evidence(
 ) -> Result<Vec<Evidence>, Error> {
     let n = fit.times.len();
     if n < 2 || last_frame >= n {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "BodyGen evidence: frame {last_frame} of a {n}-frame recording"
         )));
     }
     if goals.is_empty() || config.runs == 0 {
-        return Err(Error::Usage(
-            "BodyGen evidence needs at least one goal and one run".into(),
-        ));
+        return Err(Error::Invalid(format!(
+            "BodyGen evidence needs at least one goal and one run, not {} goal(s) and {} run(s)",
+            goals.len(),
+            config.runs
+        )));
     }
     let control_dt = control_dt(planner, &config.plan);
     let runs = config.runs as usize;

@@ -152,7 +152,7 @@ pub fn panoptic_frame_number(path: &Path) -> Option<Result<u64, Error>> {
     let name = path.file_name()?.to_str()?;
     let number = name.strip_prefix("body3DScene_")?.strip_suffix(".json")?;
     Some(number.parse().map_err(|_| {
-        Error::Usage(format!(
+        Error::Invalid(format!(
             "{}: the frame number \"{number}\" is not a number",
             path.display()
         ))
@@ -169,7 +169,7 @@ pub fn panoptic_frame(
     min_confidence: f64,
 ) -> Result<Frame, Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let bad = |what: String| Error::Usage(format!("{} (frame {index}): {what}", path.display()));
+    let bad = |what: String| Error::Invalid(format!("{} (frame {index}): {what}", path.display()));
     let parsed: PanopticFrame = serde_json::from_str(&text).map_err(|e| {
         bad(format!(
             "malformed JSON at line {}, column {}: {e}",
@@ -247,7 +247,7 @@ impl Recording {
             }
         }
         if files.is_empty() {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "{}: no body3DScene_*.json files",
                 dir.display()
             )));

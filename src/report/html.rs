@@ -86,7 +86,7 @@ fn table(csv: &str) -> String {
 pub fn write_report(fit: &Path, out: &Path) -> Result<std::path::PathBuf, Error> {
     let required = fit.join("crossval.csv");
     if !required.exists() {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "{}: no crossval.csv; make the fit folder with `bodygen fit --results … --responses … --out {}`",
             fit.display(),
             fit.display()

@@ -110,7 +110,7 @@ fn load_named(
     let path = Path::new(name_or_path);
     if !path.exists() {
         let names: Vec<&str> = builtins.iter().map(|(n, _)| *n).collect();
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "no {kind} called \"{name_or_path}\": give one of {} or the path of an MJCF file",
             names.join(", ")
         )));

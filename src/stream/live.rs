@@ -262,7 +262,7 @@ fn spawn_reader(source: Source, tx: mpsc::Sender<Event>) -> Result<(), Error> {
             ),
             Source::Follow { dir, body, idle } => {
                 if !dir.is_dir() {
-                    return Err(Error::Usage(format!(
+                    return Err(Error::Invalid(format!(
                         "--follow {}: not a folder",
                         dir.display()
                     )));

@@ -191,7 +191,7 @@ impl<'m> Stream<'m> {
         let mut sums = BTreeMap::new();
         if let Some(b) = &options.bodygen {
             if let Some(q) = b.q.iter().find(|&&q| q < 2) {
-                return Err(Error::Usage(format!(
+                return Err(Error::Invalid(format!(
                     "stream: BodyGen windows of {q} frame(s): a window's start velocity needs the two frames after it, so q ≥ 2"
                 )));
             }

@@ -290,7 +290,7 @@ pub fn synthesize(
 ) -> Result<SynthTrial, Error> {
     let model = &scene.model;
     if !(1..=scene.targets.len()).contains(&target) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "target {target} does not exist: targets are 1 to {}",
             scene.targets.len()
         )));
@@ -299,8 +299,9 @@ pub fn synthesize(
     let mut rng = rand::rngs::StdRng::seed_from_u64(
         options.seed ^ (target as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
     );
-    let normal =
-        |sd: f64| Normal::new(0.0, sd.max(1e-300)).map_err(|e| Error::Usage(format!("noise: {e}")));
+    let normal = |what: &str, sd: f64| {
+        Normal::new(0.0, sd.max(1e-300)).map_err(|e| Error::Invalid(format!("{what} {sd} m: {e}")))
+    };
     let q0 = model.qpos0();
     let mut d = Data::new(model);
     let torso = model
@@ -314,7 +315,7 @@ pub fn synthesize(
         h => h,
     };
     let wrist = usize::from(hand == Hand::Right);
-    let end_error = normal(0.015)?;
+    let end_error = normal("the end point's scatter", 0.015)?;
     let goal = Scene::reach_point(goal_object)
         + DVec3::new(end_error.sample(&mut rng), end_error.sample(&mut rng), 0.0);
     kinematics(model, &mut d);
@@ -385,8 +386,9 @@ pub fn synthesize(
         })
         .collect();
     let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt);
-    let noise = normal(options.noise)?;
-    let conf = rand_distr::Uniform::new(0.85, 1.0).map_err(|e| Error::Usage(format!("{e}")))?;
+    let noise = normal("keypoint noise", options.noise)?;
+    let conf = rand_distr::Uniform::new(0.85, 1.0)
+        .map_err(|e| Error::Invalid(format!("keypoint confidences, 0.85 to 1: {e}")))?;
     let mut trial = SynthTrial {
         recording: Recording {
             source: format!(
