@@ -1,0 +1,163 @@
+//! `bodygen bench`: physics steps per second of noisy rollouts on the CPU
+//! reference or the GPU kernel, one measurement or a sweep over batch sizes
+//! and horizons.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use crate::bench::{cpu_throughput, gpu_throughput};
+use crate::error::Error;
+use crate::io::write_file;
+use crate::mjcf;
+use crate::report::throughput::sweep_svg;
+use crate::scene::Scene;
+
+/// `bodygen bench`'s flags.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Which simulator.
+    #[arg(long, value_enum, default_value_t = Backend::Cpu)]
+    backend: Backend,
+    /// Environment (name or MJCF path).
+    #[arg(long, default_value = "standing")]
+    scene: String,
+    /// Actor (name or MJCF path).
+    #[arg(long, default_value = "male")]
+    actor: String,
+    /// Bench a bare MJCF model instead of a scene.
+    #[arg(long, conflicts_with_all = ["scene", "actor"])]
+    model: Option<PathBuf>,
+    /// Number of rollouts.
+    #[arg(long, default_value_t = 256)]
+    rollouts: usize,
+    /// Steps per rollout.
+    #[arg(long, default_value_t = 100)]
+    horizon: usize,
+    /// Turn contacts off.
+    #[arg(long)]
+    no_contacts: bool,
+    /// CPU threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Seed of the random controls.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Print one JSON line instead of a sentence.
+    #[arg(long)]
+    json: bool,
+    /// GPU adapter: a substring of its name (default: WGPU_ADAPTER_NAME, else the best).
+    #[arg(long)]
+    adapter: Option<String>,
+    /// Measure over batch sizes (256 × 4ᵏ up to --max-rollouts) and horizons; print the table.
+    #[arg(long)]
+    sweep: bool,
+    /// Largest batch of the sweep (default: 65536 on a software adapter, 1048576 otherwise).
+    #[arg(long)]
+    max_rollouts: Option<usize>,
+    /// With --sweep: draw steps/s against batch size to this SVG.
+    #[arg(long)]
+    svg: Option<PathBuf>,
+}
+
+/// Simulators `bench` can measure.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Backend {
+    /// The f64 CPU reference, one rollout per thread.
+    Cpu,
+    /// The WGSL rollout kernel on a wgpu adapter.
+    Gpu,
+}
+
+impl BenchArgs {
+    /// Measures, and prints a sentence, a JSON line or (with `--sweep`) a table.
+    pub fn run(self) -> Result<(), Error> {
+        let (mut m, goal) = match &self.model {
+            Some(path) => (mjcf::load(path)?, glam::DVec3::new(0.0, 0.0, 1.0)),
+            None => {
+                let s = Scene::load(&self.scene, &self.actor)?;
+                let goal = s.targets[0];
+                (s.model, goal)
+            }
+        };
+        if self.no_contacts {
+            m.options.contact = false;
+        }
+        let threads = self
+            .threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        let ctx = match self.backend {
+            Backend::Gpu => Some(super::adapters::open(self.adapter)?),
+            Backend::Cpu => None,
+        };
+        let (seed, horizon) = (self.seed, self.horizon);
+        let measure = |n: usize, h: usize| match &ctx {
+            Some(ctx) => gpu_throughput(ctx, &m, goal, n, h, 3, seed as u32),
+            None => cpu_throughput(&m, n, h, threads, seed),
+        };
+        if self.sweep {
+            let software = ctx
+                .as_ref()
+                .is_none_or(|c| c.info.device_type == wgpu::DeviceType::Cpu);
+            let max = self
+                .max_rollouts
+                .unwrap_or(if software { 65_536 } else { 1 << 20 });
+            let mut table = Vec::new();
+            let mut n = 256;
+            while n <= max {
+                table.push(measure(n, horizon)?);
+                n *= 4;
+            }
+            let by_batch = table.clone();
+            for h in [10, 30, 100] {
+                if h != horizon {
+                    table.push(measure(4096.min(max), h)?);
+                }
+            }
+            println!(
+                "{:>10} {:>8} {:>16} {:>10}",
+                "rollouts", "horizon", "steps/s", "seconds"
+            );
+            for t in &table {
+                println!(
+                    "{:>10} {:>8} {:>16.0} {:>10.4}",
+                    t.rollouts, t.horizon, t.steps_per_second, t.seconds
+                );
+            }
+            if let (Some(path), Some(first)) = (&self.svg, by_batch.first()) {
+                let title = format!("{} — {}, horizon {horizon}", first.adapter, m.name);
+                write_file(path, sweep_svg(&title, &by_batch).as_bytes())?;
+                eprintln!("wrote {}", path.display());
+            }
+            return Ok(());
+        }
+        let t = measure(self.rollouts, horizon)?;
+        if self.json {
+            let line = serde_json::json!({
+                "adapter": t.adapter,
+                "backend": t.backend,
+                "model": m.name,
+                "rollouts": t.rollouts,
+                "horizon": t.horizon,
+                "threads": t.threads,
+                "contacts": t.contacts,
+                "seconds": t.seconds,
+                "steps_per_second": t.steps_per_second,
+            });
+            println!("{line}");
+        } else {
+            println!(
+                "{} ({}), {}: {} rollouts × {} steps, contacts {}: {:.0} steps/s ({:.3} s)",
+                t.backend,
+                t.adapter,
+                m.name,
+                t.rollouts,
+                t.horizon,
+                if t.contacts { "on" } else { "off" },
+                t.steps_per_second,
+                t.seconds
+            );
+        }
+        Ok(())
+    }
+}

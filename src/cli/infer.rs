@@ -1,0 +1,170 @@
+//! `bodygen infer`: target posteriors of BodyGen and the heuristics at
+//! stopping points of a recording, as a table and a picture of each model's
+//! posterior over the course of the reach.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use serde::Serialize;
+
+use super::table::write_csv;
+use crate::error::Error;
+use crate::heuristics::Heuristic;
+use crate::ik;
+use crate::inference::{BodyGen, BodyGenConfig, Observer, stop_frame};
+use crate::io::write_file;
+use crate::planner::Planner;
+use crate::recording::Recording;
+use crate::report::posterior_view::{PosteriorCurve, posterior_svg};
+use crate::scene::Scene;
+
+/// `bodygen infer`'s flags.
+#[derive(Args, Debug)]
+pub struct InferArgs {
+    /// Environment (name or MJCF path).
+    #[arg(long, default_value = "standing")]
+    scene: String,
+    /// Actor (name or MJCF path).
+    #[arg(long, default_value = "male")]
+    actor: String,
+    /// A Panoptic folder of body3DScene_*.json or a compact CSV.
+    #[arg(long)]
+    recording: PathBuf,
+    /// Panoptic body id (when a recording holds several).
+    #[arg(long)]
+    body: Option<i64>,
+    /// Models, comma-separated: bodygen (plans on the GPU), distance, linh, paramh.
+    #[arg(long, value_delimiter = ',', default_value = "distance,linh,paramh")]
+    models: Vec<String>,
+    /// Stopping points as fractions of the recording's duration.
+    #[arg(long, value_delimiter = ',', default_value = "0.2,0.35,0.5,0.65,0.8")]
+    stops: Vec<f64>,
+    /// Posterior CSV to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Draw each model's posterior over the course of the reach.
+    #[arg(long)]
+    svg: Option<PathBuf>,
+}
+
+/// The heuristics named in `--models`, and whether BodyGen is among them.
+pub fn split_models(models: &[String]) -> Result<(Vec<Heuristic>, bool), Error> {
+    let heuristics = models
+        .iter()
+        .filter(|m| m.trim() != "bodygen")
+        .map(|m| Heuristic::named(m.trim()))
+        .collect::<Result<_, _>>()?;
+    Ok((heuristics, models.iter().any(|m| m.trim() == "bodygen")))
+}
+
+/// One line of the posterior table: a model's probability of a target at a stop.
+#[derive(Serialize)]
+struct PosteriorRow<'a> {
+    /// The stop as given, a fraction of the recording.
+    stop: String,
+    frame: usize,
+    /// Seconds, to 0.1 ms.
+    time: String,
+    model: &'a str,
+    target: usize,
+    /// Six decimals.
+    probability: String,
+}
+
+impl InferArgs {
+    /// Posteriors of `--models` at `--stops` of `--recording`, to `--out`
+    /// (and `--svg`).
+    pub fn run(self) -> Result<(), Error> {
+        let (recording, stops) = (&self.recording, &self.stops);
+        let scene = Scene::load(&self.scene, &self.actor)?;
+        let rec = Recording::load(recording, self.body)?;
+        let report = rec.report();
+        eprintln!("{}: {report}", recording.display());
+        if let Some(bad) = stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+            return Err(Error::Usage(format!(
+                "stop {bad} is not a fraction of the recording (0 to 1)"
+            )));
+        }
+        let (heuristics, with_bodygen) = split_models(&self.models)?;
+        let fit = ik::fit(&scene.model, &rec, &ik::IkOptions::default())?;
+        let n = fit.times.len();
+        let frames: Vec<usize> = stops.iter().map(|&s| stop_frame(n, s)).collect();
+        let config = BodyGenConfig::default();
+        let device = if with_bodygen {
+            let ctx = super::adapters::open(None)?;
+            let planner = Planner::with_shipped_value(&ctx, &scene, &config.plan)?;
+            Some((ctx, planner))
+        } else {
+            None
+        };
+        let bodygen = device.as_ref().map(|(ctx, planner)| BodyGen {
+            config: config.clone(),
+            ctx,
+            planner,
+        });
+        let observer = Observer::of_scene(&scene, heuristics, bodygen)?;
+        let observed = observer.observe(&fit, &frames)?;
+        let mut table = Vec::new();
+        for (model, at) in &observed.posteriors {
+            for ((&s, &stop), p) in stops.iter().zip(&frames).zip(at) {
+                for (&target, p) in observer.ids().iter().zip(p) {
+                    table.push(PosteriorRow {
+                        stop: s.to_string(),
+                        frame: stop,
+                        time: format!("{:.4}", fit.times[stop]),
+                        model,
+                        target,
+                        probability: format!("{p:.6}"),
+                    });
+                }
+            }
+        }
+        // The posterior of every model at every frame where it can be computed (for the picture).
+        let mut curves: Vec<PosteriorCurve> = Vec::new();
+        for h in observer.heuristics() {
+            let curve = (0..n)
+                .filter_map(|f| {
+                    let p = observer.heuristic_posterior_at(h, &fit, f).ok()?;
+                    Some((fit.times[f], p))
+                })
+                .collect();
+            curves.push((h.name().to_string(), curve));
+        }
+        let last = frames.iter().copied().max().unwrap_or(0);
+        for (&q, name) in config
+            .q
+            .iter()
+            .zip(observer.bodygen().map(BodyGen::models).unwrap_or_default())
+        {
+            let curve = (0..=last)
+                .map(|f| {
+                    (
+                        fit.times[f],
+                        observer.bodygen_posterior(&observed.evidence, q, f),
+                    )
+                })
+                .collect();
+            curves.push((name, curve));
+        }
+        write_csv(&self.out, table)?;
+        if let Some(svg) = &self.svg {
+            let title = format!(
+                "{} in {}, {}",
+                scene.actor,
+                scene.environment,
+                recording.display()
+            );
+            write_file(
+                svg,
+                posterior_svg(&title, &curves, stops, rec.duration()).as_bytes(),
+            )?;
+        }
+        eprintln!(
+            "wrote {} ({} models × {} stops × 18 targets)",
+            self.out.display(),
+            curves.len(),
+            stops.len()
+        );
+        Ok(())
+    }
+}
