@@ -168,3 +168,28 @@ impl InferArgs {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The posterior table's text is what `writeln!` made before it went
+    /// through `csv`: the stop as given, the time to 0.1 ms, six decimals.
+    #[test]
+    fn posterior_rows_read_as_the_old_table() {
+        let (s, time, p) = (0.35_f64, 1.234_56_f64, 1e-7_f64);
+        let row = PosteriorRow {
+            stop: s.to_string(),
+            frame: 12,
+            time: format!("{time:.4}"),
+            model: "bodygen-q10",
+            target: 18,
+            probability: format!("{p:.6}"),
+        };
+        let text = super::super::table::csv_bytes([row]).expect("csv");
+        let old = format!(
+            "stop,frame,time,model,target,probability\n{s},12,{time:.4},bodygen-q10,18,{p:.6}\n"
+        );
+        assert_eq!(String::from_utf8(text).expect("utf-8"), old);
+    }
+}

@@ -317,6 +317,27 @@ fn wrists_through_boxes(
 mod tests {
     use super::*;
 
+    /// The wrist table's text is what `writeln!` made before it went
+    /// through `csv`: f32s as Rust prints them (no `1.0` for `1`, no
+    /// exponent), the time to 0.1 ms, the dotted header.
+    #[test]
+    fn wrist_rows_read_as_the_old_table() {
+        let w = [0.1_f32, -1.0, 1e-5, 123_456.79, f32::NAN, -0.0];
+        let text = super::super::table::csv_bytes([WristRow::new(3, 7, 0.02, &w)]).expect("csv");
+        let old = format!(
+            "target,step,time,wrist_r.x,wrist_r.y,wrist_r.z,wrist_l.x,wrist_l.y,wrist_l.z\n\
+             3,7,{:.4},{},{},{},{},{},{}\n",
+            7.0 * 0.02,
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            w[4],
+            w[5]
+        );
+        assert_eq!(String::from_utf8(text).expect("utf-8"), old);
+    }
+
     /// A hand-made plan whose right wrist steps through the Obstacle panel
     /// (y = 0.1, top at z = 0.95) at its second control, below its top, while
     /// the left wrist stays in front of it: the right wrist is named, with the

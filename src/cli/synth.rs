@@ -211,3 +211,30 @@ fn hand_name(h: Hand) -> &'static str {
         Hand::Auto => "auto",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The manifest's text is what `writeln!` made before it went through
+    /// `csv`: the duration to the millisecond.
+    #[test]
+    fn manifest_rows_read_as_the_old_table() {
+        let row = ManifestRow {
+            name: "sitting-female-t07".into(),
+            environment: "sitting",
+            actor: "female",
+            target: 7,
+            hand: "right",
+            frames: 61,
+            duration_s: format!("{:.3}", 2.001_6),
+            seed: 1007,
+        };
+        let text = super::super::table::csv_bytes([row]).expect("csv");
+        assert_eq!(
+            String::from_utf8(text).expect("utf-8"),
+            "name,environment,actor,target,hand,frames,duration_s,seed\n\
+             sitting-female-t07,sitting,female,7,right,61,2.002,1007\n"
+        );
+    }
+}

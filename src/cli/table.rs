@@ -14,13 +14,17 @@ pub fn write_csv<R: Serialize>(
     path: &Path,
     rows: impl IntoIterator<Item = R>,
 ) -> Result<(), Error> {
-    let failed = |e: csv::Error| Error::io(path, std::io::Error::other(e));
+    let bytes = csv_bytes(rows).map_err(|e| Error::io(path, std::io::Error::other(e)))?;
+    write_file(path, &bytes)
+}
+
+/// `rows` as CSV text, the header first (with the first row).
+pub fn csv_bytes<R: Serialize>(rows: impl IntoIterator<Item = R>) -> Result<Vec<u8>, csv::Error> {
     let mut writer = csv::Writer::from_writer(Vec::new());
     for row in rows {
-        writer.serialize(row).map_err(failed)?;
+        writer.serialize(row)?;
     }
-    let bytes = writer
+    writer
         .into_inner()
-        .map_err(|e| Error::io(path, std::io::Error::other(e.to_string())))?;
-    write_file(path, &bytes)
+        .map_err(|e| csv::Error::from(std::io::Error::other(e.to_string())))
 }
