@@ -8,8 +8,9 @@ use clap::Args;
 use crate::error::Error;
 use crate::inference::BodyGenConfig;
 use crate::scene::Scene;
+use crate::stats::quantile;
 use crate::stream::StreamOptions;
-use crate::stream::live::{Source, quantile, run};
+use crate::stream::live::{Source, run};
 
 /// `bodygen stream`'s flags.
 #[derive(Args, Debug)]
