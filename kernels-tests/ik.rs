@@ -3,7 +3,7 @@
 //! ones, and only the joints allowed to move moving.
 
 use bodygen::dynamics::{Data, kinematics};
-use bodygen::ik::{Clearance, IkOptions, Markers, fit, solve_frame_moving};
+use bodygen::ik::{Clearance, IkOptions, Markers, Moving, fit, solve_frame_moving};
 use bodygen::recording::joint;
 use bodygen::scene::Scene;
 use bodygen::synth::Hand;
@@ -81,8 +81,10 @@ fn ik_kept_clear_stops_the_hand_on_the_table_top() {
             &mut q,
             &[(joint::R_WRIST, goal, 1.0)],
             &options,
-            &every,
-            keep,
+            Moving {
+                joints: &every,
+                clearance: keep,
+            },
         );
         let gap = bodygen::dynamics::contact::separation(model, d, hand, table, 1.0)
             .expect("the hand is near the table");
@@ -165,8 +167,10 @@ fn ik_moves_only_the_joints_it_may() {
         &mut q,
         &[(joint::L_WRIST, goal, 1.0)],
         &options,
-        &moving,
-        None,
+        Moving {
+            joints: &moving,
+            clearance: None,
+        },
     );
     assert!(residual < 1e-4, "the arm alone reaches: {residual} m");
     for (j, joint) in model.joints.iter().enumerate() {

@@ -47,7 +47,7 @@ use rand_distr::{Distribution, Normal};
 
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
-use crate::ik::{Clearance, IkOptions, Markers, solve_frame_moving};
+use crate::ik::{Clearance, IkOptions, Markers, Moving, solve_frame_moving};
 use crate::model::Model;
 use crate::recording::{Frame, Keypoint, PANOPTIC_FPS, Recording, joint};
 use crate::scene::Scene;
@@ -139,9 +139,11 @@ fn pose_reaching(
     let mut solve = |passes: &[Option<&Clearance>]| {
         let mut q = from.to_vec();
         for &keep in passes {
-            solve_frame_moving(
-                model, markers, &mut d, &mut q, &observed, &options, &every, keep,
-            );
+            let moving = Moving {
+                joints: &every,
+                clearance: keep,
+            };
+            solve_frame_moving(model, markers, &mut d, &mut q, &observed, &options, moving);
         }
         let miss = (markers.wrists(&d)[wrist] - goal).length();
         let clear = clearance.lacking(model, &d) <= CLEAR_ENOUGH;
@@ -178,10 +180,9 @@ fn carried_wrist(
 }
 
 /// The pose nearest `q` that puts the reaching wrist (`wrist`) at `reach`
-/// and the idle one at `rest`, moving only the joints marked in `body`
-/// (torso and arms: the platform's walk and turn stay as interpolated) and
-/// keeping `clearance`. Leaves `d` at the returned pose.
-#[allow(clippy::too_many_arguments)]
+/// and the idle one at `rest`, moving only the joints `body` marks (torso
+/// and arms: the platform's walk and turn stay as interpolated) and keeping
+/// its clearance. Leaves `d` at the returned pose.
 fn place_wrists(
     model: &Model,
     markers: &Markers,
@@ -189,8 +190,7 @@ fn place_wrists(
     mut q: Vec<f64>,
     wrist: usize,
     [reach, rest]: [DVec3; 2],
-    body: &[bool],
-    clearance: Option<&Clearance>,
+    body: Moving,
 ) -> Vec<f64> {
     let (jw, jo) = if wrist == 0 {
         (joint::L_WRIST, joint::R_WRIST)
@@ -210,7 +210,6 @@ fn place_wrists(
         &[(jw, reach, 1.0), (jo, rest, 1.0)],
         &options,
         body,
-        clearance,
     );
     q
 }
@@ -291,7 +290,7 @@ pub fn synthesize(
 ) -> Result<SynthTrial, Error> {
     let model = &scene.model;
     if !(1..=scene.targets.len()).contains(&target) {
-        return Err(Error::Usage(format!(
+        return Err(Error::Invalid(format!(
             "target {target} does not exist: targets are 1 to {}",
             scene.targets.len()
         )));
@@ -300,8 +299,9 @@ pub fn synthesize(
     let mut rng = rand::rngs::StdRng::seed_from_u64(
         options.seed ^ (target as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
     );
-    let normal =
-        |sd: f64| Normal::new(0.0, sd.max(1e-300)).map_err(|e| Error::Usage(format!("noise: {e}")));
+    let normal = |what: &str, sd: f64| {
+        Normal::new(0.0, sd.max(1e-300)).map_err(|e| Error::Invalid(format!("{what} {sd} m: {e}")))
+    };
     let q0 = model.qpos0();
     let mut d = Data::new(model);
     let torso = model
@@ -315,7 +315,7 @@ pub fn synthesize(
         h => h,
     };
     let wrist = usize::from(hand == Hand::Right);
-    let end_error = normal(0.015)?;
+    let end_error = normal("the end point's scatter", 0.015)?;
     let goal = Scene::reach_point(goal_object)
         + DVec3::new(end_error.sample(&mut rng), end_error.sample(&mut rng), 0.0);
     kinematics(model, &mut d);
@@ -386,8 +386,9 @@ pub fn synthesize(
         })
         .collect();
     let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt);
-    let noise = normal(options.noise)?;
-    let conf = rand_distr::Uniform::new(0.85, 1.0).map_err(|e| Error::Usage(format!("{e}")))?;
+    let noise = normal("keypoint noise", options.noise)?;
+    let conf = rand_distr::Uniform::new(0.85, 1.0)
+        .map_err(|e| Error::Invalid(format!("keypoint confidences, 0.85 to 1: {e}")))?;
     let mut trial = SynthTrial {
         recording: Recording {
             source: format!(
@@ -421,8 +422,10 @@ pub fn synthesize(
                     interpolate(t),
                     wrist,
                     [reaching, rest],
-                    &body,
-                    keep,
+                    Moving {
+                        joints: &body,
+                        clearance: keep,
+                    },
                 );
                 let w = markers.wrists(d);
                 kept &= (w[wrist] - reaching).length() <= KEPT_CLEAR_REACHING
