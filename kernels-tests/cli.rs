@@ -633,3 +633,70 @@ fn observers_fit_and_report_from_the_command_line() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("fit-fixture"));
 }
+
+/// `bodygen agreement` on two heuristics-only runs of one trial with other
+/// BodyGen seeds: the heuristics draw nothing, so they agree perfectly; and
+/// runs of another experiment are refused.
+#[test]
+fn agreement_of_two_seeds_and_a_refusal() {
+    let dir = temp_dir("agreement");
+    let stimuli = dir.join("stimuli");
+    bodygen_ok(&[
+        "synth",
+        "--scene",
+        "standing",
+        "--actor",
+        "male",
+        "--target",
+        "4",
+        "--out",
+        s(&stimuli),
+    ]);
+    let toml = |seed: u32, stops: &str| {
+        let path = dir.join(format!("e{seed}-{}.toml", stops.len()));
+        let text = format!(
+            "name = \"e\"\nstops = [{stops}]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\ntargets = [4]\n[models]\nbodygen_seed = {seed}\n"
+        );
+        std::fs::write(&path, text).expect("toml");
+        path
+    };
+    let run = |experiment: &Path, out: &Path| {
+        bodygen_ok(&[
+            "run",
+            "--experiment",
+            s(experiment),
+            "--recordings",
+            s(&stimuli),
+            "--out",
+            s(out),
+            "--models",
+            "distance,linh",
+        ]);
+    };
+    let (a, b, c) = (dir.join("a"), dir.join("b"), dir.join("c"));
+    run(&toml(1, "0.5, 0.8"), &a);
+    run(&toml(2, "0.5, 0.8"), &b);
+    let table = dir.join("agreement.csv");
+    bodygen_ok(&["agreement", s(&a), s(&b), "--out", s(&table)]);
+    let text = std::fs::read_to_string(&table).expect("table");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("environment,stop,model,trials,same_argmax,log_posterior_r,mean_total_variation")
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 2 * 2, "{text}");
+    for row in rows {
+        let f: Vec<&str> = row.split(',').collect();
+        assert_eq!((f[3], f[4], f[6]), ("1", "1.0000", "0.0000"), "{row}");
+    }
+    // Another experiment (other stops) is not a second seed of this one.
+    run(&toml(2, "0.5"), &c);
+    let out = bodygen(&["agreement", s(&a), s(&c), "--out", s(&table)]);
+    assert!(!out.status.success());
+    assert!(
+        stderr(&out).contains("different settings"),
+        "{}",
+        stderr(&out)
+    );
+}

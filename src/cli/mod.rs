@@ -3,6 +3,7 @@
 //! reports.
 
 mod adapters;
+mod agreement;
 mod bench;
 mod demo;
 mod fit;
@@ -56,6 +57,10 @@ enum Command {
     Run(run::RunArgs),
     /// Joins the results folders of the shards of one run into one.
     Merge(run::MergeArgs),
+    /// How two runs that differ only in BodyGen's seed agree: per condition ×
+    /// stop × model, the same most probable target, r of the log-posteriors,
+    /// the mean total-variation distance.
+    Agreement(agreement::AgreementArgs),
     /// Simulates observers of a results folder: each follows one model with its
     /// own parameters and lapse rate and answers every stimulus once, at a random stop.
     Observers(fit::ObserversArgs),
@@ -83,6 +88,7 @@ impl Command {
             Command::TrainValue(args) => args.run(),
             Command::Run(args) => args.run(),
             Command::Merge(args) => args.run(),
+            Command::Agreement(args) => args.run(),
             Command::Observers(args) => args.run(),
             Command::Fit(args) => args.run(),
             Command::Report(args) => args.run(),
