@@ -39,7 +39,7 @@ fn instance(request: &AdapterRequest) -> Result<wgpu::Instance, Error> {
     if let Some(names) = &request.backends {
         desc.backends = wgpu::Backends::from_comma_list(names);
         if desc.backends.is_empty() {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "no backend called \"{names}\": use vulkan, gl, metal or dx12 (comma-separated)"
             )));
         }

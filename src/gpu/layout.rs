@@ -224,7 +224,7 @@ impl GpuModel {
             return Err(too_big("contact pairs", sizes.npair, MAX_PAIR));
         }
         if noise.len() != sizes.nu {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "{} noise levels for {} actuators",
                 noise.len(),
                 sizes.nu

@@ -166,7 +166,9 @@ impl RolloutSetup {
             )));
         }
         if !weight.is_finite() {
-            return Err(Error::Usage(format!("value weight {weight} is not finite")));
+            return Err(Error::Invalid(format!(
+                "value weight {weight} is not finite"
+            )));
         }
         self.value_net = value.pack();
         self.base.value_members = value.members.len() as u32;
@@ -178,7 +180,7 @@ impl RolloutSetup {
     /// The batch's parameters (offset and count set per dispatch), after checking its sizes.
     fn params(&self, batch: &RolloutBatch) -> Result<(Params, u32), Error> {
         let (nv, nu) = (self.sizes.nv, self.sizes.nu);
-        let bad = |what: String| Error::Usage(format!("rollout batch: {what}"));
+        let bad = |what: String| Error::Invalid(format!("rollout batch: {what}"));
         if batch.goals.is_empty() || batch.samples == 0 || batch.horizon == 0 {
             return Err(bad(
                 "needs at least one goal, one sample and one step".into()
@@ -515,16 +517,14 @@ impl RolloutKernel {
                 states: &states,
             };
             let physics_steps = batch.horizon * batch.control_skip.max(1);
-            let _uniforms = self.encode(
-                ctx,
-                &mut encoder,
-                &bufs,
+            let dispatch = Dispatch {
                 params,
                 offset,
                 count,
                 physics_steps,
-                steps,
-            )?;
+                max_steps: steps,
+            };
+            let _uniforms = self.encode(ctx, &mut encoder, &bufs, dispatch)?;
             ctx.checked("rollout", || ctx.queue.submit([encoder.finish()]))?;
             out.costs.extend(read(ctx, &costs, count as usize)?);
             if batch.final_states {
@@ -555,22 +555,40 @@ pub struct RolloutBuffers<'a> {
     pub states: &'a wgpu::Buffer,
 }
 
+/// What one call of [`RolloutKernel::encode`] steps: rollouts
+/// `offset..offset + count` over `physics_steps` steps with `params`, at
+/// most `max_steps` per dispatch.
+#[derive(Clone, Copy, Debug)]
+pub struct Dispatch {
+    /// The kernel's parameters (its rollout and step ranges are set per dispatch).
+    pub params: Params,
+    /// The first rollout.
+    pub offset: u32,
+    /// Rollouts.
+    pub count: u32,
+    /// Physics steps in all.
+    pub physics_steps: u32,
+    /// The most physics steps one dispatch takes.
+    pub max_steps: u32,
+}
+
 impl RolloutKernel {
-    /// Records the dispatches for rollouts `offset..offset + count` over
-    /// `physics_steps` steps, at most `max_steps` per dispatch; returns the
-    /// uniform buffers, to be kept until the encoder is submitted.
-    #[allow(clippy::too_many_arguments, reason = "one dispatch's full description")]
+    /// Records the dispatches of `dispatch`; returns the uniform buffers, to
+    /// be kept until the encoder is submitted.
     pub fn encode(
         &self,
         ctx: &GpuContext,
         encoder: &mut wgpu::CommandEncoder,
         bufs: &RolloutBuffers,
-        params: Params,
-        offset: u32,
-        count: u32,
-        physics_steps: u32,
-        max_steps: u32,
+        dispatch: Dispatch,
     ) -> Result<Vec<wgpu::Buffer>, Error> {
+        let Dispatch {
+            params,
+            offset,
+            count,
+            physics_steps,
+            max_steps,
+        } = dispatch;
         let device = &ctx.device;
         let mut uniforms = Vec::new();
         for (step_offset, n) in chunks(physics_steps, max_steps) {

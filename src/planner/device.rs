@@ -9,7 +9,7 @@ use crate::error::Error;
 use crate::gpu::buffers::read;
 use crate::gpu::context::GpuContext;
 use crate::gpu::mppi::{MppiBuffers, MppiPass};
-use crate::gpu::rollout::{RolloutBuffers, RolloutKernel};
+use crate::gpu::rollout::{Dispatch, RolloutBuffers, RolloutKernel};
 
 use super::Planner;
 use super::backend::{Executed, MppiBackend, mppi_params, rollout_params};
@@ -96,7 +96,7 @@ impl<'a> DeviceBackend<'a> {
         let (k, h) = (config.samples as usize, config.horizon as usize);
         let rollouts = pairs * k;
         if rollouts > RolloutKernel::max_rollouts_per_dispatch(ctx, setup) as usize {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "plan: {rollouts} rollouts per iteration exceed this device's buffers; plan fewer pairs at once"
             )));
         }
@@ -149,15 +149,18 @@ impl<'a> DeviceBackend<'a> {
         rollouts: usize,
         physics_steps: u32,
     ) -> Result<(), Error> {
+        let dispatch = Dispatch {
+            params: p,
+            offset: 0,
+            count: rollouts as u32,
+            physics_steps,
+            max_steps: self.max_steps,
+        };
         let uniforms = self.planner.rollout.encode(
             self.ctx,
             &mut self.encoder,
             &self.buffers.rollout(),
-            p,
-            0,
-            rollouts as u32,
-            physics_steps,
-            self.max_steps,
+            dispatch,
         )?;
         self.keep.extend(uniforms);
         self.pending = true;

@@ -91,33 +91,62 @@ impl Planner {
     ) -> Result<usize, Error> {
         let nv = self.setup.sizes.nv;
         if goals.is_empty() || starts.is_empty() || !starts.len().is_multiple_of(2 * nv) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "plan: {} start values for {nv}-dof states and {} goals",
                 starts.len(),
                 goals.len()
             )));
         }
-        if config.samples < 2
-            || config.horizon == 0
-            || config.executed == 0
-            || config.iterations == 0
-            || config.lambda <= 0.0
-            || !(config.noise >= 0.0 && config.noise.is_finite())
-            || !(config.platform_noise >= 0.0 && config.platform_noise.is_finite())
-        {
-            return Err(Error::Usage(format!(
-                "plan: unusable configuration {config:?}"
+        let wrong: Vec<String> = [
+            (
+                config.samples < 2,
+                format!("samples {} (at least 2)", config.samples),
+            ),
+            (config.horizon == 0, "horizon 0 (at least 1)".to_string()),
+            (config.executed == 0, "executed 0 (at least 1)".to_string()),
+            (
+                config.iterations == 0,
+                "iterations 0 (at least 1)".to_string(),
+            ),
+            (
+                !(config.lambda > 0.0 && config.lambda.is_finite()),
+                format!("lambda {} (finite, above 0)", config.lambda),
+            ),
+            (
+                !(config.noise >= 0.0 && config.noise.is_finite()),
+                format!("noise {} (finite, at least 0)", config.noise),
+            ),
+            (
+                !(config.platform_noise >= 0.0 && config.platform_noise.is_finite()),
+                format!(
+                    "platform noise {} (finite, at least 0)",
+                    config.platform_noise
+                ),
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(bad, what)| bad.then_some(what))
+        .collect();
+        if !wrong.is_empty() {
+            return Err(Error::Invalid(format!(
+                "plan: unusable configuration: {}",
+                wrong.join(", ")
             )));
         }
         if let Some(i) = starts.iter().position(|x| !x.is_finite()) {
-            return Err(Error::Usage(format!("plan: start value {i} is not finite")));
+            return Err(Error::Invalid(format!(
+                "plan: start value {i} is not finite"
+            )));
         }
         if let Some(i) = goals.iter().flatten().position(|x| !x.is_finite()) {
-            return Err(Error::Usage(format!("plan: goal {} is not finite", i / 4)));
+            return Err(Error::Invalid(format!(
+                "plan: goal {} is not finite",
+                i / 4
+            )));
         }
         // The kernel reads w ≠ 0 as a finished pair's mark.
         if let Some(i) = goals.iter().position(|g| g[3] != 0.0) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "plan: goal {i} has w = {}; goals are (x, y, z, 0)",
                 goals[i][3]
             )));
@@ -135,7 +164,7 @@ impl Planner {
         self.check(starts, goals, config)?;
         let nv = self.setup.sizes.nv;
         if starts.len() != goals.len() * 2 * nv {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "plan: {} start states for {} goals; pairs need one of each",
                 starts.len() / (2 * nv),
                 goals.len()
@@ -165,7 +194,7 @@ impl Planner {
     ) -> Result<(Vec<f32>, Vec<[f32; 4]>), Error> {
         let nv = self.setup.sizes.nv;
         if goals.is_empty() || starts.is_empty() || !starts.len().is_multiple_of(2 * nv) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Invalid(format!(
                 "plan: {} start values for {nv}-dof states and {} goals",
                 starts.len(),
                 goals.len()
