@@ -3,10 +3,13 @@
 //! candidate target and comparing the simulated reaches with the observed one
 //! (the BodyGen model), beside three heuristic rivals.
 //!
-//! Data flow (see the README and `design.md`):
+//! Data flow and layers (docs/design.md, checked by `kernels-tests/layers.rs`):
 //! [`mjcf`] loads bodies and scenes → [`model::Model`] → [`dynamics`] (the f64
-//! CPU reference) and the GPU kernels; [`scene`] composes an actor with an
-//! environment and its 18 targets; [`report`] draws them.
+//! CPU reference) and the GPU kernels ([`gpu`]); [`scene`] composes an actor
+//! with an environment and its 18 targets; [`planner`] plans reaches on the
+//! device; an [`inference::Observer`] turns a fitted recording ([`recording`],
+//! [`ik`]) into every model's posterior, for [`experiment`], [`stream`] and
+//! [`fit`]; [`report`] writes the tables and figures, [`cli`] the commands.
 #![forbid(unsafe_code)]
 
 pub mod adam;
