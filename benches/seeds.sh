@@ -25,7 +25,7 @@ for seed in 1 2; do
   toml="$work/exp1-seed$seed.toml"
   {
     echo 'name = "exp1"'
-    echo 'description = "Experiment 1, BodyGen seed '"$seed"'"'
+    echo 'description = "Experiment 1, run once per BodyGen seed"'
     echo 'stops = [0.2, 0.35, 0.5, 0.65, 0.8]'
     echo '[targets]'
     echo 'layout = "fixed"'

@@ -45,11 +45,12 @@ fn argmax(p: &[f64]) -> usize {
         .fold(0, |best, (i, &v)| if v > p[best] { i } else { best })
 }
 
-/// `a`'s experiment and models with BodyGen's seed left out: what two runs
-/// must share to be compared.
+/// A run's settings with BodyGen's seed (and the experiment's description,
+/// words for people) left out: what two runs must share to be compared.
 fn comparable(settings: &RunSettings) -> RunSettings {
     let mut s = settings.clone();
     s.experiment.models.bodygen_seed = 0;
+    s.experiment.description.clear();
     s
 }
 
