@@ -9,6 +9,37 @@ use bodygen::scene::Scene;
 mod support;
 use support::device;
 
+/// `until`'s pair `pair`, finished after `n` of its controls, is `full`'s
+/// over those controls (wrists and costs) and NaN after them.
+fn assert_cut_where_planned(
+    until: &bodygen::planner::Plan,
+    full: &bodygen::planner::Plan,
+    pair: usize,
+    n: usize,
+) {
+    let q = full.executed;
+    let got = &until.wrists[pair * q * 6..(pair + 1) * q * 6];
+    assert_eq!(
+        &got[..n * 6],
+        &full.wrists[pair * q * 6..][..n * 6],
+        "pair {pair}'s planned wrists"
+    );
+    assert!(
+        got[n * 6..].iter().all(|x| x.is_nan()),
+        "pair {pair}'s later wrists"
+    );
+    let costs = &until.costs[pair * q..(pair + 1) * q];
+    assert_eq!(
+        &costs[..n],
+        &full.costs[pair * q..][..n],
+        "pair {pair}'s costs"
+    );
+    assert!(
+        costs[n..].iter().all(|x| x.is_nan()),
+        "pair {pair}'s later costs"
+    );
+}
+
 #[test]
 fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
     let Some(ctx) = device() else { return };
@@ -302,26 +333,7 @@ fn pairs_finished_early_keep_their_plan_bit_for_bit() {
     );
     let nv = scene.model.nv();
     for (pair, &n) in until.planned.iter().enumerate() {
-        let got = &until.wrists[pair * q * 6..(pair + 1) * q * 6];
-        assert_eq!(
-            &got[..n * 6],
-            prefix(pair, n),
-            "pair {pair}'s planned wrists"
-        );
-        assert!(
-            got[n * 6..].iter().all(|x| x.is_nan()),
-            "pair {pair}'s later wrists"
-        );
-        let costs = &until.costs[pair * q..(pair + 1) * q];
-        assert_eq!(
-            &costs[..n],
-            &full.costs[pair * q..][..n],
-            "pair {pair}'s costs"
-        );
-        assert!(
-            costs[n..].iter().all(|x| x.is_nan()),
-            "pair {pair}'s later costs"
-        );
+        assert_cut_where_planned(&until, &full, pair, n);
         // Its final state is the state after its planned controls.
         let shorter = planner
             .plan_pairs(
@@ -422,26 +434,7 @@ fn the_mirror_finishes_pairs_early_as_the_device_does() {
         p.final_states[pair * 2 * nv..][..2 * nv].to_vec()
     };
     for (pair, &n) in until.planned.iter().enumerate() {
-        let got = &until.wrists[pair * q * 6..(pair + 1) * q * 6];
-        assert_eq!(
-            &got[..n * 6],
-            prefix(pair, n),
-            "pair {pair}'s planned wrists"
-        );
-        assert!(
-            got[n * 6..].iter().all(|x| x.is_nan()),
-            "pair {pair}'s later wrists"
-        );
-        let costs = &until.costs[pair * q..(pair + 1) * q];
-        assert_eq!(
-            &costs[..n],
-            &full.costs[pair * q..][..n],
-            "pair {pair}'s costs"
-        );
-        assert!(
-            costs[n..].iter().all(|x| x.is_nan()),
-            "pair {pair}'s later costs"
-        );
+        assert_cut_where_planned(&until, &full, pair, n);
         let shorter = planner
             .plan_mirror(
                 &start,
