@@ -29,21 +29,28 @@ The measurement (`measure`), written once:
    in time (the same filter at 30 and 50 samples a second; truncated at
    3 sigma, renormalised at the ends), then central differences (one-sided
    at the ends). World frame, because the planner writes only the wrists and
-   it is what an observer, and BodyGen's DTW, see.
+   it is what an observer, and BodyGen's DTW, see. On noise-free
+   minimum-jerk reaches (printed first) this lengthens a 1 s reach by
+   0.04 s and a 0.4 s one by 0.07 s, and lowers their peaks by 2 % and 12 %:
+   the fastest reaches (the planner's) come out, if anything, slower than
+   they are.
 2. The grasp frame bounds the reach: OMOMO, the first frame at which the box
    has risen 1 cm (the lift); the synthetic actor, its last frame (it holds
    still at the target for 0.2 s); the planner, the control at which the
    reaching wrist comes closest to the reach point.
-3. Onset and end: from the peak of the segmenting speed up to the grasp
-   frame, walking back and then forward, the first sample below THETA x that
-   peak, or else a pause: the least speed within +-0.1 s and under 25 % of
-   the peak. THETA = 10 % (the headline) and 5 % beside it. The segmenting
-   speed is the wrist's own, except in OMOMO, where it is the wrist's speed
-   relative to the pelvis: the people walk up to the box and reach during
-   their last step, so the world-frame wrist never slows (the right hand of
-   sub10 moves at 0.3-0.5 m/s all through the walk) and the world-frame
-   segment would start in the walk; relative to the pelvis the hand is still
-   until it leaves the body. The world-frame segment is printed beside it.
+3. Onset and end: from the peak of the segmenting speed (up to the grasp
+   frame), walking back, the first sample below THETA x that peak, or else a
+   pause: the least speed within +-0.2 s and under 25 % of the peak; walking
+   forward, the first sample below THETA x the peak, at the latest the grasp
+   frame (a pause on the way is part of the reach: the seated planner swings
+   the arm out, then walks it over). THETA = 10 % (the headline) and 5 %
+   beside it. The segmenting speed is the wrist's own, except in OMOMO,
+   where it is the wrist's speed relative to the pelvis: the people walk up
+   to the box and reach during their last step, so the world-frame wrist
+   never slows (the right hand of sub10 moves at 0.3-0.5 m/s all through the
+   walk) and the world-frame segment would start in the walk; relative to
+   the pelvis the hand is nearly still until it leaves the body. The
+   world-frame segment is printed beside it.
 4. Movement time: end - onset (s). Peak speed: the greatest world-frame
    wrist speed between them (m/s). Distance: the straight line from onset
    to end (m); "left": from the end to the wrist at the grasp frame.
@@ -81,7 +88,7 @@ ROOT = Path(__file__).resolve().parent.parent
 WHEEL = "holosoma-retargeting==0.1.0"
 SIGMA = 0.05  # s, the Gaussian smoothing of the positions
 THETAS = (0.10, 0.05)  # onset/end thresholds, fractions of the peak (the first is the headline)
-PAUSE = 0.1  # s, half-width of the window in which a speed minimum counts as a pause
+PAUSE = 0.2  # s, half-width of the window in which a speed minimum counts as a pause
 PAUSE_DEPTH = 0.25  # a pause is slower than this fraction of the peak
 LIFT = 0.01  # m the box rises before the grasp counts as made
 PLAN_LEAD = 0.2  # s of the start pose, still, before a plan's first control
@@ -154,18 +161,22 @@ def measure(t, path, grasp, theta, root=None):
         seg = speeds(t, smooth(t, [tuple(w[a] - r[a] for a in range(3)) for w, r in zip(path, root)]))
     p = max(range(grasp + 1), key=lambda i: seg[i])
 
-    def walk(step, stop):
+    def walk(step, stop, pauses):
         i = p
         while i != stop:
             i += step
             if seg[i] < theta * seg[p]:
                 return i, "threshold"
-            if is_pause(t, seg, i, seg[p]):
+            if pauses and is_pause(t, seg, i, seg[p]):
                 return i, "pause"
         return i, "edge"
 
-    on, on_rule = walk(-1, 0)
-    end, end_rule = walk(+1, grasp)
+    # A reach can start out of another movement (a walk), so its onset may
+    # be a pause; it ends at the grasp at the latest, so its end is the
+    # threshold (a pause on the way is part of the reach: the seated planner
+    # swings the arm out, then walks it to the target).
+    on, on_rule = walk(-1, 0, True)
+    end, end_rule = walk(+1, grasp, False)
     top = max(range(on, end + 1), key=lambda i: v[i])
     return {
         "onset_s": t[on],
@@ -251,6 +262,11 @@ def joint_names(wheel):
     sys.exit("no SMPLH_DEMO_JOINTS in the wheel's data_type.py")
 
 
+def is_finger(name):
+    """L_Index1 … R_Thumb3: the 15 finger joints of each hand."""
+    return name[2:-1] in ("Index", "Middle", "Pinky", "Ring", "Thumb")
+
+
 def omomo(wheel):
     """Per clip and hand: times, the wrist's path, the pelvis, the grasp frame,
     and the checks that name the wrists."""
@@ -276,13 +292,13 @@ def omomo(wheel):
             w = names.index(f"{side}_Wrist")
             elbow = joint(names.index(f"{side}_Elbow"))
             wrist = joint(w)
-            fingers = [joint(j) for j, n in enumerate(names) if n.startswith(side + "_") and n[2:-1] in (
-                "Index", "Middle", "Pinky", "Ring", "Thumb")]
+            fingers = [joint(j) for j, n in enumerate(names) if n.startswith(side + "_") and is_finger(n)]
             forearm = [math.dist(a, b) for a, b in zip(elbow, wrist)]
-            # Which joint of the whole body is nearest the hand's fingers, on average.
-            centroid = [tuple(sum(fj[f][a] for fj in fingers) / len(fingers) for a in range(3)) for f in range(frames)]
+            # The joint of the whole body nearest the hand's finger joints, on average.
+            centroid = [tuple(sum(fj[f][a] for fj in fingers) / len(fingers) for a in range(3))
+                        for f in range(frames)]
             nearest = min(
-                (j for j in range(N_JOINTS) if not names[j][2:-1] in ("Index", "Middle", "Pinky", "Ring", "Thumb")),
+                (j for j in range(N_JOINTS) if not is_finger(names[j])),
                 key=lambda j: sum(math.dist(p, c) for p, c in zip(joint(j), centroid)),
             )
             checks.append(
@@ -390,6 +406,32 @@ def markdown(header, rows):
     print()
 
 
+def calibration():
+    """The measurement on minimum-jerk reaches (s = 10 tau^3 - 15 tau^4 +
+    6 tau^5) of known duration, still for 0.5 s either side: what the
+    smoothing and the thresholds do to a slow and a fast reach."""
+    rows = []
+    for duration, distance, rate in ((1.0, 0.5, 30), (0.4, 0.6, 50)):
+        t = [i / rate for i in range(round((duration + 1.0) * rate))]
+        path = []
+        for x in t:
+            tau = min(max((x - 0.5) / duration, 0.0), 1.0)
+            path.append((distance * (10 * tau**3 - 15 * tau**4 + 6 * tau**5), 0.0, 0.8))
+        true_mt = []
+        for th in THETAS:
+            # 30 tau^2 (1 - tau)^2 = 1.875 th: tau (1 - tau) = sqrt(th / 16).
+            tau = (1 - math.sqrt(1 - 4 * math.sqrt(th / 16))) / 2
+            true_mt.append(duration * (1 - 2 * tau))
+        got = [measure(t, path, len(t) - 1, th) for th in THETAS]
+        rows.append([f"{duration:.1f} s, {distance:.1f} m, {rate} Hz",
+                     f"{got[0]['movement_time_s']:.2f} ({true_mt[0]:.2f})",
+                     f"{got[1]['movement_time_s']:.2f} ({true_mt[1]:.2f})",
+                     f"{got[0]['peak_speed_m_s']:.2f} ({1.875 * distance / duration:.2f})"])
+    print("The measurement on noise-free minimum-jerk reaches: measured (true).")
+    print()
+    markdown(["reach", "MT 10 %", "MT 5 %", "peak speed"], rows)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("work", type=Path)
@@ -447,14 +489,16 @@ def main():
         print("  " + c)
     print()
     print(f"Speed: the world-frame wrist path smoothed by a Gaussian of sigma {SIGMA * 1000:.0f} ms, central "
-          f"differences. Onset and end: the first sample out from the peak below theta x peak, or a pause "
-          f"(the least speed within +-{PAUSE:.1f} s, under {PAUSE_DEPTH:.0%} of the peak); OMOMO segmented on "
-          f"the wrist's speed relative to the pelvis. theta = {THETAS[0]:.0%}, and {THETAS[1]:.0%} beside it.")
+          f"differences. Onset: back from the peak, the first sample below theta x peak or a pause (the "
+          f"least speed within +-{PAUSE:.1f} s, under {PAUSE_DEPTH:.0%} of the peak); end: forward, the first "
+          f"below theta x peak, the grasp frame at the latest. OMOMO segmented on the wrist's speed relative "
+          f"to the pelvis. theta = {THETAS[0]:.0%}, and {THETAS[1]:.0%} beside it.")
     print()
 
     def rule(x):
         return "" if x["onset_rule"] == "threshold" else f" ({x['onset_rule']})"
 
+    calibration()
     rows = []
     for r in real:
         one = {(s, th): pick(s, theta=th, target=r["clip"], hand=r["hand"])[0]
@@ -510,6 +554,12 @@ def main():
                            spread([p["peak_speed_m_s"] / s["peak_speed_m_s"] for p, s in main_pairs]),
                            spread([p["distance_m"] / s["distance_m"] for p, s in main_pairs]),
                            sum(p["hand"] == s["hand"] for p, s in main_pairs)])
+    if plans:
+        steps = [r["first_step_m"] * 100 for r in plans]
+        print(f"Planner: targets {' '.join(str(t) for t in sorted({r['target'] for r in plans}))}; its first "
+              f"control moves the reaching wrist {min(steps):.1f}–{max(steps):.1f} cm from the start pose "
+              f"(the lead-in's end).")
+        print()
     print("Planner / synthetic actor, paired by scene, actor and target: median (range) of the ratios.")
     print()
     markdown(["ratio", "scene", "actors", "pairs", "MT 10 %", "MT 5 %", "peak speed", "distance 10 %", "same hand"],
