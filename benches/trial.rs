@@ -42,7 +42,7 @@ fn trial(c: &mut Criterion) {
     let last = ((fit.times.len() - 1) as f64 * 0.8).round() as usize;
     c.bench_function("bodygen_evidence_one_trial_18_goals", |b| {
         b.iter(|| {
-            evidence(&ctx, &planner, &fit, &goals, black_box(last), &config).expect("evidence")
+            evidence(&ctx, &planner, &fit, &goals, &[black_box(last)], &config).expect("evidence")
         })
     });
     // The same pairs planned for the whole window, as before pairs stopped
@@ -50,7 +50,7 @@ fn trial(c: &mut Criterion) {
     let q = config.q[0];
     let windows: Vec<Window> = window_starts(q, last)
         .into_iter()
-        .map(|t| Window::of_fit(&fit, t, q))
+        .map(|t| Window::of_fit(&fit, t, q, q))
         .collect();
     let (states, targets) = window_pairs(
         &windows.iter().collect::<Vec<_>>(),

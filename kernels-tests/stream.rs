@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use bodygen::heuristics::{Heuristic, active_wrist, posterior};
 use bodygen::ik::{IkOptions, fit};
-use bodygen::inference::{BodyGenConfig, evidence};
+use bodygen::inference::{BodyGenConfig, evidence, window_starts};
 use bodygen::planner::{PlanConfig, Planner};
 use bodygen::scene::{Scene, TABLE_HEIGHT};
 use bodygen::stream::live::{Source, run};
@@ -102,8 +102,12 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
     )
     .expect("planner");
     let goals: Vec<(usize, DVec3)> = (1..=18).map(|id| (id, scene.reach_point_of(id))).collect();
+    // The stream counts the windows it has completed, so the offline table
+    // is asked for at the last frame a window ends on (none left open).
     let last = rec.frames.len() - 1;
-    let rows = evidence(&ctx, &planner, &offline, &goals, last, &config).expect("offline evidence");
+    let last = window_starts(6, last).last().expect("a window") + 5;
+    let rows =
+        evidence(&ctx, &planner, &offline, &goals, &[last], &config).expect("offline evidence");
     let ids: Vec<usize> = (1..=18).collect();
 
     let dir = temp_dir("stream-bodygen");

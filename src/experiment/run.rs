@@ -40,7 +40,8 @@ use crate::scene::Scene;
 /// The format of the files in a results folder.
 /// 3: a BodyGen run's goals draw one noise stream (common random numbers).
 /// 4: the planner's platform motors draw their own noise σ (`bodygen_platform_noise`).
-const FORMAT: u32 = 4;
+/// 5: the window open at a stop counts with the frames it has (`Evidence::frames`).
+const FORMAT: u32 = 5;
 
 /// A part of the trials: `index` of `count` (1-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -444,8 +445,8 @@ fn compute(
     }
     let mut rows = Vec::new();
     if let Some(b) = observer.bodygen() {
-        let last = stops.iter().map(|s| s.frame).max().unwrap_or(0);
-        rows = observer.evidence(&fit, last)?;
+        let frames: Vec<usize> = stops.iter().map(|s| s.frame).collect();
+        rows = observer.evidence(&fit, &frames)?;
         for (&q, model) in b.config.q.iter().zip(b.models()) {
             for s in &stops {
                 posteriors.push(Posterior {

@@ -18,6 +18,7 @@ use std::path::Path;
 use crate::error::Error;
 use crate::experiment::run::{RunSettings, TrialResult, read_settings, read_trials};
 use crate::heuristics::{Heuristic, summed_distances};
+use crate::inference::sums_at;
 
 /// A model family as the fitting sees it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -224,18 +225,7 @@ fn stimulus(
                             .find(|s| s.stop == stop)
                             .ok_or_else(|| missing(&format!("stop {stop}")))?
                             .frame;
-                        shown
-                            .iter()
-                            .map(|&goal| {
-                                r.evidence
-                                    .iter()
-                                    .filter(|e| {
-                                        e.q == g && e.goal == goal && e.start + g - 1 <= frame
-                                    })
-                                    .map(|e| e.mean)
-                                    .sum()
-                            })
-                            .collect()
+                        sums_at(&r.evidence, g, frame, &shown)
                     }
                     _ => {
                         let e = r

@@ -76,12 +76,56 @@ pub struct Evidence {
     pub q: usize,
     /// First frame of the window (0-based; planned from frame `start − 1`).
     pub start: usize,
+    /// Frames of the window compared: `q` for a whole window; fewer for the
+    /// window still open at a stop, which compares the frames it has up to
+    /// the stop ([`Evidence::counts_at`]).
+    pub frames: usize,
     /// Target id (1–18).
     pub goal: usize,
     /// Mean DTW distance over the runs, m.
     pub mean: f64,
     /// Standard deviation over the runs, m (0 for one run).
     pub sd: f64,
+}
+
+impl Evidence {
+    /// Whether this row counts towards the posterior of window length `q` at
+    /// frame `stop`: a whole window that has ended by then, or the part of
+    /// the window still open at `stop` that ends there.
+    pub fn counts_at(&self, q: usize, stop: usize) -> bool {
+        self.q == q
+            && if self.frames == q {
+                self.start + q - 1 <= stop
+            } else {
+                self.start + self.frames - 1 == stop
+            }
+    }
+}
+
+/// Each goal's mean DTW distance (m) summed over the rows of window length
+/// `q` that count at frame `stop` ([`Evidence::counts_at`]).
+pub fn sums_at(evidence: &[Evidence], q: usize, stop: usize, goals: &[usize]) -> Vec<f64> {
+    goals
+        .iter()
+        .map(|&g| {
+            evidence
+                .iter()
+                .filter(|e| e.goal == g && e.counts_at(q, stop))
+                .map(|e| e.mean)
+                .sum::<f64>()
+        })
+        .collect()
+}
+
+/// The window of length `q` still open at frame `stop`, if one is: its
+/// start and the frames it has by then (fewer than `q`).
+pub fn open_window(q: usize, stop: usize) -> Option<(usize, usize)> {
+    if q == 0 || stop == 0 {
+        return None;
+    }
+    let start = 1 + (stop - 1) / q * q;
+    let frames = stop - start + 1;
+    (frames < q).then_some((start, frames))
 }
 
 /// Window starts for length `q` over frames `0..=last_frame`.
@@ -140,7 +184,8 @@ fn controls_to_travel(from: DVec3, path: &[DVec3], reach: f64) -> f64 {
 /// One observed window, ready to be planned from and compared with.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Window {
-    /// Window length, frames.
+    /// Window length, frames (it holds `observed.len()` ≤ `q` of them: fewer
+    /// when it is still open at a stop).
     pub q: usize,
     /// First frame (0-based); planned from frame `start − 1`.
     pub start: usize,
@@ -150,16 +195,19 @@ pub struct Window {
     pub wrist: usize,
     /// The active wrist at frame `start − 1`, m.
     pub from: DVec3,
-    /// The active wrist at the window's frames, m.
+    /// The active wrist at the window's frames so far, m.
     pub observed: Vec<[f64; 3]>,
     /// The frames' times after frame `start − 1`, s.
     pub at: Vec<f64>,
 }
 
 impl Window {
-    /// Window `start` of length `q` of a fitted recording.
-    pub fn of_fit(fit: &IkFit, start: usize, q: usize) -> Window {
-        let wrist = active_wrist(&fit.wrists[..start + q]);
+    /// Window `start` of length `q` of a fitted recording, with its first
+    /// `frames` (≤ `q`) frames: the active wrist is the one that has
+    /// travelled further by the last of them, and nothing after it is read.
+    pub fn of_fit(fit: &IkFit, start: usize, q: usize, frames: usize) -> Window {
+        debug_assert!(frames >= 1 && frames <= q);
+        let wrist = active_wrist(&fit.wrists[..start + frames]);
         Window {
             q,
             start,
@@ -170,13 +218,18 @@ impl Window {
                 .collect(),
             wrist,
             from: fit.wrists[start - 1][wrist],
-            observed: (start..start + q)
+            observed: (start..start + frames)
                 .map(|f| fit.wrists[f][wrist].to_array())
                 .collect(),
-            at: (start..start + q)
+            at: (start..start + frames)
                 .map(|f| fit.times[f] - fit.times[start - 1])
                 .collect(),
         }
+    }
+
+    /// Frames it holds (`q` for a whole window).
+    pub fn frames(&self) -> usize {
+        self.observed.len()
     }
 
     /// How long the window lasts, s.
@@ -200,16 +253,17 @@ impl Window {
     }
 
     /// Whether a plan's executed wrists so far (per control: right xyz, left
-    /// xyz) hold all that [`Window::evidence`] reads from them. Matched timing
-    /// reads up to the first control at which the active wrist lies as far
-    /// from the window's start as the observed one ended; the clock reads the
-    /// whole window.
+    /// xyz) hold all that [`Window::evidence`] reads from them, for the whole
+    /// window and for any first part of it (the window at a stop reuses the
+    /// plan). Matched timing reads up to the first control at which the
+    /// active wrist lies as far from the window's start as the observed one
+    /// went by the frame compared last; the clock reads the whole window.
     pub fn planned_enough(&self, wrists: &[f32], timing: Timing) -> bool {
         match timing {
             Timing::Clock => false,
             Timing::Matched => {
                 let offset = self.planned_wrist().offset();
-                let reach = self.travel();
+                let reach = self.farthest();
                 wrists.chunks_exact(6).any(|w| {
                     let p = &w[offset..offset + 3];
                     let p = DVec3::new(p[0].into(), p[1].into(), p[2].into());
@@ -231,7 +285,15 @@ impl Window {
 
     /// How far the active wrist ends from where it started, m.
     fn travel(&self) -> f64 {
-        (DVec3::from_array(self.observed[self.q - 1]) - self.from).length()
+        (DVec3::from_array(self.observed[self.frames() - 1]) - self.from).length()
+    }
+
+    /// The farthest the active wrist gets from where it started, m.
+    fn farthest(&self) -> f64 {
+        self.observed
+            .iter()
+            .map(|&p| (DVec3::from_array(p) - self.from).length())
+            .fold(0.0, f64::max)
     }
 
     /// The window's evidence rows from `plan`, whose pairs `first..` are this
@@ -245,7 +307,7 @@ impl Window {
         timing: Timing,
         control_dt: f64,
     ) -> Result<Vec<Evidence>, Error> {
-        let q = self.q;
+        let frames = self.frames();
         let mut rows = Vec::with_capacity(goals.len());
         for (g, &(id, _)) in goals.iter().enumerate() {
             let mut d = Vec::with_capacity(runs);
@@ -258,7 +320,7 @@ impl Window {
                         let until = controls_to_travel(self.from, &planned, self.travel());
                         // a / last ≤ 1, so no position passes `until`: the
                         // points after it are never read.
-                        let last = self.at[q - 1].max(1e-9);
+                        let last = self.at[frames - 1].max(1e-9);
                         self.at.iter().map(|a| a / last * until).collect()
                     }
                 };
@@ -272,8 +334,9 @@ impl Window {
                 0.0
             };
             rows.push(Evidence {
-                q,
+                q: self.q,
                 start: self.start,
+                frames,
                 goal: id,
                 mean,
                 sd,
@@ -293,22 +356,26 @@ pub fn executed_for(span: f64, control_dt: f64) -> u32 {
     ((span / control_dt).ceil() as u32).max(1)
 }
 
-/// The evidence of one trial: every window (for each q, up to `last_frame`)
-/// × goal × run planned in one call; `goals` are (target id, reach point).
+/// The evidence of one trial up to the last of `stops` (frames): every
+/// whole window (for each q) that ends by then, and at each stop the window
+/// still open there with the frames it has ([`open_window`]); every window ×
+/// goal × run planned in one call; `goals` are (target id, reach point).
 ///
-/// Window `k` of a q is pairs `k · goals · runs ..` of that call (run-major,
-/// [`Window::pairs`]), and draws the noise of those pairs, so planning it
-/// alone with `noise_offset = k · goals · runs` (streaming) gives the same
-/// rows.
+/// Whole window `k` of a q is pairs `k · goals · runs ..` of that call
+/// (run-major, [`Window::pairs`]), and draws the noise of those pairs, so
+/// planning it alone with `noise_offset = k · goals · runs` (streaming) gives
+/// the same rows. A window open at a stop that no whole window starts with is
+/// planned after the whole ones; one that does reuses its plan.
 pub fn evidence(
     ctx: &GpuContext,
     planner: &Planner,
     fit: &IkFit,
     goals: &[(usize, DVec3)],
-    last_frame: usize,
+    stops: &[usize],
     config: &BodyGenConfig,
 ) -> Result<Vec<Evidence>, Error> {
     let n = fit.times.len();
+    let last_frame = stops.iter().copied().max().unwrap_or(0);
     if n < 2 || last_frame >= n {
         return Err(Error::Invalid(format!(
             "BodyGen evidence: frame {last_frame} of a {n}-frame recording"
@@ -325,13 +392,30 @@ pub fn evidence(
     let runs = config.runs as usize;
     let mut rows = Vec::new();
     for &q in &config.q {
-        let windows: Vec<Window> = window_starts(q, last_frame)
-            .into_iter()
-            .map(|t| Window::of_fit(fit, t, q))
-            .collect();
-        if windows.is_empty() {
+        let whole = window_starts(q, last_frame);
+        let mut open: Vec<(usize, usize)> =
+            stops.iter().filter_map(|&s| open_window(q, s)).collect();
+        open.sort_unstable();
+        open.dedup();
+        // What each planned window holds: all q frames, or as many as the
+        // latest stop inside it needs.
+        let mut planned: Vec<(usize, usize)> = whole.iter().map(|&t| (t, q)).collect();
+        for &(t, frames) in &open {
+            if whole.contains(&t) {
+                continue;
+            }
+            match planned.iter_mut().find(|(start, _)| *start == t) {
+                Some(unit) => unit.1 = unit.1.max(frames),
+                None => planned.push((t, frames)),
+            }
+        }
+        if planned.is_empty() {
             continue;
         }
+        let windows: Vec<Window> = planned
+            .iter()
+            .map(|&(t, frames)| Window::of_fit(fit, t, q, frames))
+            .collect();
         // Enough controls to cover the longest window of this q.
         let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
         let plan_config = PlanConfig {
@@ -339,17 +423,40 @@ pub fn evidence(
             noise_share: config.noise_share(goals.len()),
             ..config.plan.clone()
         };
-        let windows: Vec<&Window> = windows.iter().collect();
-        let planned = plan_windows(
-            ctx,
+        let refs: Vec<&Window> = windows.iter().collect();
+        let plan = plan_window_pairs(
             planner,
-            &windows,
+            ctx,
+            &refs,
             goals,
             runs,
             &plan_config,
             config.timing,
         )?;
-        rows.extend(planned.into_iter().flatten());
+        let per_window = goals.len() * runs;
+        for (k, (w, &(t, frames))) in windows.iter().zip(&planned).enumerate() {
+            if frames == q {
+                rows.extend(w.evidence(
+                    &plan,
+                    k * per_window,
+                    goals,
+                    runs,
+                    config.timing,
+                    control_dt,
+                )?);
+            }
+            for &(_, m) in open.iter().filter(|&&(start, _)| start == t) {
+                let part = Window::of_fit(fit, t, q, m);
+                rows.extend(part.evidence(
+                    &plan,
+                    k * per_window,
+                    goals,
+                    runs,
+                    config.timing,
+                    control_dt,
+                )?);
+            }
+        }
     }
     Ok(rows)
 }
@@ -386,10 +493,7 @@ pub fn plan_windows(
     timing: Timing,
 ) -> Result<Vec<Vec<Evidence>>, Error> {
     let per_window = goals.len() * runs;
-    let (states, targets) = window_pairs(windows, goals, runs);
-    let plan = planner.plan_pairs_until(ctx, &states, &targets, config, &mut |pair, wrists| {
-        windows[pair / per_window].planned_enough(wrists, timing)
-    })?;
+    let plan = plan_window_pairs(planner, ctx, windows, goals, runs, config, timing)?;
     let control_dt = control_dt(planner, config);
     windows
         .iter()
@@ -398,8 +502,27 @@ pub fn plan_windows(
         .collect()
 }
 
+/// The plan of every window's pairs, in one call, each pair cut once it has
+/// all its window's evidence reads ([`Window::planned_enough`]).
+fn plan_window_pairs(
+    planner: &Planner,
+    ctx: &GpuContext,
+    windows: &[&Window],
+    goals: &[(usize, DVec3)],
+    runs: usize,
+    config: &PlanConfig,
+    timing: Timing,
+) -> Result<crate::planner::Plan, Error> {
+    let per_window = goals.len() * runs;
+    let (states, targets) = window_pairs(windows, goals, runs);
+    planner.plan_pairs_until(ctx, &states, &targets, config, &mut |pair, wrists| {
+        windows[pair / per_window].planned_enough(wrists, timing)
+    })
+}
+
 /// BodyGen's posterior over `goals` (target ids) at frame `stop` from the
-/// evidence of window length `q`: windows that end by `stop` count; none → uniform.
+/// evidence of window length `q`: the windows that end by `stop` and the part
+/// of the one open there ([`sums_at`]); none → uniform.
 pub fn posterior(
     evidence: &[Evidence],
     q: usize,
@@ -407,17 +530,7 @@ pub fn posterior(
     beta3: f64,
     goals: &[usize],
 ) -> Vec<f64> {
-    let sums: Vec<f64> = goals
-        .iter()
-        .map(|&g| {
-            evidence
-                .iter()
-                .filter(|e| e.q == q && e.goal == g && e.start + q - 1 <= stop)
-                .map(|e| e.mean)
-                .sum::<f64>()
-        })
-        .collect();
-    posterior_of_sums(&sums, beta3)
+    posterior_of_sums(&sums_at(evidence, q, stop, goals), beta3)
 }
 
 /// BodyGen's posterior from each goal's mean DTW summed over the windows so
@@ -529,10 +642,100 @@ mod tests {
     }
 
     #[test]
+    fn the_window_open_at_a_stop_is_the_one_the_stop_falls_in() {
+        assert_eq!(open_window(10, 35), Some((31, 5)));
+        assert_eq!(open_window(10, 31), Some((31, 1)));
+        // A stop on a window's last frame ends it: nothing is open.
+        assert_eq!(open_window(10, 30), None);
+        assert_eq!(open_window(10, 0), None);
+        assert_eq!(open_window(1, 7), None);
+    }
+
+    /// A window open at a stop compares the frames it has with the plan's
+    /// stretch over the same span: by hand, observed along x, planned along y
+    /// at 2.5 cm per control, matched timing.
+    #[test]
+    fn a_window_open_at_a_stop_compares_the_frames_it_has() {
+        let observed: Vec<[f64; 3]> = (1..=4).map(|k| [0.01 * k as f64, 0.0, 0.0]).collect();
+        let window = |frames: usize| Window {
+            q: 4,
+            start: 1,
+            state: Vec::new(),
+            wrist: 1,
+            from: DVec3::ZERO,
+            observed: observed[..frames].to_vec(),
+            at: (1..=frames).map(|k| k as f64 / 30.0).collect(),
+        };
+        let executed = 8;
+        let mut wrists = Vec::new();
+        for k in 1..=executed {
+            wrists.extend([0.0, 0.025 * k as f32, 0.0]);
+            wrists.extend([0.3, 0.0, 0.0]);
+        }
+        let plan = Plan {
+            pairs: 1,
+            executed,
+            planned: vec![executed],
+            wrists,
+            final_states: Vec::new(),
+            costs: vec![0.0; executed],
+        };
+        let goals = [(7, DVec3::Y)];
+        let rows = |frames| {
+            window(frames)
+                .evidence(&plan, 0, &goals, 1, Timing::Matched, 0.02)
+                .expect("evidence")
+        };
+        // Two frames, 1 and 2 cm along x; the plan's first 2 cm of travel at
+        // the same fractions: 1 and 2 cm along y. Squared distances 2e-4 and
+        // 8e-4 along the diagonal.
+        let part = rows(2);
+        assert_eq!(
+            (part[0].q, part[0].start, part[0].frames, part[0].goal),
+            (4, 1, 2, 7)
+        );
+        assert!((part[0].mean - 0.001_f64.sqrt()).abs() < 1e-7, "{part:?}");
+        // The whole window: 2e-4 · (1 + 4 + 9 + 16).
+        let whole = rows(4);
+        assert_eq!(whole[0].frames, 4);
+        assert!((whole[0].mean - 0.006_f64.sqrt()).abs() < 1e-7, "{whole:?}");
+        // The part's plan reads no further than the whole's does.
+        assert!(window(2).planned_enough(&plan.wrists[..6], Timing::Matched));
+    }
+
+    #[test]
+    fn a_stop_inside_a_window_counts_its_part_until_the_window_ends() {
+        let row = |start, frames, goal, mean| Evidence {
+            q: 2,
+            start,
+            frames,
+            goal,
+            mean,
+            sd: 0.0,
+        };
+        let ev = [
+            row(1, 2, 1, 0.1),
+            row(1, 2, 2, 0.2),
+            row(3, 1, 1, 0.4),
+            row(3, 1, 2, 0.1),
+            row(3, 2, 1, 0.1),
+            row(3, 2, 2, 0.3),
+        ];
+        // At frame 3: window 1 and the first frame of window 3.
+        assert_eq!(sums_at(&ev, 2, 3, &[1, 2]), vec![0.5, 0.30000000000000004]);
+        // At frames 4 and 5: both whole windows, not the part.
+        assert_eq!(sums_at(&ev, 2, 4, &[1, 2]), vec![0.2, 0.5]);
+        assert_eq!(sums_at(&ev, 2, 5, &[1, 2]), vec![0.2, 0.5]);
+        // Another q counts nothing.
+        assert_eq!(sums_at(&ev, 3, 5, &[1, 2]), vec![0.0, 0.0]);
+    }
+
+    #[test]
     fn the_posterior_multiplies_windows_up_to_the_stop() {
         let row = |start, goal, mean| Evidence {
             q: 2,
             start,
+            frames: 2,
             goal,
             mean,
             sd: 0.0,

@@ -10,7 +10,9 @@
 //! plan `R` times to every goal; compare each planned wrist path with the
 //! observed one by DTW. The **evidence table** holds, per (window, goal), the
 //! mean and standard deviation of the DTW distance over the runs; the
-//! posterior at a stopping point multiplies the windows that end by then:
+//! posterior at a stopping point multiplies the windows that end by then and
+//! the part of the window still open there (its frames up to the stop, as
+//! the heuristics read the frame at the stop; `Evidence::frames`):
 //! `log Pr(g) = −β3 · Σ_windows mean DTW(g)`, normalised over the targets
 //! present with a uniform prior.
 //!
@@ -37,7 +39,7 @@ pub mod evidence;
 pub mod observer;
 
 pub use evidence::{
-    BodyGenConfig, Evidence, Timing, Window, control_dt, evidence, executed_for, plan_windows,
-    posterior, posterior_of_sums, window_pairs, window_starts,
+    BodyGenConfig, Evidence, Timing, Window, control_dt, evidence, executed_for, open_window,
+    plan_windows, posterior, posterior_of_sums, sums_at, window_pairs, window_starts,
 };
 pub use observer::{BodyGen, Observation, Observer, reaching_path, stop_frame};

@@ -191,11 +191,12 @@ impl<'p> Observer<'p> {
             .ok_or_else(|| Error::Model("this observer does not run BodyGen".into()))
     }
 
-    /// BodyGen's evidence table of a fitted recording: every window (of each
-    /// q) that ends by `last_frame`, planned to every goal.
-    pub fn evidence(&self, fit: &IkFit, last_frame: usize) -> Result<Vec<Evidence>, Error> {
+    /// BodyGen's evidence table of a fitted recording for the posteriors at
+    /// `stops` (frames): every window (of each q) that ends by the last of
+    /// them and the part of each window open at one, planned to every goal.
+    pub fn evidence(&self, fit: &IkFit, stops: &[usize]) -> Result<Vec<Evidence>, Error> {
         let b = self.bodygen_or_error()?;
-        evidence(b.ctx, b.planner, fit, &self.goals(), last_frame, &b.config)
+        evidence(b.ctx, b.planner, fit, &self.goals(), stops, &b.config)
     }
 
     /// The evidence rows of `windows` of one length, consecutive in their
@@ -238,7 +239,7 @@ impl<'p> Observer<'p> {
     }
 
     /// BodyGen's posterior at `frame` from the evidence of window length `q`:
-    /// the windows that end by then.
+    /// the windows that end by then and the part of the one open there.
     pub fn bodygen_posterior(&self, evidence: &[Evidence], q: usize, frame: usize) -> Vec<f64> {
         let beta3 = self.bodygen.as_ref().map_or(0.0, |b| b.config.beta3);
         posterior(evidence, q, frame, beta3, &self.ids)
@@ -263,8 +264,7 @@ impl<'p> Observer<'p> {
         }
         let mut evidence = Vec::new();
         if let Some(b) = &self.bodygen {
-            let last = frames.iter().copied().max().unwrap_or(0);
-            evidence = self.evidence(fit, last)?;
+            evidence = self.evidence(fit, frames)?;
             for (&q, name) in b.config.q.iter().zip(b.models()) {
                 let at = frames
                     .iter()

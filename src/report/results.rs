@@ -21,6 +21,7 @@ struct EvidenceRow<'a> {
     target: usize,
     q: usize,
     window_start: usize,
+    window_frames: usize,
     goal: usize,
     #[serde(serialize_with = "shortest")]
     mean_dtw: f64,
@@ -59,6 +60,7 @@ pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<Vec<Step>, Err
                 target: r.target,
                 q: e.q,
                 window_start: e.start,
+                window_frames: e.frames,
                 goal: e.goal,
                 mean_dtw: e.mean,
                 sd_dtw: e.sd,
