@@ -43,7 +43,12 @@ fn assert_cut_where_planned(
 #[test]
 fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
     let Some(ctx) = device() else { return };
-    for env in ["standing", "obstacle"] {
+    // The temperature in cost units, and relative to each pair's costs.
+    for (env, relative_lambda) in [
+        ("standing", None),
+        ("obstacle", None),
+        ("obstacle", Some(0.5)),
+    ] {
         let scene = Scene::load(env, "female").expect("scene");
         // A mild temperature: with a sharp one, f32 rounding differences between the
         // device and the mirror pick different winners and the plans part ways.
@@ -54,6 +59,7 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
             executed: 6,
             iterations: 2,
             lambda: 1.0,
+            relative_lambda,
             noise: 0.3,
             // Each start's three goals draw one noise stream, as BodyGen's do.
             noise_share: 3,
@@ -234,6 +240,14 @@ fn an_unusable_configuration_is_refused() {
         },
         PlanConfig {
             lambda: 0.0,
+            ..config.clone()
+        },
+        PlanConfig {
+            relative_lambda: Some(-1.0),
+            ..config.clone()
+        },
+        PlanConfig {
+            relative_lambda: Some(f32::INFINITY),
             ..config.clone()
         },
     ];

@@ -1,5 +1,6 @@
 // MPPI (Williams et al. 2017) on the device, per (item, goal) pair:
-// mppi_weights: w_k = exp(−(S_k − min S)/λ) / Σ, over the K rollout costs;
+// mppi_weights: w_k = exp(−(S_k − min S)/λ) / Σ, over the K rollout costs
+//               (λ relative: relative_lambda × mean of the finite S_k − min S);
 // mppi_update:  u(t, a) += Σ_k w_k · σ_a · ε_k(t, a), the noise regenerated from
 //               the rollout kernel's counter-based generator, then clamped;
 // mppi_shift:   the warm start for the next step, u(t) ← u(t + 1), last repeated.
@@ -31,9 +32,23 @@ fn mppi_weights(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = 1u; k < mp.samples; k++) {
         lowest = min(lowest, costs[base + k]);
     }
+    var lambda = mp.lambda;
+    if mp.relative_lambda > 0.0 {
+        var excess = 0.0;
+        var finite = 0u;
+        for (var k = 0u; k < mp.samples; k++) {
+            let e = costs[base + k] - lowest;
+            // False for NaN and infinity.
+            if e <= 3.0e38 {
+                excess += e;
+                finite += 1u;
+            }
+        }
+        lambda = max(mp.relative_lambda * excess / f32(max(finite, 1u)), 1.0e-30);
+    }
     var total = 0.0;
     for (var k = 0u; k < mp.samples; k++) {
-        let w = exp(-(costs[base + k] - lowest) / mp.lambda);
+        let w = exp(-(costs[base + k] - lowest) / lambda);
         weights[base + k] = w;
         total += w;
     }

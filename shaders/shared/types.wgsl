@@ -161,7 +161,9 @@ struct MppiParams {
     noise_share: u32,
     // Temperature λ of the softmax over costs.
     lambda: f32,
-    _pad2: f32,
+    // Above 0: λ is this × the mean excess of the pair's finite costs over
+    // their least (λ above is then unused).
+    relative_lambda: f32,
     _pad3: f32,
     _pad4: f32,
 }

@@ -57,6 +57,13 @@ pub struct PlanArgs {
     /// Control noise σ on the platform's motors (the walk).
     #[arg(long, default_value_t = PlanConfig::default().platform_noise)]
     platform_noise: f64,
+    /// MPPI temperature λ, in cost units.
+    #[arg(long, default_value_t = PlanConfig::default().lambda)]
+    lambda: f32,
+    /// MPPI temperature relative to each target's spread of rollout costs
+    /// (× their mean excess over the least); --lambda is then unused.
+    #[arg(long)]
+    relative_lambda: Option<f32>,
     /// Cost weights p1 (wrist distance, per m), p2 (head height, per m),
     /// p3 (effort, per squared control), p4 (contact, per N), per physics step.
     #[arg(long, value_delimiter = ',', default_values_t = PlanConfig::default().weights)]
@@ -103,6 +110,8 @@ impl TryFrom<&PlanArgs> for PlanConfig {
             weights,
             noise: args.noise,
             platform_noise: args.platform_noise,
+            lambda: args.lambda,
+            relative_lambda: args.relative_lambda,
             executed: args.executed,
             samples: args.samples,
             horizon: args.horizon,

@@ -133,6 +133,12 @@ pub struct Models {
     pub bodygen_noise: f64,
     /// See `bodygen_noise`.
     pub bodygen_platform_noise: f64,
+    /// BodyGen's MPPI temperature λ, in cost units; or, when
+    /// `bodygen_relative_lambda` is given, relative to each pair's spread of
+    /// rollout costs ([`crate::planner::PlanConfig::relative_lambda`]).
+    pub bodygen_lambda: f32,
+    /// See `bodygen_lambda`.
+    pub bodygen_relative_lambda: Option<f32>,
     /// BodyGen's cost weights per physics step: p1 wrist distance (per m), p2
     /// head height (per m), p3 effort (per squared control), p4 contact (per N).
     /// The shipped value ensembles were trained with the default weights.
@@ -165,6 +171,8 @@ impl Default for Models {
             bodygen_seed: b.plan.seed,
             bodygen_noise: b.plan.noise,
             bodygen_platform_noise: b.plan.platform_noise,
+            bodygen_lambda: b.plan.lambda,
+            bodygen_relative_lambda: b.plan.relative_lambda,
             bodygen_weights: b.plan.weights,
             bodygen_value: true,
             bodygen_timing: b.timing,
@@ -210,6 +218,8 @@ impl Models {
                 seed: self.bodygen_seed,
                 noise: self.bodygen_noise,
                 platform_noise: self.bodygen_platform_noise,
+                lambda: self.bodygen_lambda,
+                relative_lambda: self.bodygen_relative_lambda,
                 weights: self.bodygen_weights,
                 ..b.plan
             },

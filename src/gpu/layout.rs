@@ -96,7 +96,7 @@ pub struct MppiParams {
     /// As in `Params`.
     pub noise_share: u32,
     pub lambda: f32,
-    pub _pad2: f32,
+    pub relative_lambda: f32,
     pub _pad3: f32,
     pub _pad4: f32,
 }
@@ -355,7 +355,7 @@ mod tests {
             fields!(GpuActuator; gear_ctrl, force, topo),
             fields!(GpuContactPair; prim_pos, prim_axis, box_pos, box_rot0, box_rot1, box_rot2, box_half, topo),
             fields!(GpuModel; bodies, joints, actuators, pairs),
-            fields!(MppiParams; pairs, samples, horizon, nu, seed, noise_free, noise_pair_offset, noise_share, lambda, _pad2, _pad3, _pad4),
+            fields!(MppiParams; pairs, samples, horizon, nu, seed, noise_free, noise_pair_offset, noise_share, lambda, relative_lambda, _pad3, _pad4),
         ];
         for (name, size, fields) in host {
             let fields: Vec<(&str, usize)> = fields;

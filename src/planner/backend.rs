@@ -85,6 +85,7 @@ pub(super) fn mppi_params(nu: usize, pairs: usize, config: &PlanConfig, seed: u3
         noise_pair_offset: config.noise_offset,
         noise_share: config.noise_share,
         lambda: config.lambda,
+        relative_lambda: config.relative_lambda.unwrap_or(0.0),
         ..MppiParams::default()
     }
 }

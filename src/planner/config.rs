@@ -16,6 +16,15 @@ pub struct PlanConfig {
     pub control_skip: u32,
     /// MPPI temperature λ, in cost units.
     pub lambda: f32,
+    /// When set, each pair's λ at each iteration is this × the mean excess
+    /// of its K rollout costs over their least, and `lambda` is unused. In
+    /// cost units the rollouts' costs differ by far more than λ = 0.05 (a
+    /// wrist a centimetre further over 150 physics steps costs 7.5), so the
+    /// cheapest sample takes nearly all the weight and every executed
+    /// control carries that one sample's noise (σ = 0.5): a plan then
+    /// depends on the seed more than on the goal. Relative to the costs'
+    /// spread, the update averages over many samples whatever their scale.
+    pub relative_lambda: Option<f32>,
     /// Control noise σ of the motors of the torso and arms (controls are −1…1).
     pub noise: f64,
     /// Control noise σ of the motors that carry the whole body: those of the
@@ -57,6 +66,7 @@ impl Default for PlanConfig {
             // Tuned on the standing scene (18 targets, 1.5 s): mean closest
             // approach of the nearer wrist 7 cm (the hand's sphere meets the table).
             lambda: 0.05,
+            relative_lambda: None,
             noise: 0.5,
             platform_noise: 1.0,
             iterations: 1,

@@ -113,6 +113,15 @@ impl Planner {
                 format!("lambda {} (finite, above 0)", config.lambda),
             ),
             (
+                config
+                    .relative_lambda
+                    .is_some_and(|r| !(r > 0.0 && r.is_finite())),
+                format!(
+                    "relative lambda {:?} (finite, above 0)",
+                    config.relative_lambda
+                ),
+            ),
+            (
                 !(config.noise >= 0.0 && config.noise.is_finite()),
                 format!("noise {} (finite, at least 0)", config.noise),
             ),
