@@ -10,14 +10,21 @@
 #                                           obstacle or all (default all);
 #                                           WORK default target/seeds
 # Environment: ADAPTER (a substring of the adapter's name), MODELS (extra
-# lines for the experiment's [models] table, e.g. "bodygen_samples = 128").
+# lines for the experiment's [models] table, e.g. "bodygen_samples = 128"),
+# TARGETS (the recorded targets of each condition, e.g. "1, 3, 5": a quicker
+# probe on a subset of the trials; all 18 when unset), BODYGEN (the binary
+# to run, not built: a copy keeps a long run safe from rebuilds).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 condition="${1:-all}"
 work="${2:-$root/target/seeds}"
 mkdir -p "$work"
-cargo build --release --manifest-path "$root/Cargo.toml"
-bodygen="$root/target/release/bodygen"
+if [ -n "${BODYGEN:-}" ]; then
+  bodygen="$BODYGEN"
+else
+  cargo build --release --manifest-path "$root/Cargo.toml"
+  bodygen="$root/target/release/bodygen"
+fi
 adapter=()
 if [ -n "${ADAPTER:-}" ]; then adapter=(--adapter "$ADAPTER"); fi
 "$bodygen" synth --experiment exp1 --out "$work/stimuli" >/dev/null
@@ -34,6 +41,7 @@ for seed in 1 2; do
         echo '[[conditions]]'
         echo "environment = \"$env\""
         echo 'actors = ["male", "female"]'
+        if [ -n "${TARGETS:-}" ]; then echo "targets = [$TARGETS]"; fi
       fi
     done
     echo '[models]'
