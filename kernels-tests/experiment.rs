@@ -53,6 +53,18 @@ fn the_planner_weights_reach_bodygen_settings() {
         plain.models.bodygen().plan.weights,
         bodygen::planner::PlanConfig::default().weights
     );
+    // The temperature: relative (r = 1) unless told; r = 0 is λ in cost units.
+    assert_eq!(plain.models.bodygen().plan.relative_lambda, Some(1.0));
+    let absolute = Experiment::parse(
+        &text.replace(
+            "bodygen_weights = [5.0, 0.1, 0.05, 0.0005]\n",
+            "bodygen_relative_lambda = 0.0\nbodygen_lambda = 0.2\n",
+        ),
+        "a.toml",
+    )
+    .expect("parses");
+    let plan = absolute.models.bodygen().plan;
+    assert_eq!((plan.relative_lambda, plan.lambda), (None, 0.2));
 }
 
 #[test]

@@ -133,12 +133,12 @@ pub struct Models {
     pub bodygen_noise: f64,
     /// See `bodygen_noise`.
     pub bodygen_platform_noise: f64,
-    /// BodyGen's MPPI temperature λ, in cost units; or, when
-    /// `bodygen_relative_lambda` is given, relative to each pair's spread of
-    /// rollout costs ([`crate::planner::PlanConfig::relative_lambda`]).
+    /// BodyGen's MPPI temperature: relative to each pair's spread of
+    /// rollout costs ([`crate::planner::PlanConfig::relative_lambda`]), or,
+    /// when `bodygen_relative_lambda` is 0, `bodygen_lambda` in cost units.
     pub bodygen_lambda: f32,
     /// See `bodygen_lambda`.
-    pub bodygen_relative_lambda: Option<f32>,
+    pub bodygen_relative_lambda: f32,
     /// BodyGen's cost weights per physics step: p1 wrist distance (per m), p2
     /// head height (per m), p3 effort (per squared control), p4 contact (per N).
     /// The shipped value ensembles were trained with the default weights.
@@ -172,7 +172,7 @@ impl Default for Models {
             bodygen_noise: b.plan.noise,
             bodygen_platform_noise: b.plan.platform_noise,
             bodygen_lambda: b.plan.lambda,
-            bodygen_relative_lambda: b.plan.relative_lambda,
+            bodygen_relative_lambda: b.plan.relative_lambda.unwrap_or(0.0),
             bodygen_weights: b.plan.weights,
             bodygen_value: true,
             bodygen_timing: b.timing,
@@ -219,7 +219,8 @@ impl Models {
                 noise: self.bodygen_noise,
                 platform_noise: self.bodygen_platform_noise,
                 lambda: self.bodygen_lambda,
-                relative_lambda: self.bodygen_relative_lambda,
+                relative_lambda: (self.bodygen_relative_lambda != 0.0)
+                    .then_some(self.bodygen_relative_lambda),
                 weights: self.bodygen_weights,
                 ..b.plan
             },

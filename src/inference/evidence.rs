@@ -59,7 +59,8 @@ impl Default for BodyGenConfig {
             q: vec![10],
             runs: 2,
             plan: PlanConfig {
-                samples: 64,
+                samples: 128,
+                relative_lambda: Some(1.0),
                 ..PlanConfig::default()
             },
             beta3: 20.0,
