@@ -59,7 +59,7 @@ impl Default for BodyGenConfig {
             q: vec![10],
             runs: 2,
             plan: PlanConfig {
-                samples: 128,
+                samples: 64,
                 relative_lambda: Some(1.0),
                 ..PlanConfig::default()
             },

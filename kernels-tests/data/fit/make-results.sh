@@ -8,8 +8,8 @@ here="$(cd "$(dirname "$0")" && pwd)"
 root="$here/../../.."
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
-cargo build --release --manifest-path "$root/Cargo.toml"
-bodygen="$root/target/release/bodygen"
+if [ -z "${BODYGEN:-}" ]; then cargo build --release --manifest-path "$root/Cargo.toml"; fi
+bodygen="${BODYGEN:-$root/target/release/bodygen}"
 "$bodygen" synth --experiment exp1 --out "$tmp/recordings"
 "$bodygen" run --experiment "$here/experiment.toml" --recordings "$tmp/recordings" --out "$tmp/results"
 rm -rf "$here/results"
