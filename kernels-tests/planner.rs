@@ -120,6 +120,15 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
                 "{env}: final state value {i}: {g} vs {c}"
             );
         }
+        assert_states_kept(
+            &ctx,
+            &scene,
+            &planner,
+            &starts,
+            &goals,
+            &config,
+            (&gpu, &cpu),
+        );
         let other = planner
             .plan(
                 &ctx,
@@ -136,6 +145,69 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
             "{env}: another seed, another plan"
         );
     }
+}
+
+/// `plan_with_states` on the device and on the mirror: the plans are `plan`'s
+/// and `plan_mirror`'s (`plans`) bit for bit; the kept states agree with the
+/// mirror's as the final states do, the last is the final state, and each
+/// puts the wrists (by the CPU reference's kinematics) where the plan
+/// recorded them after that control.
+fn assert_states_kept(
+    ctx: &bodygen::gpu::context::GpuContext,
+    scene: &Scene,
+    planner: &Planner,
+    starts: &[f32],
+    goals: &[[f32; 4]],
+    config: &PlanConfig,
+    (gpu, cpu): (&bodygen::planner::Plan, &bodygen::planner::Plan),
+) {
+    let env = &scene.environment;
+    let (plan, states) = planner
+        .plan_with_states(ctx, starts, goals, config)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(&plan, gpu, "{env}: keeping the states changes no plan");
+    let (mirror_plan, mirror) = planner
+        .plan_mirror_with_states(starts, goals, config)
+        .expect("mirror");
+    assert_eq!(&mirror_plan, cpu, "{env}: nor the mirror's");
+    let model = &scene.model;
+    let nv = model.nv();
+    let q = config.executed as usize;
+    assert_eq!((states.nv, states.executed), (nv, q));
+    assert_eq!(states.values.len(), gpu.pairs * q * 2 * nv);
+    assert_eq!(mirror.values.len(), states.values.len());
+    for (i, (g, c)) in states.values.iter().zip(&mirror.values).enumerate() {
+        let tol = if i % (2 * nv) < nv { 1e-3 } else { 1e-2 };
+        assert!(
+            g.is_finite() && (g - c).abs() < tol,
+            "{env}: kept state value {i}: gpu {g} vs mirror {c}"
+        );
+    }
+    let wrist_sites = ["wrist_r", "wrist_l"].map(|n| model.site_id(n).expect("site"));
+    let mut d = Data::new(model);
+    let mut worst = 0.0_f64;
+    for pair in 0..gpu.pairs {
+        assert_eq!(
+            states.state(pair, q - 1),
+            &gpu.final_states[pair * 2 * nv..][..2 * nv],
+            "{env}: pair {pair}'s last kept state is its final state"
+        );
+        for step in 0..q {
+            for (x, &p) in d.qpos.iter_mut().zip(states.positions(pair, step)) {
+                *x = f64::from(p);
+            }
+            bodygen::dynamics::kinematics(model, &mut d);
+            let recorded = &gpu.wrists[(pair * q + step) * 6..][..6];
+            for (w, &site) in wrist_sites.iter().enumerate() {
+                for axis in 0..3 {
+                    let diff = (d.site_xpos[site][axis] - f64::from(recorded[w * 3 + axis])).abs();
+                    worst = worst.max(diff);
+                }
+            }
+        }
+    }
+    eprintln!("{env}: the kept states put the wrists within {worst:e} m of the recorded ones");
+    assert!(worst < 1e-4, "{env}: kept states' wrists {worst} m off");
 }
 
 /// A small plan of the standing male (K = 16, H = 5, 4 controls executed,

@@ -3,8 +3,9 @@
 //! command buffers and reads back only what the loop asks for) or the CPU
 //! mirrors ([`super::mirror`]). Both hold the same buffers: per pair its
 //! current state, its nominal controls, and its executed wrists and costs so
-//! far; the loop decides which seed each iteration draws and when a pair is
-//! finished.
+//! far (and, where the plan keeps them, its state after each executed
+//! control); the loop decides which seed each iteration draws and when a
+//! pair is finished.
 
 use crate::error::Error;
 use crate::gpu::layout::{FLAG_STARTS_PER_PAIR, MppiParams, Params};
@@ -20,7 +21,8 @@ pub(super) trait MppiBackend {
     /// Executes every pair's first nominal control, noise-free, for
     /// `control_skip` physics steps from its current state, which it
     /// replaces; records the wrists after it and its running cost as
-    /// executed control `step`.
+    /// executed control `step` (and, where the plan keeps them, the state
+    /// after it).
     fn execute(&mut self, step: u32) -> Result<(), Error>;
     /// The warm start: every pair's nominal shifted by one control, the last repeated.
     fn shift(&mut self) -> Result<(), Error>;
@@ -35,8 +37,9 @@ pub(super) trait MppiBackend {
     /// Per pair: the noise-free cost of its nominal over the whole horizon,
     /// the value at its end included (nothing is executed).
     fn nominal_costs(&mut self) -> Result<Vec<f32>, Error>;
-    /// Everything executed: the wrists, the current states and the running
-    /// costs (pair-major).
+    /// Everything executed: the wrists, the current states, the running
+    /// costs and, where the plan keeps them, the states after each executed
+    /// control (pair-major).
     fn executed(self) -> Result<Executed, Error>;
 }
 
@@ -48,6 +51,9 @@ pub(super) struct Executed {
     pub final_states: Vec<f32>,
     /// Per pair and executed control: its running cost.
     pub costs: Vec<f32>,
+    /// Per pair and executed control: the state after it (positions, then
+    /// velocities); `None` where the plan does not keep them.
+    pub states: Option<Vec<f32>>,
 }
 
 /// The rollout parameters of one MPPI iteration over `pairs` pairs (or, with

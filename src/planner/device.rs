@@ -31,6 +31,9 @@ struct PlanBuffers {
     executed: wgpu::Buffer,
     /// Per executed control and pair (control-major): its running cost.
     executed_costs: wgpu::Buffer,
+    /// Per executed control and pair (control-major): the state after it,
+    /// where the plan keeps them.
+    executed_states: Option<wgpu::Buffer>,
     actuators: wgpu::Buffer,
 }
 
@@ -125,6 +128,7 @@ impl<'a> DeviceBackend<'a> {
             shifted: init("shifted", &zeros(pairs * h * nu)),
             executed: init("executed", &zeros(pairs * executed * 6)),
             executed_costs: init("executed costs", &zeros(pairs * executed)),
+            executed_states: None,
             actuators: init("actuators", &actuators),
         })?;
         Ok(DeviceBackend {
@@ -140,6 +144,22 @@ impl<'a> DeviceBackend<'a> {
             pending: false,
             keep: Vec::new(),
         })
+    }
+
+    /// The same plan, also keeping every pair's state after each executed
+    /// control (one more buffer, and one more copy per control).
+    pub(super) fn keeping_states(mut self) -> Result<DeviceBackend<'a>, Error> {
+        let n = self.pairs * self.executed * 2 * self.planner.setup.sizes.nv;
+        let kept = self.ctx.checked(self.label, || {
+            self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("executed states"),
+                size: (n.max(4) * 4) as u64,
+                usage: wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        })?;
+        self.buffers.executed_states = Some(kept);
+        Ok(self)
     }
 
     /// Records rollouts `0..rollouts` with parameters `p` over `physics_steps` steps.
@@ -228,6 +248,10 @@ impl MppiBackend for DeviceBackend<'_> {
         // One sample per pair: the first `pairs` costs are the executed ones.
         let at = (step as usize * pairs * 4) as u64;
         encoder.copy_buffer_to_buffer(&b.costs, 0, &b.executed_costs, at, (pairs * 4) as u64);
+        if let Some(kept) = &b.executed_states {
+            let bytes = (pairs * 2 * nv * 4) as u64;
+            encoder.copy_buffer_to_buffer(&b.states, 0, kept, step as u64 * bytes, bytes);
+        }
         for pair in 0..pairs {
             let from = (pair * h * 6 * 4) as u64;
             let to = ((pair * q + step as usize) * 6 * 4) as u64;
@@ -283,11 +307,21 @@ impl MppiBackend for DeviceBackend<'_> {
         let b = &self.buffers;
         let wrists = read(self.ctx, &b.executed, pairs * q * 6)?;
         let final_states = read(self.ctx, &b.current, pairs * 2 * nv)?;
-        let costs = pair_major(&read(self.ctx, &b.executed_costs, pairs * q)?, pairs, q);
+        let costs = pair_major(&read(self.ctx, &b.executed_costs, pairs * q)?, pairs, q, 1);
+        let states = match &b.executed_states {
+            Some(kept) => Some(pair_major(
+                &read(self.ctx, kept, pairs * q * 2 * nv)?,
+                pairs,
+                q,
+                2 * nv,
+            )),
+            None => None,
+        };
         Ok(Executed {
             wrists,
             final_states,
             costs,
+            states,
         })
     }
 }

@@ -32,6 +32,9 @@ pub(super) struct MirrorBackend<'a> {
     executed_wrists: Vec<f32>,
     /// Per pair and executed control: its running cost.
     executed_costs: Vec<f32>,
+    /// Per pair and executed control: the state after it, where the plan
+    /// keeps them (pair-major, as the device's reads back).
+    executed_states: Option<Vec<f32>>,
 }
 
 impl<'a> MirrorBackend<'a> {
@@ -62,7 +65,16 @@ impl<'a> MirrorBackend<'a> {
             shifted: vec![0.0; pairs * h * nu],
             executed_wrists: vec![0.0; pairs * executed * 6],
             executed_costs: vec![0.0; pairs * executed],
+            executed_states: None,
         }
+    }
+
+    /// The same plan, also keeping every pair's state after each executed
+    /// control.
+    pub(super) fn keeping_states(mut self) -> MirrorBackend<'a> {
+        let nv = self.planner.setup.sizes.nv;
+        self.executed_states = Some(vec![0.0; self.pairs * self.executed * 2 * nv]);
+        self
     }
 
     /// Rollouts `0..rollouts` with parameters `p` over `steps` physics steps
@@ -134,6 +146,10 @@ impl MppiBackend for MirrorBackend<'_> {
             let to = (pair * q + step as usize) * 6;
             self.executed_wrists[to..to + 6]
                 .copy_from_slice(&self.paths[pair * h * 6..pair * h * 6 + 6]);
+            if let Some(kept) = &mut self.executed_states {
+                let to = (pair * q + step as usize) * 2 * nv;
+                kept[to..to + 2 * nv].copy_from_slice(&self.current[pair * 2 * nv..][..2 * nv]);
+            }
         }
         Ok(())
     }
@@ -170,6 +186,7 @@ impl MppiBackend for MirrorBackend<'_> {
             wrists: self.executed_wrists,
             final_states: self.current,
             costs: self.executed_costs,
+            states: self.executed_states,
         })
     }
 }

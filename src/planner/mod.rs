@@ -2,7 +2,8 @@
 //! plans a reach to every goal at once and executes it step by step; every
 //! rollout of every (start, goal, sample) runs in one dispatch, and the MPPI
 //! weights and updates run on the device too (`shaders/mppi.wgsl`); only the
-//! executed wrist paths (and the final states) come back.
+//! executed wrist paths (and the final states, or where asked the state after
+//! every executed control) come back.
 //!
 //! [`Planner`] holds the compiled kernels and checks what it is asked; the
 //! loop itself is [`mppi_loop`], written once against a backend
@@ -21,7 +22,7 @@ pub mod plan;
 pub use config::PlanConfig;
 pub use for_scene::ValueChoice;
 pub use mppi_loop::Finished;
-pub use plan::{Plan, Reach, Wrist, best_of_restarts, closest_approach};
+pub use plan::{ExecutedStates, Plan, Reach, Wrist, best_of_restarts, closest_approach};
 
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
@@ -186,6 +187,26 @@ impl Planner {
         self.plan_pairs(ctx, &per_pair, &pair_goals, config)
     }
 
+    /// [`Planner::plan`], keeping beside the plan every pair's state after
+    /// each executed control (the executed reach's poses; one more copy per
+    /// control on the device). The plan is [`Planner::plan`]'s bit for bit.
+    pub fn plan_with_states(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<(Plan, ExecutedStates), Error> {
+        let (per_pair, pair_goals) = self.pairs_of(starts, goals)?;
+        self.check_pairs(&per_pair, &pair_goals, config)?;
+        let q = config.executed as usize;
+        let backend = DeviceBackend::new(ctx, self, &per_pair, &pair_goals, config, q, "plan")?
+            .keeping_states()?;
+        let (plan, states) =
+            mppi_loop::plan(backend, &pair_goals, config, self.setup.sizes.nv, None)?;
+        Ok((plan, states.expect("the backend keeps the states")))
+    }
+
     /// Every (start, goal) pair's start state and goal, start-major.
     fn pairs_of(
         &self,
@@ -251,7 +272,7 @@ impl Planner {
         self.check_pairs(starts, goals, config)?;
         let q = config.executed as usize;
         let backend = DeviceBackend::new(ctx, self, starts, goals, config, q, "plan")?;
-        mppi_loop::plan(backend, goals, config, self.setup.sizes.nv, finished)
+        Ok(mppi_loop::plan(backend, goals, config, self.setup.sizes.nv, finished)?.0)
     }
 
     /// MPPI-improved costs: for pair `i`, from state `starts[i]` toward
@@ -290,7 +311,18 @@ impl Planner {
         goals: &[[f32; 4]],
         config: &PlanConfig,
     ) -> Result<Plan, Error> {
-        self.run_mirror(starts, goals, config, None)
+        Ok(self.run_mirror(starts, goals, config, None, false)?.0)
+    }
+
+    /// [`Planner::plan_with_states`] on the CPU mirrors of the kernels.
+    pub fn plan_mirror_with_states(
+        &self,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<(Plan, ExecutedStates), Error> {
+        let (plan, states) = self.run_mirror(starts, goals, config, None, true)?;
+        Ok((plan, states.expect("the backend keeps the states")))
     }
 
     /// [`Planner::plan_mirror`] where pair `i` (start-major) stops being
@@ -305,20 +337,28 @@ impl Planner {
         config: &PlanConfig,
         finished: &mut Finished<'_>,
     ) -> Result<Plan, Error> {
-        self.run_mirror(starts, goals, config, Some(finished))
+        Ok(self
+            .run_mirror(starts, goals, config, Some(finished), false)?
+            .0)
     }
 
+    /// Every start × goal planned on the mirrors; with `keep_states`, the
+    /// state after each executed control beside the plan.
     fn run_mirror(
         &self,
         starts: &[f32],
         goals: &[[f32; 4]],
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
-    ) -> Result<Plan, Error> {
+        keep_states: bool,
+    ) -> Result<(Plan, Option<ExecutedStates>), Error> {
         self.check(starts, goals, config)?;
         let (per_pair, pair_goals) = self.pairs_of(starts, goals)?;
         let q = config.executed as usize;
-        let backend = MirrorBackend::new(self, &per_pair, &pair_goals, config, q);
+        let mut backend = MirrorBackend::new(self, &per_pair, &pair_goals, config, q);
+        if keep_states {
+            backend = backend.keeping_states();
+        }
         mppi_loop::plan(backend, &pair_goals, config, self.setup.sizes.nv, finished)
     }
 }

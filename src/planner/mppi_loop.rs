@@ -11,7 +11,7 @@ use crate::gpu::mirror::math::hash32;
 
 use super::backend::{Executed, MppiBackend};
 use super::config::PlanConfig;
-use super::plan::Plan;
+use super::plan::{ExecutedStates, Plan};
 
 /// Whether pair `i` (the first argument) has been planned far enough, given
 /// its executed wrists so far ([`super::Planner::plan_pairs_until`]).
@@ -27,14 +27,16 @@ fn seed_for(seed: u32, step: u32, iteration: u32) -> u32 {
 /// planned once it says so, after an executed control (the executed wrists
 /// are read back after each, the states only where some pair finishes). A
 /// finished pair's later wrists and costs are NaN and its final state is the
-/// one it had when it finished.
+/// one it had when it finished. Beside the plan, the state after each
+/// executed control where the backend keeps them (a finished pair's later
+/// ones NaN).
 pub(super) fn plan<B: MppiBackend>(
     mut backend: B,
     goals: &[[f32; 4]],
     config: &PlanConfig,
     nv: usize,
     mut finished: Option<&mut Finished<'_>>,
-) -> Result<Plan, Error> {
+) -> Result<(Plan, Option<ExecutedStates>), Error> {
     let pairs = goals.len();
     let q = config.executed as usize;
     // Per pair: controls planned, and the state after them once it is finished.
@@ -75,22 +77,32 @@ pub(super) fn plan<B: MppiBackend>(
         mut wrists,
         mut final_states,
         mut costs,
+        mut states,
     } = backend.executed()?;
     for (pair, state) in finals.into_iter().enumerate() {
         if let Some(state) = state {
             wrists[(pair * q + planned[pair]) * 6..(pair + 1) * q * 6].fill(f32::NAN);
             costs[pair * q + planned[pair]..(pair + 1) * q].fill(f32::NAN);
             final_states[pair * 2 * nv..][..2 * nv].copy_from_slice(&state);
+            if let Some(states) = &mut states {
+                states[(pair * q + planned[pair]) * 2 * nv..(pair + 1) * q * 2 * nv].fill(f32::NAN);
+            }
         }
     }
-    Ok(Plan {
+    let plan = Plan {
         pairs,
         executed: q,
         planned,
         wrists,
         final_states,
         costs,
-    })
+    };
+    let states = states.map(|values| ExecutedStates {
+        nv,
+        executed: q,
+        values,
+    });
+    Ok((plan, states))
 }
 
 /// `config.iterations` MPPI iterations improve every pair's zero nominal

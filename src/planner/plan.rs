@@ -1,8 +1,9 @@
 //! What a plan produced ([`Plan`]: per pair the executed wrists, running
-//! costs and final state) and what callers read from it: one wrist's path,
-//! the closest approach to a goal, the cheapest of several restarts. The
-//! MPPI loop ([`super::mppi_loop`]) fills it; `inference`, `cli` and the
-//! value's training read it.
+//! costs and final state; [`ExecutedStates`]: where asked for, the state
+//! after every executed control) and what callers read from it: one wrist's
+//! path, the closest approach to a goal, the cheapest of several restarts.
+//! The MPPI loop ([`super::mppi_loop`]) fills it; `inference`, `cli`,
+//! `synth` and the value's training read it.
 
 /// What a plan produced.
 #[derive(Clone, Debug, PartialEq)]
@@ -58,10 +59,41 @@ impl Plan {
     }
 }
 
-/// `values` laid out control-major (per control, every pair) as pair-major.
-pub(super) fn pair_major(values: &[f32], pairs: usize, controls: usize) -> Vec<f32> {
+/// Every pair's state after each executed control, which
+/// [`Planner::plan_with_states`](super::Planner::plan_with_states) (and its
+/// mirror) keeps beside the [`Plan`]: the executed reach's pose over time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExecutedStates {
+    /// Degrees of freedom: a state is `nv` positions, then `nv` velocities.
+    pub nv: usize,
+    /// Executed controls per pair (the plan's `executed`).
+    pub executed: usize,
+    /// Per pair and executed control (pair-major): the state after it
+    /// (positions m or rad, velocities m/s or rad/s); NaN after the pair's
+    /// `planned`.
+    pub values: Vec<f32>,
+}
+
+impl ExecutedStates {
+    /// Pair `pair`'s state after executed control `step` (0-based).
+    pub fn state(&self, pair: usize, step: usize) -> &[f32] {
+        &self.values[(pair * self.executed + step) * 2 * self.nv..][..2 * self.nv]
+    }
+
+    /// Pair `pair`'s joint positions after executed control `step` (0-based).
+    pub fn positions(&self, pair: usize, step: usize) -> &[f32] {
+        &self.state(pair, step)[..self.nv]
+    }
+}
+
+/// `values` laid out control-major (per control, every pair, `width`
+/// numbers each) as pair-major.
+pub(super) fn pair_major(values: &[f32], pairs: usize, controls: usize, width: usize) -> Vec<f32> {
     (0..pairs * controls)
-        .map(|i| values[(i % controls) * pairs + i / controls])
+        .flat_map(|i| {
+            let at = ((i % controls) * pairs + i / controls) * width;
+            values[at..at + width].iter().copied()
+        })
         .collect()
 }
 
@@ -172,8 +204,16 @@ mod tests {
         // 2 pairs × 3 controls: control c of pair p is 10 p + c.
         let control_major = [0.0, 10.0, 1.0, 11.0, 2.0, 12.0];
         assert_eq!(
-            pair_major(&control_major, 2, 3),
+            pair_major(&control_major, 2, 3, 1),
             vec![0.0, 1.0, 2.0, 10.0, 11.0, 12.0]
+        );
+        // Two numbers each (a state): control c of pair p is (10 p + c, −(10 p + c)).
+        let wide: Vec<f32> = control_major.iter().flat_map(|&x| [x, -x]).collect();
+        assert_eq!(
+            pair_major(&wide, 2, 3, 2),
+            vec![
+                0.0, -0.0, 1.0, -1.0, 2.0, -2.0, 10.0, -10.0, 11.0, -11.0, 12.0, -12.0
+            ]
         );
     }
 }
