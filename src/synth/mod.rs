@@ -40,6 +40,11 @@
 //! Keypoints come from the model ([`crate::ik::markers`]) at 29.97 fps with
 //! 1 cm Gaussian noise per axis, as a multi-camera rig reconstructs them,
 //! after 0.3 s of standing still and before 0.2 s of holding at the target.
+//!
+//! [`planned`] records the planner's own reaches the same way: the positive
+//! control.
+
+pub mod planned;
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
@@ -386,9 +391,6 @@ pub fn synthesize(
         })
         .collect();
     let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt);
-    let noise = normal("keypoint noise", options.noise)?;
-    let conf = rand_distr::Uniform::new(0.85, 1.0)
-        .map_err(|e| Error::Invalid(format!("keypoint confidences, 0.85 to 1: {e}")))?;
     let mut trial = SynthTrial {
         recording: Recording {
             source: format!(
@@ -439,7 +441,32 @@ pub fn synthesize(
         (poses, true) => poses,
         _ => pose_frames(None, &mut d).0,
     };
+    observe(model, &markers, poses, options.noise, &mut rng, &mut trial)?;
+    Ok(trial)
+}
+
+/// Appends to `trial` what a camera rig would record of `poses` (joint
+/// positions, one per frame, 1/[`PANOPTIC_FPS`] s apart): per frame the 19
+/// keypoints from the model ([`Markers`]) with Gaussian noise of `noise` m
+/// per axis and confidences between 0.85 and 1, drawn from `rng`, and the
+/// true wrists and poses.
+fn observe(
+    model: &Model,
+    markers: &Markers,
+    poses: Vec<Vec<f64>>,
+    noise: f64,
+    rng: &mut rand::rngs::StdRng,
+    trial: &mut SynthTrial,
+) -> Result<(), Error> {
+    let noise = Normal::new(0.0, noise.max(1e-300))
+        .map_err(|e| Error::Invalid(format!("keypoint noise {noise} m: {e}")))?;
+    let conf = rand_distr::Uniform::new(0.85, 1.0)
+        .map_err(|e| Error::Invalid(format!("keypoint confidences, 0.85 to 1: {e}")))?;
+    let mut d = Data::new(model);
+    let dt = 1.0 / PANOPTIC_FPS;
+    let first = trial.recording.frames.len();
     for (i, q) in poses.into_iter().enumerate() {
+        let i = first + i;
         let time = i as f64 * dt;
         d.qpos.copy_from_slice(&q);
         kinematics(model, &mut d);
@@ -447,12 +474,8 @@ pub fn synthesize(
         let mut joints = [None; 19];
         for (slot, p) in joints.iter_mut().zip(kp) {
             *slot = p.map(|p| Keypoint {
-                position: p + DVec3::new(
-                    noise.sample(&mut rng),
-                    noise.sample(&mut rng),
-                    noise.sample(&mut rng),
-                ),
-                confidence: conf.sample(&mut rng),
+                position: p + DVec3::new(noise.sample(rng), noise.sample(rng), noise.sample(rng)),
+                confidence: conf.sample(rng),
             });
         }
         trial.recording.frames.push(Frame {
@@ -463,5 +486,5 @@ pub fn synthesize(
         trial.wrists.push(markers.wrists(&d));
         trial.qpos.push(q);
     }
-    Ok(trial)
+    Ok(())
 }

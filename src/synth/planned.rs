@@ -1,0 +1,327 @@
+//! The positive control: reaches made by BodyGen's own forward planner
+//! instead of the synthetic actor, recorded as the synthetic actor's are.
+//! On these stimuli the model that generated them is BodyGen's, so BodyGen
+//! should beat every heuristic; where it does not, the fault is in
+//! inference, not in how human-like the stimuli are.
+//!
+//! Each reach is the planner as `bodygen plan` runs it from the scene's
+//! neutral start, standing still ([`PlannerSource::default`]: K = 256,
+//! H = 15, two MPPI iterations per control, the shipped value ensemble, five
+//! restarts per target, the cheapest kept), executed noise-free for
+//! [`executed_controls`] controls of 20 ms. Every target of a scene and
+//! actor is planned in one planner call, and the pose after every executed
+//! control comes back from the device ([`Planner::plan_with_states`]).
+//!
+//! The recording ([`record_planned`]): 0.3 s of the start pose, then the
+//! executed poses up to the reach's arrival ([`arrival`]) and 0.2 s more of
+//! them (the planner's own hold; the last pose repeated where the executed
+//! controls run out), at 29.97 fps. Between controls (50 Hz) the joint
+//! positions are interpolated linearly. Keypoints come from the model with
+//! 1 cm Gaussian noise per axis, as the synthetic actor's do.
+
+use glam::DVec3;
+use rand::SeedableRng;
+
+use super::{Hand, SynthTrial, observe};
+use crate::dynamics::{Data, kinematics};
+use crate::error::Error;
+use crate::gpu::context::GpuContext;
+use crate::ik::Markers;
+use crate::planner::{PlanConfig, Planner, Wrist, best_of_restarts};
+use crate::recording::{PANOPTIC_FPS, Recording};
+use crate::scene::Scene;
+
+/// How the planner's reaches are made.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannerSource {
+    /// The planner's settings; `executed` is replaced per scene by
+    /// [`executed_controls`] unless `executed` below is given.
+    pub config: PlanConfig,
+    /// Runs per target, each its own noise; the cheapest is kept
+    /// ([`best_of_restarts`]).
+    pub restarts: u32,
+    /// Executed controls per reach; `None`: [`executed_controls`].
+    pub executed: Option<u32>,
+}
+
+impl Default for PlannerSource {
+    /// `bodygen plan`'s defaults, as `benches/reaches.sh` validated them (all
+    /// 108 neutral-start reaches within 5 cm): K = 256, H = 15, two MPPI
+    /// iterations, five restarts, seed 1.
+    fn default() -> Self {
+        PlannerSource {
+            config: PlanConfig {
+                iterations: 2,
+                ..PlanConfig::default()
+            },
+            restarts: 5,
+            executed: None,
+        }
+    }
+}
+
+/// Controls executed per reach in `environment` (20 ms each): long enough for
+/// the planner to arrive, as `benches/reaches.sh` runs it: 2.0 s, and 3.2 s
+/// seated (walking to the far end of the table).
+pub fn executed_controls(environment: &str) -> u32 {
+    if environment == "sitting" { 160 } else { 100 }
+}
+
+/// How close to its closest approach a wrist must stay to have arrived, m.
+pub const ARRIVED_WITHIN: f64 = 0.02;
+/// A reach whose closest approach is farther from its reach point did not
+/// reach its target, m (the measure of `bodygen plan` and benches/reaches.sh).
+pub const REACHED: f64 = 0.05;
+/// Standing still before the reach starts, s (as the synthetic actor).
+pub const HOLD_BEFORE: f64 = 0.3;
+/// Recorded after the reach arrives, s (as the synthetic actor).
+pub const HOLD_AFTER: f64 = 0.2;
+
+/// One executed reach of the planner: the cheapest of its restarts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedReach {
+    /// Target id (1–18).
+    pub target: usize,
+    /// The reaching hand: the wrist that comes nearer the reach point.
+    pub hand: Hand,
+    /// Joint positions: the start, then after each executed control.
+    pub poses: Vec<Vec<f64>>,
+    /// Seconds per control.
+    pub control_time: f64,
+    /// The reaching wrist's distance to the reach point at each pose of
+    /// `poses` (the start first), m.
+    pub distances: Vec<f64>,
+    /// Controls executed when the reach arrives ([`arrival`]).
+    pub arrival: usize,
+    /// Which run of the restarts was kept (0-based).
+    pub run: usize,
+}
+
+impl PlannedReach {
+    /// The reaching wrist's closest approach to the reach point, m.
+    pub fn closest(&self) -> f64 {
+        self.distances.iter().copied().fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether the closest approach is within [`REACHED`].
+    pub fn reached(&self) -> bool {
+        self.closest() <= REACHED
+    }
+}
+
+/// When a reach has arrived, from the reaching wrist's distance to the reach
+/// point at the start and after each control (`distances`): the first
+/// control from which the wrist stays within [`ARRIVED_WITHIN`] of its
+/// closest approach for the next `hold` controls (or to the end of the
+/// executed controls, where they end sooner); where it never does, the
+/// closest approach itself.
+pub fn arrival(distances: &[f64], hold: usize) -> usize {
+    let closest = distances.iter().copied().fold(f64::INFINITY, f64::min);
+    let near = |d: &f64| *d <= closest + ARRIVED_WITHIN;
+    (0..distances.len())
+        .find(|&k| {
+            distances[k..=(k + hold).min(distances.len() - 1)]
+                .iter()
+                .all(near)
+        })
+        .or_else(|| distances.iter().position(|&d| d == closest))
+        .unwrap_or(0)
+}
+
+/// The planner's reaches from `scene`'s neutral start (standing still) to the
+/// reach points of `targets` (ids 1–18), every target and restart in one
+/// planner call on `ctx`, the shipped value ensemble of the scene at the
+/// horizon's end.
+pub fn plan_reaches(
+    ctx: &GpuContext,
+    scene: &Scene,
+    targets: &[usize],
+    source: &PlannerSource,
+) -> Result<Vec<PlannedReach>, Error> {
+    let model = &scene.model;
+    if let Some(&t) = targets
+        .iter()
+        .find(|&&t| !(1..=scene.targets.len()).contains(&t))
+    {
+        return Err(Error::Invalid(format!(
+            "target {t} does not exist: targets are 1 to {}",
+            scene.targets.len()
+        )));
+    }
+    if source.restarts == 0 {
+        return Err(Error::Invalid(
+            "planned reaches: 0 restarts (at least 1)".into(),
+        ));
+    }
+    let config = PlanConfig {
+        executed: source
+            .executed
+            .unwrap_or_else(|| executed_controls(&scene.environment)),
+        ..source.config.clone()
+    };
+    let planner = Planner::with_shipped_value(ctx, scene, &config)?;
+    let mut d = Data::new(model);
+    kinematics(model, &mut d);
+    let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+    // Run-major: pair r · targets + g is run r to target g, as `bodygen plan`.
+    let goals: Vec<[f32; 4]> = (0..source.restarts)
+        .flat_map(|_| targets.iter())
+        .map(|&i| scene.reach_point_of(i).as_vec3().extend(0.0).to_array())
+        .collect();
+    let (plan, states) = planner.plan_with_states(ctx, &start, &goals, &config)?;
+    let kept = best_of_restarts(&plan, targets.len());
+    let control_time = model.options.timestep * f64::from(config.control_skip.max(1));
+    let markers = Markers::new(model)?;
+    let start_wrists = markers.wrists(&d);
+    Ok(kept
+        .into_iter()
+        .zip(targets)
+        .map(|(pair, &target)| {
+            let goal = scene.reach_point_of(target);
+            // Per wrist (left, right as the markers), its distances over the reach.
+            let distances: [Vec<f64>; 2] =
+                [(0, Wrist::Left), (1, Wrist::Right)].map(|(w, wrist)| {
+                    std::iter::once(start_wrists[w])
+                        .chain(plan.wrist_path(pair, wrist))
+                        .map(|p: DVec3| (p - goal).length())
+                        .collect()
+                });
+            let closest = |v: &Vec<f64>| v.iter().copied().fold(f64::INFINITY, f64::min);
+            let right = closest(&distances[1]) <= closest(&distances[0]);
+            let [left, right_distances] = distances;
+            let distances = if right { right_distances } else { left };
+            let hold = (HOLD_AFTER / control_time).round() as usize;
+            let poses = std::iter::once(d.qpos.clone())
+                .chain((0..plan.planned[pair]).map(|step| {
+                    states
+                        .positions(pair, step)
+                        .iter()
+                        .map(|&x| f64::from(x))
+                        .collect()
+                }))
+                .collect();
+            PlannedReach {
+                target,
+                hand: if right { Hand::Right } else { Hand::Left },
+                poses,
+                control_time,
+                arrival: arrival(&distances, hold),
+                distances,
+                run: pair / targets.len(),
+            }
+        })
+        .collect())
+}
+
+/// Joint positions `t` s into `reach` (0: its start), interpolated linearly
+/// between the poses after consecutive controls; the last pose after the end.
+fn pose_at(reach: &PlannedReach, t: f64) -> Vec<f64> {
+    let last = reach.poses.len() - 1;
+    let u = (t / reach.control_time).clamp(0.0, last as f64);
+    let k = (u.floor() as usize).min(last);
+    let next = (k + 1).min(last);
+    let f = u - k as f64;
+    reach.poses[k]
+        .iter()
+        .zip(&reach.poses[next])
+        .map(|(a, b)| a + (b - a) * f)
+        .collect()
+}
+
+/// `reach` as a recording: [`HOLD_BEFORE`] s of its start pose, the executed
+/// poses until it arrives and [`HOLD_AFTER`] s more, at 29.97 fps, with
+/// keypoint noise of `noise` m per axis drawn from `seed` (seeded per target
+/// as [`super::synthesize`] seeds its trials).
+pub fn record_planned(
+    scene: &Scene,
+    reach: &PlannedReach,
+    seed: u64,
+    noise: f64,
+) -> Result<SynthTrial, Error> {
+    let model = &scene.model;
+    let markers = Markers::new(model)?;
+    let mut rng = rand::rngs::StdRng::seed_from_u64(
+        seed ^ (reach.target as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+    );
+    let dt = 1.0 / PANOPTIC_FPS;
+    let duration = HOLD_BEFORE + reach.arrival as f64 * reach.control_time + HOLD_AFTER;
+    let frames = (duration / dt).ceil() as usize + 1;
+    let poses: Vec<Vec<f64>> = (0..frames)
+        .map(|i| pose_at(reach, i as f64 * dt - HOLD_BEFORE))
+        .collect();
+    let mut trial = SynthTrial {
+        recording: Recording {
+            source: format!(
+                "planned {}/{} target {} seed {seed}",
+                scene.environment, scene.actor, reach.target
+            )
+            .into(),
+            frames: Vec::with_capacity(frames),
+        },
+        target: reach.target,
+        hand: reach.hand,
+        qpos: Vec::with_capacity(frames),
+        wrists: Vec::with_capacity(frames),
+    };
+    observe(model, &markers, poses, noise, &mut rng, &mut trial)?;
+    Ok(trial)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Arrival: the first control from which the wrist stays within 2 cm of
+    /// its closest approach for the hold (here 2 controls); where it never
+    /// does, the closest approach.
+    #[test]
+    fn a_reach_arrives_when_it_holds_near_its_closest_approach() {
+        // Passes within 2 cm of 0.01 at control 3 but is off again at 4;
+        // holds from 5 (and later wanders off).
+        let holds = [0.5, 0.3, 0.1, 0.025, 0.04, 0.02, 0.01, 0.015, 0.09, 0.2];
+        assert_eq!(arrival(&holds, 2), 5);
+        // Creeps closer to the end: arrives within 2 cm of it, the hold cut
+        // short by the end.
+        let creeps = [0.5, 0.2, 0.09, 0.075, 0.07, 0.06];
+        assert_eq!(arrival(&creeps, 2), 3);
+        assert_eq!(arrival(&creeps, 10), 3);
+        // Swings through: never holds, so the closest approach (control 2).
+        let swings = [0.5, 0.1, 0.03, 0.06, 0.08, 0.03, 0.2, 0.3];
+        assert_eq!(arrival(&swings, 2), 2);
+        // Never moves.
+        assert_eq!(arrival(&[0.4, 0.4, 0.4], 2), 0);
+    }
+
+    /// Between two controls the pose is interpolated linearly; before the
+    /// start it is the start, after the last control the last pose.
+    #[test]
+    fn poses_between_controls_are_interpolated() {
+        let reach = PlannedReach {
+            target: 1,
+            hand: Hand::Right,
+            poses: vec![vec![0.0, 1.0], vec![1.0, 1.0], vec![3.0, 0.0]],
+            control_time: 0.02,
+            distances: vec![0.3, 0.2, 0.1],
+            arrival: 2,
+            run: 0,
+        };
+        let close = |a: Vec<f64>, b: [f64; 2]| {
+            assert!(
+                a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12),
+                "{a:?} vs {b:?}"
+            );
+        };
+        close(pose_at(&reach, -0.1), [0.0, 1.0]);
+        close(pose_at(&reach, 0.005), [0.25, 1.0]);
+        close(pose_at(&reach, 0.03), [2.0, 0.5]);
+        close(pose_at(&reach, 1.0), [3.0, 0.0]);
+        // 0.3 s before, 2 controls (0.04 s), 0.2 s after: 0.54 s, 18 frames
+        // at 29.97 fps and one more.
+        let scene = Scene::load("standing", "male").expect("scene");
+        let mut reach = reach;
+        reach.poses = vec![scene.model.qpos0(); 3];
+        let trial = record_planned(&scene, &reach, 1, 0.01).expect("recording");
+        assert_eq!(trial.recording.frames.len(), 18);
+        assert!(trial.recording.duration() >= 0.54);
+    }
+}
