@@ -1,15 +1,19 @@
 //! The synthetic actor: every target reached in every scene with the idle
 //! hand at rest, bodies kept off the table and the panel, and seeded trials
-//! that repeat and vary.
+//! that repeat and vary; its stimulus set as the command line writes it; and
+//! the positive control, the set made by the planner (`--source planner`).
+
+use std::path::Path;
 
 use bodygen::dynamics::{Data, kinematics};
 use bodygen::ik::{Clearance, Markers};
+use bodygen::recording::{PANOPTIC_FPS, Recording, joint};
 use bodygen::scene::{ACTORS, ENVIRONMENTS, Scene};
 use bodygen::synth::Hand;
 use glam::DVec3;
 
 mod support;
-use support::{noise_free, trial};
+use support::{bodygen, bodygen_ok, gpu_tests_skipped, noise_free, s, temp_dir, trial};
 
 #[test]
 fn every_target_is_reached_in_every_scene() {
@@ -179,4 +183,260 @@ fn sitting_walks_to_the_far_side_and_trials_vary() {
         t.recording.frames.len(),
         "another seed, another duration"
     );
+}
+
+/// Every file under `dir` (relative path → bytes), sorted.
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).expect("folder") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let rel = path.strip_prefix(dir).expect("under").display().to_string();
+                out.push((rel, std::fs::read(&path).expect("file")));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A manifest's header and its rows, each cell by column name.
+fn manifest(dir: &Path) -> (String, Vec<std::collections::HashMap<String, String>>) {
+    let text = std::fs::read_to_string(dir.join("manifest.csv")).expect("manifest");
+    let mut lines = text.lines();
+    let header = lines.next().expect("header").to_string();
+    let names: Vec<String> = header.split(',').map(str::to_string).collect();
+    let rows = lines
+        .map(|l| {
+            names
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(str::to_string))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+/// The stimulus set of the synthetic actor is what it was: `--source actor`
+/// is the default, its trials (`--trials` picks some) are the single reaches
+/// `bodygen synth` makes with the trial's seed, byte for byte, and its
+/// manifest keeps its columns; the planner's settings are refused without
+/// `--source planner`.
+#[test]
+fn the_actor_source_is_unchanged() {
+    let dir = temp_dir("actor-set");
+    let (default, actor, single) = (dir.join("default"), dir.join("actor"), dir.join("single"));
+    let trials = "standing-male-t03,obstacle-female-t15";
+    let set = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "synth",
+            "--experiment",
+            "exp1",
+            "--trials",
+            trials,
+            "--out",
+            s(out),
+        ];
+        args.extend(extra);
+        bodygen_ok(&args);
+    };
+    set(&default, &[]);
+    set(&actor, &["--source", "actor"]);
+    assert_eq!(
+        files(&default),
+        files(&actor),
+        "--source actor is the default"
+    );
+    for (env, actor_name, target) in [("standing", "male", "3"), ("obstacle", "female", "15")] {
+        let seed = format!("{}", 1000 + target.parse::<u64>().expect("target"));
+        bodygen_ok(&[
+            "synth",
+            "--scene",
+            env,
+            "--actor",
+            actor_name,
+            "--target",
+            target,
+            "--seed",
+            &seed,
+            "--out",
+            s(&single),
+        ]);
+    }
+    let set_files: Vec<_> = files(&default)
+        .into_iter()
+        .filter(|(name, _)| name.contains("-t"))
+        .collect();
+    assert_eq!(
+        set_files,
+        files(&single),
+        "the set's trials are the single reaches"
+    );
+    let (header, rows) = manifest(&default);
+    assert_eq!(
+        header,
+        "name,environment,actor,target,hand,frames,duration_s,seed"
+    );
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1]["name"], "obstacle-female-t15");
+    let o = bodygen(&[
+        "synth",
+        "--experiment",
+        "exp1",
+        "--restarts",
+        "2",
+        "--out",
+        s(&dir),
+    ]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && said.contains("--source planner"),
+        "{said}"
+    );
+    let o = bodygen(&[
+        "synth",
+        "--experiment",
+        "exp1",
+        "--trials",
+        "standing-male-t19",
+        "--out",
+        s(&dir),
+    ]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && said.contains("standing-male-t19"),
+        "{said}"
+    );
+}
+
+/// The positive control on a small case (the standing male's targets 3 and
+/// 5, one run of K = 64, 40 controls, no keypoint noise): both recordings
+/// read back as the manifest says (frames, duration); they stand still for
+/// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 2 cm of
+/// the closest approach the manifest gives, and it ends within 10 cm of the
+/// reach point; the reaching hand is the wrist that came nearer.
+#[test]
+fn the_planner_makes_a_positive_control() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("planned-set");
+    let executed = 40;
+    bodygen_ok(&[
+        "synth",
+        "--experiment",
+        "exp1",
+        "--source",
+        "planner",
+        "--trials",
+        "standing-male-t03,standing-male-t05",
+        "--samples",
+        "64",
+        "--restarts",
+        "1",
+        "--iterations",
+        "1",
+        "--executed",
+        &executed.to_string(),
+        "--noise",
+        "0",
+        "--out",
+        s(&dir),
+    ]);
+    let (header, rows) = manifest(&dir);
+    assert_eq!(
+        header,
+        "name,environment,actor,target,hand,frames,duration_s,seed,closest_cm,reached"
+    );
+    assert_eq!(rows.len(), 2);
+    let scene = Scene::load("standing", "male").expect("scene");
+    let dt = 1.0 / PANOPTIC_FPS;
+    for row in &rows {
+        let name = &row["name"];
+        let target: usize = row["target"].parse().expect("target");
+        let frames: usize = row["frames"].parse().expect("frames");
+        let duration: f64 = row["duration_s"].parse().expect("duration");
+        let closest = row["closest_cm"].parse::<f64>().expect("closest") / 100.0;
+        assert_eq!(row["reached"], (closest <= 0.05).to_string(), "{name}");
+        let panoptic = Recording::load(&dir.join(name), None).expect("panoptic");
+        let compact = Recording::load(&dir.join(format!("{name}.csv")), None).expect("csv");
+        for r in [&panoptic, &compact] {
+            assert_eq!(r.frames.len(), frames, "{name}: frames");
+            assert!((r.duration() - duration).abs() < 1e-3, "{name}: duration");
+        }
+        // 0.3 s before, at least one control, 0.2 s after, at most every control.
+        assert!(
+            duration >= 0.5 && duration <= 0.5 + f64::from(executed) * 0.02 + dt,
+            "{name}: {duration} s"
+        );
+        let wrist = |f: &bodygen::recording::Frame, j: usize| f.joints[j].expect("wrist").position;
+        let reaching = if row["hand"] == "right" {
+            joint::R_WRIST
+        } else {
+            joint::L_WRIST
+        };
+        let idle = if row["hand"] == "right" {
+            joint::L_WRIST
+        } else {
+            joint::R_WRIST
+        };
+        let goal = scene.reach_point_of(target);
+        let start = wrist(&compact.frames[0], reaching);
+        for f in compact.frames.iter().take_while(|f| f.time < 0.3 - 1e-9) {
+            assert!(
+                (wrist(f, reaching) - start).length() < 1e-9,
+                "{name}: still at {}",
+                f.time
+            );
+        }
+        let distance = |f: &bodygen::recording::Frame| (wrist(f, reaching) - goal).length();
+        let end = distance(compact.frames.last().expect("frames"));
+        // The reach arrived 0.2 s before the recording ends (to within a
+        // frame, the duration being whole frames): the frames about then.
+        let arrived = compact
+            .frames
+            .iter()
+            .filter(|f| (f.time - (duration - 0.2)).abs() <= 1.5 * dt)
+            .map(distance)
+            .fold(f64::INFINITY, f64::min);
+        let nearest = |j: usize| {
+            compact
+                .frames
+                .iter()
+                .map(|f| (wrist(f, j) - goal).length())
+                .fold(f64::INFINITY, f64::min)
+        };
+        eprintln!(
+            "{name}: {frames} frames ({duration} s), the {} wrist {:.1} cm from the reach point on arriving, {:.1} cm at the end, closest {:.1} cm",
+            row["hand"],
+            arrived * 100.0,
+            end * 100.0,
+            closest * 100.0
+        );
+        // On arriving, within 2 cm of the closest approach (and a few mm for
+        // the frames falling between controls).
+        assert!(
+            arrived <= closest + 0.025,
+            "{name}: {arrived} m away on arriving"
+        );
+        assert!(end < 0.1, "{name}: ends {end} m away");
+        assert!(
+            nearest(reaching) >= closest - 0.005,
+            "{name}: frames come nearer than the plan"
+        );
+        assert!(
+            nearest(reaching) <= nearest(idle),
+            "{name}: the reaching hand is the nearer"
+        );
+        assert!(
+            closest < 0.06,
+            "{name}: the small planner comes within {closest} m"
+        );
+    }
+    assert!(dir.join("standing-male-paths.svg").is_file());
 }

@@ -1,5 +1,7 @@
 //! `bodygen synth`: synthetic recordings of human-like reaches, one or a
-//! whole stimulus set, each written as a Panoptic folder and a compact CSV.
+//! whole stimulus set, each written as a Panoptic folder and a compact CSV;
+//! with `--source planner`, the stimulus set made by BodyGen's own planner
+//! (the positive control).
 
 use std::path::{Path, PathBuf};
 
@@ -12,7 +14,8 @@ use crate::dynamics::Data;
 use crate::error::Error;
 use crate::io::write_file;
 use crate::report::scene_view::scene_svg_with_paths;
-use crate::scene::{ACTORS, Scene};
+use crate::scene::{ACTORS, Scene, TARGET_COUNT};
+use crate::synth::planned::{PlannerSource, plan_reaches, record_planned};
 use crate::synth::{Hand, SynthOptions, SynthTrial, synthesize};
 
 /// The environments of Experiment 1 (the paper's three conditions).
@@ -42,12 +45,44 @@ pub struct SynthArgs {
     /// Make a whole stimulus set instead (exp1: 3 environments × 2 actors × 18 targets).
     #[arg(long, conflicts_with_all = ["target", "scene", "actor", "hand"])]
     experiment: Option<String>,
+    /// Who makes the stimulus set's reaches: the synthetic actor, or
+    /// BodyGen's own forward planner (the positive control; on the GPU).
+    #[arg(long, value_enum, default_value_t = Source::Actor, requires = "experiment")]
+    source: Source,
+    /// Only these trials of the set (names `<environment>-<actor>-tNN`,
+    /// comma-separated); default all.
+    #[arg(long, value_delimiter = ',', requires = "experiment")]
+    trials: Vec<String>,
+    /// --source planner: runs per target, the cheapest kept [default: 5].
+    #[arg(long)]
+    restarts: Option<u32>,
+    /// --source planner: MPPI iterations per control [default: 2].
+    #[arg(long)]
+    iterations: Option<u32>,
+    /// --source planner: noisy rollouts per target and iteration [default: 256].
+    #[arg(long)]
+    samples: Option<u32>,
+    /// --source planner: executed controls of 20 ms [default: 100; 160 sitting].
+    #[arg(long)]
+    executed: Option<u32>,
+    /// --source planner: GPU adapter (substring of its name).
+    #[arg(long)]
+    adapter: Option<String>,
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
     /// Draw the wrist path over the scene (single reach).
     #[arg(long)]
     svg: Option<PathBuf>,
+}
+
+/// `--source`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Source {
+    /// The synthetic actor (minimum-jerk reaches, independent of the planner).
+    Actor,
+    /// BodyGen's forward planner, as `bodygen plan` runs it.
+    Planner,
 }
 
 /// `--hand`.
@@ -95,13 +130,50 @@ struct ManifestRow {
     seed: u64,
 }
 
+/// One line of a planned stimulus set's `manifest.csv`: [`ManifestRow`]'s
+/// columns, then how close the planner came.
+#[derive(Serialize)]
+struct PlannedManifestRow {
+    name: String,
+    environment: &'static str,
+    actor: &'static str,
+    target: usize,
+    hand: &'static str,
+    frames: usize,
+    /// Seconds, to the millisecond.
+    duration_s: String,
+    seed: u64,
+    /// The reaching wrist's closest approach to the reach point, cm, to 0.1.
+    closest_cm: String,
+    /// Whether that is within 5 cm.
+    reached: bool,
+}
+
 impl SynthArgs {
     /// One reach, or with `--experiment` a whole stimulus set, into `--out`.
     pub fn run(self) -> Result<(), Error> {
         let out = self.out.as_path();
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+        let planner_flags = [
+            ("--restarts", self.restarts.is_some()),
+            ("--iterations", self.iterations.is_some()),
+            ("--samples", self.samples.is_some()),
+            ("--executed", self.executed.is_some()),
+            ("--adapter", self.adapter.is_some()),
+        ];
+        if self.source == Source::Actor
+            && let Some((flag, _)) = planner_flags.iter().find(|(_, given)| *given)
+        {
+            return Err(Error::Usage(format!(
+                "{flag} is a setting of the planner: give --source planner with it"
+            )));
+        }
         if let Some(exp) = &self.experiment {
-            return stimulus_set(exp, self.noise, self.seed, out);
+            let set = StimulusSet::new(exp, &self.trials)?;
+            return match self.source {
+                Source::Actor => set.synthesize(self.noise, self.seed, out),
+                Source::Planner => set.plan(&self, out),
+            };
         }
         let target = self
             .target
@@ -132,21 +204,66 @@ impl SynthArgs {
     }
 }
 
-/// Experiment `exp`'s stimuli (only exp1 is known) into `out`, with a
-/// manifest and a picture of each scene's paths.
-fn stimulus_set(exp: &str, noise: f64, seed: u64, out: &Path) -> Result<(), Error> {
-    if exp != "exp1" {
-        return Err(Error::Usage(format!(
-            "no experiment \"{exp}\": bodygen synth knows exp1 (3 environments × 2 actors × 18 targets)"
-        )));
+/// The trials of a stimulus set to make: per environment and actor of
+/// Experiment 1, the targets asked for (all unless `--trials` names some).
+struct StimulusSet {
+    groups: Vec<(&'static str, &'static str, Vec<usize>)>,
+}
+
+/// A trial's name in a stimulus set (what `bodygen run` looks for).
+fn trial_name(env: &str, actor: &str, target: usize) -> String {
+    format!("{env}-{actor}-t{target:02}")
+}
+
+impl StimulusSet {
+    /// Experiment `exp`'s set (only exp1 is known), or the trials of it named
+    /// in `only` (none: all).
+    fn new(exp: &str, only: &[String]) -> Result<StimulusSet, Error> {
+        if exp != "exp1" {
+            return Err(Error::Usage(format!(
+                "no experiment \"{exp}\": bodygen synth knows exp1 (3 environments × 2 actors × 18 targets)"
+            )));
+        }
+        let mut groups = Vec::new();
+        let mut known = Vec::new();
+        for env in EXP1_ENVIRONMENTS {
+            for (actor, _) in ACTORS {
+                let targets: Vec<usize> = (1..=TARGET_COUNT)
+                    .filter(|&t| {
+                        let name = trial_name(env, actor, t);
+                        let wanted = only.is_empty() || only.contains(&name);
+                        known.push(name);
+                        wanted
+                    })
+                    .collect();
+                if !targets.is_empty() {
+                    groups.push((env, actor, targets));
+                }
+            }
+        }
+        if let Some(unknown) = only.iter().find(|n| !known.contains(n)) {
+            return Err(Error::Usage(format!(
+                "--trials: no trial \"{unknown}\" in exp1; names are <environment>-<actor>-tNN, e.g. sitting-female-t07"
+            )));
+        }
+        Ok(StimulusSet { groups })
     }
-    let mut manifest = Vec::new();
-    for env in EXP1_ENVIRONMENTS {
-        for (actor, _) in ACTORS {
+
+    /// How many trials.
+    fn len(&self) -> usize {
+        self.groups.iter().map(|(_, _, t)| t.len()).sum()
+    }
+
+    /// The synthetic actor's reaches, with keypoint noise `noise` (m), each
+    /// trial seeded from `seed` and its target, into `out` with a manifest
+    /// and a picture of each scene's paths.
+    fn synthesize(&self, noise: f64, seed: u64, out: &Path) -> Result<(), Error> {
+        let mut manifest = Vec::new();
+        for (env, actor, targets) in &self.groups {
             let scene = Scene::load(env, actor)?;
             let mut paths = Vec::new();
-            for t in 1..=scene.targets.len() {
-                let trial_seed = seed.wrapping_mul(1000).wrapping_add(t as u64);
+            for &t in targets {
+                let trial_seed = trial_seed(seed, t);
                 let trial = synthesize(
                     &scene,
                     t,
@@ -156,39 +273,145 @@ fn stimulus_set(exp: &str, noise: f64, seed: u64, out: &Path) -> Result<(), Erro
                         noise,
                     },
                 )?;
-                let name = format!("{env}-{actor}-t{t:02}");
+                let name = trial_name(env, actor, t);
                 write_trial(out, &name, &trial)?;
-                manifest.push(ManifestRow {
-                    name,
-                    environment: env,
-                    actor,
-                    target: t,
-                    hand: hand_name(trial.hand),
-                    frames: trial.recording.frames.len(),
-                    duration_s: format!("{:.3}", trial.recording.duration()),
-                    seed: trial_seed,
-                });
+                manifest.push(ManifestRow::new(name, env, actor, &trial, trial_seed));
                 paths.push(reaching_wrist(&trial));
             }
-            let picture = scene_svg_with_paths(
-                &scene,
-                &Data::new(&scene.model),
-                &paths,
-                "; lines: the reaching wrist's path to each target",
+            write_paths(out, &scene, &paths)?;
+            eprintln!("{env}/{actor}: {} reaches", targets.len());
+        }
+        write_csv(&out.join("manifest.csv"), &manifest)?;
+        eprintln!(
+            "wrote {} recordings (Panoptic folders and compact CSVs) and manifest.csv to {}",
+            self.len(),
+            out.display()
+        );
+        Ok(())
+    }
+
+    /// The planner's reaches (the positive control), each scene and actor's
+    /// targets in one planner call with `args`' planner settings, recorded
+    /// with keypoint noise as [`StimulusSet::synthesize`]'s; the manifest adds
+    /// each reach's closest approach and whether it came within 5 cm.
+    fn plan(&self, args: &SynthArgs, out: &Path) -> Result<(), Error> {
+        let mut source = PlannerSource::default();
+        let config = &mut source.config;
+        config.iterations = args.iterations.unwrap_or(config.iterations);
+        config.samples = args.samples.unwrap_or(config.samples);
+        source.restarts = args.restarts.unwrap_or(source.restarts);
+        source.executed = args.executed;
+        if source.restarts == 0 {
+            return Err(Error::Usage("--restarts must be at least 1".into()));
+        }
+        let ctx = super::adapters::open(args.adapter.clone())?;
+        let mut manifest = Vec::new();
+        let mut missed = Vec::new();
+        let t0 = std::time::Instant::now();
+        for (env, actor, targets) in &self.groups {
+            let scene = Scene::load(env, actor)?;
+            let started = std::time::Instant::now();
+            let reaches = plan_reaches(&ctx, &scene, targets, &source)?;
+            let mut paths = Vec::new();
+            for reach in &reaches {
+                let t = reach.target;
+                let trial_seed = trial_seed(args.seed, t);
+                let trial = record_planned(&scene, reach, trial_seed, args.noise)?;
+                let name = trial_name(env, actor, t);
+                write_trial(out, &name, &trial)?;
+                let row = ManifestRow::new(name.clone(), env, actor, &trial, trial_seed);
+                manifest.push(PlannedManifestRow::new(row, reach.closest()));
+                if !reach.reached() {
+                    eprintln!(
+                        "warning: {name}: the planner's {} wrist came no closer than {:.1} cm to the reach point (written; reached = false in the manifest)",
+                        hand_name(reach.hand),
+                        reach.closest() * 100.0
+                    );
+                    missed.push(name);
+                }
+                paths.push(reaching_wrist(&trial));
+            }
+            write_paths(out, &scene, &paths)?;
+            let within = reaches.iter().filter(|r| r.reached()).count();
+            eprintln!(
+                "{env}/{actor}: {} planned reaches ({within} within 5 cm) in {:.0} s",
+                reaches.len(),
+                started.elapsed().as_secs_f64()
             );
-            write_file(
-                &out.join(format!("{env}-{actor}-paths.svg")),
-                picture.as_bytes(),
-            )?;
-            eprintln!("{env}/{actor}: 18 reaches");
+        }
+        write_csv(&out.join("manifest.csv"), &manifest)?;
+        eprintln!(
+            "wrote {} planned recordings (Panoptic folders and compact CSVs) and manifest.csv to {} in {:.0} s; {}",
+            self.len(),
+            out.display(),
+            t0.elapsed().as_secs_f64(),
+            if missed.is_empty() {
+                "every reach came within 5 cm of its reach point".to_string()
+            } else {
+                format!("not within 5 cm: {}", missed.join(", "))
+            }
+        );
+        Ok(())
+    }
+}
+
+/// The seed of target `target`'s trial in a set made with `seed`.
+fn trial_seed(seed: u64, target: usize) -> u64 {
+    seed.wrapping_mul(1000).wrapping_add(target as u64)
+}
+
+impl ManifestRow {
+    /// The manifest's line of `trial`, named `name`, made with `seed`.
+    fn new(
+        name: String,
+        environment: &'static str,
+        actor: &'static str,
+        trial: &SynthTrial,
+        seed: u64,
+    ) -> ManifestRow {
+        ManifestRow {
+            name,
+            environment,
+            actor,
+            target: trial.target,
+            hand: hand_name(trial.hand),
+            frames: trial.recording.frames.len(),
+            duration_s: format!("{:.3}", trial.recording.duration()),
+            seed,
         }
     }
-    write_csv(&out.join("manifest.csv"), &manifest)?;
-    eprintln!(
-        "wrote 108 recordings (Panoptic folders and compact CSVs) and manifest.csv to {}",
-        out.display()
+}
+
+impl PlannedManifestRow {
+    /// `row` with the planned reach's closest approach (m).
+    fn new(row: ManifestRow, closest: f64) -> PlannedManifestRow {
+        PlannedManifestRow {
+            name: row.name,
+            environment: row.environment,
+            actor: row.actor,
+            target: row.target,
+            hand: row.hand,
+            frames: row.frames,
+            duration_s: row.duration_s,
+            seed: row.seed,
+            closest_cm: format!("{:.1}", closest * 100.0),
+            reached: closest <= crate::synth::planned::REACHED,
+        }
+    }
+}
+
+/// The picture of a scene's reaching wrists' paths, `<env>-<actor>-paths.svg`.
+fn write_paths(out: &Path, scene: &Scene, paths: &[Vec<DVec3>]) -> Result<(), Error> {
+    let picture = scene_svg_with_paths(
+        scene,
+        &Data::new(&scene.model),
+        paths,
+        "; lines: the reaching wrist's path to each target",
     );
-    Ok(())
+    write_file(
+        &out.join(format!("{}-{}-paths.svg", scene.environment, scene.actor)),
+        picture.as_bytes(),
+    )
 }
 
 /// The path of the wrist that reaches, one point per frame.
