@@ -317,9 +317,10 @@ fn the_actor_source_is_unchanged() {
 /// The positive control on a small case (the standing male's targets 3 and
 /// 5, one run of K = 64, 40 controls, no keypoint noise): both recordings
 /// read back as the manifest says (frames, duration); they stand still for
-/// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 2 cm of
-/// the closest approach the manifest gives, and it ends within 10 cm of the
-/// reach point; the reaching hand is the wrist that came nearer.
+/// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 5 cm of
+/// the reach point (or 2 cm of the closest approach the manifest gives), and
+/// it ends within 10 cm of it; the reaching hand is the wrist that came
+/// nearer.
 #[test]
 fn the_planner_makes_a_positive_control() {
     if gpu_tests_skipped() {
@@ -418,10 +419,10 @@ fn the_planner_makes_a_positive_control() {
             end * 100.0,
             closest * 100.0
         );
-        // On arriving, within 2 cm of the closest approach (and a few mm for
-        // the frames falling between controls).
+        // On arriving, within 5 cm of the reach point, or 2 cm of the closest
+        // approach (and 1 cm for the frames falling between controls).
         assert!(
-            arrived <= closest + 0.025,
+            arrived <= (closest + 0.02).max(0.05) + 0.01,
             "{name}: {arrived} m away on arriving"
         );
         assert!(end < 0.1, "{name}: ends {end} m away");

@@ -13,9 +13,10 @@
 //! control comes back from the device ([`Planner::plan_with_states`]).
 //!
 //! The recording ([`record_planned`]): 0.3 s of the start pose, then the
-//! executed poses up to the reach's arrival ([`arrival`]) and 0.2 s more of
-//! them (the planner's own hold; the last pose repeated where the executed
-//! controls run out), at 29.97 fps. Between controls (50 Hz) the joint
+//! executed poses up to the reach's arrival ([`arrival`]: the first control
+//! within 5 cm of the reach point) and 0.2 s more of them (the planner's own
+//! hold; the last pose repeated where the executed controls run out), at
+//! 29.97 fps. Between controls (50 Hz) the joint
 //! positions are interpolated linearly. Keypoints come from the model with
 //! 1 cm Gaussian noise per axis, as the synthetic actor's do.
 
@@ -67,7 +68,8 @@ pub fn executed_controls(environment: &str) -> u32 {
     if environment == "sitting" { 160 } else { 100 }
 }
 
-/// How close to its closest approach a wrist must stay to have arrived, m.
+/// How close to its closest approach a wrist that never comes within
+/// [`REACHED`] of the reach point must come to have arrived, m.
 pub const ARRIVED_WITHIN: f64 = 0.02;
 /// A reach whose closest approach is farther from its reach point did not
 /// reach its target, m (the measure of `bodygen plan` and benches/reaches.sh).
@@ -110,22 +112,18 @@ impl PlannedReach {
 }
 
 /// When a reach has arrived, from the reaching wrist's distance to the reach
-/// point at the start and after each control (`distances`): the first
-/// control from which the wrist stays within [`ARRIVED_WITHIN`] of its
-/// closest approach for the next `hold` controls (or to the end of the
-/// executed controls, where they end sooner); where it never does, the
-/// closest approach itself.
-pub fn arrival(distances: &[f64], hold: usize) -> usize {
+/// point at the start and after each control (`distances`, m): the first
+/// control at which the wrist comes within [`REACHED`] of the reach point,
+/// or, where it never does, within [`ARRIVED_WITHIN`] of its closest
+/// approach. Not the first from which it stays there: once there, the
+/// planner's wrist hovers a few centimetres about the reach point (the
+/// Standing male's, 1–8 cm in the keypoints, for up to 2 s), so waiting for
+/// it to settle within 2 cm of its closest approach for 0.2 s ended some
+/// recordings 1.5 s after the reach had arrived.
+pub fn arrival(distances: &[f64]) -> usize {
     let closest = distances.iter().copied().fold(f64::INFINITY, f64::min);
-    let near = |d: &f64| *d <= closest + ARRIVED_WITHIN;
-    (0..distances.len())
-        .find(|&k| {
-            distances[k..=(k + hold).min(distances.len() - 1)]
-                .iter()
-                .all(near)
-        })
-        .or_else(|| distances.iter().position(|&d| d == closest))
-        .unwrap_or(0)
+    let near = REACHED.max(closest + ARRIVED_WITHIN);
+    distances.iter().position(|&d| d <= near).unwrap_or(0)
 }
 
 /// The planner's reaches from `scene`'s neutral start (standing still) to the
@@ -190,7 +188,6 @@ pub fn plan_reaches(
             let right = closest(&distances[1]) <= closest(&distances[0]);
             let [left, right_distances] = distances;
             let distances = if right { right_distances } else { left };
-            let hold = (HOLD_AFTER / control_time).round() as usize;
             let poses = std::iter::once(d.qpos.clone())
                 .chain((0..plan.planned[pair]).map(|step| {
                     states
@@ -205,7 +202,7 @@ pub fn plan_reaches(
                 hand: if right { Hand::Right } else { Hand::Left },
                 poses,
                 control_time,
-                arrival: arrival(&distances, hold),
+                arrival: arrival(&distances),
                 distances,
                 run: pair / targets.len(),
             }
@@ -271,25 +268,19 @@ pub fn record_planned(
 mod tests {
     use super::*;
 
-    /// Arrival: the first control from which the wrist stays within 2 cm of
-    /// its closest approach for the hold (here 2 controls); where it never
-    /// does, the closest approach.
+    /// Arrival: the first control within 5 cm of the reach point, however
+    /// the wrist hovers after; a reach that never comes within 5 cm arrives
+    /// within 2 cm of its closest approach.
     #[test]
-    fn a_reach_arrives_when_it_holds_near_its_closest_approach() {
-        // Passes within 2 cm of 0.01 at control 3 but is off again at 4;
-        // holds from 5 (and later wanders off).
-        let holds = [0.5, 0.3, 0.1, 0.025, 0.04, 0.02, 0.01, 0.015, 0.09, 0.2];
-        assert_eq!(arrival(&holds, 2), 5);
-        // Creeps closer to the end: arrives within 2 cm of it, the hold cut
-        // short by the end.
-        let creeps = [0.5, 0.2, 0.09, 0.075, 0.07, 0.06];
-        assert_eq!(arrival(&creeps, 2), 3);
-        assert_eq!(arrival(&creeps, 10), 3);
-        // Swings through: never holds, so the closest approach (control 2).
-        let swings = [0.5, 0.1, 0.03, 0.06, 0.08, 0.03, 0.2, 0.3];
-        assert_eq!(arrival(&swings, 2), 2);
+    fn a_reach_arrives_when_it_first_comes_near() {
+        // Within 5 cm at control 3, hovers, comes nearest (1 cm) later.
+        let hovers = [0.5, 0.3, 0.1, 0.045, 0.07, 0.02, 0.06, 0.01, 0.04];
+        assert_eq!(arrival(&hovers), 3);
+        // Never within 5 cm: within 2 cm of its closest (0.06) at control 3.
+        let misses = [0.5, 0.2, 0.09, 0.075, 0.07, 0.06, 0.09];
+        assert_eq!(arrival(&misses), 3);
         // Never moves.
-        assert_eq!(arrival(&[0.4, 0.4, 0.4], 2), 0);
+        assert_eq!(arrival(&[0.4, 0.4, 0.4]), 0);
     }
 
     /// Between two controls the pose is interpolated linearly; before the
