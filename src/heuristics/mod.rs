@@ -281,11 +281,12 @@ impl Heuristic {
             )));
         }
         let windows = |history: usize| -> Result<Vec<Option<std::ops::Range<usize>>>, Error> {
-            if history < 2 || stop + 1 < history {
+            // A stop earlier than one window's samples (a quick reach's 20 %
+            // stop) has no window at all: no evidence, as for a hand at rest.
+            if history < 2 {
                 return Err(Error::Invalid(format!(
-                    "{}: {history} samples per fit do not fit in the {} samples before the stop",
-                    self.name(),
-                    stop + 1
+                    "{}: {history} samples per fit (at least 2)",
+                    self.name()
                 )));
             }
             Ok((0..=shifts)
@@ -346,6 +347,45 @@ pub fn posterior(log_likelihoods: &[f64]) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A stop before the first window's samples are in gives no evidence
+    /// (every target alike), not an error; a window of fewer than 2 samples is refused.
+    #[test]
+    fn a_stop_before_the_first_window_gives_no_evidence() {
+        let path: Vec<DVec3> = (0..6)
+            .map(|i| DVec3::new(i as f64 * 0.05, 0.0, 0.0))
+            .collect();
+        let times: Vec<f64> = (0..6).map(|i| i as f64 / 30.0).collect();
+        let targets = [DVec3::new(1.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0)];
+        for model in [
+            Heuristic::LinH {
+                history: 8,
+                shifts: 2,
+                beta: 10.0,
+            },
+            Heuristic::ParamH {
+                history: 8,
+                shifts: 2,
+                beta: 10.0,
+                extrapolate: DEFAULT_EXTRAPOLATION,
+            },
+        ] {
+            let windows = model
+                .distances(&path, &times, 5, &targets, 2)
+                .expect("no error");
+            assert!(windows.iter().all(Option::is_none), "{}", model.name());
+            let l = model
+                .log_likelihoods(&path, &times, 5, &targets)
+                .expect("likelihoods");
+            assert_eq!(l, vec![0.0, 0.0], "{}", model.name());
+        }
+        let tiny = Heuristic::LinH {
+            history: 1,
+            shifts: 0,
+            beta: 10.0,
+        };
+        assert!(tiny.distances(&path, &times, 5, &targets, 0).is_err());
+    }
 
     #[test]
     fn ray_distances_by_hand() {
