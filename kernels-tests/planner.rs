@@ -43,23 +43,28 @@ fn assert_cut_where_planned(
 #[test]
 fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
     let Some(ctx) = device() else { return };
-    // The temperature in cost units, and relative to each pair's costs.
-    for (env, relative_lambda) in [
-        ("standing", None),
-        ("obstacle", None),
-        ("obstacle", Some(0.5)),
+    // The temperature in cost units, and relative to each pair's costs;
+    // antithetic noise (an even K) and noise drawn at knots.
+    for (env, relative_lambda, antithetic, noise_knots) in [
+        ("standing", None, false, 1),
+        ("obstacle", None, false, 1),
+        ("obstacle", Some(0.5), false, 1),
+        ("standing", Some(1.0), true, 1),
+        ("obstacle", Some(0.5), true, 2),
     ] {
         let scene = Scene::load(env, "female").expect("scene");
         // A mild temperature: with a sharp one, f32 rounding differences between the
         // device and the mirror pick different winners and the plans part ways.
         let config = PlanConfig {
-            samples: 13,
+            samples: if antithetic { 14 } else { 13 },
             horizon: 5,
             control_skip: 4,
             executed: 6,
             iterations: 2,
             lambda: 1.0,
             relative_lambda,
+            antithetic,
+            noise_knots,
             noise: 0.3,
             // Each start's three goals draw one noise stream, as BodyGen's do.
             noise_share: 3,
@@ -320,6 +325,11 @@ fn an_unusable_configuration_is_refused() {
         },
         PlanConfig {
             relative_lambda: Some(f32::INFINITY),
+            ..config.clone()
+        },
+        PlanConfig {
+            samples: 15,
+            antithetic: true,
             ..config.clone()
         },
     ];

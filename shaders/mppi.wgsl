@@ -72,7 +72,7 @@ fn mppi_update(@builtin(global_invocation_id) gid: vec3<u32>) {
         if k != mp.noise_free {
             let rollout = pair * mp.samples + k;
             let stream = noise_stream(pair, k, mp.samples, mp.noise_pair_offset, mp.noise_share);
-            du += weights[rollout] * act.x * gaussian(mp.seed, stream, t, a);
+            du += weights[rollout] * act.x * control_noise(mp.seed, stream, t, a, mp.antithetic, mp.noise_knots);
         }
     }
     var u = nominal[i] + du;

@@ -229,7 +229,7 @@ fn forces(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32 {
         let act = model.actuators[a];
         var u = nominal[base + a];
         if noisy {
-            u += act.gear_ctrl.w * gaussian(params.seed, noise_rollout, t, a);
+            u += act.gear_ctrl.w * control_noise(params.seed, noise_rollout, t, a, params.antithetic, params.noise_knots);
         }
         if act.topo.y == 1u {
             u = clamp(u, act.gear_ctrl.y, act.gear_ctrl.z);

@@ -48,6 +48,30 @@ fn noise_stream(pair: u32, sample: u32, samples: u32, offset: u32, share: u32) -
     return ((offset + pair) / max(share, 1u)) * samples + sample;
 }
 
+// The control noise of noise stream `stream` at (step, actuator): with
+// `antithetic` 1, streams 2j and 2j + 1 draw one standard normal with opposite
+// signs (a stream's parity is its sample's: samples are even then), so the
+// part of MPPI's weighted mean that is noise alone cancels pair by pair.
+//
+// With `knots` above 1 the noise is drawn at every knots-th control and
+// interpolated linearly between (rescaled to unit variance), so a sample
+// varies smoothly over the horizon and has fewer independent numbers.
+fn control_noise(seed: u32, stream: u32, step: u32, actuator: u32, antithetic: u32, knots: u32) -> f32 {
+    var s = stream;
+    var sign = 1.0;
+    if antithetic != 0u {
+        s = stream & ~1u;
+        sign = select(1.0, -1.0, (stream & 1u) == 1u);
+    }
+    if knots <= 1u {
+        return sign * gaussian(seed, s, step, actuator);
+    }
+    let k = step / knots;
+    let f = f32(step % knots) / f32(knots);
+    let g = (1.0 - f) * gaussian(seed, s, k, actuator) + f * gaussian(seed, s, k + 1u, actuator);
+    return sign * g / sqrt((1.0 - f) * (1.0 - f) + f * f);
+}
+
 // A standard normal sample keyed by (seed, rollout, step, actuator): Box–Muller
 // on two hashed uniforms in (0, 1).
 fn gaussian(seed: u32, rollout: u32, step: u32, actuator: u32) -> f32 {

@@ -51,8 +51,12 @@ struct Params {
     // (0 or 1: each its own; see noise_stream): the goals of one planner run
     // drawing the same noise make their costs differ by the goal alone.
     noise_share: u32,
-    _pad_share0: u32,
-    _pad_share1: u32,
+    // 1: antithetic pairs, samples 2j and 2j + 1 draw one draw with opposite
+    // signs (see control_noise); 0: each sample its own.
+    antithetic: u32,
+    // Controls between the noise's knots (0 or 1: white noise, one draw per
+    // control; see control_noise).
+    noise_knots: u32,
     _pad_share2: u32,
     // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.
     timestep: f32,
@@ -164,6 +168,7 @@ struct MppiParams {
     // Above 0: λ is this × the mean excess of the pair's finite costs over
     // their least (λ above is then unused).
     relative_lambda: f32,
-    _pad3: f32,
-    _pad4: f32,
+    // As in Params.
+    antithetic: u32,
+    noise_knots: u32,
 }

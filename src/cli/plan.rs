@@ -64,6 +64,14 @@ pub struct PlanArgs {
     /// (× their mean excess over the least); --lambda is then unused.
     #[arg(long)]
     relative_lambda: Option<f32>,
+    /// Draw MPPI's samples in antithetic pairs (each pair one draw, opposite
+    /// signs; --samples must then be even).
+    #[arg(long)]
+    antithetic: bool,
+    /// Controls between the knots of MPPI's noise (interpolated linearly
+    /// between; 1: a draw per control).
+    #[arg(long, default_value_t = 1)]
+    noise_knots: u32,
     /// Cost weights p1 (wrist distance, per m), p2 (head height, per m),
     /// p3 (effort, per squared control), p4 (contact, per N), per physics step.
     #[arg(long, value_delimiter = ',', default_values_t = PlanConfig::default().weights)]
@@ -112,6 +120,8 @@ impl TryFrom<&PlanArgs> for PlanConfig {
             platform_noise: args.platform_noise,
             lambda: args.lambda,
             relative_lambda: args.relative_lambda,
+            antithetic: args.antithetic,
+            noise_knots: args.noise_knots,
             executed: args.executed,
             samples: args.samples,
             horizon: args.horizon,

@@ -56,8 +56,10 @@ pub struct Params {
     pub noise_pair_offset: u32,
     /// Consecutive pairs drawing one noise stream (0 or 1: each its own).
     pub noise_share: u32,
-    pub _pad_share0: u32,
-    pub _pad_share1: u32,
+    /// 1: samples 2j and 2j + 1 draw opposite noise (antithetic pairs).
+    pub antithetic: u32,
+    /// Controls between the noise's knots (0 or 1: white).
+    pub noise_knots: u32,
     pub _pad_share2: u32,
     pub timestep: f32,
     pub contact_k: f32,
@@ -97,8 +99,10 @@ pub struct MppiParams {
     pub noise_share: u32,
     pub lambda: f32,
     pub relative_lambda: f32,
-    pub _pad3: f32,
-    pub _pad4: f32,
+    /// As in `Params`.
+    pub antithetic: u32,
+    /// As in `Params`.
+    pub noise_knots: u32,
 }
 
 /// A body (WGSL `GpuBody`).
@@ -348,14 +352,14 @@ mod tests {
         }
         let host = [
             fields!(Params; rollout_offset, rollout_count, horizon, samples, goals, nbody, nv, nu, npair, flags,
-                path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, control_skip, value_members, noise_pair_offset, noise_share, _pad_share0, _pad_share1, _pad_share2, timestep, contact_k, contact_c,
+                path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, control_skip, value_members, noise_pair_offset, noise_share, antithetic, noise_knots, _pad_share2, timestep, contact_k, contact_c,
                 limit_k, limit_b, table_height, value_kappa, value_weight, gravity, weights, wrist_r_pos, wrist_l_pos, head_pos, wall_top, wall_normal, wall_along),
             fields!(GpuBody; pos_mass, quat, com, inertia0, inertia1, inertia2, topo),
             fields!(GpuJoint; pos, axis, limits, params, topo),
             fields!(GpuActuator; gear_ctrl, force, topo),
             fields!(GpuContactPair; prim_pos, prim_axis, box_pos, box_rot0, box_rot1, box_rot2, box_half, topo),
             fields!(GpuModel; bodies, joints, actuators, pairs),
-            fields!(MppiParams; pairs, samples, horizon, nu, seed, noise_free, noise_pair_offset, noise_share, lambda, relative_lambda, _pad3, _pad4),
+            fields!(MppiParams; pairs, samples, horizon, nu, seed, noise_free, noise_pair_offset, noise_share, lambda, relative_lambda, antithetic, noise_knots),
         ];
         for (name, size, fields) in host {
             let fields: Vec<(&str, usize)> = fields;

@@ -76,6 +76,8 @@ pub(super) fn rollout_params(
     p.flags |= FLAG_STARTS_PER_PAIR;
     p.noise_pair_offset = config.noise_offset;
     p.noise_share = config.noise_share;
+    p.antithetic = u32::from(config.antithetic);
+    p.noise_knots = config.noise_knots;
     p
 }
 
@@ -92,6 +94,7 @@ pub(super) fn mppi_params(nu: usize, pairs: usize, config: &PlanConfig, seed: u3
         noise_share: config.noise_share,
         lambda: config.lambda,
         relative_lambda: config.relative_lambda.unwrap_or(0.0),
-        ..MppiParams::default()
+        antithetic: u32::from(config.antithetic),
+        noise_knots: config.noise_knots,
     }
 }

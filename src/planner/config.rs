@@ -55,6 +55,18 @@ pub struct PlanConfig {
     /// noise among its goals (common random numbers): their DTW distances
     /// then differ by the goal, not by the luck of the draw.
     pub noise_share: u32,
+    /// Antithetic noise: samples 2j and 2j + 1 draw one draw with opposite
+    /// signs (sample 0 is the noise-free one, so sample 1 stands alone; K
+    /// must be even). MPPI's update is the weighted mean of the samples'
+    /// noise; with equal weights a pair cancels, so what is left is the part
+    /// the costs select, not the luck of K draws.
+    pub antithetic: bool,
+    /// Controls between the noise's knots: each sample's noise is drawn at
+    /// every `noise_knots`-th control and interpolated linearly between (0
+    /// or 1: white, a draw per control). H × nu white draws (300 for the
+    /// actors) make MPPI's step at a soft temperature short and jagged;
+    /// knots give a smooth perturbation with fewer numbers to average.
+    pub noise_knots: u32,
 }
 
 impl Default for PlanConfig {
@@ -76,6 +88,8 @@ impl Default for PlanConfig {
             value_weight: 1.0,
             noise_offset: 0,
             noise_share: 1,
+            antithetic: false,
+            noise_knots: 1,
         }
     }
 }

@@ -103,6 +103,13 @@ impl Planner {
                 config.samples < 2,
                 format!("samples {} (at least 2)", config.samples),
             ),
+            (
+                config.antithetic && config.samples % 2 == 1,
+                format!(
+                    "samples {} with antithetic noise (an even number: the samples come in pairs)",
+                    config.samples
+                ),
+            ),
             (config.horizon == 0, "horizon 0 (at least 1)".to_string()),
             (config.executed == 0, "executed 0 (at least 1)".to_string()),
             (

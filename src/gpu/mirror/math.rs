@@ -67,6 +67,36 @@ pub fn noise_stream(pair: u32, sample: u32, samples: u32, offset: u32, share: u3
         .wrapping_add(sample)
 }
 
+/// The control noise of noise stream `stream` at (step, actuator): with
+/// `antithetic` 1, streams 2j and 2j + 1 draw one standard normal with
+/// opposite signs. WGSL `control_noise`.
+///
+/// With `knots` above 1 the noise is drawn at every `knots`-th control and
+/// interpolated linearly between, rescaled to unit variance.
+pub fn control_noise(
+    seed: u32,
+    stream: u32,
+    step: u32,
+    actuator: u32,
+    antithetic: u32,
+    knots: u32,
+) -> f32 {
+    let (s, sign) = if antithetic == 0 {
+        (stream, 1.0)
+    } else if stream & 1 == 1 {
+        (stream & !1, -1.0)
+    } else {
+        (stream, 1.0)
+    };
+    if knots <= 1 {
+        return sign * gaussian(seed, s, step, actuator);
+    }
+    let k = step / knots;
+    let f = (step % knots) as f32 / knots as f32;
+    let g = (1.0 - f) * gaussian(seed, s, k, actuator) + f * gaussian(seed, s, k + 1, actuator);
+    sign * g / ((1.0 - f) * (1.0 - f) + f * f).sqrt()
+}
+
 /// A standard normal sample keyed by (seed, rollout, step, actuator).
 pub fn gaussian(seed: u32, rollout: u32, step: u32, actuator: u32) -> f32 {
     let key = hash32(seed ^ hash32(rollout ^ hash32(step ^ hash32(actuator))));
@@ -91,6 +121,43 @@ mod tests {
         );
         assert_ne!(gaussian(7, 1, 2, 3), gaussian(7, 2, 1, 3));
         assert_ne!(gaussian(7, 1, 2, 3), gaussian(8, 1, 2, 3));
+    }
+
+    /// Antithetic streams 2j and 2j + 1 draw one number with opposite signs
+    /// (stream 2j's own, so turning it on leaves the even samples as they were);
+    /// off, every stream draws its own.
+    #[test]
+    fn antithetic_streams_pair_up_with_opposite_signs() {
+        for stream in [0u32, 2, 64, 130] {
+            for (step, actuator) in [(0, 0), (3, 7), (14, 20)] {
+                let even = control_noise(5, stream, step, actuator, 1, 1);
+                assert_eq!(even, gaussian(5, stream, step, actuator));
+                assert_eq!(control_noise(5, stream + 1, step, actuator, 1, 1), -even);
+                assert_eq!(
+                    control_noise(5, stream + 1, step, actuator, 0, 1),
+                    gaussian(5, stream + 1, step, actuator)
+                );
+                assert_ne!(control_noise(5, stream + 1, step, actuator, 0, 1), -even);
+                let knotted = control_noise(5, stream, step, actuator, 0, 3);
+                assert_eq!(control_noise(5, stream + 1, step, actuator, 1, 3), -knotted);
+            }
+        }
+    }
+
+    /// Knotted noise is the knot's own draw at every `knots`-th control and
+    /// the straight line between two knots' draws in between, scaled to unit
+    /// variance: at a third of the way, (2/3·a + 1/3·b)/√(5/9).
+    #[test]
+    fn knotted_noise_interpolates_between_knots_at_unit_variance() {
+        let (a, b) = (gaussian(9, 4, 2, 1), gaussian(9, 4, 3, 1));
+        assert_eq!(control_noise(9, 4, 6, 1, 0, 3), a);
+        assert_eq!(control_noise(9, 4, 9, 1, 0, 3), b);
+        let third = (2.0 / 3.0 * a + 1.0 / 3.0 * b) / (5.0_f32 / 9.0).sqrt();
+        assert!((control_noise(9, 4, 7, 1, 0, 3) - third).abs() < 1e-6);
+        let n = 60_000u32;
+        let xs: Vec<f32> = (0..n).map(|i| control_noise(3, i, 7, 2, 0, 3)).collect();
+        let var = xs.iter().map(|x| x * x).sum::<f32>() / n as f32;
+        assert!((var - 1.0).abs() < 0.03, "variance {var}");
     }
 
     #[test]

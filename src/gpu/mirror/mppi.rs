@@ -1,6 +1,6 @@
 //! Mirror of `shaders/mppi.wgsl`: the MPPI weights, update and shift.
 
-use super::math::{gaussian, noise_stream};
+use super::math::{control_noise, noise_stream};
 use crate::gpu::layout::MppiParams;
 
 /// `mppi_weights` for every pair.
@@ -62,7 +62,14 @@ pub fn mppi_update(mp: &MppiParams, actuators: &[[f32; 4]], weights: &[f32], nom
                 );
                 du += weights[rollout as usize]
                     * act[0]
-                    * gaussian(mp.seed, stream, t as u32, a as u32);
+                    * control_noise(
+                        mp.seed,
+                        stream,
+                        t as u32,
+                        a as u32,
+                        mp.antithetic,
+                        mp.noise_knots,
+                    );
             }
         }
         let mut u = *slot + du;

@@ -3,7 +3,9 @@
 
 use glam::{Mat3, Vec3, Vec4};
 
-use super::math::{gaussian, noise_stream, quat_axis_angle, quat_mul, quat_rotate, quat_to_mat};
+use super::math::{
+    control_noise, noise_stream, quat_axis_angle, quat_mul, quat_rotate, quat_to_mat,
+};
 use super::value;
 use crate::gpu::layout::{
     FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, MAX_BODY, MAX_DOF,
@@ -468,7 +470,15 @@ fn forces(
                 params.noise_pair_offset,
                 params.noise_share,
             );
-            u += act.gear_ctrl[3] * gaussian(params.seed, stream, t, a as u32);
+            u += act.gear_ctrl[3]
+                * control_noise(
+                    params.seed,
+                    stream,
+                    t,
+                    a as u32,
+                    params.antithetic,
+                    params.noise_knots,
+                );
         }
         if act.topo[1] == 1 {
             u = u.clamp(act.gear_ctrl[1], act.gear_ctrl[2]);

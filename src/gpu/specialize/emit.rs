@@ -222,7 +222,7 @@ pub(super) fn forces(t: &Target) -> String {
                     w.line(format!("var u = nominal[base + {a}u];"));
                     w.block("if noisy", |w| {
                         w.line(format!(
-                            "u += {} * gaussian(params.seed, noise_rollout, t, {a}u);",
+                            "u += {} * control_noise(params.seed, noise_rollout, t, {a}u, params.antithetic, params.noise_knots);",
                             f(act.gear_ctrl[3])
                         ));
                     });
