@@ -62,6 +62,13 @@ pub struct SynthArgs {
     /// --source planner: noisy rollouts per target and iteration [default: 256].
     #[arg(long)]
     samples: Option<u32>,
+    /// --source planner: MPPI's temperature relative to each target's spread
+    /// of rollout costs, as BodyGen's evidence plans [default: λ 0.05 in cost units].
+    #[arg(long)]
+    relative_lambda: Option<f32>,
+    /// --source planner: MPPI's samples in antithetic pairs.
+    #[arg(long)]
+    antithetic: bool,
     /// --source planner: executed controls of 20 ms [default: 100; 160 sitting].
     #[arg(long)]
     executed: Option<u32>,
@@ -158,6 +165,8 @@ impl SynthArgs {
             ("--restarts", self.restarts.is_some()),
             ("--iterations", self.iterations.is_some()),
             ("--samples", self.samples.is_some()),
+            ("--relative-lambda", self.relative_lambda.is_some()),
+            ("--antithetic", self.antithetic),
             ("--executed", self.executed.is_some()),
             ("--adapter", self.adapter.is_some()),
         ];
@@ -299,6 +308,9 @@ impl StimulusSet {
         let config = &mut source.config;
         config.iterations = args.iterations.unwrap_or(config.iterations);
         config.samples = args.samples.unwrap_or(config.samples);
+        config.relative_lambda = args.relative_lambda.or(config.relative_lambda);
+        config.antithetic = args.antithetic;
+        config.seed = planner_seed(args.seed);
         source.restarts = args.restarts.unwrap_or(source.restarts);
         source.executed = args.executed;
         if source.restarts == 0 {
@@ -353,6 +365,16 @@ impl StimulusSet {
         );
         Ok(())
     }
+}
+
+/// The planner's noise seed for a positive control made with `seed`: not a
+/// small number, so it draws other noise than BodyGen's evidence does at any
+/// small `bodygen_seed` (the control's reaches start where the evidence's
+/// first windows do; with one seed the two would share their first noise).
+fn planner_seed(seed: u64) -> u32 {
+    (seed as u32)
+        .wrapping_mul(0x9E37_79B9)
+        .wrapping_add(0x5EED_0001)
 }
 
 /// The seed of target `target`'s trial in a set made with `seed`.

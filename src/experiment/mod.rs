@@ -149,6 +149,9 @@ pub struct Models {
     pub bodygen_timing: crate::inference::Timing,
     /// Every goal of one planner run draws the same noise (common random numbers).
     pub bodygen_common_noise: bool,
+    /// BodyGen's planner draws its samples in antithetic pairs
+    /// ([`crate::planner::PlanConfig::antithetic`]).
+    pub bodygen_antithetic: bool,
 }
 
 impl Default for Models {
@@ -177,6 +180,7 @@ impl Default for Models {
             bodygen_value: true,
             bodygen_timing: b.timing,
             bodygen_common_noise: b.common_noise,
+            bodygen_antithetic: b.plan.antithetic,
         }
     }
 }
@@ -222,6 +226,7 @@ impl Models {
                 relative_lambda: (self.bodygen_relative_lambda != 0.0)
                     .then_some(self.bodygen_relative_lambda),
                 weights: self.bodygen_weights,
+                antithetic: self.bodygen_antithetic,
                 ..b.plan
             },
         }
