@@ -222,6 +222,80 @@ pub fn steps(experiment: &Experiment, results: &[TrialResult]) -> Vec<Step> {
     out
 }
 
+/// BodyGen against one heuristic at one stop of one condition: the mean over
+/// trials of BodyGen's P(true target) less the heuristic's, with its 95 %
+/// paired bootstrap interval (both models see the same trials).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Margin {
+    /// Environment.
+    pub environment: String,
+    /// The stop.
+    pub stop: f64,
+    /// The BodyGen model (`bodygen-q<q>`).
+    pub model: String,
+    /// The heuristic it is set against.
+    pub against: String,
+    /// Trials with both posteriors at the stop.
+    pub trials: usize,
+    /// P(true target) of `model` less that of `against`.
+    pub p_correct: Change,
+}
+
+impl Margin {
+    /// `ahead` (the interval wholly above zero), `behind` (wholly below) or
+    /// `within-noise`.
+    pub fn verdict(&self) -> &'static str {
+        if self.p_correct.low > 0.0 {
+            "ahead"
+        } else if self.p_correct.high < 0.0 {
+            "behind"
+        } else {
+            "within-noise"
+        }
+    }
+}
+
+/// Every BodyGen model against every heuristic, per condition × stop, in
+/// experiment order. Empty when either kind is missing.
+pub fn margins(experiment: &Experiment, results: &[TrialResult]) -> Vec<Margin> {
+    let models = models(results);
+    let (bodygen, heuristics): (Vec<&String>, Vec<&String>) =
+        models.iter().partition(|m| m.starts_with("bodygen"));
+    let mut out = Vec::new();
+    for c in &experiment.conditions {
+        for &stop in &experiment.stops {
+            for b in &bodygen {
+                for h in &heuristics {
+                    let score = |r: &TrialResult, m: &str| {
+                        r.posteriors
+                            .iter()
+                            .find(|p| p.stop == stop && p.model == m)
+                            .map(|p| scores(r, &p.probabilities).0)
+                    };
+                    let differences: Vec<f64> = results
+                        .iter()
+                        .filter(|r| r.environment == c.environment)
+                        .filter_map(|r| Some(score(r, b)? - score(r, h)?))
+                        .collect();
+                    if differences.is_empty() {
+                        continue;
+                    }
+                    let mut rng = rand::rngs::StdRng::seed_from_u64(SEED);
+                    out.push(Margin {
+                        environment: c.environment.clone(),
+                        stop,
+                        model: (*b).clone(),
+                        against: (*h).clone(),
+                        trials: differences.len(),
+                        p_correct: paired_bootstrap(&differences, RESAMPLES, &mut rng),
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -237,5 +311,64 @@ mod tests {
         let c = paired_bootstrap(&changes, RESAMPLES, &mut rng);
         assert_eq!(c.mean, -1.0 / 36.0);
         assert_eq!((c.low, c.high), (-3.0 / 36.0, 0.0));
+    }
+
+    /// BodyGen 0.6 on every trial; Distance 0.4 (BodyGen ahead by exactly
+    /// 0.2, every resample the same); LinH 0.6 but 0.9 in one trial of ten
+    /// (the resamples that miss it hold zero: within noise); ParamH 0.8
+    /// (behind). Only BodyGen is set against the heuristics.
+    #[test]
+    fn margins_say_where_bodygen_leads_and_trails() {
+        use super::super::run::Posterior;
+        let experiment = Experiment::parse(
+            "name = \"t\"\nstops = [0.5]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
+            "t.toml",
+        )
+        .expect("parses");
+        let results: Vec<TrialResult> = (0..10)
+            .map(|i| {
+                let posterior = |model: &str, p: f64| Posterior {
+                    stop: 0.5,
+                    model: model.into(),
+                    probabilities: vec![p, 1.0 - p],
+                };
+                TrialResult {
+                    trial: format!("standing-male-t{i:02}"),
+                    environment: "standing".into(),
+                    actor: "male".into(),
+                    target: 1,
+                    shown: vec![(1, [0.0; 3]), (2, [0.1, 0.0, 0.0])],
+                    frames: 0,
+                    ik_rms: 0.0,
+                    stops: Vec::new(),
+                    evidence: Vec::new(),
+                    heuristic_evidence: Vec::new(),
+                    posteriors: vec![
+                        posterior("distance", 0.4),
+                        posterior("bodygen-q10", 0.6),
+                        posterior("linh", if i == 3 { 0.9 } else { 0.6 }),
+                        posterior("paramh", 0.8),
+                    ],
+                }
+            })
+            .collect();
+        let margins = margins(&experiment, &results);
+        let found: Vec<(&str, &str, &str)> = margins
+            .iter()
+            .map(|m| (m.model.as_str(), m.against.as_str(), m.verdict()))
+            .collect();
+        assert_eq!(
+            found,
+            [
+                ("bodygen-q10", "distance", "ahead"),
+                ("bodygen-q10", "linh", "within-noise"),
+                ("bodygen-q10", "paramh", "behind"),
+            ]
+        );
+        assert!((margins[0].p_correct.mean - 0.2).abs() < 1e-12);
+        assert!((margins[0].p_correct.low - 0.2).abs() < 1e-12);
+        assert!((margins[1].p_correct.mean + 0.03).abs() < 1e-12);
+        assert_eq!(margins[1].p_correct.high, 0.0);
+        assert!(margins.iter().all(|m| m.trials == 10 && m.stop == 0.5));
     }
 }

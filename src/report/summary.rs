@@ -3,7 +3,8 @@
 //! probability of the true target and the argmax accuracy, from
 //! [`crate::experiment::scores`]), `steps.csv` ([`super::trend`]), and per
 //! condition × model × stop × target the mean probability of the true target
-//! (`targets.csv`, the 3 × 6 heatmaps `targets-<model>.svg`).
+//! (`targets.csv`, the 3 × 6 heatmaps `targets-<model>.svg`), and BodyGen
+//! against each heuristic per condition × stop (`versus.csv`, paired).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -15,7 +16,7 @@ use super::table::{fixed6, shortest, write_csv};
 use crate::error::Error;
 use crate::experiment::Experiment;
 use crate::experiment::run::TrialResult;
-use crate::experiment::scores::{Step, SummaryRow, models, scores, steps, summarize};
+use crate::experiment::scores::{Step, SummaryRow, margins, models, scores, steps, summarize};
 use crate::io::write_file;
 
 /// A row of `summary.csv`.
@@ -32,6 +33,24 @@ struct SummaryLine<'a> {
     accuracy: f64,
     #[serde(serialize_with = "fixed6")]
     chance: f64,
+}
+
+/// A row of `versus.csv`: BodyGen against one heuristic at one stop.
+#[derive(Default, Serialize)]
+struct VersusLine<'a> {
+    environment: &'a str,
+    #[serde(serialize_with = "shortest")]
+    stop: f64,
+    model: &'a str,
+    against: &'a str,
+    trials: usize,
+    #[serde(serialize_with = "fixed6")]
+    mean_p_difference: f64,
+    #[serde(serialize_with = "fixed6")]
+    low: f64,
+    #[serde(serialize_with = "fixed6")]
+    high: f64,
+    verdict: &'a str,
 }
 
 /// A row of `targets.csv`: one condition × model × stop × target.
@@ -73,6 +92,22 @@ pub fn write(
         &out.join("steps.csv"),
         super::trend::csv(&steps)?.as_bytes(),
     )?;
+    let margins = margins(experiment, results);
+    let versus: Vec<VersusLine> = margins
+        .iter()
+        .map(|m| VersusLine {
+            environment: &m.environment,
+            stop: m.stop,
+            model: &m.model,
+            against: &m.against,
+            trials: m.trials,
+            mean_p_difference: m.p_correct.mean,
+            low: m.p_correct.low,
+            high: m.p_correct.high,
+            verdict: m.verdict(),
+        })
+        .collect();
+    write_csv(&out.join("versus.csv"), &versus)?;
     // Per target: (environment, model, stop, target) → (sum of P(correct), trials).
     let mut per_target: BTreeMap<(String, String, String, usize), (f64, usize)> = BTreeMap::new();
     for r in results {
