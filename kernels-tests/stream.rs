@@ -60,10 +60,14 @@ fn every_frames_heuristic_posteriors_equal_the_offline_ones() {
         let wrist = active_wrist(&offline.wrists[..=f]);
         let path: Vec<DVec3> = offline.wrists.iter().map(|w| w[wrist]).collect();
         for (h, got) in heuristics.iter().zip(stream.posteriors()) {
-            let want = h
-                .log_likelihoods(&path, &offline.times, f, &targets)
-                .ok()
-                .map(|ll| posterior(&ll));
+            // Offline a stop before the first window says nothing (every
+            // target alike); the stream says so with no posterior.
+            let want = (f + 1 >= h.samples_per_fit()).then(|| {
+                posterior(
+                    &h.log_likelihoods(&path, &offline.times, f, &targets)
+                        .expect("likelihoods"),
+                )
+            });
             assert_eq!(got.probabilities, want, "{} at frame {f}", h.name());
             compared += usize::from(want.is_some());
         }

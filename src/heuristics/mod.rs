@@ -229,6 +229,16 @@ impl Heuristic {
     /// α ∈ 0..=`FIT_SHIFTS` (a grid of 11 values).
     pub const FIT_SHIFTS: usize = 10;
 
+    /// Samples one window of the model reads (Distance: the one at the stop):
+    /// before that many, it has no evidence.
+    pub fn samples_per_fit(&self) -> usize {
+        match *self {
+            Heuristic::Distance { .. } => 1,
+            Heuristic::LinH { history, .. } => history,
+            Heuristic::ParamH { history, .. } => history.max(3),
+        }
+    }
+
     /// α: how many extra windows the likelihood sums (0 for Distance).
     pub fn shifts(&self) -> usize {
         match *self {

@@ -181,12 +181,7 @@ impl<'m> Stream<'m> {
     pub fn new(scene: &'m Scene, options: StreamOptions) -> Result<Stream<'m>, Error> {
         let mut capacity = 1;
         for h in &options.heuristics {
-            let history = match *h {
-                Heuristic::Distance { .. } => 1,
-                Heuristic::LinH { history, .. } => history,
-                Heuristic::ParamH { history, .. } => history.max(3),
-            };
-            capacity = capacity.max(history + h.shifts());
+            capacity = capacity.max(h.samples_per_fit() + h.shifts());
         }
         let mut sums = BTreeMap::new();
         if let Some(b) = &options.bodygen {
@@ -334,11 +329,15 @@ impl<'m> Stream<'m> {
         let path: Vec<DVec3> = self.recent.iter().map(|r| r.wrists[wrist]).collect();
         let times: Vec<f64> = self.recent.iter().map(|r| r.time).collect();
         for h in self.observer.heuristics() {
-            let probabilities = path.len().checked_sub(1).and_then(|stop| {
-                self.observer
-                    .heuristic_posterior(h, &path, &times, stop)
-                    .ok()
-            });
+            // None until the model's first window is in (it would say
+            // nothing: every target alike).
+            let probabilities = (path.len() >= h.samples_per_fit())
+                .then(|| {
+                    self.observer
+                        .heuristic_posterior(h, &path, &times, path.len() - 1)
+                        .ok()
+                })
+                .flatten();
             out.push(ModelPosterior {
                 model: h.name().to_string(),
                 probabilities,
