@@ -53,8 +53,8 @@ fn the_planner_weights_reach_bodygen_settings() {
         plain.models.bodygen().plan.weights,
         bodygen::planner::PlanConfig::default().weights
     );
-    // The temperature: relative (r = 1) unless told; r = 0 is λ in cost units.
-    assert_eq!(plain.models.bodygen().plan.relative_lambda, Some(1.0));
+    // The temperature: relative (r = 0.3) unless told; r = 0 is λ in cost units.
+    assert_eq!(plain.models.bodygen().plan.relative_lambda, Some(0.3));
     let absolute = Experiment::parse(
         &text.replace(
             "bodygen_weights = [5.0, 0.1, 0.05, 0.0005]\n",

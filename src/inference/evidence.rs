@@ -60,7 +60,9 @@ impl Default for BodyGenConfig {
             runs: 2,
             plan: PlanConfig {
                 samples: 64,
-                relative_lambda: Some(1.0),
+                iterations: 2,
+                relative_lambda: Some(0.3),
+                antithetic: true,
                 ..PlanConfig::default()
             },
             beta3: 20.0,
