@@ -290,9 +290,10 @@ impl Heuristic {
                 path.len()
             )));
         }
-        let windows = |history: usize| -> Result<Vec<Option<std::ops::Range<usize>>>, Error> {
+        let windows = || -> Result<Vec<Option<std::ops::Range<usize>>>, Error> {
             // A stop earlier than one window's samples (a quick reach's 20 %
             // stop) has no window at all: no evidence, as for a hand at rest.
+            let history = self.samples_per_fit();
             if history < 2 {
                 return Err(Error::Invalid(format!(
                     "{}: {history} samples per fit (at least 2)",
@@ -307,18 +308,14 @@ impl Heuristic {
             Heuristic::Distance { .. } => Ok(vec![Some(
                 targets.iter().map(|g| (path[stop] - *g).length()).collect(),
             )]),
-            Heuristic::LinH { history, .. } => Ok(windows(history)?
+            Heuristic::LinH { .. } => Ok(windows()?
                 .into_iter()
                 .map(|w| {
                     let ray = fit_line(&path[w?])?;
                     Some(targets.iter().map(|g| ray.distance(*g)).collect())
                 })
                 .collect()),
-            Heuristic::ParamH {
-                history,
-                extrapolate,
-                ..
-            } => Ok(windows(history.max(3))?
+            Heuristic::ParamH { extrapolate, .. } => Ok(windows()?
                 .into_iter()
                 .map(|w| {
                     let w = w?;
