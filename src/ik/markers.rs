@@ -145,6 +145,11 @@ impl Markers {
         k
     }
 
+    /// The bodies the wrist sites are on (left, right): the hands' geoms.
+    pub fn wrist_bodies(&self, model: &Model) -> [usize; 2] {
+        self.wrist.map(|s| model.sites[s].body)
+    }
+
     /// The wrists (left, right), world frame, m.
     pub fn wrists(&self, d: &Data) -> [DVec3; 2] {
         [d.site_xpos[self.wrist[0]], d.site_xpos[self.wrist[1]]]

@@ -152,6 +152,30 @@ impl GeomShape {
             GeomShape::Cylinder { .. } => "cylinder",
         }
     }
+
+    /// Half the vertical extent of the shape turned by `rot` (its world
+    /// orientation), m.
+    pub fn vertical_half_extent(&self, rot: &DMat3) -> f64 {
+        match *self {
+            GeomShape::Sphere { radius } => radius,
+            GeomShape::Capsule {
+                radius,
+                half_length,
+            } => radius + (rot.z_axis.z * half_length).abs(),
+            GeomShape::Cylinder {
+                radius,
+                half_length,
+            } => {
+                (rot.z_axis.z * half_length).abs()
+                    + radius * (1.0 - rot.z_axis.z * rot.z_axis.z).max(0.0).sqrt()
+            }
+            GeomShape::Box { half_size } => {
+                (rot.x_axis.z * half_size.x).abs()
+                    + (rot.y_axis.z * half_size.y).abs()
+                    + (rot.z_axis.z * half_size.z).abs()
+            }
+        }
+    }
 }
 
 /// A geom: a shape attached to a body, used for inertia and contacts.

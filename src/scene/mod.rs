@@ -183,7 +183,9 @@ impl Scene {
                 .iter()
                 .enumerate()
                 .filter(|(_, g)| g.body == torso)
-                .map(|(i, g)| data.geom_xpos[i].z - geom_vertical_extent(g, &data.geom_xmat[i]))
+                .map(|(i, g)| {
+                    data.geom_xpos[i].z - g.shape.vertical_half_extent(&data.geom_xmat[i])
+                })
                 .reduce(f64::min)
                 .ok_or_else(|| {
                     Error::Model(format!(
@@ -205,29 +207,5 @@ impl Scene {
             model,
             targets,
         })
-    }
-}
-
-/// Half the vertical extent of a geom in its current orientation, m.
-fn geom_vertical_extent(g: &crate::model::Geom, rot: &glam::DMat3) -> f64 {
-    use crate::model::GeomShape;
-    match g.shape {
-        GeomShape::Sphere { radius } => radius,
-        GeomShape::Capsule {
-            radius,
-            half_length,
-        } => radius + (rot.z_axis.z * half_length).abs(),
-        GeomShape::Cylinder {
-            radius,
-            half_length,
-        } => {
-            (rot.z_axis.z * half_length).abs()
-                + radius * (1.0 - rot.z_axis.z * rot.z_axis.z).max(0.0).sqrt()
-        }
-        GeomShape::Box { half_size } => {
-            (rot.x_axis.z * half_size.x).abs()
-                + (rot.y_axis.z * half_size.y).abs()
-                + (rot.z_axis.z * half_size.z).abs()
-        }
     }
 }
