@@ -9,7 +9,7 @@ use bodygen::dynamics::{Data, kinematics};
 use bodygen::ik::{Clearance, Markers};
 use bodygen::recording::{PANOPTIC_FPS, Recording, joint};
 use bodygen::scene::{ACTORS, ENVIRONMENTS, Scene};
-use bodygen::synth::Hand;
+use bodygen::synth::{EndScatter, Hand, trial_seed};
 use glam::DVec3;
 
 mod support;
@@ -27,6 +27,7 @@ fn every_target_is_reached_in_every_scene() {
             let markers = Markers::new(&scene.model).expect("markers");
             let mut d = Data::new(&scene.model);
             let mut idle_worst = 0.0_f64;
+            let mut idle_rise = 0.0_f64;
             let mut low_worst = f64::INFINITY;
             for target in 1..=18 {
                 let t = noise_free(&scene, target);
@@ -43,18 +44,28 @@ fn every_target_is_reached_in_every_scene() {
                         markers.wrists(&d)
                     })
                     .collect();
-                // The idle hand rests where it started, carried only by the walk,
-                // and the reaching one is never inside or just above the table
-                // but at its end.
+                // The idle hand rests where it started, carried only by the walk
+                // (and lifted over what it is carried over: the seated hands
+                // hang beside the chair's seat), and the reaching one is never
+                // inside or just above the table but at its end.
                 for (wrists, carried) in t.wrists.iter().zip(&carried) {
-                    idle_worst = idle_worst.max((wrists[1 - w] - carried[1 - w]).length());
+                    let stray = wrists[1 - w] - carried[1 - w];
+                    idle_worst = idle_worst.max(stray.with_z(0.0).length());
+                    idle_rise = idle_rise.max(stray.z);
                     let hand = wrists[w];
                     if hand.x.abs() < 0.7 && hand.y.abs() < 0.35 {
                         low_worst = low_worst.min(hand.z - TABLE_TOP);
                     }
                 }
                 let end = t.wrists.last().expect("frames")[w];
-                let goal = scene.targets[target - 1] + DVec3::new(0.0, 0.0, 0.05);
+                // The end point scatters about the reach point (EndScatter:
+                // 4 cm along a 50 cm reach); the wrist ends where it was sent.
+                let goal = t.goal;
+                let aim = Scene::reach_point(scene.targets[target - 1]);
+                assert!(
+                    (goal - aim).length() < 0.2,
+                    "{env}/{actor} target {target}: sent to {goal}, {aim} aimed at"
+                );
                 assert!(
                     (end - goal).length() < 0.06,
                     "{env}/{actor} target {target}: wrist ends {end}, goal {goal}"
@@ -73,9 +84,10 @@ fn every_target_is_reached_in_every_scene() {
                 }
             }
             eprintln!(
-                "{env}/{actor}: the idle wrist strays at most {:.1} cm; the reaching one comes \
-                 {:.1} cm above the table at the lowest",
+                "{env}/{actor}: the idle wrist strays at most {:.1} cm sideways and rises \
+                 {:.1} cm; the reaching one comes {:.1} cm above the table at the lowest",
                 idle_worst * 100.0,
+                idle_rise * 100.0,
                 low_worst * 100.0
             );
             // Keypoint noise is 1 cm per axis; where the seated body cannot
@@ -86,6 +98,13 @@ fn every_target_is_reached_in_every_scene() {
                 idle_worst < idle_allowed,
                 "{env}/{actor}: the idle wrist strays {:.1} cm from where it rests",
                 idle_worst * 100.0
+            );
+            // Seated, the hanging hand's depth below the wrist (11 cm) and air.
+            let rise_allowed = if env == "sitting" { 0.13 } else { 0.04 };
+            assert!(
+                idle_rise < rise_allowed,
+                "{env}/{actor}: the idle wrist rises {:.1} cm",
+                idle_rise * 100.0
             );
             // Over the table the wrist stays about a hand's thickness up.
             assert!(
@@ -100,28 +119,24 @@ fn every_target_is_reached_in_every_scene() {
 /// The planner's physics starts from each observed pose: a body inside the
 /// table or the panel is thrown off by its contacts (a hand 4 cm into the
 /// table's edge flung the arm up 50 cm in 0.1 s), so the synthetic actor
-/// keeps every sphere and capsule off the boxes it does not start on. Where
-/// the model cannot reach a target clear, the reach goes through, and this
-/// names those trials.
+/// keeps every sphere and capsule off the boxes it does not start on, in
+/// every frame of every Experiment 1 stimulus (`synth --experiment exp1`'s
+/// seeds). Where the model cannot reach a target clear, the reach goes
+/// through, and this names those trials.
 #[test]
 fn synthetic_bodies_keep_off_the_table_and_the_panel() {
-    // (environment, actor): targets reached only through a box (overlapping
-    // one by more than 5 mm beyond where the body started), and the most
-    // any other trial's body may overlap one, m.
-    const EVERY: &[usize] = &[
-        1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18,
-    ];
+    // (environment, actor): targets reached only through a box (a frame
+    // overlapping one by more than 5 mm beyond where the body started), and
+    // the most any other trial's body may overlap one, m.
     let expected: [(&str, &str, &[usize], f64); 6] = [
         ("standing", "male", &[], 0.001),
         ("standing", "female", &[], 0.001),
-        // The seated hands start under the table top's edge; kept clear, they
-        // were pushed out below it, so Sitting's frames are posed without
-        // clearance (only the end pose is kept clear, where it can be).
-        ("sitting", "male", EVERY, 0.0),
-        ("sitting", "female", EVERY, 0.0),
+        ("sitting", "male", &[], 0.004),
+        // The far left corner from the chair: seated, her chest meets the
+        // table's edge before the wrist is there, wherever it was sent.
+        ("sitting", "female", &[13], 0.004),
         ("obstacle", "male", &[], 0.001),
-        // Her legs meet the table before she can lean over the panel.
-        ("obstacle", "female", &[13, 15, 16, 17, 18], 0.001),
+        ("obstacle", "female", &[], 0.002),
     ];
     let mut wrong = Vec::new();
     for (env, actor, through, allowed) in expected {
@@ -133,7 +148,7 @@ fn synthetic_bodies_keep_off_the_table_and_the_panel() {
         let mut found = Vec::new();
         let mut worst = 0.0_f64;
         for target in 1..=18 {
-            let t = noise_free(&scene, target);
+            let (_, t) = trial(env, actor, target, 0.0, trial_seed(1, target));
             let lacking = t.qpos.iter().fold(0.0_f64, |m, q| {
                 d.qpos.copy_from_slice(q);
                 kinematics(model, &mut d);
@@ -440,4 +455,51 @@ fn the_planner_makes_a_positive_control() {
         );
     }
     assert!(dir.join("standing-male-paths.svg").is_file());
+}
+
+/// The end-point scatter grows with the reach, is wider along it than
+/// across, and grows again for a target hidden behind an opaque box: by
+/// hand on Obstacle, whose glass panel hides nothing until it is made opaque.
+#[test]
+fn end_points_scatter_with_distance_and_behind_what_hides_them() {
+    let mut scene = Scene::load("obstacle", "male").expect("scene");
+    let mut d = Data::new(&scene.model);
+    kinematics(&scene.model, &mut d);
+    let markers = Markers::new(&scene.model).expect("markers");
+    let start = markers.wrists(&d)[1];
+    let people = EndScatter::PEOPLE;
+    let plain =
+        |aim: DVec3| people.base + people.per_metre * (aim - start).length().min(people.arm);
+    let sds = |scene: &Scene, d: &Data| -> Vec<(f64, f64)> {
+        (0..18)
+            .map(|i| people.sd(&scene.model, d, start, Scene::reach_point(scene.targets[i])))
+            .collect()
+    };
+    for (i, (along, across)) in sds(&scene, &d).into_iter().enumerate() {
+        let aim = Scene::reach_point(scene.targets[i]);
+        assert!(
+            (along - plain(aim)).abs() < 1e-12,
+            "target {}: {along}",
+            i + 1
+        );
+        assert!((across - 0.6 * along).abs() < 1e-12);
+    }
+    let panel = scene
+        .model
+        .geoms
+        .iter()
+        .position(|g| g.name == "panel")
+        .expect("panel");
+    scene.model.geoms[panel].rgba[3] = 1.0;
+    for (i, (along, _)) in sds(&scene, &d).into_iter().enumerate() {
+        let aim = Scene::reach_point(scene.targets[i]);
+        // Rows at y = -0.2 and 0 are before the panel (y = 0.1), row 3 behind it.
+        let factor = if i >= 12 { people.occluded } else { 1.0 };
+        assert!(
+            (along - factor * plain(aim)).abs() < 1e-12,
+            "target {}: {along} m, not {factor} × {}",
+            i + 1,
+            plain(aim)
+        );
+    }
 }

@@ -16,7 +16,7 @@ use crate::io::write_file;
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::{ACTORS, Scene, TARGET_COUNT};
 use crate::synth::planned::{PlannerSource, plan_reaches, record_planned};
-use crate::synth::{Hand, SynthOptions, SynthTrial, synthesize};
+use crate::synth::{Hand, SynthOptions, SynthTrial, synthesize, trial_seed};
 
 /// The environments of Experiment 1 (the paper's three conditions).
 const EXP1_ENVIRONMENTS: [&str; 3] = ["standing", "sitting", "obstacle"];
@@ -375,11 +375,6 @@ fn planner_seed(seed: u64) -> u32 {
     (seed as u32)
         .wrapping_mul(0x9E37_79B9)
         .wrapping_add(0x5EED_0001)
-}
-
-/// The seed of target `target`'s trial in a set made with `seed`.
-fn trial_seed(seed: u64, target: usize) -> u64 {
-    seed.wrapping_mul(1000).wrapping_add(target as u64)
 }
 
 impl ManifestRow {

@@ -4,7 +4,7 @@
 //!
 //! A reach is planned in joint space: the end pose puts the chosen wrist at
 //! the target's reach point, 5 cm above its centre ([`Scene::reach_point`]),
-//! plus a 1.5 cm random end-point error, by inverse kinematics from the start
+//! plus a random end-point error ([`EndScatter`]), by inverse kinematics from the start
 //! pose, moving as little as it must (so the platform walks only when the arm
 //! cannot reach, as for the left targets when sitting). Every joint follows a
 //! minimum-jerk profile `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`; the platform's joints walk
@@ -30,12 +30,14 @@
 //!   planner starts from the observed states and its contacts throw a body
 //!   that starts inside a box (a hand hanging into the table's edge as the
 //!   actor walked up, the legs under it, a forearm in the panel: in every
-//!   trial before). Where the model cannot reach a target clear, the reach
-//!   goes through (the seated chest into the table for the far left corner,
-//!   the female's legs under the table behind the panel; [`pose_reaching`]).
-//!   A trial whose frames kept clear would leave a wrist far from where it
-//!   should be is posed without clearance: all of Sitting, whose hands start
-//!   in the lap under the table top's edge and were pushed out below it.
+//!   trial before). The idle hand is lifted over what the walk carries it
+//!   over (the seated hands hang beside the chair's seat, below its top).
+//!   Kept clear, each frame starts from the last and places the wrists before
+//!   the body is pushed clear ([`place_wrists`]). Where the model cannot
+//!   reach a target clear, the reach goes through (the seated chest into the
+//!   table for the far left corner, the female's legs under the table behind
+//!   the panel; [`pose_reaching`]); a trial whose frames kept clear would
+//!   leave a wrist far from where it should be is posed without clearance.
 //!
 //! Keypoints come from the model ([`crate::ik::markers`]) at 29.97 fps with
 //! 1 cm Gaussian noise per axis, as a multi-camera rig reconstructs them,
@@ -98,15 +100,113 @@ pub struct SynthTrial {
     pub target: usize,
     /// The hand that reached (never `Auto`).
     pub hand: Hand,
+    /// Where the reaching wrist was sent (world, m): the target's reach
+    /// point plus the actor's end-point scatter (the planner's: the reach
+    /// point).
+    pub goal: DVec3,
     /// True joint positions per frame.
     pub qpos: Vec<Vec<f64>>,
     /// True wrists (left, right) per frame, m.
     pub wrists: Vec<[DVec3; 2]>,
 }
 
+/// The seed of target `target`'s trial in a stimulus set made with `seed`
+/// (`bodygen synth --experiment exp1 --seed`).
+pub fn trial_seed(seed: u64, target: usize) -> u64 {
+    seed.wrapping_mul(1000).wrapping_add(target as u64)
+}
+
 fn min_jerk(tau: f64) -> f64 {
     let t = tau.clamp(0.0, 1.0);
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+}
+
+/// How far people's reaches end from where they aim, in the table's plane:
+/// a standard deviation that grows with the reach's length and is larger
+/// along the reach than across it (Gordon, Ghilardi & Ghez 1994, "Accuracy
+/// of planar reaching movements I", Exp Brain Res 99: extent and direction
+/// errors independent, extent's larger and growing with distance; Jaric et
+/// al. 1999, J Motor Behav 31: variable error grows with displacement), and
+/// larger again for a target the actor cannot see past a box (an occluded
+/// target is reached from memory and touch). The sizes are a modelling
+/// choice, a few centimetres for a 40–60 cm reach to an object on a table
+/// (where the wrist ends depends on the grasp as well as on aim), not a
+/// fit to data.
+#[derive(Clone, Copy, Debug)]
+pub struct EndScatter {
+    /// Along the reach: this much, m …
+    pub base: f64,
+    /// … plus this fraction of the reach's length, m/m …
+    pub per_metre: f64,
+    /// … up to this length, m (the arm's part of a reach that walks first).
+    pub arm: f64,
+    /// Across the reach, as a fraction of along.
+    pub across: f64,
+    /// Both, for a target hidden from the head by a box.
+    pub occluded: f64,
+}
+
+impl EndScatter {
+    /// The synthetic actor's: 1.5 cm + 5 % of the reach (at most 70 cm)
+    /// along it, 60 % of that across, 1.5 × behind an opaque box (a 50 cm reach: 4 cm along,
+    /// 2.4 cm across; no built-in target is hidden: Obstacle's panel is
+    /// glass).
+    pub const PEOPLE: EndScatter = EndScatter {
+        base: 0.015,
+        per_metre: 0.05,
+        arm: 0.7,
+        across: 0.6,
+        occluded: 1.5,
+    };
+
+    /// The standard deviations (along, across), m, of a reach from `start`
+    /// to `aim` by the body in `d` (kinematics computed).
+    pub fn sd(&self, model: &Model, d: &Data, start: DVec3, aim: DVec3) -> (f64, f64) {
+        let head = model
+            .geoms
+            .iter()
+            .position(|g| g.name == "head")
+            .map_or(start, |g| d.geom_xpos[g]);
+        let hidden = occluded(model, d, head, aim);
+        let reach = (aim - start).length().min(self.arm);
+        let along = (self.base + self.per_metre * reach) * if hidden { self.occluded } else { 1.0 };
+        (along, along * self.across)
+    }
+}
+
+/// Whether the segment from `eye` to `point` passes through an opaque box of
+/// the world other than one `point` is on (the table under a target).
+fn occluded(model: &Model, d: &Data, eye: DVec3, point: DVec3) -> bool {
+    model.geoms.iter().enumerate().any(|(g, geom)| {
+        let crate::model::GeomShape::Box { half_size } = geom.shape else {
+            return false;
+        };
+        // A see-through box (Obstacle's glass panel, alpha 0.3) hides nothing.
+        if geom.body != 0 || geom.rgba[3] < 0.5 {
+            return false;
+        }
+        let local = |p: DVec3| d.geom_xmat[g].transpose() * (p - d.geom_xpos[g]);
+        let (a, b) = (local(eye), local(point));
+        // The point on or just above the box's top (a target on the table).
+        if b.x.abs() <= half_size.x && b.y.abs() <= half_size.y && b.z <= half_size.z + 0.1 {
+            return false;
+        }
+        // Slabs: the segment a + t (b − a), t in [0, 1], inside all three.
+        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+        for k in 0..3 {
+            let (p, q, h) = (a[k], b[k] - a[k], half_size[k]);
+            if q.abs() < 1e-12 {
+                if p.abs() > h {
+                    return false;
+                }
+                continue;
+            }
+            let (t0, t1) = ((-h - p) / q, (h - p) / q);
+            lo = lo.max(t0.min(t1));
+            hi = hi.min(t0.max(t1));
+        }
+        lo < hi
+    })
 }
 
 /// Inverse kinematics for a pose with `wrist` (0 left, 1 right) at `goal`,
@@ -187,7 +287,11 @@ fn carried_wrist(
 /// The pose nearest `q` that puts the reaching wrist (`wrist`) at `reach`
 /// and the idle one at `rest`, moving only the joints `body` marks (torso
 /// and arms: the platform's walk and turn stay as interpolated) and keeping
-/// its clearance. Leaves `d` at the returned pose.
+/// its clearance. Kept clear, the wrists are placed first and the body
+/// pushed clear after: from a pose whose hand is still in a box, the
+/// clearance's pull alone turns the forearm to lift the hand's sphere off
+/// the wrist, or pushes the hand out under a table's edge, rather than move
+/// the wrist to where it goes over. Leaves `d` at the returned pose.
 fn place_wrists(
     model: &Model,
     markers: &Markers,
@@ -207,15 +311,15 @@ fn place_wrists(
         tolerance: 1e-10,
         smoothness: 2e-4,
     };
-    solve_frame_moving(
-        model,
-        markers,
-        d,
-        &mut q,
-        &[(jw, reach, 1.0), (jo, rest, 1.0)],
-        &options,
-        body,
-    );
+    let observed = [(jw, reach, 1.0), (jo, rest, 1.0)];
+    if body.clearance.is_some() {
+        let free = Moving {
+            clearance: None,
+            ..body
+        };
+        solve_frame_moving(model, markers, d, &mut q, &observed, &options, free);
+    }
+    solve_frame_moving(model, markers, d, &mut q, &observed, &options, body);
     q
 }
 
@@ -226,13 +330,15 @@ fn place_wrists(
 const BODY_CLEARANCE: f64 = 0.0;
 /// How far an end pose's wrist may miss the reach point, m.
 const REACHED: f64 = 0.03;
+/// How many end points are drawn before the aim itself is taken.
+const END_DRAWS: usize = 8;
 /// How far a frame kept clear may leave the reaching wrist from where it
 /// should be before the trial is posed without clearance, m: the hand
 /// rising a few centimetres more over the table's edge is what clearance is
 /// for; a hand pushed out under the table top is not.
 const KEPT_CLEAR_REACHING: f64 = 0.08;
 /// The same for the idle wrist, m.
-const KEPT_CLEAR_IDLE: f64 = 0.04;
+const KEPT_CLEAR_IDLE: f64 = 0.06;
 /// Overlap with a box still counted as clear, m.
 const CLEAR_ENOUGH: f64 = 0.002;
 /// How far the wrist passes over a box it would otherwise go through or
@@ -242,16 +348,66 @@ const BOX_CLEARANCE: f64 = 0.05;
 const HAND_MARGIN: f64 = 0.03;
 /// How long the hand takes to rise to a lift and to come down from it, s.
 const LIFT_TIME: f64 = 0.3;
+/// How far the idle hand's lowest point passes over a box it is carried
+/// over, m.
+const IDLE_AIR: f64 = 0.01;
+
+/// How a hand passes over the boxes below it: how far beyond a box's edges
+/// its wrist still meets the box, and how high over the box's top the wrist
+/// goes, m.
+#[derive(Clone, Copy, Debug)]
+struct Passing {
+    margin: f64,
+    above: f64,
+}
+
+impl Passing {
+    /// The reaching hand: it points ahead, palm down, a hand's thickness and
+    /// a little air over the table.
+    const REACHING: Passing = Passing {
+        margin: HAND_MARGIN,
+        above: BOX_CLEARANCE,
+    };
+
+    /// The idle hand as it hangs in the start pose in `d` (kinematics
+    /// computed): its wrist over a box only where it is over the box's top,
+    /// its lowest point [`IDLE_AIR`] above it (the seated hands hang beside
+    /// the chair's seat, lower than its top, and the walk carries them over
+    /// it).
+    fn hanging(model: &Model, markers: &Markers, d: &Data, wrist: usize) -> Passing {
+        let body = markers.wrist_bodies(model)[wrist];
+        let height = markers.wrists(d)[wrist].z;
+        let lowest = model
+            .geoms
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| g.body == body)
+            .map(|(i, g)| d.geom_xpos[i].z - g.shape.vertical_half_extent(&d.geom_xmat[i]))
+            .fold(height, f64::min);
+        Passing {
+            margin: 0.0,
+            above: height - lowest + IDLE_AIR,
+        }
+    }
+}
 
 /// How far (m) the wrist on `path` (world, one point per frame `dt` s
-/// apart) is lifted at each frame to pass at least [`BOX_CLEARANCE`] over
-/// every box of the world (the table, the panel) whose footprint it enters:
+/// apart) is lifted at each frame to pass `hand.above` over every box of the
+/// world (the table, the panel, a seat) whose footprint, widened by
+/// `hand.margin`, it enters:
 /// per frame the height it lacks, spread smoothly over [`LIFT_TIME`] on
 /// either side (the upper envelope of `(1 − (Δt/T)²)²` kernels), so the hand
 /// rises before it reaches an edge and comes down after. Boxes the wrist
 /// starts over (a chair's seat under the lap) are not obstacles. Boxes are
 /// taken as upright (turned about z at most), as in the built-in scenes.
-fn lift_over_boxes(model: &Model, d: &Data, start: DVec3, path: &[DVec3], dt: f64) -> Vec<f64> {
+fn lift_over_boxes(
+    model: &Model,
+    d: &Data,
+    start: DVec3,
+    path: &[DVec3],
+    dt: f64,
+    hand: Passing,
+) -> Vec<f64> {
     let mut lacking = vec![0.0_f64; path.len()];
     for (g, geom) in model.geoms.iter().enumerate() {
         let crate::model::GeomShape::Box { half_size } = geom.shape else {
@@ -262,7 +418,7 @@ fn lift_over_boxes(model: &Model, d: &Data, start: DVec3, path: &[DVec3], dt: f6
         }
         let local = |p: DVec3| d.geom_xmat[g].transpose() * (p - d.geom_xpos[g]);
         let over = |l: DVec3| {
-            l.x.abs() < half_size.x + HAND_MARGIN && l.y.abs() < half_size.y + HAND_MARGIN
+            l.x.abs() < half_size.x + hand.margin && l.y.abs() < half_size.y + hand.margin
         };
         if over(local(start)) {
             continue;
@@ -270,7 +426,7 @@ fn lift_over_boxes(model: &Model, d: &Data, start: DVec3, path: &[DVec3], dt: f6
         for (lack, p) in lacking.iter_mut().zip(path) {
             let l = local(*p);
             if over(l) {
-                *lack = lack.max(half_size.z + BOX_CLEARANCE - l.z);
+                *lack = lack.max(half_size.z + hand.above - l.z);
             }
         }
     }
@@ -320,12 +476,34 @@ pub fn synthesize(
         h => h,
     };
     let wrist = usize::from(hand == Hand::Right);
-    let end_error = normal("the end point's scatter", 0.015)?;
-    let goal = Scene::reach_point(goal_object)
-        + DVec3::new(end_error.sample(&mut rng), end_error.sample(&mut rng), 0.0);
     kinematics(model, &mut d);
+    let start_wrist = markers.wrists(&d)[wrist];
+    let aim = Scene::reach_point(goal_object);
+    let (along, across) = EndScatter::PEOPLE.sd(model, &d, start_wrist, aim);
+    let forward = (aim - start_wrist).with_z(0.0).normalize_or(DVec3::X);
+    let sideways = DVec3::Z.cross(forward);
+    let (along, across) = (
+        normal("the end point's scatter along the reach", along)?,
+        normal("the end point's scatter across the reach", across)?,
+    );
     let clearance = Clearance::from_start(model, &d, BODY_CLEARANCE);
-    let (q1, miss, clear) = pose_reaching(model, &markers, &q0, wrist, goal, &clearance);
+    // A person's reach ends where their body can be: an end point the body
+    // can reach only through a box (past the table's far edge, behind the
+    // panel) is drawn again, and after a few draws the aim itself is taken.
+    let mut draws = (0..END_DRAWS)
+        .map(|_| aim + forward * along.sample(&mut rng) + sideways * across.sample(&mut rng))
+        .collect::<Vec<_>>();
+    draws.push(aim);
+    let mut ends = draws.into_iter().map(|goal| {
+        let (q, miss, clear) = pose_reaching(model, &markers, &q0, wrist, goal, &clearance);
+        (goal, q, miss, clear)
+    });
+    let first = ends.next().expect("at least one draw");
+    let (goal, q1, miss, clear) = if first.2 <= REACHED && first.3 {
+        first
+    } else {
+        ends.find(|e| e.2 <= REACHED && e.3).unwrap_or(first)
+    };
     if miss > REACHED {
         return Err(Error::Model(format!(
             "target {target} is out of reach for {} in {}: the {} wrist gets no closer than {:.0} cm",
@@ -335,7 +513,6 @@ pub fn synthesize(
             miss * 100.0
         )));
     }
-    let start_wrist = markers.wrists(&d)[wrist];
     let is_platform: Vec<bool> = model
         .joints
         .iter()
@@ -390,7 +567,19 @@ pub fn synthesize(
             markers.wrists(&d)[wrist]
         })
         .collect();
-    let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt);
+    let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt, Passing::REACHING);
+    // The idle wrist where the walk carries it, lifted over what it would be
+    // carried into.
+    let carried: Vec<DVec3> = (0..frames)
+        .map(|i| {
+            let q = interpolate(i as f64 * dt - hold_start);
+            carried_wrist(model, &markers, &mut d, &q, &q0, &walks, 1 - wrist)
+        })
+        .collect();
+    d.qpos.copy_from_slice(&q0);
+    kinematics(model, &mut d);
+    let hanging = Passing::hanging(model, &markers, &d, 1 - wrist);
+    let idle_lift = lift_over_boxes(model, &d, carried[0], &carried, dt, hanging);
     let mut trial = SynthTrial {
         recording: Recording {
             source: format!(
@@ -402,26 +591,37 @@ pub fn synthesize(
         },
         target,
         hand,
+        goal,
         qpos: Vec::with_capacity(frames),
         wrists: Vec::with_capacity(frames),
     };
     // Every frame's pose, kept clear of the boxes where the end pose is; a
     // trial where that takes a wrist more than a few centimetres from where
-    // it should be (the seated arms rising from under the table's edge,
-    // pushed out below it) is posed again without clearance.
+    // it should be is posed again without clearance. Kept clear, a frame's
+    // torso and arms start from the last frame's, moved as the interpolation
+    // moves them: clearance makes the solve one of many local answers, and
+    // frames solved from the interpolation alone hopped between them (an arm
+    // pushed out under the table's edge in one frame, over it in the next).
     let pose_frames = |keep: Option<&Clearance>, d: &mut Data| -> (Vec<Vec<f64>>, bool) {
         let mut kept = true;
+        let mut last: Option<Vec<f64>> = None;
         let poses = (0..frames)
             .map(|i| {
                 let t = i as f64 * dt - hold_start;
                 let reaching = swept[i] + DVec3::Z * lift[i];
-                let rest =
-                    carried_wrist(model, &markers, d, &interpolate(t), &q0, &walks, 1 - wrist);
+                let rest = carried[i] + DVec3::Z * idle_lift[i];
+                let mut prior = interpolate(t);
+                if let (Some(last), Some(_)) = (&last, keep) {
+                    let before = interpolate(t - dt);
+                    for j in (0..prior.len()).filter(|&j| body[j]) {
+                        prior[j] = last[j] + prior[j] - before[j];
+                    }
+                }
                 let q = place_wrists(
                     model,
                     &markers,
                     d,
-                    interpolate(t),
+                    prior,
                     wrist,
                     [reaching, rest],
                     Moving {
@@ -432,6 +632,7 @@ pub fn synthesize(
                 let w = markers.wrists(d);
                 kept &= (w[wrist] - reaching).length() <= KEPT_CLEAR_REACHING
                     && (w[1 - wrist] - rest).length() <= KEPT_CLEAR_IDLE;
+                last = Some(q.clone());
                 q
             })
             .collect();

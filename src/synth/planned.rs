@@ -257,6 +257,7 @@ pub fn record_planned(
         },
         target: reach.target,
         hand: reach.hand,
+        goal: Scene::reach_point(scene.targets[reach.target - 1]),
         qpos: Vec::with_capacity(frames),
         wrists: Vec::with_capacity(frames),
     };
