@@ -1,13 +1,14 @@
 //! Experiments as data and `bodygen run`: the built-in files parse and list
 //! their trials, bad files are named by line, Experiment 3's distractors obey
-//! their rules, and a run killed with SIGKILL and resumed, or cut into shards
+//! their rules, Experiments 2 and 3's layouts run end to end, and a run killed with SIGKILL and resumed, or cut into shards
 //! and merged, writes exactly what one uninterrupted run writes. The runs
 //! need the GPU (lavapipe in CI); `BODYGEN_SKIP_GPU_TESTS=1` skips them.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-use bodygen::experiment::{Experiment, TargetLayout, Trial, adjacent, distractors};
+use bodygen::experiment::{Experiment, Positions, TargetLayout, Trial, adjacent, distractors};
 use bodygen::scene::Scene;
 use bodygen::synth::{SynthOptions, synthesize};
 
@@ -34,7 +35,8 @@ fn the_builtin_experiments_parse_and_list_their_trials() {
         TargetLayout::Distractors {
             min: 2,
             max: 6,
-            seed: 3
+            seed: 3,
+            positions: Positions::EndPoints,
         }
     );
 }
@@ -293,6 +295,117 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
     assert!(
         tables(&killed) == reference,
         "a killed and resumed run differs from one run"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Each shown target of every trial of the run in `dir`: trial → id →
+/// position, from the trial files.
+fn shown_targets(dir: &Path) -> BTreeMap<String, BTreeMap<usize, [f64; 3]>> {
+    let mut out = BTreeMap::new();
+    for e in std::fs::read_dir(dir.join("trials")).expect("trials") {
+        let path = e.expect("entry").path();
+        if path.extension().is_none_or(|x| x != "json") {
+            continue;
+        }
+        let v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&path).expect("read")).expect("json");
+        let shown = v["shown"]
+            .as_array()
+            .expect("shown")
+            .iter()
+            .map(|pair| {
+                let id = pair[0].as_u64().expect("id") as usize;
+                let p = &pair[1];
+                (id, [0, 1, 2].map(|k| p[k].as_f64().expect("coordinate")))
+            })
+            .collect();
+        out.insert(v["trial"].as_str().expect("name").to_string(), shown);
+    }
+    out
+}
+
+/// Experiments 2 and 3 end to end on a few trials: Experiment 2 shows every
+/// target where the actor's wrist ended its reach for it, Experiment 3 the
+/// true target and its distractors at those same positions.
+#[test]
+fn end_point_and_distractor_layouts_run_end_to_end() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("layouts");
+    let rec = dir.join("recordings");
+    std::fs::create_dir_all(&rec).expect("dir");
+    let targets = [2, 5, 9, 14, 17];
+    recordings(&rec, &targets);
+    let run = |name: &str, layout: &str| {
+        let exp = dir.join(format!("{name}.toml"));
+        let text = TINY.replace("name = \"tiny\"", &format!("name = \"{name}\""));
+        std::fs::write(&exp, format!("{text}[targets]\n{layout}")).expect("toml");
+        let out = dir.join(name);
+        let o = bodygen(&[
+            "run",
+            "--experiment",
+            s(&exp),
+            "--recordings",
+            s(&rec),
+            "--out",
+            s(&out),
+        ]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        for t in TABLES {
+            assert!(out.join(t).is_file(), "{name}: no {t}");
+        }
+        shown_targets(&out)
+    };
+    let end_points = run("ends", "layout = \"end-points\"\n");
+    let fixed = Scene::load("standing", "male").expect("scene").targets;
+    // Only the recorded reaches' targets have an end-point; each has moved
+    // (the end-point scatter), at its target's height.
+    let layout = &end_points["standing-male-t02"];
+    assert_eq!(layout.keys().copied().collect::<Vec<_>>(), targets.to_vec());
+    for (&id, p) in layout {
+        let f = fixed[id - 1];
+        let moved = ((p[0] - f.x).powi(2) + (p[1] - f.y).powi(2)).sqrt();
+        assert!(moved > 1e-4 && moved < 0.2, "target {id} moved {moved} m");
+        assert_eq!(p[2], f.z, "target {id} at its height");
+    }
+    assert!(
+        end_points.values().all(|l| l == layout),
+        "one layout per actor"
+    );
+    let distractors = run(
+        "distractors",
+        "layout = \"distractors\"\nmin = 1\nmax = 3\nseed = 3\npositions = \"end-points\"\n",
+    );
+    assert_eq!(
+        distractors.len(),
+        targets.len(),
+        "every trial's target has an end-point"
+    );
+    for (trial, shown) in &distractors {
+        let target: usize = trial[trial.len() - 2..].parse().expect("tNN");
+        assert!(
+            shown.contains_key(&target),
+            "{trial}: the true target is shown"
+        );
+        for (id, p) in shown {
+            assert_eq!(
+                layout.get(id),
+                Some(p),
+                "{trial}: target {id} where Experiment 2 put it"
+            );
+        }
+    }
+    // Distractors are drawn over the grid; those without an end-point here
+    // (targets not recorded) are not shown.
+    assert!(
+        distractors.values().any(|shown| shown.len() > 1),
+        "no trial shows a distractor: {distractors:?}"
     );
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -15,7 +15,11 @@
 //!   with their trials.
 //! - `distractors` (Experiment 3): the true target and `min`–`max`
 //!   distractors, no two of the shown targets neighbours in a row or column
-//!   of the 3 × 6 grid, drawn per trial from `seed` and the trial's name.
+//!   of the 3 × 6 grid, drawn per trial from `seed` and the trial's name;
+//!   with `positions = "end-points"` (as the paper's Experiment 3 and the
+//!   built-in one) each at Experiment 2's position, the end of the actor's
+//!   reach for it (a drawn distractor that `end-points` drops is not shown;
+//!   a trial whose target it drops is dropped).
 
 pub mod agreement;
 pub mod run;
@@ -93,7 +97,21 @@ pub enum TargetLayout {
         max: usize,
         /// Seed of the draw.
         seed: u64,
+        /// Where the shown targets are.
+        #[serde(default)]
+        positions: Positions,
     },
+}
+
+/// Where a layout's targets are.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Positions {
+    /// The environment's.
+    #[default]
+    Fixed,
+    /// Moved to the actor's wrist end-points, as `end-points` moves them.
+    EndPoints,
 }
 
 /// Settings of the four models.

@@ -25,7 +25,8 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Experiment, Shown, TargetLayout, Trial, distractors, fixed_targets, name_seed, on_table,
+    Experiment, Positions, Shown, TargetLayout, Trial, distractors, fixed_targets, name_seed,
+    on_table,
 };
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext};
@@ -318,22 +319,33 @@ impl Cache<'_> {
         let scene = self.scene(&trial.environment, &trial.actor)?.clone();
         match self.experiment.targets {
             TargetLayout::Fixed => Ok(fixed_targets(&scene)),
-            TargetLayout::Distractors { min, max, seed } => {
-                let all = fixed_targets(&scene);
+            TargetLayout::Distractors {
+                min,
+                max,
+                seed,
+                positions,
+            } => {
+                let all = match positions {
+                    Positions::Fixed => fixed_targets(&scene),
+                    Positions::EndPoints => self.end_point_layout(&scene, trial)?,
+                };
                 Ok(distractors(trial, min, max, seed)
                     .into_iter()
-                    .map(|t| (t, all[&t]))
+                    .filter_map(|t| all.get(&t).map(|&p| (t, p)))
                     .collect())
             }
-            TargetLayout::EndPoints => {
-                let key = (trial.environment.clone(), trial.actor.clone());
-                if !self.layouts.contains_key(&key) {
-                    let layout = self.end_points(&scene, trial)?;
-                    self.layouts.insert(key.clone(), layout);
-                }
-                Ok(self.layouts[&key].clone())
-            }
+            TargetLayout::EndPoints => self.end_point_layout(&scene, trial),
         }
+    }
+
+    /// Experiment 2's layout of `trial`'s environment and actor, made once.
+    fn end_point_layout(&mut self, scene: &Scene, trial: &Trial) -> Result<Shown, Error> {
+        let key = (trial.environment.clone(), trial.actor.clone());
+        if !self.layouts.contains_key(&key) {
+            let layout = self.end_points(scene, trial)?;
+            self.layouts.insert(key.clone(), layout);
+        }
+        Ok(self.layouts[&key].clone())
     }
 
     /// Experiment 2's layout: every target at the end of the actor's reach for it.
