@@ -1,10 +1,9 @@
 //! Soft penalty contacts between the actor's spheres and capsules and boxes
 //! (table top, obstacle panel, chair): frictionless normal springs with damping.
 //!
-//! For each pair the deepest point of the capsule's core segment is found by
-//! minimising the box's signed distance along the segment (a convex function
-//! of the segment parameter, so golden-section search converges to it); the
-//! overlap is `radius − signed distance`. The force
+//! For each pair the deepest point of the capsule's core segment is the exact
+//! minimiser of the box's signed distance along the segment ([`deepest_t`]);
+//! the overlap is `radius − signed distance`. The force
 //! `F = max(0, k·depth + c·d(depth)/dt)` acts along the box's outward normal
 //! at the middle of the overlap, pushing the two bodies apart.
 //!
@@ -21,10 +20,6 @@ use glam::{DMat3, DVec3};
 use super::Data;
 use super::spatial::Force;
 use crate::model::{GeomShape, Model};
-
-/// Iterations of the golden-section search along a capsule's segment: the
-/// bracket shrinks to 0.618⁴⁰ ≈ 4·10⁻⁹ of the segment length.
-const SEGMENT_SEARCH_ITERATIONS: usize = 40;
 
 /// One active contact.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,36 +74,117 @@ pub fn deepest_point_on_segment(
     rot: DMat3,
     half: DVec3,
 ) -> DVec3 {
-    if (b - a).length_squared() == 0.0 {
-        return a;
+    let to_box = |p: DVec3| rot.transpose() * (p - center);
+    a + (b - a) * deepest_t(to_box(a), to_box(b), half)
+}
+
+/// The parameter `t ∈ [0, 1]` of the point of segment `a + t·(b − a)` deepest
+/// in, or nearest to, the box centred at the origin with half-sizes `half`
+/// along the axes (`a`, `b` in the box's frame), exactly: the box's signed
+/// distance is convex along the segment, so
+/// - where the segment misses the box, the squared distance
+///   `g(t) = Σₖ max(|lₖ(t)| − hₖ, 0)²` is convex and piecewise quadratic, its
+///   derivative continuous, monotone and linear between the six points where
+///   the segment crosses a face's plane; the two of those (or the ends) that
+///   bracket the derivative's zero bound one quadratic piece, whose minimum
+///   is where its linear derivative vanishes;
+/// - where it enters the box, the distance inside is the largest of six
+///   linear functions `±lₖ(t) − hₖ`, least at an end of the stretch inside or
+///   where two of them cross (an `lₖ = 0`, or two axes' at equal depth).
+///
+/// The kernel (`deepest_t` in `shaders/rollout.wgsl`) searches by golden
+/// section instead, and its mirror with it: this query written out in WGSL
+/// made the contacts slower on lavapipe (its branches part the SIMD lanes),
+/// and the search finds the same least distance to 1e-5 m (tested on the
+/// mirror).
+pub fn deepest_t(a: DVec3, b: DVec3, half: DVec3) -> f64 {
+    let u = b - a;
+    if u.length_squared() == 0.0 {
+        return 0.0;
     }
-    let f = |t: f64| box_signed_distance(a + (b - a) * t, center, rot, half).0;
-    let inv_phi = (5f64.sqrt() - 1.0) / 2.0;
-    let (mut lo, mut hi) = (0.0, 1.0);
-    let mut x1 = hi - inv_phi * (hi - lo);
-    let mut x2 = lo + inv_phi * (hi - lo);
-    let (mut f1, mut f2) = (f(x1), f(x2));
-    for _ in 0..SEGMENT_SEARCH_ITERATIONS {
-        if f1 <= f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - inv_phi * (hi - lo);
-            f1 = f(x1);
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + inv_phi * (hi - lo);
-            f2 = f(x2);
+    let line = |t: f64| a + u * t;
+    // The stretch of the segment inside the box (slabs).
+    let (mut t_in, mut t_out) = (0.0_f64, 1.0_f64);
+    for k in 0..3 {
+        if u[k] == 0.0 {
+            if a[k].abs() > half[k] {
+                t_in = f64::INFINITY;
+            }
+            continue;
+        }
+        let (t1, t2) = ((-half[k] - a[k]) / u[k], (half[k] - a[k]) / u[k]);
+        t_in = t_in.max(t1.min(t2));
+        t_out = t_out.min(t1.max(t2));
+    }
+    if t_in <= t_out {
+        let inside = |t: f64| {
+            let l = line(t);
+            (0..3)
+                .map(|k| l[k].abs() - half[k])
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let mut best = (inside(t_in), t_in);
+        let mut consider = |t: f64| {
+            if (t_in..=t_out).contains(&t) {
+                let f = inside(t);
+                if f < best.0 {
+                    best = (f, t);
+                }
+            }
+        };
+        consider(t_out);
+        // Where l_k = 0 (+l_k − h_k and −l_k − h_k cross), and where
+        // s_i·l_i − h_i = s_j·l_j − h_j, for the axes i < j and signs.
+        for k in 0..3 {
+            if u[k] != 0.0 {
+                consider(-a[k] / u[k]);
+            }
+        }
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            for (si, sj) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+                let slope = si * u[i] - sj * u[j];
+                if slope != 0.0 {
+                    consider((half[i] - half[j] - si * a[i] + sj * a[j]) / slope);
+                }
+            }
+        }
+        return best.1;
+    }
+    // Half of g's derivative at t.
+    let slope = |t: f64| {
+        let l = line(t);
+        (0..3)
+            .map(|k| (l[k].abs() - half[k]).max(0.0) * l[k].signum() * u[k])
+            .sum::<f64>()
+    };
+    let (mut lo, mut hi) = ((0.0, slope(0.0)), (1.0, slope(1.0)));
+    if lo.1 >= 0.0 {
+        return 0.0;
+    }
+    if hi.1 <= 0.0 {
+        return 1.0;
+    }
+    for k in 0..3 {
+        if u[k] == 0.0 {
+            continue;
+        }
+        for plane in [-half[k], half[k]] {
+            let t = (plane - a[k]) / u[k];
+            if t > lo.0 && t < hi.0 {
+                let d = slope(t);
+                if d <= 0.0 {
+                    lo = (t, d);
+                }
+                if d >= 0.0 {
+                    hi = (t, d);
+                }
+            }
         }
     }
-    // The ends are candidates too: the minimum may sit exactly on one.
-    let t = [0.0, 1.0, (lo + hi) / 2.0]
-        .into_iter()
-        .min_by(|&s, &t| f(s).total_cmp(&f(t)))
-        .unwrap_or(0.5);
-    a + (b - a) * t
+    if hi.1 <= lo.1 {
+        return lo.0;
+    }
+    lo.0 - lo.1 * (hi.0 - lo.0) / (hi.1 - lo.1)
 }
 
 /// Where a sphere's or capsule's core comes nearest a box.
@@ -254,5 +330,79 @@ mod tests {
             DVec3::new(2.0, 0.01, 2.0),
         );
         assert!(p.y.abs() < 1e-6, "{p}");
+    }
+
+    /// The box's least signed distance along the segment by brute force: a
+    /// grid of 20 001 points, then a golden-section search (convex) over the
+    /// grid cells either side of the best, to 1e-13 of the length.
+    fn brute_force_least(a: DVec3, b: DVec3, half: DVec3) -> f64 {
+        let f = |t: f64| box_signed_distance(a + (b - a) * t, DVec3::ZERO, DMat3::IDENTITY, half).0;
+        let n = 20_000;
+        let best =
+            (0..=n).min_by(|&i, &j| f(i as f64 / n as f64).total_cmp(&f(j as f64 / n as f64)));
+        let i = best.expect("grid") as f64;
+        let (mut lo, mut hi) = (
+            ((i - 1.0) / n as f64).max(0.0),
+            ((i + 1.0) / n as f64).min(1.0),
+        );
+        let inv_phi = (5f64.sqrt() - 1.0) / 2.0;
+        for _ in 0..80 {
+            let (x1, x2) = (hi - inv_phi * (hi - lo), lo + inv_phi * (hi - lo));
+            if f(x1) <= f(x2) {
+                hi = x2;
+            } else {
+                lo = x1;
+            }
+        }
+        [0.0, 1.0, i / n as f64, (lo + hi) / 2.0]
+            .into_iter()
+            .map(f)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn deepest_t_is_the_least_distance_of_a_brute_force_search() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let mut inside = 0;
+        for case in 0..2000 {
+            let half = DVec3::new(
+                rng.random_range(0.005..1.0),
+                rng.random_range(0.005..1.0),
+                rng.random_range(0.005..1.0),
+            );
+            let mut point = || {
+                DVec3::new(
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(-2.0..2.0),
+                )
+            };
+            let a = point();
+            // Some segments parallel to a face, some short, some long.
+            let b = match case % 4 {
+                0 => DVec3::new(point().x, a.y, point().z),
+                1 => a + (point() - a) * 0.05,
+                _ => point(),
+            };
+            let exact = box_signed_distance(
+                a + (b - a) * deepest_t(a, b, half),
+                DVec3::ZERO,
+                DMat3::IDENTITY,
+                half,
+            )
+            .0;
+            let brute = brute_force_least(a, b, half);
+            inside += usize::from(brute < 0.0);
+            assert!(
+                exact <= brute + 1e-9 && exact >= brute - 1e-9,
+                "case {case}: a {a}, b {b}, half {half}: exact {exact}, brute force {brute}"
+            );
+        }
+        // Both branches were tried.
+        assert!(
+            inside > 100 && inside < 1900,
+            "{inside} segments enter their box"
+        );
     }
 }

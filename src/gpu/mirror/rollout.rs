@@ -654,3 +654,46 @@ fn value_features(k: &Bindings, s: &Private, goal: Vec3, wr: Vec3, wl: Vec3) -> 
     }
     value::pack_features(&x)
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::{DMat3, DVec3, Vec3};
+    use rand::{Rng, SeedableRng};
+
+    use crate::dynamics::contact::{box_signed_distance, deepest_t as exact};
+
+    /// The kernel's golden-section search along a segment (in f32, 24 steps)
+    /// finds the least distance to the box that the f64 reference's exact
+    /// query finds, to a hundredth of a millimetre (segments and boxes of the
+    /// scenes' sizes, metres).
+    #[test]
+    fn the_kernels_segment_search_finds_the_exact_minimum() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        for case in 0..5000 {
+            let mut v = |lo: f64, hi: f64| {
+                DVec3::new(
+                    rng.random_range(lo..hi),
+                    rng.random_range(lo..hi),
+                    rng.random_range(lo..hi),
+                )
+            };
+            let half = v(0.005, 0.8);
+            let a = v(-1.0, 1.0);
+            let b = if case % 3 == 0 {
+                DVec3::new(a.x + 0.3, a.y, a.z)
+            } else {
+                v(-1.0, 1.0)
+            };
+            let at =
+                |t: f64| box_signed_distance(a + (b - a) * t, DVec3::ZERO, DMat3::IDENTITY, half).0;
+            let f32v = |p: DVec3| Vec3::new(p.x as f32, p.y as f32, p.z as f32);
+            let (fa, fb) = (at(0.0) as f32, at(1.0) as f32);
+            let t = super::deepest_t(f32v(a), f32v(b), fa, fb, f32v(half)) as f64;
+            let (mirror, reference) = (at(t), at(exact(a, b, half)));
+            assert!(
+                (mirror - reference).abs() < 1e-5,
+                "case {case}: a {a}, b {b}, half {half}: {mirror} against {reference}"
+            );
+        }
+    }
+}
