@@ -58,7 +58,7 @@ fn inside(p: DVec3, half: DVec3) -> bool {
 /// Whether the segment a → b meets the axis-aligned box −half…half (the slab
 /// method: the segment's parameter interval inside each pair of faces, the
 /// three intersected).
-fn segment_meets_box(a: DVec3, b: DVec3, half: DVec3) -> bool {
+pub fn segment_meets_box(a: DVec3, b: DVec3, half: DVec3) -> bool {
     let (mut enter, mut leave) = (0.0_f64, 1.0_f64);
     for axis in 0..3 {
         let (from, step, h) = (a[axis], b[axis] - a[axis], half[axis]);

@@ -191,21 +191,7 @@ fn occluded(model: &Model, d: &Data, eye: DVec3, point: DVec3) -> bool {
         if b.x.abs() <= half_size.x && b.y.abs() <= half_size.y && b.z <= half_size.z + 0.1 {
             return false;
         }
-        // Slabs: the segment a + t (b − a), t in [0, 1], inside all three.
-        let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
-        for k in 0..3 {
-            let (p, q, h) = (a[k], b[k] - a[k], half_size[k]);
-            if q.abs() < 1e-12 {
-                if p.abs() > h {
-                    return false;
-                }
-                continue;
-            }
-            let (t0, t1) = ((-h - p) / q, (h - p) / q);
-            lo = lo.max(t0.min(t1));
-            hi = hi.min(t0.max(t1));
-        }
-        lo < hi
+        crate::scene::passage::segment_meets_box(a, b, half_size)
     })
 }
 
