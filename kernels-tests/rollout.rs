@@ -48,6 +48,7 @@ fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
         horizon: horizon as u32,
         seed: 1234,
         weights: [1.0, 0.5, 0.01, 0.001],
+        speed_weight: 0.02,
         path_sample: Some(0),
         final_states: true,
         control_skip: 1,
@@ -318,6 +319,68 @@ fn mirror_follows_the_f64_reference() {
                     );
                 }
             }
+        }
+    }
+}
+
+/// The speed term by hand: with only p5 set, the noise-free rollout's cost
+/// is p5 × Σ over physics steps of both wrists' squared finite-difference
+/// speeds, from the wrists of the start state (the f64 reference's
+/// kinematics) through the path the kernel records at every step; on the
+/// device as on the mirror.
+#[test]
+fn the_speed_cost_sums_both_wrists_squared_speeds() {
+    let (scene, setup) = setup("standing");
+    let model = &scene.model;
+    let mut batch = batch(model, &scene.targets);
+    batch.weights = [0.0; 4];
+    batch.speed_weight = 0.25;
+    let h = model.options.timestep;
+    let sites = [
+        model.site_id("wrist_r").expect("wrist_r"),
+        model.site_id("wrist_l").expect("wrist_l"),
+    ];
+    let (nv, steps) = (model.nv(), batch.horizon as usize);
+    let mut outputs = vec![(
+        "mirror",
+        setup.mirror(&batch, Split::WHOLE).expect("mirror"),
+    )];
+    if let Some(ctx) = device() {
+        let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
+        let gpu = kernel
+            .run(&ctx, &setup, &batch, None)
+            .unwrap_or_else(|e| panic!("{e}"));
+        outputs.push(("device", gpu));
+    }
+    for (what, out) in outputs {
+        for pair in 0..2 * batch.goals.len() {
+            let item = pair / batch.goals.len();
+            let mut d = Data::new(model);
+            for j in 0..nv {
+                d.qpos[j] = f64::from(batch.starts[item * 2 * nv + j]);
+                d.qvel[j] = f64::from(batch.starts[item * 2 * nv + nv + j]);
+            }
+            bodygen::dynamics::kinematics(model, &mut d);
+            let mut last = sites.map(|s| d.site_xpos[s]);
+            let mut by_hand = 0.0;
+            for t in 0..steps {
+                let p = &out.paths[(pair * steps + t) * 6..(pair * steps + t + 1) * 6];
+                for (w, at) in last.iter_mut().zip([0, 3]) {
+                    let now = glam::DVec3::new(p[at].into(), p[at + 1].into(), p[at + 2].into());
+                    by_hand += ((now - *w) / h).length_squared();
+                    *w = now;
+                }
+            }
+            by_hand *= f64::from(batch.speed_weight);
+            let cost = f64::from(out.costs[pair * batch.samples as usize]);
+            assert!(
+                by_hand > 0.01,
+                "{what} pair {pair}: the wrists hardly move ({by_hand})"
+            );
+            assert!(
+                (cost - by_hand).abs() <= 2e-3 * by_hand,
+                "{what} pair {pair}: cost {cost}, by hand {by_hand}"
+            );
         }
     }
 }

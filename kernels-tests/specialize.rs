@@ -91,6 +91,7 @@ fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
         horizon: horizon as u32,
         seed: 4321,
         weights: [1.0, 0.5, 0.01, 0.001],
+        speed_weight: 0.02,
         path_sample: Some(0),
         final_states: true,
         control_skip: 1,
@@ -249,6 +250,7 @@ fn the_batch_exercises_contacts_and_the_value() {
             "{env}: the value counts"
         );
         batch.weights = [0.0, 0.0, 0.0, 1.0];
+        batch.speed_weight = 0.0;
         let contact = plain.mirror(&batch, SPLIT).expect("mirror");
         let touching = contact.costs.iter().filter(|&&c| c > 0.0).count();
         eprintln!(

@@ -587,6 +587,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let record = sample == params.path_sample;
     // Each step ends with the kinematics of its new state, which the next step starts from.
     kinematics();
+    // The wrists where the step before ended, for their speed (m/s).
+    var last = site_positions();
     let skip = max(params.control_skip, 1u);
     for (var t = params.step_offset; t < params.step_offset + params.steps; t++) {
         // The nominal control (and its noise) of this physics step.
@@ -607,8 +609,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let wl = sites[1];
         let head = sites[2];
         let d = min(reach_distance(wr, goal), reach_distance(wl, goal));
+        let vr = (wr - last[0]) / h;
+        let vl = (wl - last[1]) / h;
+        last = sites;
         let w = params.weights;
-        cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact;
+        cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact
+            + params.speed_weight * (dot(vr, vr) + dot(vl, vl));
         if record && (t + 1u) % skip == 0u {
             let at = (pair_index * params.horizon + control) * 6u;
             paths[at] = wr.x; paths[at + 1u] = wr.y; paths[at + 2u] = wr.z;

@@ -170,6 +170,7 @@ fn spread_like_rollouts(
         horizon: plan.horizon,
         seed: plan.seed ^ 0x5eed,
         weights: plan.weights,
+        speed_weight: plan.speed_weight,
         path_sample: None,
         final_states: true,
         control_skip: plan.control_skip,
@@ -552,6 +553,7 @@ pub fn train(
         horizon: config.plan.horizon,
         control_skip: config.plan.control_skip,
         weights: config.plan.weights,
+        speed_weight: config.plan.speed_weight,
         covers,
         notes: training_notes(config, &report),
     };

@@ -57,7 +57,10 @@ struct Params {
     // Controls between the noise's knots (0 or 1: white noise, one draw per
     // control; see control_noise).
     noise_knots: u32,
-    _pad_share2: u32,
+    // Cost per physics step of each wrist's squared speed, per (m/s)²
+    // (p5): what a movement pays for its speed, so the planner's reach takes
+    // as long as a person's instead of as little as the distance cost allows.
+    speed_weight: f32,
     // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.
     timestep: f32,
     contact_k: f32,

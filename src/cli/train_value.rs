@@ -30,6 +30,10 @@ pub struct TrainValueArgs {
     /// Adam passes over the samples, per member and round.
     #[arg(long, default_value_t = 150)]
     epochs: usize,
+    /// The planner's cost p5 per physics step of each wrist's squared
+    /// speed, per (m/s)² (the value is the cost to go under it).
+    #[arg(long, default_value_t = crate::planner::PlanConfig::default().speed_weight)]
+    speed_weight: f32,
     /// Seed of samples, weights and noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -50,6 +54,10 @@ impl From<&TrainValueArgs> for TrainConfig {
             rounds: args.rounds,
             epochs: args.epochs,
             seed: args.seed,
+            plan: crate::planner::PlanConfig {
+                speed_weight: args.speed_weight,
+                ..TrainConfig::default().plan
+            },
             ..Default::default()
         }
     }

@@ -39,6 +39,8 @@ pub struct RolloutBatch {
     /// Cost weights p1 (wrist distance, per m), p2 (head height, per m),
     /// p3 (effort, per squared control), p4 (contact, per N), summed over steps.
     pub weights: [f32; 4],
+    /// Cost p5 per physics step of each wrist's squared speed, per (m/s)².
+    pub speed_weight: f32,
     /// The sample that runs noise-free and whose wrist paths are recorded.
     pub path_sample: Option<u32>,
     /// Whether to read back every rollout's final state.
@@ -231,6 +233,7 @@ impl RolloutSetup {
         p.goals = batch.goals.len() as u32;
         p.seed = batch.seed;
         p.weights = batch.weights;
+        p.speed_weight = batch.speed_weight;
         p.path_sample = batch.path_sample.unwrap_or(NONE);
         p.control_skip = batch.control_skip.max(1);
         if batch.starts_per_pair {

@@ -39,6 +39,11 @@ pub struct PlanConfig {
     /// Cost weights per physics step: p1 wrist distance (per m), p2 head height
     /// (per m), p3 effort (per squared control), p4 contact (per N).
     pub weights: [f32; 4],
+    /// p5: cost per physics step of each wrist's squared speed, per (m/s)².
+    /// Distance paid at every step makes a reach a race whatever the
+    /// effort costs (the arm stops short before it slows); paying for speed
+    /// too makes the planner trade time against it, as a person does.
+    pub speed_weight: f32,
     /// q: executed controls.
     pub executed: u32,
     /// Seed of the noise.
@@ -83,6 +88,7 @@ impl Default for PlanConfig {
             platform_noise: 1.0,
             iterations: 1,
             weights: [5.0, 0.1, 0.001, 0.0005],
+            speed_weight: 0.0,
             executed: 10,
             seed: 1,
             value_weight: 1.0,

@@ -112,6 +112,8 @@ pub struct ValueMeta {
     pub control_skip: u32,
     /// p1–p4 of the rollout cost.
     pub weights: [f32; 4],
+    /// p5, the cost of the wrists' squared speed (0 in files written before it existed).
+    pub speed_weight: f32,
     /// Controls after the horizon that the value covers (fitted rounds × horizon).
     pub covers: u32,
     /// Everything else worth keeping (seed, sizes, held-out errors), as text.
@@ -338,6 +340,7 @@ impl ValueEnsemble {
                 "weights".into(),
                 meta.weights.map(|w| w.to_string()).join(","),
             ),
+            ("speed_weight".into(), meta.speed_weight.to_string()),
             ("kappa".into(), self.kappa.to_string()),
             (
                 "features".into(),
@@ -428,6 +431,7 @@ impl ValueEnsemble {
             "control_skip",
             "covers",
             "weights",
+            "speed_weight",
             "kappa",
             "features",
         ];
@@ -457,6 +461,18 @@ impl ValueEnsemble {
                 horizon: number("horizon")?,
                 control_skip: number("control_skip")?,
                 weights,
+                speed_weight: match info.get("speed_weight") {
+                    None => 0.0,
+                    Some(v) => v
+                        .parse()
+                        .ok()
+                        .filter(|w: &f32| w.is_finite() && *w >= 0.0)
+                        .ok_or_else(|| {
+                            bad(format!(
+                                "metadata speed_weight {v:?} is not a weight (finite, ≥ 0)"
+                            ))
+                        })?,
+                },
                 covers: number("covers")?,
                 notes,
             },

@@ -603,6 +603,8 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     let record = sample == params.path_sample;
     // Each step ends with the kinematics of its new state, which the next step starts from.
     kinematics(k, s);
+    // The wrists where the step before ended, for their speed (m/s).
+    let [mut last_r, mut last_l, _] = site_positions(k, s);
     let skip = params.control_skip.max(1);
     for t in params.step_offset..params.step_offset + params.steps {
         let control = t / skip;
@@ -619,8 +621,14 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
         kinematics(k, s);
         let [wr, wl, head] = site_positions(k, s);
         let d = reach_distance(params, wr, goal).min(reach_distance(params, wl, goal));
+        let vr = (wr - last_r) / params.timestep;
+        let vl = (wl - last_l) / params.timestep;
+        (last_r, last_l) = (wr, wl);
         let w = params.weights;
-        cost += w[0] * d - w[1] * (head.z - params.table_height) + w[2] * effort + w[3] * contact;
+        cost += w[0] * d - w[1] * (head.z - params.table_height)
+            + w[2] * effort
+            + w[3] * contact
+            + params.speed_weight * (vr.dot(vr) + vl.dot(vl));
         if record && (t + 1) % skip == 0 {
             let at = ((pair_index * params.horizon + control) * 6) as usize;
             io.paths[at..at + 6].copy_from_slice(&[wr.x, wr.y, wr.z, wl.x, wl.y, wl.z]);
