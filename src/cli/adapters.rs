@@ -38,5 +38,8 @@ pub fn open(adapter: Option<String>) -> Result<GpuContext, Error> {
         backends: None,
     })?;
     eprintln!("adapter: {}", describe(&ctx.info));
+    if let Some(warning) = crate::gpu::context::slow_adapter_warning(&ctx.info) {
+        eprintln!("{warning}");
+    }
     Ok(ctx)
 }

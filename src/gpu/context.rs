@@ -33,10 +33,15 @@ pub struct GpuContext {
     lost: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
-/// The instance for `request`'s backends.
-fn instance(request: &AdapterRequest) -> Result<wgpu::Instance, Error> {
+/// The instance for `request`'s backends, or for `only` when given.
+fn instance(
+    request: &AdapterRequest,
+    only: Option<wgpu::Backends>,
+) -> Result<wgpu::Instance, Error> {
     let mut desc = wgpu::InstanceDescriptor::new_without_display_handle().with_env();
-    if let Some(names) = &request.backends {
+    if let Some(only) = only {
+        desc.backends = only;
+    } else if let Some(names) = &request.backends {
         desc.backends = wgpu::Backends::from_comma_list(names);
         if desc.backends.is_empty() {
             return Err(Error::Invalid(format!(
@@ -48,16 +53,19 @@ fn instance(request: &AdapterRequest) -> Result<wgpu::Instance, Error> {
 }
 
 /// Every adapter wgpu finds for `request`'s backends, best first. Without an
-/// explicit backend, Vulkan alone is tried first (probing GL is slow and noisy
-/// on headless machines), then every backend.
+/// explicit backend, an instance of Vulkan alone is tried first, then one of
+/// every backend: merely starting the GL backend probes for a Wayland
+/// display, which on a headless machine prints "XDG_RUNTIME_DIR is invalid"
+/// twice (and is slow), so it is started only when Vulkan finds nothing.
 pub fn adapters(request: &AdapterRequest) -> Result<Vec<wgpu::Adapter>, Error> {
-    let instance = instance(request)?;
     let explicit = request.backends.is_some() || std::env::var("WGPU_BACKEND").is_ok();
     let mut found = Vec::new();
     if !explicit {
-        found = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
+        let vulkan = instance(request, Some(wgpu::Backends::VULKAN))?;
+        found = pollster::block_on(vulkan.enumerate_adapters(wgpu::Backends::VULKAN));
     }
     if found.is_empty() {
+        let instance = instance(request, None)?;
         found = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
     }
     let wanted = request
@@ -87,6 +95,24 @@ fn rank(info: &wgpu::AdapterInfo) -> (u8, u8) {
         wgpu::DeviceType::Other => 4,
     };
     (backend, kind)
+}
+
+/// A warning for an adapter far slower than the machine could likely have:
+/// a software rasteriser over OpenGL (Mesa's llvmpipe through GL, where
+/// the kernels run 5–10 times slower than on llvmpipe through Vulkan,
+/// lavapipe), naming the package that gives the fast path.
+pub fn slow_adapter_warning(info: &wgpu::AdapterInfo) -> Option<String> {
+    let software = info.device_type == wgpu::DeviceType::Cpu
+        || info.name.to_lowercase().contains("llvmpipe")
+        || info.name.to_lowercase().contains("softpipe");
+    (software && info.backend == wgpu::Backend::Gl).then(|| {
+        format!(
+            "warning: the adapter is {} through OpenGL, a software rasteriser 5–10 times slower \
+             than Mesa's software Vulkan driver (lavapipe); install it (Debian/Ubuntu: apt-get install \
+             mesa-vulkan-drivers) for the fast path, or name a GPU with --adapter",
+            info.name
+        )
+    })
 }
 
 /// One line about an adapter, for logs and `bodygen adapters`.
