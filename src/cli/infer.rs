@@ -76,6 +76,11 @@ impl InferArgs {
     /// (and `--svg`).
     pub fn run(self) -> Result<(), Error> {
         let (recording, stops) = (&self.recording, &self.stops);
+        for (flag, out) in [("--out", Some(&self.out)), ("--svg", self.svg.as_ref())] {
+            if let Some(out) = out {
+                crate::io::refuse_inputs(flag, out, [recording.as_path()])?;
+            }
+        }
         let scene = Scene::load(&self.scene, &self.actor)?;
         let rec = Recording::load(recording, self.body)?;
         let report = rec.report();

@@ -29,6 +29,7 @@ impl SimulateArgs {
     /// Steps `--model` with the rows of `--ctrl` and writes every state to `--out`.
     pub fn run(self) -> Result<(), Error> {
         let (model_path, ctrl, out) = (&self.model, &self.ctrl, &self.out);
+        crate::io::refuse_inputs("--out", out, [model_path.as_path(), ctrl.as_path()])?;
         let model = mjcf::load(model_path)?;
         for w in &model.warnings {
             eprintln!("warning: {}: {w}", model_path.display());
