@@ -332,6 +332,14 @@ fn an_unusable_configuration_is_refused() {
             antithetic: true,
             ..config.clone()
         },
+        PlanConfig {
+            weights: [f32::NAN, 0.0, 0.0, 0.0],
+            ..config.clone()
+        },
+        PlanConfig {
+            speed_weight: -1.0,
+            ..config.clone()
+        },
     ];
     for c in bad {
         let error = planner

@@ -253,7 +253,52 @@ pub fn parse_state(reader: impl std::io::Read, path: &Path, model: &Model) -> Re
                 state.qpos[j] = x;
             }
         }
+        if let Some(fault) = state_fault(model, &state) {
+            return Err(err(line, fault));
+        }
         last = Some(state);
     }
     last.ok_or_else(|| err(2, "no state row after the header".into()))
+}
+
+/// How far past its range a limited joint's position may be read, rad or m
+/// (the limits are soft: a simulated state can overshoot them a little).
+pub const RANGE_MARGIN: f64 = 0.25;
+
+/// Largest position of an unlimited joint, rad or m (a scene is a few metres).
+pub const MAX_FREE_POSITION: f64 = 100.0;
+
+/// Largest joint speed in a state, rad/s or m/s.
+pub const MAX_JOINT_SPEED: f64 = 100.0;
+
+/// Why `state` is no state of `model` a body could be in: a position past
+/// its joint's range by more than [`RANGE_MARGIN`], an unlimited one beyond
+/// [`MAX_FREE_POSITION`], or a speed beyond [`MAX_JOINT_SPEED`].
+pub fn state_fault(model: &Model, state: &State) -> Option<String> {
+    for (j, joint) in model.joints.iter().enumerate() {
+        let (q, v) = (state.qpos[j], state.qvel[j]);
+        let (lo, hi) = joint
+            .range
+            .map_or((-MAX_FREE_POSITION, MAX_FREE_POSITION), |(lo, hi)| {
+                (lo - RANGE_MARGIN, hi + RANGE_MARGIN)
+            });
+        if !(lo..=hi).contains(&q) {
+            return Some(format!(
+                "joint {} at {q:e} is outside {lo} to {hi} (its range{})",
+                joint.name,
+                if joint.range.is_some() {
+                    format!(" ± {RANGE_MARGIN}")
+                } else {
+                    String::new()
+                }
+            ));
+        }
+        if v.is_nan() || v.abs() > MAX_JOINT_SPEED {
+            return Some(format!(
+                "joint {} moves at {v:e}, faster than {MAX_JOINT_SPEED} per second",
+                joint.name
+            ));
+        }
+    }
+    None
 }

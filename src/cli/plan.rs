@@ -76,6 +76,9 @@ pub struct PlanArgs {
     /// p3 (effort, per squared control), p4 (contact, per N), per physics step.
     #[arg(long, value_delimiter = ',', default_values_t = PlanConfig::default().weights)]
     weights: Vec<f32>,
+    /// Cost p5 per physics step of each wrist's squared speed, per (m/s)².
+    #[arg(long, default_value_t = PlanConfig::default().speed_weight)]
+    speed_weight: f32,
     /// Runs per target, each with its own noise: the one whose executed
     /// reach cost least is kept (MPPI is local; which route it commits to
     /// moves with the noise).
@@ -116,6 +119,7 @@ impl TryFrom<&PlanArgs> for PlanConfig {
         })?;
         Ok(PlanConfig {
             weights,
+            speed_weight: args.speed_weight,
             noise: args.noise,
             platform_noise: args.platform_noise,
             lambda: args.lambda,
@@ -210,6 +214,11 @@ impl PlanArgs {
         };
         let mut d = Data::new(model);
         if let Some(from) = &self.from {
+            for (flag, out) in [("--out", Some(&self.out)), ("--svg", self.svg.as_ref())] {
+                if let Some(out) = out {
+                    crate::io::refuse_inputs(flag, out, [from.as_path()])?;
+                }
+            }
             let state = crate::trajectory::read_state(from, model)?;
             d.qpos = state.qpos;
             d.qvel = state.qvel;

@@ -36,7 +36,7 @@ pub struct StreamArgs {
     /// With --follow: the Panoptic body id (default: the only one).
     #[arg(long, requires = "follow")]
     body: Option<i64>,
-    /// With --follow: end after this many seconds without a new file.
+    /// With --follow: end after this many seconds without a new file (at most a day).
     #[arg(long, default_value_t = 5.0)]
     idle: f64,
     /// Write a frame's line only once its BodyGen windows are planned (every line then equals `bodygen infer`).
@@ -50,14 +50,19 @@ pub struct StreamArgs {
     stats: Option<PathBuf>,
 }
 
+/// Longest `--idle` wait, s.
+const MAX_IDLE: f64 = 86_400.0;
+
 impl TryFrom<&StreamArgs> for Source {
     type Error = Error;
 
     /// Where the frames come from, as the flags say.
     fn try_from(args: &StreamArgs) -> Result<Source, Error> {
         let idle = args.idle;
-        if !(idle.is_finite() && idle > 0.0) {
-            return Err(Error::Usage(format!("--idle {idle}: seconds > 0")));
+        if !(idle > 0.0 && idle <= MAX_IDLE) {
+            return Err(Error::Usage(format!(
+                "--idle {idle:e}: needs seconds > 0 and ≤ {MAX_IDLE} (a day)"
+            )));
         }
         Ok(match (&args.replay, &args.follow) {
             (Some(path), _) => Source::Replay {

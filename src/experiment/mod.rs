@@ -114,6 +114,13 @@ pub enum Positions {
     EndPoints,
 }
 
+/// Largest inverse temperature (θ, β, β3) an experiment takes: far beyond
+/// where every posterior is already one-hot.
+pub const MAX_TEMPERATURE: f64 = 1e4;
+
+/// Most frames a window, history or shift count may span (10 s at 30 fps).
+pub const MAX_FRAMES: usize = 300;
+
 /// Settings of the four models.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -161,6 +168,9 @@ pub struct Models {
     /// head height (per m), p3 effort (per squared control), p4 contact (per N).
     /// The shipped value ensembles were trained with the default weights.
     pub bodygen_weights: [f32; 4],
+    /// BodyGen's cost per physics step of each wrist's squared speed, per
+    /// (m/s)² ([`crate::planner::PlanConfig::speed_weight`]).
+    pub bodygen_speed_weight: f32,
     /// Use the shipped value ensemble for each actor and environment.
     pub bodygen_value: bool,
     /// How planned paths meet the observed frames (`matched` or `clock`).
@@ -195,6 +205,7 @@ impl Default for Models {
             bodygen_lambda: b.plan.lambda,
             bodygen_relative_lambda: b.plan.relative_lambda.unwrap_or(0.0),
             bodygen_weights: b.plan.weights,
+            bodygen_speed_weight: b.plan.speed_weight,
             bodygen_value: true,
             bodygen_timing: b.timing,
             bodygen_common_noise: b.common_noise,
@@ -204,6 +215,81 @@ impl Default for Models {
 }
 
 impl Models {
+    /// Every setting within the range where it means something: an error
+    /// naming the first that is not (the heuristics' and BodyGen's counts
+    /// bounded, so that no setting makes a run allocate or loop without end).
+    pub fn check(&self) -> Result<(), String> {
+        let positive = |name: &str, x: f64, most: f64| -> Result<(), String> {
+            if x.is_finite() && x > 0.0 && x <= most {
+                Ok(())
+            } else {
+                Err(format!("{name} = {x}: needs a number > 0 and ≤ {most}"))
+            }
+        };
+        let count = |name: &str, n: usize, least: usize, most: usize| -> Result<(), String> {
+            if (least..=most).contains(&n) {
+                Ok(())
+            } else {
+                Err(format!("{name} = {n}: needs {least} to {most}"))
+            }
+        };
+        positive("distance_theta", self.distance_theta, MAX_TEMPERATURE)?;
+        positive("linh_beta", self.linh_beta, MAX_TEMPERATURE)?;
+        positive("paramh_beta", self.paramh_beta, MAX_TEMPERATURE)?;
+        positive("bodygen_beta3", self.bodygen_beta3, MAX_TEMPERATURE)?;
+        count("linh_history", self.linh_history, 2, MAX_FRAMES)?;
+        count("paramh_history", self.paramh_history, 3, MAX_FRAMES)?;
+        count("linh_shifts", self.linh_shifts, 0, MAX_FRAMES)?;
+        count("paramh_shifts", self.paramh_shifts, 0, MAX_FRAMES)?;
+        if self.bodygen_q.is_empty() {
+            return Err("bodygen_q = []: needs at least one window length".into());
+        }
+        for (i, &q) in self.bodygen_q.iter().enumerate() {
+            count("bodygen_q", q, 1, MAX_FRAMES)?;
+            if self.bodygen_q[..i].contains(&q) {
+                return Err(format!("bodygen_q: {q} is listed twice"));
+            }
+        }
+        count("bodygen_runs", self.bodygen_runs as usize, 1, 64)?;
+        count("bodygen_samples", self.bodygen_samples as usize, 1, 1 << 16)?;
+        count("bodygen_horizon", self.bodygen_horizon as usize, 1, 1000)?;
+        count(
+            "bodygen_iterations",
+            self.bodygen_iterations as usize,
+            1,
+            100,
+        )?;
+        positive("bodygen_noise", self.bodygen_noise, 10.0)?;
+        if !(self.bodygen_platform_noise.is_finite()
+            && (0.0..=10.0).contains(&self.bodygen_platform_noise))
+        {
+            return Err(format!(
+                "bodygen_platform_noise = {}: needs 0 to 10",
+                self.bodygen_platform_noise
+            ));
+        }
+        positive("bodygen_lambda", f64::from(self.bodygen_lambda), 1e6)?;
+        if !(self.bodygen_relative_lambda.is_finite()
+            && (0.0..=100.0).contains(&self.bodygen_relative_lambda))
+        {
+            return Err(format!(
+                "bodygen_relative_lambda = {}: needs 0 (λ in cost units) to 100",
+                self.bodygen_relative_lambda
+            ));
+        }
+        if let Some(w) = self
+            .bodygen_weights
+            .iter()
+            .chain([&self.bodygen_speed_weight])
+            .find(|w| !w.is_finite() || **w < 0.0)
+        {
+            return Err(format!(
+                "bodygen_weights and bodygen_speed_weight: {w} is not a weight (finite, ≥ 0)"
+            ));
+        }
+        Ok(())
+    }
+
     /// The three heuristics with these settings.
     pub fn heuristics(&self) -> [Heuristic; 3] {
         [
@@ -244,6 +330,7 @@ impl Models {
                 relative_lambda: (self.bodygen_relative_lambda != 0.0)
                     .then_some(self.bodygen_relative_lambda),
                 weights: self.bodygen_weights,
+                speed_weight: self.bodygen_speed_weight,
                 antithetic: self.bodygen_antithetic,
                 ..b.plan
             },
@@ -321,6 +408,51 @@ impl Experiment {
         if self.stops.is_empty() || self.conditions.is_empty() {
             return Err(bad("needs stops and at least one condition".into()));
         }
+        if let Some(w) = self.stops.windows(2).find(|w| w[1] <= w[0]) {
+            return Err(bad(format!("stops must increase: {} then {}", w[0], w[1])));
+        }
+        for c in &self.conditions {
+            let shifted =
+                [self.stops[0], self.stops[self.stops.len() - 1]].map(|s| s + c.stop_shift);
+            if !shifted.iter().all(|s| (0.0..=1.0).contains(s)) {
+                return Err(bad(format!(
+                    "condition {}: stop_shift {} moves the stops to {} … {}, outside 0 to 1",
+                    c.environment, c.stop_shift, shifted[0], shifted[1]
+                )));
+            }
+            if let Some(a) = c
+                .actors
+                .iter()
+                .enumerate()
+                .find(|(i, a)| c.actors[..*i].contains(a))
+            {
+                return Err(bad(format!(
+                    "condition {}: actor {} is listed twice",
+                    c.environment, a.1
+                )));
+            }
+            if let Some(targets) = &c.targets {
+                if targets.is_empty() {
+                    return Err(bad(format!(
+                        "condition {}: targets = [] leaves no trials (leave it out for all {TARGET_COUNT})",
+                        c.environment
+                    )));
+                }
+                if let Some(t) = targets
+                    .iter()
+                    .enumerate()
+                    .find(|(i, t)| targets[..*i].contains(t))
+                {
+                    return Err(bad(format!(
+                        "condition {}: target {} is listed twice",
+                        c.environment, t.1
+                    )));
+                }
+            }
+        }
+        self.models
+            .check()
+            .map_err(|m| bad(format!("[models] {m}")))?;
         for c in &self.conditions {
             if let Some(t) = c
                 .targets
@@ -342,21 +474,6 @@ impl Experiment {
         {
             return Err(bad(format!(
                 "distractors {min} to {max}: need min ≤ max ≤ 8 (non-adjacent targets in a 3 × 6 grid)"
-            )));
-        }
-        if self.models.bodygen_q.contains(&0) || self.models.bodygen_runs == 0 {
-            return Err(bad(
-                "bodygen_q must be ≥ 1 frame and bodygen_runs ≥ 1".into()
-            ));
-        }
-        if let Some(w) = self
-            .models
-            .bodygen_weights
-            .iter()
-            .find(|w| !w.is_finite() || **w < 0.0)
-        {
-            return Err(bad(format!(
-                "bodygen_weights: {w} is not a weight (finite, ≥ 0)"
             )));
         }
         Ok(())

@@ -30,6 +30,10 @@ use super::stimuli::{Family, Stimuli};
 use crate::error::Error;
 use crate::stats::{bootstrap_mean, mean, pearson};
 
+/// Most bootstrap resamples per interval (100 000 already gives the 2.5 %
+/// quantile to a few parts in a thousand; more only fills memory).
+pub const MAX_BOOTSTRAP: usize = 100_000;
+
 /// Settings of an analysis.
 #[derive(Clone, Copy, Debug)]
 pub struct FitOptions {
@@ -205,6 +209,12 @@ pub fn analyse(
     truth: Option<&[Subject]>,
     options: &FitOptions,
 ) -> Result<FitReport, Error> {
+    if !(1..=MAX_BOOTSTRAP).contains(&options.bootstrap) {
+        return Err(Error::Usage(format!(
+            "bootstrap {}: needs 1 to {MAX_BOOTSTRAP} resamples",
+            options.bootstrap
+        )));
+    }
     let families = stimuli.families();
     let obs = &answers.observations;
     let conditions = stimuli.conditions();

@@ -120,6 +120,9 @@ pub fn reference_beta(stimuli: &Stimuli, family: Family, g: usize) -> f64 {
     1.0 / spreads[spreads.len() / 2]
 }
 
+/// Most simulated observers in one call (each answers every stimulus).
+pub const MAX_SUBJECTS: usize = 100_000;
+
 /// Simulates `subjects` observers of `stimuli` mixed as `mix`.
 pub fn simulate(
     stimuli: &Stimuli,
@@ -127,6 +130,11 @@ pub fn simulate(
     mix: &Mix,
     seed: u64,
 ) -> Result<(Vec<Subject>, Vec<Response>), Error> {
+    if !(1..=MAX_SUBJECTS).contains(&subjects) {
+        return Err(Error::Usage(format!(
+            "{subjects} subjects: needs 1 to {MAX_SUBJECTS}"
+        )));
+    }
     for (f, _) in &mix.0 {
         if !stimuli.grids.contains_key(f) {
             return Err(Error::Invalid(format!(

@@ -129,14 +129,24 @@ impl Parabola {
     }
 }
 
-/// Least-squares parabola per axis through `points` sampled at `times` (s).
+/// Sweeps nalgebra's SVD may take before it gives up: a 3-column design
+/// converges in a few dozen; without a cap, one with huge or non-finite
+/// entries never does.
+const SVD_MAX_SWEEPS: usize = 1000;
+
+/// Least-squares parabola per axis through `points` sampled at `times` (s);
+/// `None` when there are fewer than three, the design is not finite (times
+/// so large that their squares overflow), or its SVD does not converge.
 pub fn fit_parabola(points: &[DVec3], times: &[f64]) -> Option<Parabola> {
     if points.len() < 3 || points.len() != times.len() {
         return None;
     }
     let n = points.len();
     let design = nalgebra::DMatrix::from_fn(n, 3, |i, j| times[i].powi(2 - j as i32));
-    let svd = design.svd(true, true);
+    if design.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let svd = nalgebra::SVD::try_new(design, true, true, f64::EPSILON, SVD_MAX_SWEEPS)?;
     let mut coef = [DVec3::ZERO; 3];
     for axis in 0..3 {
         let y = nalgebra::DVector::from_fn(n, |i, _| points[i][axis]);
@@ -407,6 +417,15 @@ mod tests {
         // Behind the hand: the distance to the ray's start.
         assert!((ray.distance(DVec3::new(0.0, 0.3, 0.0)) - 0.5).abs() < 1e-12);
         assert!(fit_line(&[DVec3::ONE; 4]).is_none());
+    }
+
+    #[test]
+    fn a_parabola_through_overflowing_times_is_no_fit() {
+        let points = [DVec3::X, DVec3::Y, DVec3::Z, DVec3::ONE];
+        let huge = [-3e155, -2e155, -1e155, 0.0];
+        assert!(fit_parabola(&points, &huge).is_none());
+        let nan = [-0.1, f64::NAN, -0.03, 0.0];
+        assert!(fit_parabola(&points, &nan).is_none());
     }
 
     #[test]

@@ -130,6 +130,14 @@ impl Planner {
                 ),
             ),
             (
+                !config.weights.iter().all(|w| *w >= 0.0 && w.is_finite()),
+                format!("weights {:?} (finite, at least 0)", config.weights),
+            ),
+            (
+                !(config.speed_weight >= 0.0 && config.speed_weight.is_finite()),
+                format!("speed weight {} (finite, at least 0)", config.speed_weight),
+            ),
+            (
                 !(config.noise >= 0.0 && config.noise.is_finite()),
                 format!("noise {} (finite, at least 0)", config.noise),
             ),

@@ -21,6 +21,17 @@
 //! A joint whose confidence is below the threshold (default 0.1) or that is
 //! absent counts as missing; a frame without the chosen body is a dropped
 //! frame. Both are kept (as `None`) and counted in [`Recording::report`].
+//! A recording in which fewer than [`MIN_USABLE_FRAMES`] frames show a wrist
+//! is refused ([`Recording::load`]): every model would otherwise answer from
+//! the inverse kinematics' rest pose, which is no observation at all.
+//!
+//! # What is refused where it is read
+//! A position more than [`MAX_COORDINATE`] from the origin (a scene is a
+//! few metres across), a confidence outside 0–1 (Panoptic writes −1 for a
+//! joint it did not reconstruct: missing), a frame number that is not a
+//! whole number ≥ 0 or does not increase, a time that does not increase, and
+//! a recording longer than [`MAX_DURATION`]. Times are made relative to the
+//! first frame in both formats.
 
 use std::path::{Path, PathBuf};
 
@@ -75,6 +86,28 @@ pub mod joint {
 pub const PANOPTIC_FPS: f64 = 29.97;
 /// Default confidence below which a joint counts as missing.
 pub const MIN_CONFIDENCE: f64 = 0.1;
+
+/// Farthest a keypoint may be from the world origin, m.
+pub const MAX_COORDINATE: f64 = 100.0;
+
+/// Longest recording read, s (an hour: a reach takes seconds, and every
+/// model's cost grows with the frames).
+pub const MAX_DURATION: f64 = 3600.0;
+
+/// Fewest frames showing a wrist that a recording needs.
+pub const MIN_USABLE_FRAMES: usize = 2;
+
+/// Why a keypoint cannot be read: a position out of [`MAX_COORDINATE`], or a
+/// confidence outside `lowest`–1.
+pub(crate) fn keypoint_fault(position: [f64; 3], confidence: f64, lowest: f64) -> Option<String> {
+    if let Some(x) = position.iter().find(|x| x.abs() > MAX_COORDINATE) {
+        return Some(format!(
+            "coordinate {x:e} m is more than {MAX_COORDINATE} m from the origin"
+        ));
+    }
+    (!(lowest..=1.0).contains(&confidence))
+        .then(|| format!("confidence {confidence} is outside {lowest}–1"))
+}
 
 /// One observed keypoint: position (m, world frame) and confidence (0–1).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -177,8 +210,15 @@ pub fn panoptic_frame(
             e.column()
         ))
     })?;
+    let ids: Vec<i64> = parsed.bodies.iter().map(|b| b.id).collect();
+    if let Some(twice) = ids
+        .iter()
+        .enumerate()
+        .find(|(i, id)| ids[..*i].contains(id))
+    {
+        return Err(bad(format!("body id {} is given twice", twice.1)));
+    }
     if chosen.is_none() {
-        let ids: Vec<i64> = parsed.bodies.iter().map(|b| b.id).collect();
         match ids.as_slice() {
             [] => {}
             [one] => *chosen = Some(*one),
@@ -206,10 +246,14 @@ pub fn panoptic_frame(
             if v.iter().any(|x| !x.is_finite()) {
                 return Err(bad(format!("joint {} is not finite", JOINTS[k])));
             }
+            let position = from_panoptic_cm(v[0], v[1], v[2]);
+            if let Some(fault) = keypoint_fault(position.to_array(), v[3], -1.0) {
+                return Err(bad(format!("joint {}: {fault}", JOINTS[k])));
+            }
             if v[3] >= min_confidence {
                 *slot = Some(Keypoint {
-                    position: from_panoptic_cm(v[0], v[1], v[2]),
-                    confidence: v[3].min(1.0),
+                    position,
+                    confidence: v[3],
                 });
             }
         }
@@ -224,12 +268,40 @@ pub fn panoptic_frame(
 impl Recording {
     /// Reads a recording: a Panoptic folder, or a compact CSV file. `body`
     /// picks the Panoptic body id (default: the only one, else an error listing them).
+    /// Refuses one in which fewer than [`MIN_USABLE_FRAMES`] frames show a wrist.
     pub fn load(path: &Path, body: Option<i64>) -> Result<Recording, Error> {
-        if path.is_dir() {
-            Self::load_panoptic(path, body, MIN_CONFIDENCE)
+        let rec = if path.is_dir() {
+            Self::load_panoptic(path, body, MIN_CONFIDENCE)?
         } else {
-            Self::load_compact(path)
+            Self::load_compact(path)?
+        };
+        rec.check_usable()?;
+        Ok(rec)
+    }
+
+    /// Frames showing at least one wrist.
+    pub fn usable_frames(&self) -> usize {
+        self.frames
+            .iter()
+            .filter(|f| f.joints[joint::L_WRIST].is_some() || f.joints[joint::R_WRIST].is_some())
+            .count()
+    }
+
+    /// An error unless at least [`MIN_USABLE_FRAMES`] frames show a wrist,
+    /// saying how many did and why the others did not.
+    pub fn check_usable(&self) -> Result<(), Error> {
+        let usable = self.usable_frames();
+        if usable >= MIN_USABLE_FRAMES {
+            return Ok(());
         }
+        Err(Error::Invalid(format!(
+            "{}: {usable} of {} frames show a wrist with confidence ≥ {MIN_CONFIDENCE} \
+             ({}), and inference needs at least {MIN_USABLE_FRAMES}: there is too little \
+             observed to answer from",
+            self.source.display(),
+            self.frames.len(),
+            self.report()
+        )))
     }
 
     /// Reads a Panoptic folder of `body3DScene_<frame>.json` files.
@@ -254,18 +326,40 @@ impl Recording {
         }
         files.sort();
         let mut chosen = body;
-        let mut frames = Vec::with_capacity(files.len());
+        let mut frames: Vec<Frame> = Vec::with_capacity(files.len());
         for (index, path) in &files {
-            frames.push(panoptic_frame(path, *index, &mut chosen, min_confidence)?);
+            let frame = panoptic_frame(path, *index, &mut chosen, min_confidence)?;
+            if let Some(last) = frames.last()
+                && frame.time <= last.time
+            {
+                return Err(Error::Invalid(format!(
+                    "{} (frame {index}): its time {} s does not come after frame {}'s {} s",
+                    path.display(),
+                    frame.time,
+                    last.index,
+                    last.time
+                )));
+            }
+            frames.push(frame);
         }
-        let t0 = frames[0].time;
-        for f in &mut frames {
-            f.time -= t0;
+        if let Some(id) = body
+            && frames.iter().all(|f| f.joints.iter().all(Option::is_none))
+        {
+            let seen = panoptic_bodies(&files)?;
+            if !seen.contains(&id) {
+                return Err(Error::Invalid(format!(
+                    "{}: body {id} is in none of its {} frames (bodies there: {seen:?})",
+                    dir.display(),
+                    frames.len(),
+                )));
+            }
         }
-        Ok(Recording {
+        let mut rec = Recording {
             source: dir.to_path_buf(),
             frames,
-        })
+        };
+        rec.relative_to_first()?;
+        Ok(rec)
     }
 
     /// Reads bodygen's compact CSV.
@@ -318,8 +412,14 @@ impl Recording {
                 }
                 Ok(Some(x))
             };
-            let index =
-                num(0)?.ok_or_else(|| err(line, "the frame number is missing".into()))? as u64;
+            let index = num(0)?.ok_or_else(|| err(line, "the frame number is missing".into()))?;
+            if !(index >= 0.0 && index.fract() == 0.0 && index < 2f64.powi(53)) {
+                return Err(err(
+                    line,
+                    format!("frame number {index} is not a whole number ≥ 0"),
+                ));
+            }
+            let index = index as u64;
             let time = num(1)?.ok_or_else(|| err(line, "the time is missing".into()))?;
             let mut joints = [None; 19];
             for (j, slot) in joints.iter_mut().enumerate() {
@@ -327,14 +427,31 @@ impl Recording {
                 if let (Some(x), Some(y), Some(z), Some(conf)) =
                     (num(c)?, num(c + 1)?, num(c + 2)?, num(c + 3)?)
                 {
-                    *slot = Some(Keypoint {
-                        position: DVec3::new(x, y, z),
-                        confidence: conf,
-                    });
+                    if let Some(fault) = keypoint_fault([x, y, z], conf, 0.0) {
+                        return Err(err(line, format!("{}: {fault}", JOINTS[j])));
+                    }
+                    if conf >= MIN_CONFIDENCE {
+                        *slot = Some(Keypoint {
+                            position: DVec3::new(x, y, z),
+                            confidence: conf,
+                        });
+                    }
                 }
             }
-            if frames.last().is_some_and(|f: &Frame| f.time > time) {
-                return Err(err(line, "time goes backwards".into()));
+            if let Some(last) = frames.last() {
+                let last: &Frame = last;
+                if index <= last.index {
+                    return Err(err(
+                        line,
+                        format!("frame {index} does not come after frame {}", last.index),
+                    ));
+                }
+                if time <= last.time {
+                    return Err(err(
+                        line,
+                        format!("time {time} s does not come after {} s", last.time),
+                    ));
+                }
             }
             frames.push(Frame {
                 index,
@@ -345,10 +462,12 @@ impl Recording {
         if frames.is_empty() {
             return Err(err(2, "no frames".into()));
         }
-        Ok(Recording {
+        let mut rec = Recording {
             source: path.to_path_buf(),
             frames,
-        })
+        };
+        rec.relative_to_first()?;
+        Ok(rec)
     }
 
     /// Writes bodygen's compact CSV (atomically).
@@ -423,10 +542,48 @@ impl Recording {
         }
     }
 
+    /// Times from the first frame on; an error if the recording lasts
+    /// longer than [`MAX_DURATION`] (or so long that its times lose their
+    /// order once made relative).
+    fn relative_to_first(&mut self) -> Result<(), Error> {
+        let duration = self.duration();
+        if duration > MAX_DURATION {
+            return Err(Error::Invalid(format!(
+                "{}: it lasts {duration:e} s, more than the {MAX_DURATION} s bodygen reads",
+                self.source.display()
+            )));
+        }
+        let t0 = self.frames[0].time;
+        for f in &mut self.frames {
+            f.time -= t0;
+        }
+        if let Some(w) = self.frames.windows(2).find(|w| w[1].time <= w[0].time) {
+            return Err(Error::Invalid(format!(
+                "{}: frames {} and {} are at the same time once made relative to the first frame",
+                self.source.display(),
+                w[0].index,
+                w[1].index
+            )));
+        }
+        Ok(())
+    }
+
     /// Duration from the first to the last frame, s.
     pub fn duration(&self) -> f64 {
         self.frames.last().map_or(0.0, |f| f.time) - self.frames.first().map_or(0.0, |f| f.time)
     }
+}
+
+/// Every body id in a Panoptic folder's frames (to name them when a chosen one is in none).
+fn panoptic_bodies(files: &[(u64, PathBuf)]) -> Result<std::collections::BTreeSet<i64>, Error> {
+    let mut seen = std::collections::BTreeSet::new();
+    for (_, path) in files {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        if let Ok(parsed) = serde_json::from_str::<PanopticFrame>(&text) {
+            seen.extend(parsed.bodies.iter().map(|b| b.id));
+        }
+    }
+    Ok(seen)
 }
 
 fn compact_header() -> Vec<String> {

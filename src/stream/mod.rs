@@ -34,7 +34,7 @@ use crate::error::Error;
 use crate::heuristics::Heuristic;
 use crate::ik::{FITTED, IkOptions, IkTracker, smoothed_velocity};
 use crate::inference::{BodyGenConfig, Evidence, Observer, Window, posterior_of_sums};
-use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint};
+use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint, keypoint_fault};
 use crate::scene::Scene;
 
 /// One frame as it arrives: time (s) and keypoints (m, world frame).
@@ -50,7 +50,34 @@ pub struct InputFrame {
 #[serde(deny_unknown_fields)]
 struct FrameLine {
     time: f64,
-    joints: BTreeMap<String, Vec<f64>>,
+    joints: Entries,
+}
+
+/// A JSON object's entries in the order given, duplicates kept (a map would
+/// keep the last of a joint given twice without a word).
+struct Entries(Vec<(String, Vec<f64>)>);
+
+impl<'de> Deserialize<'de> for Entries {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = Entries;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object of joint name: [x, y, z(, confidence)]")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Entries, A::Error> {
+                let mut entries = Vec::new();
+                while let Some(entry) = map.next_entry()? {
+                    entries.push(entry);
+                }
+                Ok(Entries(entries))
+            }
+        }
+        d.deserialize_map(Visitor)
+    }
 }
 
 /// Parses one input line: `{"time": s, "joints": {"r_wrist": [x, y, z] or
@@ -64,7 +91,8 @@ pub fn parse_frame(line: &str) -> Result<InputFrame, String> {
         return Err(format!("time {} is not finite", parsed.time));
     }
     let mut joints = [None; 19];
-    for (name, v) in &parsed.joints {
+    let mut given = [false; 19];
+    for (name, v) in &parsed.joints.0 {
         let k = JOINTS
             .iter()
             .position(|j| j == name)
@@ -78,11 +106,17 @@ pub fn parse_frame(line: &str) -> Result<InputFrame, String> {
         if v.iter().any(|x| !x.is_finite()) {
             return Err(format!("joint {name} is not finite: {v:?}"));
         }
+        if std::mem::replace(&mut given[k], true) {
+            return Err(format!("joint {name} is given twice"));
+        }
         let confidence = v.get(3).copied().unwrap_or(1.0);
+        if let Some(fault) = keypoint_fault([v[0], v[1], v[2]], confidence, 0.0) {
+            return Err(format!("joint {name}: {fault}"));
+        }
         if confidence >= MIN_CONFIDENCE {
             joints[k] = Some(Keypoint {
                 position: DVec3::new(v[0], v[1], v[2]),
-                confidence: confidence.min(1.0),
+                confidence,
             });
         }
     }
