@@ -409,3 +409,162 @@ fn end_point_and_distractor_layouts_run_end_to_end() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Results folders that would mix runs are refused before anything is
+/// written: a merge missing a shard, a merge into a folder of another
+/// experiment, a trial file of another experiment or under another trial's
+/// name found by `--resume`. Heuristics only (no GPU).
+#[test]
+fn results_of_other_runs_are_refused_before_anything_is_written() {
+    let dir = temp_dir("mixing");
+    let rec = dir.join("recordings");
+    std::fs::create_dir_all(&rec).expect("dir");
+    recordings(&rec, &[2, 5, 9]);
+    let text = "name = \"NAME\"\nstops = [0.3, 0.6]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\ntargets = [2, 5, 9]\n";
+    for name in ["tiny", "other"] {
+        std::fs::write(dir.join(format!("{name}.toml")), text.replace("NAME", name)).expect("toml");
+    }
+    let run = |name: &str, out: &Path, extra: &[&str]| {
+        let exp = dir.join(format!("{name}.toml"));
+        let mut args = vec![
+            "run",
+            "--experiment",
+            s(&exp),
+            "--recordings",
+            s(&rec),
+            "--out",
+            s(out),
+        ];
+        args.extend(["--models", "distance,linh,paramh"]);
+        args.extend(extra);
+        bodygen(&args)
+    };
+    let shards: Vec<std::path::PathBuf> = (1..=3).map(|i| dir.join(format!("shard{i}"))).collect();
+    for (i, shard) in shards.iter().enumerate() {
+        let o = run("tiny", shard, &["--shard", &format!("{}/3", i + 1)]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let other = dir.join("other");
+    let o = run("other", &other, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let refused = |args: &[&str], says: &str| {
+        let o = bodygen(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(err.contains(says), "{args:?}: {err}");
+    };
+    let listing = |d: &Path| -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(d.join("trials"))
+            .map(|r| {
+                r.filter_map(Result::ok)
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        names.sort();
+        names
+    };
+    // Two of three shards.
+    let merged = dir.join("merged");
+    refused(
+        &["merge", "--out", s(&merged), s(&shards[0]), s(&shards[1])],
+        "shard(s) 3 of 3 are missing",
+    );
+    assert!(
+        listing(&merged).is_empty(),
+        "a refused merge wrote {:?}",
+        listing(&merged)
+    );
+    // Into a folder of another experiment: nothing copied.
+    let before = listing(&other);
+    refused(
+        &[
+            "merge",
+            "--out",
+            s(&other),
+            s(&shards[0]),
+            s(&shards[1]),
+            s(&shards[2]),
+        ],
+        "holds results of other settings",
+    );
+    assert_eq!(
+        listing(&other),
+        before,
+        "a refused merge changed another run's trials"
+    );
+    // The same shard twice.
+    refused(
+        &["merge", "--out", s(&merged), s(&shards[0]), s(&shards[0])],
+        "are both shard 1 of 3",
+    );
+    // Another experiment's trial under this run's name, found by --resume.
+    let first = listing(&shards[0]);
+    let name = &first[0];
+    let theirs = other.join("trials").join(name);
+    let ours = shards[0].join("trials").join(name);
+    let kept = std::fs::read(&ours).expect("trial");
+    std::fs::copy(&theirs, &ours).expect("copy");
+    let o = run("tiny", &shards[0], &["--shard", "1/3", "--resume"]);
+    assert!(
+        !o.status.success()
+            && String::from_utf8_lossy(&o.stderr).contains("belongs to experiment \"other\""),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    refused(
+        &[
+            "merge",
+            "--out",
+            s(&merged),
+            s(&shards[0]),
+            s(&shards[1]),
+            s(&shards[2]),
+        ],
+        "belongs to experiment",
+    );
+    std::fs::write(&ours, &kept).expect("restore");
+    // A trial under another trial's name.
+    let second = listing(&shards[1]);
+    let moved = shards[1].join("trials").join(&second[0]);
+    let renamed = shards[1].join("trials").join(name);
+    std::fs::rename(&moved, &renamed).expect("rename");
+    refused(
+        &[
+            "merge",
+            "--out",
+            s(&merged),
+            s(&shards[0]),
+            s(&shards[1]),
+            s(&shards[2]),
+        ],
+        "it holds trial",
+    );
+    std::fs::rename(&renamed, &moved).expect("rename back");
+    // All three merge, into what one run writes.
+    let o = bodygen(&[
+        "merge",
+        "--out",
+        s(&merged),
+        s(&shards[0]),
+        s(&shards[1]),
+        s(&shards[2]),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let whole = dir.join("whole");
+    let o = run("tiny", &whole, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for t in ["posteriors.csv", "summary.csv", "steps.csv"] {
+        assert_eq!(
+            std::fs::read(merged.join(t)).expect("merged"),
+            std::fs::read(whole.join(t)).expect("whole"),
+            "{t}"
+        );
+    }
+    assert_eq!(
+        std::fs::read(merged.join("run.json")).expect("merged"),
+        std::fs::read(whole.join("run.json")).expect("whole"),
+        "a complete merge's run.json is the whole run's"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -333,7 +333,7 @@ fn experiments_refuse_settings_that_mean_nothing() {
         ),
         (
             base("0.2, 0.5", actors, "bodygen_speed_weight = -1"),
-            "-1 is not a weight",
+            "bodygen_speed_weight = -1",
         ),
         (
             base("0.2, 0.5", actors, "bodygen_weights = [5, 0.1, nan, 0]"),

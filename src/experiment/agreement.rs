@@ -162,13 +162,18 @@ mod tests {
         for (t, trial) in experiment.trials().iter().zip(posteriors) {
             let result = TrialResult {
                 trial: t.name.clone(),
+                experiment: experiment.name.clone(),
                 environment: t.environment.clone(),
                 actor: t.actor.clone(),
                 target: t.target,
                 shown: vec![(1, [0.0; 3]), (2, [0.1, 0.0, 0.0]), (3, [0.2, 0.0, 0.0])],
                 frames: 0,
                 ik_rms: 0.0,
-                stops: Vec::new(),
+                stops: vec![crate::experiment::run::Stop {
+                    fraction: 0.5,
+                    stop: 0.5,
+                    frame: 0,
+                }],
                 evidence: Vec::new(),
                 heuristic_evidence: Vec::new(),
                 posteriors: vec![Posterior {

@@ -280,11 +280,16 @@ impl Models {
         if let Some(w) = self
             .bodygen_weights
             .iter()
-            .chain([&self.bodygen_speed_weight])
             .find(|w| !w.is_finite() || **w < 0.0)
         {
             return Err(format!(
-                "bodygen_weights and bodygen_speed_weight: {w} is not a weight (finite, ≥ 0)"
+                "bodygen_weights: {w} is not a weight (finite, ≥ 0)"
+            ));
+        }
+        let p5 = self.bodygen_speed_weight;
+        if !(p5.is_finite() && p5 >= 0.0) {
+            return Err(format!(
+                "bodygen_speed_weight = {p5}: not a weight (finite, ≥ 0)"
             ));
         }
         Ok(())

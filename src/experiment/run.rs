@@ -42,7 +42,8 @@ use crate::scene::Scene;
 /// 3: a BodyGen run's goals draw one noise stream (common random numbers).
 /// 4: the planner's platform motors draw their own noise σ (`bodygen_platform_noise`).
 /// 5: the window open at a stop counts with the frames it has (`Evidence::frames`).
-const FORMAT: u32 = 5;
+/// 6: a trial file names its experiment, and `run.json` its shard.
+const FORMAT: u32 = 6;
 
 /// A part of the trials: `index` of `count` (1-based).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -104,15 +105,28 @@ pub struct RunSettings {
     pub experiment: Experiment,
     /// The models run.
     pub models: Vec<String>,
+    /// The shard `[i, n]` this folder holds, when the run was split; none
+    /// for a whole run or a complete merge.
+    #[serde(default)]
+    pub shard: Option<[usize; 2]>,
 }
 
 impl RunSettings {
-    /// The settings of a run of `experiment` with `models`.
+    /// The settings of a whole run of `experiment` with `models`.
     pub fn new(experiment: &Experiment, models: &[String]) -> RunSettings {
         RunSettings {
             format: FORMAT,
             experiment: experiment.clone(),
             models: models.to_vec(),
+            shard: None,
+        }
+    }
+
+    /// These settings less the shard: what the shards of one run share.
+    fn whole(&self) -> RunSettings {
+        RunSettings {
+            shard: None,
+            ..self.clone()
         }
     }
 }
@@ -177,6 +191,8 @@ impl HeuristicEvidence {
 pub struct TrialResult {
     /// Trial name.
     pub trial: String,
+    /// The experiment's name.
+    pub experiment: String,
     /// Environment.
     pub environment: String,
     /// Actor.
@@ -477,6 +493,7 @@ fn compute(
         .collect();
     Ok(Some(TrialResult {
         trial: trial.name.clone(),
+        experiment: cache.experiment.name.clone(),
         environment: trial.environment.clone(),
         actor: trial.actor.clone(),
         target: trial.target,
@@ -501,7 +518,10 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
         )));
     }
     let t0 = std::time::Instant::now();
-    let settings = RunSettings::new(experiment, &options.models);
+    let settings = RunSettings {
+        shard: (options.shard.count > 1).then_some([options.shard.index, options.shard.count]),
+        ..RunSettings::new(experiment, &options.models)
+    };
     std::fs::create_dir_all(options.out.join("trials"))
         .map_err(|e| Error::io(options.out.join("trials"), e))?;
     claim(&options.out, &settings, options.resume)?;
@@ -536,6 +556,7 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
     for trial in &trials {
         let path = trial_path(&options.out, &trial.name);
         if path.exists() {
+            read_trial(&path, trial, &settings)?;
             report.skipped += 1;
             bar.inc(1);
             continue;
@@ -561,53 +582,188 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
     Ok(report)
 }
 
-/// Joins the trials of `shards` (results folders of the same settings) into
-/// `out`; returns how many trial files were copied, and the settings.
+/// Joins the trials of `shards` (the results folders of the shards of one
+/// run) into `out`; returns how many trial files were copied, and the
+/// settings. Everything is checked before anything is written: the shards'
+/// settings agree, every shard `1..=n` is there once, every trial file is a
+/// trial of this run under its own name, and what `out` already holds
+/// belongs to the same run and agrees byte for byte.
 pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Error> {
-    let mut settings: Option<RunSettings> = None;
-    let mut files = 0;
-    std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
+    let first = shards
+        .first()
+        .ok_or_else(|| Error::Invalid("merge: no shards given".into()))?;
+    let settings = read_settings(first)?.whole();
+    let mut count = None;
+    let mut seen = BTreeMap::new();
+    let mut copies: BTreeMap<std::ffi::OsString, (PathBuf, Vec<u8>)> = BTreeMap::new();
+    let trials: BTreeMap<String, Trial> = settings
+        .experiment
+        .trials()
+        .into_iter()
+        .map(|t| (format!("{}.json", t.name), t))
+        .collect();
     for dir in shards {
         let s = read_settings(dir)?;
-        match &settings {
-            Some(first) if first != &s => {
-                return Err(Error::Invalid(format!(
-                    "{} was run with other settings than {}; only shards of one run merge",
-                    dir.display(),
-                    shards[0].display()
-                )));
-            }
-            _ => settings = Some(s),
+        if s.whole() != settings {
+            return Err(Error::Invalid(format!(
+                "{} was run with other settings than {}; only shards of one run merge",
+                dir.display(),
+                first.display()
+            )));
         }
-        let trials = dir.join("trials");
-        let entries = std::fs::read_dir(&trials).map_err(|e| Error::io(&trials, e))?;
+        let [index, n] = s.shard.unwrap_or([1, 1]);
+        if *count.get_or_insert(n) != n {
+            return Err(Error::Invalid(format!(
+                "{} is shard {index} of {n}, {} one of {}: only shards of one split merge",
+                dir.display(),
+                first.display(),
+                count.unwrap_or(n)
+            )));
+        }
+        if let Some(other) = seen.insert(index, dir.clone()) {
+            return Err(Error::Invalid(format!(
+                "{} and {} are both shard {index} of {n}",
+                other.display(),
+                dir.display()
+            )));
+        }
+        let folder = dir.join("trials");
+        let entries = std::fs::read_dir(&folder).map_err(|e| Error::io(&folder, e))?;
         for entry in entries {
-            let entry = entry.map_err(|e| Error::io(&trials, e))?;
+            let entry = entry.map_err(|e| Error::io(&folder, e))?;
             let name = entry.file_name();
+            let path = entry.path();
             if !name.to_string_lossy().ends_with(".json") {
                 continue;
             }
-            let bytes = std::fs::read(entry.path()).map_err(|e| Error::io(entry.path(), e))?;
-            let target = out.join("trials").join(&name);
-            if target.exists() {
-                let there = std::fs::read(&target).map_err(|e| Error::io(&target, e))?;
-                if there != bytes {
+            let trial = trials.get(name.to_string_lossy().as_ref()).ok_or_else(|| {
+                Error::Invalid(format!(
+                    "{}: no trial of experiment {} has this name",
+                    path.display(),
+                    settings.experiment.name
+                ))
+            })?;
+            read_trial(&path, trial, &s)?;
+            let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+            if let Some((other, there)) = copies.get(&name) {
+                if there != &bytes {
                     return Err(Error::Invalid(format!(
                         "trial {} differs between shards ({} and {})",
                         name.to_string_lossy(),
-                        entry.path().display(),
-                        target.display()
+                        other.display(),
+                        path.display()
                     )));
                 }
                 continue;
             }
-            write_file(&target, &bytes)?;
-            files += 1;
+            copies.insert(name, (path, bytes));
         }
     }
-    let settings = settings.ok_or_else(|| Error::Invalid("merge: no shards given".into()))?;
+    let n = count.unwrap_or(1);
+    let missing: Vec<String> = (1..=n)
+        .filter(|i| !seen.contains_key(i))
+        .map(|i| i.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::Invalid(format!(
+            "merge: shard(s) {} of {n} are missing; give every shard's folder",
+            missing.join(", ")
+        )));
+    }
+    if out.join("run.json").exists() {
+        let there = read_settings(out)?;
+        if there != settings {
+            return Err(Error::Invalid(format!(
+                "{} holds results of other settings (experiment {} with models {}); merge into another --out",
+                out.display(),
+                there.experiment.name,
+                there.models.join(",")
+            )));
+        }
+    }
+    let mut files = 0;
+    let mut writes = Vec::new();
+    for (name, (from, bytes)) in &copies {
+        let target = out.join("trials").join(name);
+        if target.exists() {
+            let there = std::fs::read(&target).map_err(|e| Error::io(&target, e))?;
+            if &there != bytes {
+                return Err(Error::Invalid(format!(
+                    "trial {} differs between {} and {}",
+                    name.to_string_lossy(),
+                    from.display(),
+                    target.display()
+                )));
+            }
+            continue;
+        }
+        writes.push((target, bytes));
+    }
+    std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
     claim(out, &settings, true)?;
+    for (target, bytes) in writes {
+        write_file(&target, bytes)?;
+        files += 1;
+    }
     Ok((files, settings))
+}
+
+/// Reads the trial file `path` and checks that it is `trial` of the run of
+/// `settings`: its name, experiment, environment, actor and target, its
+/// stops and the models of its posteriors.
+fn read_trial(path: &Path, trial: &Trial, settings: &RunSettings) -> Result<TrialResult, Error> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let r: TrialResult = serde_json::from_str(&text).map_err(|e| {
+        Error::Invalid(format!(
+            "{}: not a trial result of this version ({e}); delete it and run with --resume",
+            path.display()
+        ))
+    })?;
+    let experiment = &settings.experiment;
+    let stops: Vec<f64> = r.stops.iter().map(|s| s.stop).collect();
+    let mut families: Vec<&str> = r
+        .posteriors
+        .iter()
+        .map(|p| p.model.split("-q").next().unwrap_or(&p.model))
+        .collect();
+    families.sort_unstable();
+    families.dedup();
+    let mut models: Vec<&str> = settings.models.iter().map(String::as_str).collect();
+    models.sort_unstable();
+    let mismatch = if r.trial != trial.name {
+        Some(format!("it holds trial {}", r.trial))
+    } else if r.experiment != experiment.name {
+        Some(format!("it belongs to experiment {:?}", r.experiment))
+    } else if (r.environment.as_str(), r.actor.as_str(), r.target)
+        != (
+            trial.environment.as_str(),
+            trial.actor.as_str(),
+            trial.target,
+        )
+    {
+        Some(format!(
+            "it is {} {} reaching for {}",
+            r.environment, r.actor, r.target
+        ))
+    } else if stops != experiment.stops {
+        Some(format!(
+            "its stops are {stops:?}, not {:?}",
+            experiment.stops
+        ))
+    } else if families != models {
+        Some(format!("its models are {families:?}, not {models:?}"))
+    } else {
+        None
+    };
+    match mismatch {
+        None => Ok(r),
+        Some(why) => Err(Error::Invalid(format!(
+            "{}: not trial {} of this run of experiment {} ({why}); delete it, or use another --out",
+            path.display(),
+            trial.name,
+            experiment.name
+        ))),
+    }
 }
 
 /// Reads every finished trial of `out`, in the experiment's order.
@@ -618,14 +774,7 @@ pub fn read_trials(out: &Path, settings: &RunSettings) -> Result<Vec<TrialResult
         if !path.exists() {
             continue;
         }
-        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let r: TrialResult = serde_json::from_str(&text).map_err(|e| {
-            Error::Invalid(format!(
-                "{}: not a trial result ({e}); delete it and run with --resume",
-                path.display()
-            ))
-        })?;
-        results.push(r);
+        results.push(read_trial(&path, &t, settings)?);
     }
     Ok(results)
 }

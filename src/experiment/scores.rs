@@ -334,6 +334,7 @@ mod tests {
                 };
                 TrialResult {
                     trial: format!("standing-male-t{i:02}"),
+                    experiment: "t".into(),
                     environment: "standing".into(),
                     actor: "male".into(),
                     target: 1,

@@ -113,6 +113,7 @@ mod tests {
             .collect();
         TrialResult {
             trial: name.into(),
+            experiment: "t".into(),
             environment: "standing".into(),
             actor: "male".into(),
             target: 1,
