@@ -14,14 +14,18 @@
 # Environment: ADAPTER (a substring of the adapter's name); TARGETS (the
 # planned targets, default "1 4 8 11 15 18": each row and column of the
 # 3 x 6 grid once; "all": the 18 in one call per scene and actor); EXTRA
-# (more `bodygen plan` flags).
+# (more `bodygen plan` flags); BODYGEN (a built binary, e.g. one built with
+# other shipped values; default: cargo build --release).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 work="${1:-$root/target/human-speed}"
 targets="${TARGETS:-1 4 8 11 15 18}"
 mkdir -p "$work/plans"
-cargo build --release --manifest-path "$root/Cargo.toml"
-bodygen="$root/target/release/bodygen"
+if [ -z "${BODYGEN:-}" ]; then
+  cargo build --release --manifest-path "$root/Cargo.toml"
+  BODYGEN="$root/target/release/bodygen"
+fi
+bodygen="$(realpath "$BODYGEN")"
 adapter=()
 if [ -n "${ADAPTER:-}" ]; then adapter=(--adapter "$ADAPTER"); fi
 "$bodygen" adapters 2>/dev/null | head -n 1
