@@ -7,6 +7,9 @@
 //! overflowing numbers. None of them needs the GPU.
 
 use std::path::Path;
+use std::time::{Duration, Instant};
+
+use proptest::prelude::*;
 
 use bodygen::experiment::Experiment;
 use bodygen::recording::Recording;
@@ -474,5 +477,72 @@ fn command_line_counts_and_waits_are_bounded() {
         assert!(!o.status.success(), "{args:?} succeeded");
         assert!(err.contains(says), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+/// Replaces bytes of `base` at positions and with values drawn by proptest
+/// (digits, signs, separators and letters that numbers and CSV are made of).
+fn mutate(base: &str, ops: &[(u8, usize)]) -> String {
+    const ALPHABET: &[u8] = b"0123456789-+.eE,\n \"naifNI";
+    let mut s = base.as_bytes().to_vec();
+    for &(b, at) in ops {
+        let i = at % s.len().max(1);
+        s[i] = ALPHABET[b as usize % ALPHABET.len()];
+    }
+    String::from_utf8_lossy(&s).into_owned()
+}
+
+fn compact_text() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(|| {
+        let dir = temp_dir("hostile-fuzz");
+        let (header, rows) = compact_rows(&dir);
+        let mut text = header.join(",") + "\n";
+        for r in rows.iter().take(12) {
+            text += &(r.join(",") + "\n");
+        }
+        text
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, failure_persistence: None, ..ProptestConfig::default() })]
+
+    /// A compact recording with bytes changed loads or is refused, quickly,
+    /// and what loads is what bodygen reads: finite, in range, in order.
+    #[test]
+    fn mutated_compact_recordings_never_panic(ops in prop::collection::vec((any::<u8>(), any::<usize>()), 1..8)) {
+        let text = mutate(compact_text(), &ops);
+        let dir = std::env::temp_dir().join(format!("bodygen-hostile-fuzz-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join(format!("{:x}.csv", ops.iter().fold(0u64, |h, &(b, at)| h.wrapping_mul(31).wrapping_add(u64::from(b) ^ at as u64))));
+        std::fs::write(&path, &text).expect("write");
+        let started = Instant::now();
+        let result = std::panic::catch_unwind(|| Recording::load(&path, None));
+        let _ = std::fs::remove_file(&path);
+        prop_assert!(started.elapsed() < Duration::from_secs(2), "took {:?}", started.elapsed());
+        match result {
+            Err(_) => prop_assert!(false, "the loader panicked on:\n{text}"),
+            Ok(Err(e)) => prop_assert!(e.to_string().contains(".csv"), "an error that names no file: {e}"),
+            Ok(Ok(rec)) => {
+                prop_assert!(rec.frames.windows(2).all(|w| w[1].time > w[0].time && w[1].index > w[0].index));
+                for k in rec.frames.iter().flat_map(|f| f.joints.iter().flatten()) {
+                    prop_assert!(k.position.is_finite() && k.position.abs().max_element() <= 100.0);
+                    prop_assert!((0.1..=1.0).contains(&k.confidence));
+                }
+            }
+        }
+    }
+
+    /// A stream line with bytes changed parses or is refused, never panics.
+    #[test]
+    fn mutated_stream_lines_never_panic(ops in prop::collection::vec((any::<u8>(), any::<usize>()), 1..8)) {
+        let line = r#"{"time": 0.1, "joints": {"l_wrist": [0.1, 0.2, 0.9, 0.8], "r_wrist": [0.3, 0.2, 0.9], "neck": [0.2, 0, 1.5], "l_shoulder": [0.4, 0, 1.4], "r_shoulder": [0, 0, 1.4]}}"#;
+        let text = mutate(line, &ops);
+        match std::panic::catch_unwind(|| parse_frame(&text)) {
+            Err(_) => prop_assert!(false, "parse_frame panicked on {text}"),
+            Ok(Ok(frame)) => prop_assert!(frame.time.is_finite()),
+            Ok(Err(_)) => {}
+        }
     }
 }

@@ -84,6 +84,9 @@ impl StreamArgs {
     /// as JSON in `--stats`).
     pub fn run(self) -> Result<(), Error> {
         let source = Source::try_from(&self)?;
+        if let (Some(stats), Some(replay)) = (&self.stats, &self.replay) {
+            crate::io::refuse_inputs("--stats", stats, [replay.as_path()])?;
+        }
         let scene = Scene::load(&self.scene, &self.actor)?;
         let (heuristics, with_bodygen) = super::infer::split_models(&self.models)?;
         let bodygen = with_bodygen.then(BodyGenConfig::default);
