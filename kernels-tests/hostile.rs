@@ -471,6 +471,60 @@ fn command_line_counts_and_waits_are_bounded() {
             ],
             "bootstrap 1000000000: needs 1 to 100000",
         ),
+        (
+            vec!["plan", "--horizon", "4000000000", "--out", &answers],
+            "horizon 4000000000 (1 to 1000",
+        ),
+        (
+            vec!["plan", "--executed", "4000000000", "--out", &answers],
+            "executed 4000000000",
+        ),
+        (
+            vec!["plan", "--control-skip", "4000000000", "--out", &answers],
+            "control skip 4000000000",
+        ),
+        (
+            vec!["plan", "--noise", "nan", "--out", &answers],
+            "noise NaN",
+        ),
+        (
+            vec!["plan", "--weights", "nan,0,0,0", "--out", &answers],
+            "weights [NaN",
+        ),
+        (
+            vec!["plan", "--speed-weight=-1", "--out", &answers],
+            "speed weight -1",
+        ),
+        (
+            vec![
+                "train-value",
+                "--samples",
+                "1000000000000",
+                "--out",
+                &answers,
+            ],
+            "at most 100000",
+        ),
+        (
+            vec!["train-value", "--rounds", "0", "--out", &answers],
+            "0 rounds",
+        ),
+        (
+            vec![
+                "synth",
+                "--experiment",
+                "exp1",
+                "--noise",
+                "1e300",
+                "--out",
+                &fit,
+            ],
+            "keypoint noise 1e300 m",
+        ),
+        (
+            vec!["bench", "--rollouts", "4000000000"],
+            "--rollouts and --max-rollouts take 1 to",
+        ),
     ] {
         let o = bodygen(&args);
         let err = String::from_utf8_lossy(&o.stderr);

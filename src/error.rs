@@ -80,3 +80,28 @@ impl Error {
         }
     }
 }
+
+/// A number as an error message shows it: as Rust writes it, unless it is
+/// so large or small that it would run to hundreds of digits, then in
+/// exponent form (`1e308`, not 309 digits).
+pub fn readable(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-6..1e9).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        use super::readable;
+        assert_eq!(readable(0.01), "0.01");
+        assert_eq!(readable(-10.0), "-10");
+        assert_eq!(readable(1e308), "1e308");
+        assert_eq!(readable(-3e-12), "-3e-12");
+        assert_eq!(readable(f64::NAN), "NaN");
+        assert_eq!(readable(0.0), "0");
+    }
+}

@@ -74,6 +74,44 @@ impl Default for TrainConfig {
     }
 }
 
+/// Most (state, goal) samples, fitted or held out, of one training.
+pub const MAX_SAMPLES: usize = 100_000;
+/// Most fitted value iterations.
+pub const MAX_ROUNDS: u32 = 20;
+/// Most Adam passes over the samples per member and round.
+pub const MAX_EPOCHS: usize = 10_000;
+
+impl TrainConfig {
+    /// An error naming the first count outside its bound (above), or an
+    /// unusable step size, before anything is planned or allocated.
+    pub fn check(&self) -> Result<(), Error> {
+        let bad = |m: String| Err(Error::Invalid(format!("train-value: {m}")));
+        if !(1..=MAX_SAMPLES).contains(&self.samples) || self.heldout > MAX_SAMPLES {
+            return bad(format!(
+                "{} samples and {} held out: each at most {MAX_SAMPLES} (and at least 1 fitted)",
+                self.samples, self.heldout
+            ));
+        }
+        if !(1..=MAX_ROUNDS).contains(&self.rounds) {
+            return bad(format!("{} rounds: needs 1 to {MAX_ROUNDS}", self.rounds));
+        }
+        if !(1..=MAX_EPOCHS).contains(&self.epochs) || self.batch == 0 || self.members == 0 {
+            return bad(format!(
+                "{} epochs of batches of {} for {} members: needs 1 to {MAX_EPOCHS} epochs and batches and members of at least 1",
+                self.epochs, self.batch, self.members
+            ));
+        }
+        let usable = |x: f32, least: f32| x.is_finite() && x >= least;
+        if !usable(self.learning_rate, f32::MIN_POSITIVE) || !usable(self.weight_decay, 0.0) {
+            return bad(format!(
+                "learning rate {} and weight decay {}: finite, the rate above 0",
+                self.learning_rate, self.weight_decay
+            ));
+        }
+        self.plan.check()
+    }
+}
+
 /// One training sample: a state (positions then velocities) and a goal.
 #[derive(Clone, Debug)]
 pub struct Sample {
@@ -458,6 +496,7 @@ pub fn train(
     config: &TrainConfig,
     log: &mut dyn FnMut(&str),
 ) -> Result<(ValueEnsemble, TrainReport), Error> {
+    config.check()?;
     let model = &scene.model;
     let table = crate::scene::TABLE_HEIGHT;
     let mut samples = training_set(scene, config.samples + config.heldout, config.seed)?;

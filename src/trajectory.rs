@@ -284,8 +284,9 @@ pub fn state_fault(model: &Model, state: &State) -> Option<String> {
             });
         if !(lo..=hi).contains(&q) {
             return Some(format!(
-                "joint {} at {q:e} is outside {lo} to {hi} (its range{})",
+                "joint {} at {} is outside {lo} to {hi} (its range{})",
                 joint.name,
+                crate::error::readable(q),
                 if joint.range.is_some() {
                     format!(" ± {RANGE_MARGIN}")
                 } else {
@@ -295,8 +296,9 @@ pub fn state_fault(model: &Model, state: &State) -> Option<String> {
         }
         if v.is_nan() || v.abs() > MAX_JOINT_SPEED {
             return Some(format!(
-                "joint {} moves at {v:e}, faster than {MAX_JOINT_SPEED} per second",
-                joint.name
+                "joint {} moves at {}, faster than {MAX_JOINT_SPEED} per second",
+                joint.name,
+                crate::error::readable(v)
             ));
         }
     }

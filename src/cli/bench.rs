@@ -72,6 +72,19 @@ enum Backend {
 impl BenchArgs {
     /// Measures, and prints a sentence, a JSON line or (with `--sweep`) a table.
     pub fn run(self) -> Result<(), Error> {
+        const MAX_ROLLOUTS: usize = 1 << 24;
+        const MAX_STEPS: usize = 100_000;
+        let rollouts = [self.rollouts, self.max_rollouts.unwrap_or(1)];
+        if rollouts.iter().any(|n| !(1..=MAX_ROLLOUTS).contains(n))
+            || !(1..=MAX_STEPS).contains(&self.horizon)
+            || self.threads.is_some_and(|t| !(1..=1024).contains(&t))
+        {
+            return Err(Error::Usage(format!(
+                "bench: --rollouts and --max-rollouts take 1 to {MAX_ROLLOUTS}, --horizon 1 to {MAX_STEPS} \
+                 steps, --threads 1 to 1024 (given {}, {:?}, {}, {:?})",
+                self.rollouts, self.max_rollouts, self.horizon, self.threads
+            )));
+        }
         let (mut m, goal) = match &self.model {
             Some(path) => (mjcf::load(path)?, glam::DVec3::new(0.0, 0.0, 1.0)),
             None => {

@@ -196,6 +196,7 @@ impl PlanArgs {
     /// paths to `--out`.
     pub fn run(self) -> Result<(), Error> {
         let config = PlanConfig::try_from(&self)?;
+        config.check()?;
         let restarts = self.restarts;
         if restarts == 0 {
             return Err(Error::Usage("--restarts must be at least 1".into()));

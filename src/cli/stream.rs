@@ -61,7 +61,8 @@ impl TryFrom<&StreamArgs> for Source {
         let idle = args.idle;
         if !(idle > 0.0 && idle <= MAX_IDLE) {
             return Err(Error::Usage(format!(
-                "--idle {idle:e}: needs seconds > 0 and ≤ {MAX_IDLE} (a day)"
+                "--idle {}: needs seconds > 0 and ≤ {MAX_IDLE} (a day)",
+                crate::error::readable(idle)
             )));
         }
         Ok(match (&args.replay, &args.follow) {

@@ -67,6 +67,7 @@ impl TrainValueArgs {
     /// Trains the ensemble, its progress on stderr, and writes it to `--out`.
     pub fn run(self) -> Result<(), Error> {
         let config = TrainConfig::from(&self);
+        config.check()?;
         let scene = Scene::load(&self.scene, &self.actor)?;
         let ctx = super::adapters::open(self.adapter)?;
         let t0 = std::time::Instant::now();

@@ -223,7 +223,10 @@ impl Models {
             if x.is_finite() && x > 0.0 && x <= most {
                 Ok(())
             } else {
-                Err(format!("{name} = {x}: needs a number > 0 and ≤ {most}"))
+                Err(format!(
+                    "{name} = {}: needs a number > 0 and ≤ {most}",
+                    crate::error::readable(x)
+                ))
             }
         };
         let count = |name: &str, n: usize, least: usize, most: usize| -> Result<(), String> {

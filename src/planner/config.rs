@@ -3,6 +3,7 @@
 //! share noise streams. Every caller of [`super::Planner`] builds one; the
 //! loop ([`super::mppi_loop`]) and its backends read it.
 
+use crate::error::Error;
 use crate::model::Model;
 
 /// The planner's parameters.
@@ -100,7 +101,106 @@ impl Default for PlanConfig {
     }
 }
 
+/// Most controls per rollout (20 s at 20 ms a control).
+pub const MAX_HORIZON: u32 = 1000;
+/// Most executed controls of one plan (20 minutes at 20 ms a control).
+pub const MAX_EXECUTED: u32 = 60_000;
+/// Most MPPI iterations per executed control.
+pub const MAX_ITERATIONS: u32 = 100;
+/// Most noisy rollouts per (start, goal) and iteration.
+pub const MAX_SAMPLES: u32 = 1 << 16;
+/// Most physics steps one control is held for.
+pub const MAX_CONTROL_SKIP: u32 = 1000;
+
 impl PlanConfig {
+    /// An error naming every setting that cannot be planned with: counts
+    /// out of their bounds (above), a temperature, noise or weight that is
+    /// not finite or out of range. Checked before anything is allocated or
+    /// compiled (a NaN noise would reach the specialised kernel's source).
+    pub fn check(&self) -> Result<(), Error> {
+        let wrong: Vec<String> = [
+            (
+                self.samples < 2,
+                format!("samples {} (at least 2)", self.samples),
+            ),
+            (
+                self.antithetic && self.samples % 2 == 1,
+                format!(
+                    "samples {} with antithetic noise (an even number: the samples come in pairs)",
+                    self.samples
+                ),
+            ),
+            (
+                !(1..=MAX_HORIZON).contains(&self.horizon),
+                format!("horizon {} (1 to {MAX_HORIZON} controls)", self.horizon),
+            ),
+            (
+                !(1..=MAX_EXECUTED).contains(&self.executed),
+                format!("executed {} (1 to {MAX_EXECUTED} controls)", self.executed),
+            ),
+            (
+                !(1..=MAX_ITERATIONS).contains(&self.iterations),
+                format!("iterations {} (1 to {MAX_ITERATIONS})", self.iterations),
+            ),
+            (
+                self.samples > MAX_SAMPLES,
+                format!("samples {} (at most {MAX_SAMPLES})", self.samples),
+            ),
+            (
+                self.control_skip > MAX_CONTROL_SKIP,
+                format!(
+                    "control skip {} (at most {MAX_CONTROL_SKIP} physics steps per control)",
+                    self.control_skip
+                ),
+            ),
+            (
+                !(self.value_weight >= 0.0 && self.value_weight.is_finite()),
+                format!("value weight {} (finite, at least 0)", self.value_weight),
+            ),
+            (
+                !(self.lambda > 0.0 && self.lambda.is_finite()),
+                format!("lambda {} (finite, above 0)", self.lambda),
+            ),
+            (
+                self.relative_lambda
+                    .is_some_and(|r| !(r > 0.0 && r.is_finite())),
+                format!(
+                    "relative lambda {:?} (finite, above 0)",
+                    self.relative_lambda
+                ),
+            ),
+            (
+                !self.weights.iter().all(|w| *w >= 0.0 && w.is_finite()),
+                format!("weights {:?} (finite, at least 0)", self.weights),
+            ),
+            (
+                !(self.speed_weight >= 0.0 && self.speed_weight.is_finite()),
+                format!("speed weight {} (finite, at least 0)", self.speed_weight),
+            ),
+            (
+                !(self.noise >= 0.0 && self.noise.is_finite()),
+                format!("noise {} (finite, at least 0)", self.noise),
+            ),
+            (
+                !(self.platform_noise >= 0.0 && self.platform_noise.is_finite()),
+                format!(
+                    "platform noise {} (finite, at least 0)",
+                    self.platform_noise
+                ),
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(bad, what)| bad.then_some(what))
+        .collect();
+        if !wrong.is_empty() {
+            return Err(Error::Invalid(format!(
+                "plan: unusable configuration: {}",
+                wrong.join(", ")
+            )));
+        }
+        Ok(())
+    }
+
     /// The noise σ of each of `model`'s actuators: `platform_noise` for the
     /// motors of the root body's joints (bodies whose parent is the world),
     /// `noise` for the rest.

@@ -65,6 +65,7 @@ impl Planner {
         table_height: f64,
         value: Option<&ValueEnsemble>,
     ) -> Result<Planner, Error> {
+        config.check()?;
         let noise = config.actuator_noise(model);
         let mut setup = RolloutSetup::new(model, &noise, table_height)?;
         if let Some(v) = value {
@@ -98,66 +99,7 @@ impl Planner {
                 goals.len()
             )));
         }
-        let wrong: Vec<String> = [
-            (
-                config.samples < 2,
-                format!("samples {} (at least 2)", config.samples),
-            ),
-            (
-                config.antithetic && config.samples % 2 == 1,
-                format!(
-                    "samples {} with antithetic noise (an even number: the samples come in pairs)",
-                    config.samples
-                ),
-            ),
-            (config.horizon == 0, "horizon 0 (at least 1)".to_string()),
-            (config.executed == 0, "executed 0 (at least 1)".to_string()),
-            (
-                config.iterations == 0,
-                "iterations 0 (at least 1)".to_string(),
-            ),
-            (
-                !(config.lambda > 0.0 && config.lambda.is_finite()),
-                format!("lambda {} (finite, above 0)", config.lambda),
-            ),
-            (
-                config
-                    .relative_lambda
-                    .is_some_and(|r| !(r > 0.0 && r.is_finite())),
-                format!(
-                    "relative lambda {:?} (finite, above 0)",
-                    config.relative_lambda
-                ),
-            ),
-            (
-                !config.weights.iter().all(|w| *w >= 0.0 && w.is_finite()),
-                format!("weights {:?} (finite, at least 0)", config.weights),
-            ),
-            (
-                !(config.speed_weight >= 0.0 && config.speed_weight.is_finite()),
-                format!("speed weight {} (finite, at least 0)", config.speed_weight),
-            ),
-            (
-                !(config.noise >= 0.0 && config.noise.is_finite()),
-                format!("noise {} (finite, at least 0)", config.noise),
-            ),
-            (
-                !(config.platform_noise >= 0.0 && config.platform_noise.is_finite()),
-                format!(
-                    "platform noise {} (finite, at least 0)",
-                    config.platform_noise
-                ),
-            ),
-        ]
-        .into_iter()
-        .filter_map(|(bad, what)| bad.then_some(what))
-        .collect();
-        if !wrong.is_empty() {
-            return Err(Error::Invalid(format!(
-                "plan: unusable configuration: {}",
-                wrong.join(", ")
-            )));
-        }
+        config.check()?;
         if let Some(i) = starts.iter().position(|x| !x.is_finite()) {
             return Err(Error::Invalid(format!(
                 "plan: start value {i} is not finite"

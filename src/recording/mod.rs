@@ -102,7 +102,8 @@ pub const MIN_USABLE_FRAMES: usize = 2;
 pub(crate) fn keypoint_fault(position: [f64; 3], confidence: f64, lowest: f64) -> Option<String> {
     if let Some(x) = position.iter().find(|x| x.abs() > MAX_COORDINATE) {
         return Some(format!(
-            "coordinate {x:e} m is more than {MAX_COORDINATE} m from the origin"
+            "coordinate {} m is more than {MAX_COORDINATE} m from the origin",
+            crate::error::readable(*x)
         ));
     }
     (!(lowest..=1.0).contains(&confidence))
@@ -549,8 +550,9 @@ impl Recording {
         let duration = self.duration();
         if duration > MAX_DURATION {
             return Err(Error::Invalid(format!(
-                "{}: it lasts {duration:e} s, more than the {MAX_DURATION} s bodygen reads",
-                self.source.display()
+                "{}: it lasts {} s, more than the {MAX_DURATION} s bodygen reads",
+                self.source.display(),
+                crate::error::readable(duration)
             )));
         }
         let t0 = self.frames[0].time;

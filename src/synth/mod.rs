@@ -70,6 +70,9 @@ pub enum Hand {
     Auto,
 }
 
+/// Largest keypoint noise, m per axis (a marker 20 cm off is no longer on the body).
+pub const MAX_KEYPOINT_NOISE: f64 = 0.2;
+
 /// Options of one synthetic reach.
 #[derive(Clone, Copy, Debug)]
 pub struct SynthOptions {
@@ -440,6 +443,12 @@ pub fn synthesize(
         return Err(Error::Invalid(format!(
             "target {target} does not exist: targets are 1 to {}",
             scene.targets.len()
+        )));
+    }
+    if !(0.0..=MAX_KEYPOINT_NOISE).contains(&options.noise) {
+        return Err(Error::Invalid(format!(
+            "keypoint noise {} m: needs 0 to {MAX_KEYPOINT_NOISE} m per axis",
+            crate::error::readable(options.noise)
         )));
     }
     let markers = Markers::new(model)?;
