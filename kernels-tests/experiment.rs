@@ -466,6 +466,14 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
     };
     // Two of three shards.
     let merged = dir.join("merged");
+    let merge_all = [
+        "merge",
+        "--out",
+        s(&merged),
+        s(&shards[0]),
+        s(&shards[1]),
+        s(&shards[2]),
+    ];
     refused(
         &["merge", "--out", s(&merged), s(&shards[0]), s(&shards[1])],
         "shard(s) 3 of 3 are missing",
@@ -478,14 +486,7 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
     // Into a folder of another experiment: nothing copied.
     let before = listing(&other);
     refused(
-        &[
-            "merge",
-            "--out",
-            s(&other),
-            s(&shards[0]),
-            s(&shards[1]),
-            s(&shards[2]),
-        ],
+        &[&["merge", "--out", s(&other)], &merge_all[3..]].concat(),
         "holds results of other settings",
     );
     assert_eq!(
@@ -512,44 +513,17 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    refused(
-        &[
-            "merge",
-            "--out",
-            s(&merged),
-            s(&shards[0]),
-            s(&shards[1]),
-            s(&shards[2]),
-        ],
-        "belongs to experiment",
-    );
+    refused(&merge_all, "belongs to experiment");
     std::fs::write(&ours, &kept).expect("restore");
     // A trial under another trial's name.
     let second = listing(&shards[1]);
     let moved = shards[1].join("trials").join(&second[0]);
     let renamed = shards[1].join("trials").join(name);
     std::fs::rename(&moved, &renamed).expect("rename");
-    refused(
-        &[
-            "merge",
-            "--out",
-            s(&merged),
-            s(&shards[0]),
-            s(&shards[1]),
-            s(&shards[2]),
-        ],
-        "it holds trial",
-    );
+    refused(&merge_all, "it holds trial");
     std::fs::rename(&renamed, &moved).expect("rename back");
     // All three merge, into what one run writes.
-    let o = bodygen(&[
-        "merge",
-        "--out",
-        s(&merged),
-        s(&shards[0]),
-        s(&shards[1]),
-        s(&shards[2]),
-    ]);
+    let o = bodygen(&merge_all);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let whole = dir.join("whole");
     let o = run("tiny", &whole, &[]);
