@@ -422,6 +422,7 @@ fn command_line_counts_and_waits_are_bounded() {
     let experiment = s(&fit_data("experiment.toml")).to_string();
     let answers = s(&dir.join("answers.csv")).to_string();
     let fit = s(&dir.join("fit")).to_string();
+    std::fs::create_dir_all(&fit).expect("dir");
     bodygen_ok(&[
         "observers",
         "--experiment",
@@ -524,6 +525,34 @@ fn command_line_counts_and_waits_are_bounded() {
         (
             vec!["bench", "--rollouts", "4000000000"],
             "--rollouts and --max-rollouts take 1 to",
+        ),
+        (
+            vec![
+                "run",
+                "--experiment",
+                "exp1",
+                "--recordings",
+                &fit,
+                "--out",
+                &fit,
+                "--models",
+                "distance",
+            ],
+            "is one of the command's inputs",
+        ),
+        (
+            vec![
+                "observers",
+                "--experiment",
+                &experiment,
+                "--results",
+                &results,
+                "--out",
+                &answers,
+                "--truth",
+                &answers,
+            ],
+            "need a file each",
         ),
     ] {
         let o = bodygen(&args);

@@ -64,6 +64,12 @@ impl ObserversArgs {
         let (people, answers) = simulate(&stimuli, subjects, &mix, self.seed)?;
         responses::write(out, &answers)?;
         let truth_path = self.truth.unwrap_or_else(|| default_truth(out));
+        if truth_path == out {
+            return Err(Error::Usage(format!(
+                "--truth and --out are both {}: the answers and the subjects' models need a file each",
+                out.display()
+            )));
+        }
         write_truth(&truth_path, &stimuli, &people)?;
         let counts: Vec<String> = mix
             .apportion(subjects)

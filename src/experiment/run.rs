@@ -517,6 +517,7 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
             known.join(", ")
         )));
     }
+    crate::io::refuse_inputs("--out", &options.out, [options.recordings.as_path()])?;
     let t0 = std::time::Instant::now();
     let settings = RunSettings {
         shard: (options.shard.count > 1).then_some([options.shard.index, options.shard.count]),
