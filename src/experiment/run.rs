@@ -644,8 +644,8 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
                     settings.experiment.name
                 ))
             })?;
-            read_trial(&path, trial, &s)?;
             let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+            check_trial(&path, &bytes, trial, &s)?;
             if let Some((other, there)) = copies.get(&name) {
                 if there != &bytes {
                     return Err(Error::Invalid(format!(
@@ -671,17 +671,8 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
             missing.join(", ")
         )));
     }
-    if out.join("run.json").exists() {
-        let there = read_settings(out)?;
-        if there != settings {
-            return Err(Error::Invalid(format!(
-                "{} holds results of other settings (experiment {} with models {}); merge into another --out",
-                out.display(),
-                there.experiment.name,
-                there.models.join(",")
-            )));
-        }
-    }
+    // Writes run.json only where there is none; refuses an --out of other settings.
+    claim(out, &settings, true)?;
     let mut files = 0;
     let mut writes = Vec::new();
     for (name, (from, bytes)) in &copies {
@@ -701,7 +692,6 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
         writes.push((target, bytes));
     }
     std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
-    claim(out, &settings, true)?;
     for (target, bytes) in writes {
         write_file(&target, bytes)?;
         files += 1;
@@ -713,8 +703,18 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
 /// `settings`: its name, experiment, environment, actor and target, its
 /// stops and the models of its posteriors.
 fn read_trial(path: &Path, trial: &Trial, settings: &RunSettings) -> Result<TrialResult, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let r: TrialResult = serde_json::from_str(&text).map_err(|e| {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    check_trial(path, &bytes, trial, settings)
+}
+
+/// [`read_trial`] of a file's bytes already read; `path` names it in errors.
+fn check_trial(
+    path: &Path,
+    bytes: &[u8],
+    trial: &Trial,
+    settings: &RunSettings,
+) -> Result<TrialResult, Error> {
+    let r: TrialResult = serde_json::from_slice(bytes).map_err(|e| {
         Error::Invalid(format!(
             "{}: not a trial result of this version ({e}); delete it and run with --resume",
             path.display()
