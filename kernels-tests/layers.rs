@@ -16,7 +16,7 @@ const LAYERS: &[&[&str]] = &[
     &["mjcf", "dynamics", "trajectory"],
     &["scene", "recording", "ik", "dtw", "heuristics"],
     &["gpu", "value"],
-    &["planner", "bench"],
+    &["planner", "bench", "batch"],
     &["synth", "train"],
     &["inference"],
     &["experiment", "stream", "fit"],

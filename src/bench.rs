@@ -154,3 +154,62 @@ pub fn gpu_throughput(
         steps_per_second: (rollouts * horizon) as f64 / seconds,
     })
 }
+
+/// Runs `rollouts` rollouts of `horizon` steps of given controls (each
+/// rollout its own, drawn as [`rollout`] draws them) from the model's start
+/// on the device, as [`crate::batch`] runs them for the Python package's
+/// `rollout`: controls uploaded, final states and wrist paths read back
+/// (median of `repeats` timed runs after a warm-up).
+pub fn given_controls_throughput(
+    ctx: &crate::gpu::context::GpuContext,
+    model: &Model,
+    goal: glam::DVec3,
+    rollouts: usize,
+    horizon: usize,
+    repeats: usize,
+    seed: u64,
+) -> Result<Throughput, Error> {
+    use crate::batch::{Backend, Controlled, CostWeights, Runner};
+    let mut runner = Runner::new(model)?;
+    let start = Data::new(model);
+    let state: Vec<f64> = start.qpos.iter().chain(&start.qvel).copied().collect();
+    let starts = state.repeat(rollouts);
+    let nu = model.nu();
+    let mut controls = vec![0.0; rollouts * horizon * nu];
+    for (i, per) in controls.chunks_mut(horizon * nu).enumerate() {
+        for (t, row) in per.chunks_mut(nu).enumerate() {
+            for (a, (u, act)) in row.iter_mut().zip(&model.actuators).enumerate() {
+                let (lo, hi) = act.ctrlrange.unwrap_or((-1.0, 1.0));
+                let key = seed ^ ((i as u64) << 40) ^ ((t as u64) << 8) ^ a as u64;
+                *u = lo + (uniform(key) + 1.0) / 2.0 * (hi - lo);
+            }
+        }
+    }
+    let batch = Controlled {
+        starts: &starts,
+        controls: &controls,
+        rollouts,
+        horizon,
+        goal,
+        weights: CostWeights::default(),
+    };
+    runner.run(Some(ctx), Backend::Gpu, &batch)?;
+    let mut times = Vec::new();
+    for _ in 0..repeats.max(1) {
+        let t0 = Instant::now();
+        runner.run(Some(ctx), Backend::Gpu, &batch)?;
+        times.push(t0.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let seconds = times[times.len() / 2];
+    Ok(Throughput {
+        adapter: crate::gpu::context::describe(&ctx.info),
+        backend: "gpu-given-controls".into(),
+        rollouts,
+        horizon,
+        threads: 0,
+        contacts: model.options.contact,
+        seconds,
+        steps_per_second: (rollouts * horizon) as f64 / seconds,
+    })
+}

@@ -13,6 +13,7 @@
 #![forbid(unsafe_code)]
 
 pub mod adam;
+pub mod batch;
 pub mod bench;
 pub mod cli;
 pub mod dtw;

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use crate::bench::{cpu_throughput, gpu_throughput};
+use crate::bench::{cpu_throughput, given_controls_throughput, gpu_throughput};
 use crate::error::Error;
 use crate::io::write_file;
 use crate::mjcf;
@@ -43,6 +43,11 @@ pub struct BenchArgs {
     /// Seed of the random controls.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// With --backend gpu: every rollout runs its own given controls, uploaded
+    /// with the batch, and its final state and wrist path are read back (what
+    /// the Python package's `rollout` does), instead of noise about one nominal.
+    #[arg(long)]
+    given_controls: bool,
     /// Print one JSON line instead of a sentence.
     #[arg(long)]
     json: bool,
@@ -104,7 +109,14 @@ impl BenchArgs {
             Backend::Cpu => None,
         };
         let (seed, horizon) = (self.seed, self.horizon);
+        if self.given_controls && ctx.is_none() {
+            return Err(Error::Usage(
+                "bench: --given-controls measures the GPU kernel: give --backend gpu".into(),
+            ));
+        }
+        let given = self.given_controls;
         let measure = |n: usize, h: usize| match &ctx {
+            Some(ctx) if given => given_controls_throughput(ctx, &m, goal, n, h, 3, seed),
             Some(ctx) => gpu_throughput(ctx, &m, goal, n, h, 3, seed as u32),
             None => cpu_throughput(&m, n, h, threads, seed),
         };
