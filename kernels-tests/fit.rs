@@ -9,6 +9,7 @@ use bodygen::experiment::run::{read_settings, read_trials};
 use bodygen::fit::analysis::{FitOptions, analyse};
 use bodygen::fit::mle::{fit_continuous, nelder_mead, softmax};
 use bodygen::fit::observers::{Mix, simulate};
+use bodygen::fit::pointwise::{draws, pointwise};
 use bodygen::fit::responses;
 use bodygen::fit::stimuli::{Family, Stimuli};
 
@@ -291,4 +292,79 @@ fn synthetic_observers_are_recovered() {
     for c in &report.cells {
         assert!(c.low <= c.mean && c.mean <= c.high, "{c:?}");
     }
+}
+
+/// Every answer's log-likelihood sums to the fits' totals: per subject and
+/// model, the held-out answers to its test log-likelihood and the others
+/// to its training fit's; the bootstrap draws are reproducible from their
+/// seed, finite, and each a probability's log.
+#[test]
+fn pointwise_log_likelihoods_sum_to_the_fits() {
+    let stimuli = fixture();
+    let mix = Mix::parse("bodygen:0.5,distance:0.5").expect("mix");
+    let (_, answers) = simulate(&stimuli, 6, &mix, 5).expect("observers");
+    let dir = temp_dir("fit-pointwise");
+    let path = dir.join("responses.csv");
+    responses::write(&path, &answers).expect("write");
+    let observed = responses::read(&path, &stimuli).expect("read back");
+    let options = FitOptions {
+        bootstrap: 20,
+        seed: 1,
+    };
+    let report = analyse(&stimuli, &observed, None, &options).expect("fit");
+    let rows = pointwise(&stimuli, &observed, &report).expect("pointwise");
+    assert_eq!(
+        rows.len(),
+        observed.observations.len() * report.families.len()
+    );
+    for s in &report.subjects {
+        let subject = observed
+            .subjects
+            .iter()
+            .position(|x| *x == s.subject)
+            .expect("a fitted subject answered");
+        let sum = |held_out: bool| -> f64 {
+            rows.iter()
+                .filter(|r| {
+                    r.family == s.all.family
+                        && r.held_out == held_out
+                        && observed.observations[r.answer].subject == subject
+                })
+                .map(|r| r.log_likelihood)
+                .sum()
+        };
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+        assert!(
+            close(sum(true), s.test_log_likelihood),
+            "{}: {} vs {}",
+            s.subject,
+            sum(true),
+            s.test_log_likelihood
+        );
+        assert!(
+            close(sum(false), s.train.log_likelihood),
+            "{}: {} vs {}",
+            s.subject,
+            sum(false),
+            s.train.log_likelihood
+        );
+    }
+    let a = draws(&stimuli, &observed, &report, 4, 9).expect("draws");
+    assert_eq!(a, draws(&stimuli, &observed, &report, 4, 9).expect("again"));
+    assert_ne!(
+        a,
+        draws(&stimuli, &observed, &report, 4, 10).expect("another seed")
+    );
+    for d in &a {
+        assert_eq!(d.log_likelihood.len(), 4);
+        assert_eq!(d.beta[0].len(), observed.subjects.len());
+        for ll in &d.log_likelihood {
+            assert_eq!(ll.len(), observed.observations.len());
+            assert!(ll.iter().all(|x| x.is_finite() && *x <= 0.0));
+        }
+    }
+    assert!(
+        draws(&stimuli, &observed, &report, 1, 9).is_err(),
+        "one draw is no posterior"
+    );
 }

@@ -11,9 +11,10 @@ use crate::experiment::Experiment;
 use crate::experiment::run::read_settings;
 use crate::fit::analysis::{FitOptions, analyse};
 use crate::fit::observers::{Mix, read_truth, simulate, write_truth};
+use crate::fit::pointwise::pointwise;
 use crate::fit::responses;
 use crate::fit::stimuli::Stimuli;
-use crate::report::fit::write_tables;
+use crate::report::fit::{write_pointwise, write_tables};
 
 /// `bodygen observers`'s flags.
 #[derive(Args, Debug)]
@@ -146,6 +147,12 @@ impl FitArgs {
         )?;
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
         write_tables(out, &stimuli, &report)?;
+        write_pointwise(
+            out,
+            &stimuli,
+            &answers,
+            &pointwise(&stimuli, &answers, &report)?,
+        )?;
         eprintln!(
             "fitted {} model(s) to {} answers of {} subjects in {:.1} s; tables and figures in {}",
             report.families.len(),

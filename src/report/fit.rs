@@ -1,6 +1,7 @@
 //! The tables and figures of a fit (`bodygen fit`): `group.csv`,
 //! `crossval.csv`, `subjects.csv`, `targets.csv` and, with the truth,
-//! `recovery.csv`, `recovery-rates.csv`, `parameters.csv`
+//! `recovery.csv`, `recovery-rates.csv`, `parameters.csv`, and `pointwise.csv`
+//! (every answer's log-likelihood under every model: [`crate::fit::pointwise`])
 //! ([`crate::fit::analysis`] says what each holds); and like the paper's
 //! Fig. 4, `subjects.svg` (each subject's test log-likelihood per answer
 //! under BodyGen against ParamH), `targets.svg` (the same per target) and
@@ -17,6 +18,8 @@ use super::table::{fixed4, fixed6, shortest, write_csv};
 use crate::error::Error;
 use crate::fit::analysis::FitReport;
 use crate::fit::mle::Fit;
+use crate::fit::pointwise::Pointwise;
+use crate::fit::responses::Observations;
 use crate::fit::stimuli::{Family, Stimuli};
 use crate::io::write_file;
 
@@ -485,4 +488,49 @@ pub fn write_tables(out: &Path, stimuli: &Stimuli, report: &FitReport) -> Result
         write_csv(&out.join("parameters.csv"), &parameters)?;
     }
     write_figures(out, stimuli, report)
+}
+
+/// A row of `pointwise.csv`: one answer under one model's training fit of its subject.
+#[derive(Default, Serialize)]
+struct PointwiseLine<'a> {
+    subject: &'a str,
+    condition: &'a str,
+    actor: &'a str,
+    target: usize,
+    stop: f64,
+    response: usize,
+    /// Whether the answer was held out of the fit (an even target).
+    held_out: bool,
+    model: &'static str,
+    /// ln P(answer), in full (so that the rows sum to the fits' totals).
+    #[serde(serialize_with = "shortest")]
+    log_likelihood: f64,
+}
+
+/// Writes `pointwise.csv` (answer-major, then model).
+pub fn write_pointwise(
+    out: &Path,
+    stimuli: &Stimuli,
+    answers: &Observations,
+    rows: &[Pointwise],
+) -> Result<(), Error> {
+    let lines: Vec<PointwiseLine> = rows
+        .iter()
+        .map(|r| {
+            let o = &answers.observations[r.answer];
+            let s = &stimuli.stimuli[o.stimulus];
+            PointwiseLine {
+                subject: &answers.subjects[o.subject],
+                condition: &s.condition,
+                actor: &s.actor,
+                target: s.target,
+                stop: stimuli.stops[o.stop],
+                response: s.shown[o.choice],
+                held_out: r.held_out,
+                model: r.family.name(),
+                log_likelihood: r.log_likelihood,
+            }
+        })
+        .collect();
+    write_csv(&out.join("pointwise.csv"), &lines)
 }
