@@ -9,9 +9,8 @@ use serde::Serialize;
 
 use super::table::write_csv;
 use crate::error::Error;
-use crate::heuristics::Heuristic;
 use crate::ik;
-use crate::inference::{BodyGen, BodyGenConfig, Observer, stop_frame};
+use crate::inference::{BodyGen, BodyGenConfig, Observer, split_models, stop_frame};
 use crate::io::write_file;
 use crate::planner::Planner;
 use crate::recording::Recording;
@@ -45,16 +44,6 @@ pub struct InferArgs {
     /// Draw each model's posterior over the course of the reach.
     #[arg(long)]
     svg: Option<PathBuf>,
-}
-
-/// The heuristics named in `--models`, and whether BodyGen is among them.
-pub fn split_models(models: &[String]) -> Result<(Vec<Heuristic>, bool), Error> {
-    let heuristics = models
-        .iter()
-        .filter(|m| m.trim() != "bodygen")
-        .map(|m| Heuristic::named(m.trim()))
-        .collect::<Result<_, _>>()?;
-    Ok((heuristics, models.iter().any(|m| m.trim() == "bodygen")))
 }
 
 /// One line of the posterior table: a model's probability of a target at a stop.

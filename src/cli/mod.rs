@@ -98,6 +98,26 @@ impl Command {
     }
 }
 
+/// Runs the command line `args` (without the program's name) in this
+/// process, as `bodygen <args>` would: what the Python package's `cli` calls.
+/// `--help` and `--version` print and succeed; a bad flag is a usage error.
+pub fn run_args<I, T>(args: I) -> Result<(), Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let argv = std::iter::once(std::ffi::OsString::from("bodygen"))
+        .chain(args.into_iter().map(Into::into));
+    match Cli::try_parse_from(argv) {
+        Ok(cli) => cli.command.run(),
+        Err(e) if !e.use_stderr() => {
+            print!("{e}");
+            Ok(())
+        }
+        Err(e) => Err(Error::Usage(e.to_string().trim_end().to_string())),
+    }
+}
+
 /// Parses the command line, runs it, and turns errors into a message and exit code 1.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();

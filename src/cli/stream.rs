@@ -89,7 +89,7 @@ impl StreamArgs {
             crate::io::refuse_inputs("--stats", stats, [replay.as_path()])?;
         }
         let scene = Scene::load(&self.scene, &self.actor)?;
-        let (heuristics, with_bodygen) = super::infer::split_models(&self.models)?;
+        let (heuristics, with_bodygen) = crate::inference::split_models(&self.models)?;
         let bodygen = with_bodygen.then(BodyGenConfig::default);
         let q = bodygen.as_ref().map(|b| b.q.clone()).unwrap_or_default();
         let stdout = std::io::stdout();

@@ -43,3 +43,16 @@ pub use evidence::{
     plan_windows, posterior, posterior_of_sums, sums_at, window_pairs, window_starts,
 };
 pub use observer::{BodyGen, Observation, Observer, reaching_path, stop_frame};
+
+/// The heuristics named in `models` (`distance`, `linh`, `paramh`, with
+/// their default parameters), and whether `bodygen` is among them.
+pub fn split_models(
+    models: &[String],
+) -> Result<(Vec<crate::heuristics::Heuristic>, bool), crate::error::Error> {
+    let heuristics = models
+        .iter()
+        .filter(|m| m.trim() != "bodygen")
+        .map(|m| crate::heuristics::Heuristic::named(m.trim()))
+        .collect::<Result<_, _>>()?;
+    Ok((heuristics, models.iter().any(|m| m.trim() == "bodygen")))
+}
