@@ -1,0 +1,356 @@
+"""bodygen: which object is a person reaching for?
+
+Inverse planning of reaches (BodyGen) beside three heuristics, with the
+planner's rollouts on the GPU (wgpu; a software adapter such as Mesa's
+lavapipe will do). Every function is a thin layer over the Rust library: it
+checks array shapes, calls the library with the GIL released, and hands back
+numpy arrays or pandas tables. See ``docs/python.md`` in the repository.
+
+    import bodygen
+    scene = bodygen.Scene("standing", "male")
+    reach = bodygen.synth(scene, target=8, seed=1)
+    table = bodygen.infer(scene, reach["recording"], models=["distance", "linh"])
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Union
+
+import numpy as np
+import pandas as pd
+
+# Mesa's Vulkan driver asks libwayland for a display; on a headless machine
+# without XDG_RUNTIME_DIR, libwayland prints a frightening error twice. An
+# absolute WAYLAND_DISPLAY that does not exist makes it fail quietly (there
+# was nothing to connect to anyway). The bodygen binary does the same.
+if not os.environ.get("WAYLAND_DISPLAY") and not os.environ.get("XDG_RUNTIME_DIR"):
+    os.environ["WAYLAND_DISPLAY"] = "/nonexistent/bodygen-headless-no-display"
+
+from . import _bodygen
+from ._bodygen import BodygenError, Model, Recording, Scene, adapter
+
+__version__ = _bodygen.__version__
+
+__all__ = [
+    "BodygenError",
+    "FitResult",
+    "Model",
+    "Recording",
+    "Scene",
+    "Stream",
+    "adapter",
+    "cli",
+    "fit",
+    "infer",
+    "plan",
+    "read_recording",
+    "read_results",
+    "rollout",
+    "run",
+    "simulate",
+    "synth",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+ModelLike = Union[Model, Scene]
+
+#: The models `infer`, `Stream` and `run` know.
+MODELS = ("bodygen", "distance", "linh", "paramh")
+#: The stops `bodygen infer` uses when none are given.
+STOPS = (0.2, 0.35, 0.5, 0.65, 0.8)
+
+
+def _model_of(model: ModelLike) -> Model:
+    if isinstance(model, Scene):
+        return model.model
+    if isinstance(model, Model):
+        return model
+    raise TypeError(f"model: expected a bodygen.Model or bodygen.Scene, given {type(model).__name__}")
+
+
+def _array(name: str, x: Any, ndim: int, expected: str) -> np.ndarray:
+    """`x` as a C-contiguous float64 array of `ndim` axes, or a ValueError naming `name`."""
+    try:
+        a = np.ascontiguousarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}: expected a float array of shape {expected}: {e}") from None
+    if a.ndim != ndim:
+        raise ValueError(f"{name}: expected shape {expected}, given an array of shape {a.shape}")
+    return a
+
+
+def simulate(model: ModelLike, ctrl: Any, initial_state: Any = None) -> Dict[str, np.ndarray]:
+    """Steps `model` on the f64 CPU reference with `ctrl` (steps × nu), from
+    `initial_state` (2·nv: positions then velocities; default the model's).
+
+    Returns ``time`` (steps + 1,), ``qpos`` and ``qvel`` (steps + 1, nv) and
+    ``site_xpos`` (steps + 1, sites, 3), the start included.
+    """
+    m = _model_of(model)
+    ctrl = _array("ctrl", ctrl, 2, f"(steps, {m.nu})")
+    start = None if initial_state is None else _array("initial_state", initial_state, 1, f"({2 * m.nv},)")
+    return _bodygen.simulate(m, ctrl, start)
+
+
+def rollout(
+    model: ModelLike,
+    initial_state: Any,
+    control: Any,
+    backend: str = "gpu",
+    contacts: bool = True,
+    goal: Optional[Sequence[float]] = None,
+    weights: Optional[Sequence[float]] = None,
+    speed_weight: Optional[float] = None,
+):
+    """Rollouts of given controls, as ``mujoco.rollout`` hands them out.
+
+    ``initial_state`` (n, 2·nv) or (2·nv,) for every rollout; ``control``
+    (n, T, nu), held one physics step each. ``backend``: ``"gpu"`` (the
+    WGSL kernel), ``"mirror"`` (its CPU mirror, the same f32 arithmetic) or
+    ``"cpu"`` (the f64 reference the kernel is checked against).
+
+    Returns ``(state, cost, wrists)``: the final states (n, 2·nv), the
+    planner's cost of each rollout (n,) toward ``goal`` (default: a scene's
+    target 1 reach point, else 1 m above the origin) with the planner's
+    ``weights`` p1–p4 and ``speed_weight`` p5 (None from ``"cpu"``, which
+    steps the physics only), and the wrists after every step (n, T, 2, 3),
+    right then left, m. The kernel is compiled once per model and reused.
+    """
+    m = _model_of(model)
+    nv2 = 2 * m.nv
+    control = _array("control", control, 3, f"(rollouts, steps, {m.nu})")
+    n = control.shape[0]
+    if control.shape[2] != m.nu:
+        raise ValueError(f"control: expected shape ({n}, steps, {m.nu}) for {m.nu} actuators, given {control.shape}")
+    state = np.asarray(initial_state, dtype=np.float64)
+    if state.ndim == 1:
+        state = np.broadcast_to(state, (n, state.shape[0]))
+    state = _array("initial_state", state, 2, f"({n}, {nv2})")
+    if state.shape != (n, nv2):
+        raise ValueError(f"initial_state: expected shape ({n}, {nv2}) (nv {m.nv} positions, then velocities), given {state.shape}")
+    if goal is None:
+        goal = model.reach_point(1) if isinstance(model, Scene) else (0.0, 0.0, 1.0)
+    goal = _array("goal", goal, 1, "(3,)")
+    if goal.shape != (3,):
+        raise ValueError(f"goal: expected shape (3,), given {goal.shape}")
+    defaults = _bodygen.plan_defaults()
+    w = defaults["weights"] if weights is None else weights
+    if len(w) != 4:
+        raise ValueError(f"weights: expected the four cost weights p1..p4, given {len(w)}")
+    p5 = defaults["speed_weight"] if speed_weight is None else speed_weight
+    return _bodygen.rollout(m, state, control, backend, bool(contacts), tuple(goal), tuple(float(x) for x in w), float(p5))
+
+
+def plan(
+    scene: Scene,
+    targets: Optional[Iterable[int]] = None,
+    restarts: int = 1,
+    value: str = "builtin",
+    initial_state: Any = None,
+    **config: Any,
+) -> pd.DataFrame:
+    """Planned reaches from the scene's neutral start (or ``initial_state``)
+    to ``targets`` (default all 18), the cheapest of ``restarts`` runs each.
+
+    ``config``: the planner's settings (``bodygen.plan_defaults()`` lists
+    them; ``lambda_`` for λ). Returns the wrist paths, one row per target
+    and control step, with the columns of ``bodygen plan``'s CSV;
+    ``.attrs["closest"]`` holds each reach's closest approach (m) and when (s).
+    """
+    ids = None if targets is None else [int(t) for t in targets]
+    start = None if initial_state is None else _array("initial_state", initial_state, 1, f"({2 * scene.model.nv},)")
+    paths, closest = _bodygen.plan(scene, ids, config, int(restarts), value, start)
+    table = pd.DataFrame(paths)
+    table.attrs["closest"] = pd.DataFrame(closest)
+    return table
+
+
+def plan_defaults() -> Dict[str, Any]:
+    """The planner's default settings (the keywords `plan` takes)."""
+    return _bodygen.plan_defaults()
+
+
+def read_recording(path: PathLike, body: Optional[int] = None) -> Recording:
+    """Reads a Panoptic folder (``body3DScene_*.json``; ``body``: the body id
+    when several are there) or a compact CSV."""
+    return _bodygen.read_recording(os.fspath(path), body)
+
+
+def synth(scene: Scene, target: int, seed: int = 1, noise: float = 0.01, hand: str = "auto") -> Dict[str, Any]:
+    """One human-like reach of the scene's actor to ``target`` (1–18).
+
+    Returns ``recording`` (a Recording: the noisy keypoints), and the truth
+    behind it: ``target``, ``hand``, ``goal`` (3,), ``qpos`` (frames, nv)
+    and ``wrists`` (frames, 2, 3: left, right), m.
+    """
+    return _bodygen.synth(scene, int(target), int(seed), float(noise), hand)
+
+
+def infer(
+    scene: Scene,
+    recording: Union[Recording, PathLike],
+    models: Sequence[str] = ("distance", "linh", "paramh"),
+    stops: Sequence[float] = STOPS,
+) -> pd.DataFrame:
+    """Every model's posterior over the targets at ``stops`` (fractions of
+    the recording): the columns of ``bodygen infer``'s CSV (stop, frame,
+    time, model, target, probability), one row per model, stop and target.
+    ``"bodygen"`` plans on the device with the shipped value."""
+    if not isinstance(recording, Recording):
+        recording = read_recording(recording)
+    models = [models] if isinstance(models, str) else list(models)
+    return pd.DataFrame(_bodygen.infer(scene, recording, models, [float(s) for s in stops]))
+
+
+class Stream:
+    """Posteriors frame by frame, as frames arrive (``bodygen stream --sync``).
+
+    ``push`` takes one frame: ``{"time": s, "joints": {"neck": [x, y, z] or
+    [x, y, z, confidence], ...}}`` (missing joints left out), or that as a
+    JSON line; it returns ``{model: probabilities of targets 1–18}``, None
+    for a model that has not seen enough frames yet.
+    """
+
+    def __init__(self, scene: Scene, models: Sequence[str] = ("distance", "linh", "paramh")):
+        models = [models] if isinstance(models, str) else list(models)
+        self._stream = _bodygen.Stream(scene, models)
+
+    def push(self, frame: Union[Mapping[str, Any], str]) -> Dict[str, Optional[np.ndarray]]:
+        line = frame if isinstance(frame, str) else json.dumps(frame, default=_json_number)
+        return self._stream.push_line(line)
+
+    @property
+    def frames(self) -> int:
+        """Frames taken so far."""
+        return self._stream.frames
+
+
+def _json_number(x: Any) -> Any:
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    raise TypeError(f"frame: {type(x).__name__} is not a number")
+
+
+def cli(*args: str) -> None:
+    """Runs ``bodygen <args>`` in this process (any subcommand), e.g.
+    ``bodygen.cli("synth", "--experiment", "exp1", "--out", "stimuli")``."""
+    _bodygen.cli([os.fspath(a) for a in args])
+
+
+def run(
+    experiment: str,
+    recordings: PathLike,
+    out: PathLike,
+    shard: Optional[Union[str, Sequence[int]]] = None,
+    progress: bool = True,
+    models: Sequence[str] = MODELS,
+    resume: bool = False,
+    adapter: Optional[str] = None,
+) -> Dict[str, Any]:
+    """Runs ``experiment`` (exp1, exp2, exp3 or a TOML file) over a folder of
+    recordings into the results folder ``out``, as ``bodygen run``;
+    ``shard``: ``(i, n)`` or ``"i/n"`` for part i of n. Returns what was
+    computed; ``read_results(out)`` has the tables."""
+    if shard is None:
+        shard = "1/1"
+    elif not isinstance(shard, str):
+        i, n = shard
+        shard = f"{int(i)}/{int(n)}"
+    models = [models] if isinstance(models, str) else list(models)
+    return _bodygen.run(experiment, os.fspath(recordings), os.fspath(out), shard, bool(progress), models, bool(resume), adapter)
+
+
+def read_results(results: PathLike) -> Dict[str, pd.DataFrame]:
+    """The tables of a results folder (posteriors, summary, steps, targets,
+    versus, evidence: those present), checked against its run.json."""
+    return {name: pd.read_csv(path) for name, path in _bodygen.results_tables(os.fspath(results))}
+
+
+class FitResult:
+    """A fit of every model to observers' answers (``bodygen fit``).
+
+    ``tables``: the fit's tables by name (group, crossval, subjects,
+    targets, pointwise, and with the truth recovery, recovery-rates,
+    parameters). ``pointwise``: every answer's log-likelihood under every
+    model's training fit of its subject, the held-out answers marked.
+    ``log_likelihood``: per model, (chain 1, draws, answers) bootstrap
+    draws, for ``arviz.from_dict(log_likelihood=...)``; ``to_arviz(model)``
+    builds that InferenceData, so ``arviz.loo`` and ``arviz.compare`` run.
+    """
+
+    def __init__(self, out: Path, raw: Dict[str, Any]):
+        self.out = out
+        self.subjects = list(raw["subjects"])
+        self.tables = {p.stem: pd.read_csv(p) for p in sorted(out.glob("*.csv")) if p.stem != "responses"}
+        self._draws = raw["draws"]
+        self.models = list(self._draws)
+
+    @property
+    def pointwise(self) -> pd.DataFrame:
+        return self.tables["pointwise"]
+
+    @property
+    def log_likelihood(self) -> Dict[str, np.ndarray]:
+        return {m: d["log_likelihood"][None] for m, d in self._draws.items()}
+
+    def draws(self, model: str) -> Dict[str, np.ndarray]:
+        """The bootstrap draws of ``model``: beta and lapse (draws × subjects),
+        log_likelihood (draws × answers)."""
+        return self._draws[model]
+
+    def to_arviz(self, model: str):
+        """ArviZ's InferenceData of ``model`` (needs arviz installed)."""
+        import arviz as az
+
+        d = self._draws[model]
+        return az.from_dict(
+            posterior={"beta": d["beta"][None], "lapse": d["lapse"][None]},
+            log_likelihood={"answer": d["log_likelihood"][None]},
+            coords={"subject": self.subjects},
+            dims={"beta": ["subject"], "lapse": ["subject"]},
+        )
+
+    def compare(self, **kwargs: Any) -> pd.DataFrame:
+        """``arviz.compare`` over every model (by PSIS-LOO)."""
+        import arviz as az
+
+        return az.compare({m: self.to_arviz(m) for m in self.models}, **kwargs)
+
+
+def fit(
+    results: PathLike,
+    responses: Union[pd.DataFrame, PathLike],
+    truth: Optional[PathLike] = None,
+    out: Optional[PathLike] = None,
+    bootstrap: int = 1000,
+    seed: int = 1,
+    draws: int = 40,
+) -> FitResult:
+    """Fits every model of a results folder to observers' answers (a CSV or
+    a DataFrame with the columns subject, experiment, condition, actor,
+    target, stop, response), as ``bodygen fit``; its tables go to ``out``
+    (default: a new temporary folder). ``truth`` (from ``bodygen
+    observers``) adds model and parameter recovery. ``draws``: bootstrap
+    refits per subject and model for the log-likelihood ArviZ takes."""
+    out = Path(tempfile.mkdtemp(prefix="bodygen-fit-")) if out is None else Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if isinstance(responses, pd.DataFrame):
+        path = out / "responses.csv"
+        responses.to_csv(path, index=False)
+        responses = path
+    raw = _bodygen.fit(
+        os.fspath(results),
+        os.fspath(responses),
+        None if truth is None else os.fspath(truth),
+        os.fspath(out),
+        int(bootstrap),
+        int(seed),
+        int(draws),
+    )
+    return FitResult(out, raw)
