@@ -384,3 +384,116 @@ fn the_speed_cost_sums_both_wrists_squared_speeds() {
         }
     }
 }
+
+/// Given controls (each rollout its own, from its own start state) run
+/// alike on the kernel, its mirror and the f64 reference (`batch::Runner`,
+/// what the Python package's `rollout` calls): the kernel equals the mirror,
+/// the reference's wrists and final states stay near both, the reference
+/// equals stepping `dynamics::step` by hand, and a batch of the wrong size
+/// is refused naming its argument.
+#[test]
+fn given_controls_run_alike_on_the_kernel_its_mirror_and_the_reference() {
+    use bodygen::batch::{Backend, Controlled, CostWeights, Runner};
+    let scene = Scene::load("obstacle", "male").expect("scene");
+    let m = &scene.model;
+    let (nv, nu, n, horizon) = (m.nv(), m.nu(), 6, 40);
+    let start = Data::new(m);
+    let mut starts = Vec::new();
+    for i in 0..n {
+        starts.extend(&start.qpos);
+        starts.extend((0..nv).map(|j| 0.02 * ((i * nv + j) as f64).sin()));
+    }
+    let controls: Vec<f64> = (0..n * horizon * nu)
+        .map(|k| 0.6 * ((k as f64) * 0.37).sin())
+        .collect();
+    let batch = Controlled {
+        starts: &starts,
+        controls: &controls,
+        rollouts: n,
+        horizon,
+        goal: scene.reach_point_of(9),
+        weights: CostWeights::default(),
+    };
+    let mut runner = Runner::new(m).expect("runner");
+    let mirror = runner.run(None, Backend::Mirror, &batch).expect("mirror");
+    let reference = runner
+        .run(None, Backend::Reference, &batch)
+        .expect("reference");
+    assert!(reference.costs.is_none());
+    let f32s = |x: &[f64]| x.iter().map(|&v| v as f32).collect::<Vec<f32>>();
+    // The reference is dynamics::step, rollout by rollout.
+    for i in 0..n {
+        let mut d = start.clone();
+        d.qpos.copy_from_slice(&starts[i * 2 * nv..][..nv]);
+        d.qvel.copy_from_slice(&starts[i * 2 * nv + nv..][..nv]);
+        bodygen::dynamics::kinematics(m, &mut d);
+        for t in 0..horizon {
+            d.ctrl
+                .copy_from_slice(&controls[(i * horizon + t) * nu..][..nu]);
+            step(m, &mut d).expect("step");
+        }
+        let state: Vec<f64> = d.qpos.iter().chain(&d.qvel).copied().collect();
+        assert_eq!(
+            state,
+            reference.finals[i * 2 * nv..][..2 * nv],
+            "rollout {i}"
+        );
+    }
+    // f32 against f64 over 40 steps (80 ms): wrists within 2 mm.
+    close(
+        "wrists (mirror vs reference)",
+        &f32s(&mirror.wrists),
+        &f32s(&reference.wrists),
+        0.0,
+        2e-3,
+    );
+    if let Some(ctx) = device() {
+        let gpu = runner
+            .run(Some(&ctx), Backend::Gpu, &batch)
+            .expect("kernel");
+        let costs = |r: &bodygen::batch::Rollouts| f32s(r.costs.as_deref().expect("costs"));
+        close("costs", &costs(&gpu), &costs(&mirror), 1e-4, 1e-3);
+        close(
+            "final states",
+            &f32s(&gpu.finals),
+            &f32s(&mirror.finals),
+            1e-4,
+            1e-4,
+        );
+        close(
+            "wrists",
+            &f32s(&gpu.wrists),
+            &f32s(&mirror.wrists),
+            0.0,
+            1e-4,
+        );
+    }
+    let short = Controlled {
+        controls: &controls[..controls.len() - 1],
+        ..batch.clone()
+    };
+    let e = runner
+        .run(None, Backend::Mirror, &short)
+        .expect_err("one control short");
+    assert!(
+        e.to_string()
+            .starts_with(&format!("control: expected {n} × {horizon} × {nu}")),
+        "{e}"
+    );
+    let mut bad = controls.clone();
+    bad[horizon * nu + 5] = f64::NAN;
+    let e = runner
+        .run(
+            None,
+            Backend::Reference,
+            &Controlled {
+                controls: &bad,
+                ..batch.clone()
+            },
+        )
+        .expect_err("NaN control");
+    assert!(
+        e.to_string().contains("control: rollout 1, entry 5 is NaN"),
+        "{e}"
+    );
+}
