@@ -209,6 +209,10 @@ def infer(
 class Stream:
     """Posteriors frame by frame, as frames arrive (``bodygen stream --sync``).
 
+    The heuristics' posteriors equal ``infer``'s at every frame; BodyGen's
+    (``"bodygen"`` among ``models``: each window planned as the frame that
+    completes it arrives) equal them at the frames where a window ends.
+
     ``push`` takes one frame: ``{"time": s, "joints": {"neck": [x, y, z] or
     [x, y, z, confidence], ...}}`` (missing joints left out), or that as a
     JSON line; it returns ``{model: probabilities of targets 1–18}``, None

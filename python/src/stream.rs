@@ -1,7 +1,9 @@
 //! `bodygen.Stream`: the library's live stream of posteriors, one frame at a
 //! time. BodyGen's windows are planned as soon as a frame completes them
-//! (synchronously, as `bodygen stream --sync` does), so that every answer
-//! equals what `bodygen infer` gives for the same frames.
+//! (synchronously, as `bodygen stream --sync` does). The heuristics'
+//! answers equal `bodygen infer`'s at every frame; BodyGen's equal it at the
+//! frames where a window ends (between, `infer` also counts the open
+//! window's frames: docs/streaming.md).
 
 use std::sync::{Arc, Mutex};
 

@@ -252,6 +252,29 @@ def test_the_stream_says_what_infer_does(scene, reach):
         stream.push('{"time": 1e9, "joints": {"elbow": [0, 0, 0]}}')
 
 
+def frames_of(rec):
+    """The recording's frames as the stream takes them."""
+    for t, frame, confidence in zip(rec.times, rec.positions, rec.confidence):
+        joints = {
+            name: [*p, c] for name, p, c in zip(rec.joints, frame, confidence) if np.isfinite(c)
+        }
+        yield {"time": float(t), "joints": joints}
+
+
+def test_the_streams_bodygen_is_infers_where_a_window_ends(scene, reach):
+    rec = reach["recording"]
+    end = 40  # BodyGen's windows of 10 frames start at frames 1, 11, 21, 31: one ends here
+    stream = bodygen.Stream(scene, ["bodygen"])
+    for i, frame in enumerate(frames_of(rec)):
+        last = stream.push(frame)
+        if i == end:
+            break
+    offline = bodygen.infer(scene, rec, models=["bodygen"], stops=[end / (len(rec) - 1)])
+    assert offline.frame.iloc[0] == end
+    (model,) = last
+    np.testing.assert_allclose(last[model], offline.probability, atol=1e-9)
+
+
 # ---- run, read_results, fit ------------------------------------------------
 
 
