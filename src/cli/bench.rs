@@ -8,6 +8,9 @@ use clap::{Args, ValueEnum};
 
 use crate::bench::{cpu_throughput, given_controls_throughput, gpu_throughput};
 use crate::error::Error;
+use crate::gpu::flops::rollout_step;
+use crate::gpu::peak::measure as measure_peak;
+use crate::gpu::rollout::RolloutSetup;
 use crate::io::write_file;
 use crate::mjcf;
 use crate::report::throughput::sweep_svg;
@@ -48,7 +51,11 @@ pub struct BenchArgs {
     /// the Python package's `rollout` does), instead of noise about one nominal.
     #[arg(long)]
     given_controls: bool,
-    /// Print one JSON line instead of a sentence.
+    /// With --backend gpu: also measure the adapter's arithmetic peak (an
+    /// FMA-bound kernel) and report the rollouts' share of it.
+    #[arg(long)]
+    peak: bool,
+    /// Print one JSON line instead of a sentence (with --sweep: one per measurement).
     #[arg(long)]
     json: bool,
     /// GPU adapter: a substring of its name (default: WGPU_ADAPTER_NAME, else the best).
@@ -114,6 +121,34 @@ impl BenchArgs {
                 "bench: --given-controls measures the GPU kernel: give --backend gpu".into(),
             ));
         }
+        if self.peak && ctx.is_none() {
+            return Err(Error::Usage(
+                "bench: --peak measures the GPU adapter: give --backend gpu".into(),
+            ));
+        }
+        // The kernel's operations per step, counted from its code (GPU only).
+        let roofline = match &ctx {
+            Some(ctx) => {
+                let setup = RolloutSetup::new(&m, &vec![0.3; m.nu()], crate::scene::TABLE_HEIGHT)?;
+                let step = rollout_step(&setup)?;
+                let peak = if self.peak {
+                    let p = measure_peak(ctx, 65_536, 3)?;
+                    eprintln!(
+                        "peak: {:.1} GFLOP/s ({}: {} invocations × {} flops in {:.3} s)",
+                        p.gflops, p.entry_point, p.invocations, p.flops_per_invocation, p.seconds
+                    );
+                    Some(p.gflops)
+                } else {
+                    None
+                };
+                Some(Roofline {
+                    least: step.least.flops,
+                    most: step.most.flops,
+                    peak,
+                })
+            }
+            None => None,
+        };
         let given = self.given_controls;
         let measure = |n: usize, h: usize| match &ctx {
             Some(ctx) if given => given_controls_throughput(ctx, &m, goal, n, h, 3, seed),
@@ -139,15 +174,21 @@ impl BenchArgs {
                     table.push(measure(4096.min(max), h)?);
                 }
             }
-            println!(
-                "{:>10} {:>8} {:>16} {:>10}",
-                "rollouts", "horizon", "steps/s", "seconds"
-            );
-            for t in &table {
+            if self.json {
+                for t in &table {
+                    println!("{}", json_line(t, &m.name, roofline.as_ref()));
+                }
+            } else {
                 println!(
-                    "{:>10} {:>8} {:>16.0} {:>10.4}",
-                    t.rollouts, t.horizon, t.steps_per_second, t.seconds
+                    "{:>10} {:>8} {:>16} {:>10}",
+                    "rollouts", "horizon", "steps/s", "seconds"
                 );
+                for t in &table {
+                    println!(
+                        "{:>10} {:>8} {:>16.0} {:>10.4}",
+                        t.rollouts, t.horizon, t.steps_per_second, t.seconds
+                    );
+                }
             }
             if let (Some(path), Some(first)) = (&self.svg, by_batch.first()) {
                 let title = format!("{} — {}, horizon {horizon}", first.adapter, m.name);
@@ -158,21 +199,10 @@ impl BenchArgs {
         }
         let t = measure(self.rollouts, horizon)?;
         if self.json {
-            let line = serde_json::json!({
-                "adapter": t.adapter,
-                "backend": t.backend,
-                "model": m.name,
-                "rollouts": t.rollouts,
-                "horizon": t.horizon,
-                "threads": t.threads,
-                "contacts": t.contacts,
-                "seconds": t.seconds,
-                "steps_per_second": t.steps_per_second,
-            });
-            println!("{line}");
+            println!("{}", json_line(&t, &m.name, roofline.as_ref()));
         } else {
             println!(
-                "{} ({}), {}: {} rollouts × {} steps, contacts {}: {:.0} steps/s ({:.3} s)",
+                "{} ({}), {}: {} rollouts × {} steps, contacts {}: {:.0} steps/s ({:.3} s){}",
                 t.backend,
                 t.adapter,
                 m.name,
@@ -180,9 +210,75 @@ impl BenchArgs {
                 t.horizon,
                 if t.contacts { "on" } else { "off" },
                 t.steps_per_second,
-                t.seconds
+                t.seconds,
+                roofline.map_or(String::new(), |r| r.describe(t.steps_per_second))
             );
         }
         Ok(())
     }
+}
+
+/// The rollout kernel's operations per physics step (counted from its code:
+/// the least and the most a rollout does, which differ by the contacts'
+/// early outs and the motors' noise and limits) and the adapter's peak.
+#[derive(Clone, Copy, Debug)]
+struct Roofline {
+    least: u64,
+    most: u64,
+    peak: Option<f64>,
+}
+
+impl Roofline {
+    /// GFLOP/s at `steps_per_second`, from the least and the most per step.
+    fn gflops(&self, steps_per_second: f64) -> (f64, f64) {
+        let g = |f: u64| f as f64 * steps_per_second / 1e9;
+        (g(self.least), g(self.most))
+    }
+
+    fn describe(&self, steps_per_second: f64) -> String {
+        let (lo, hi) = self.gflops(steps_per_second);
+        let share = self.peak.map_or(String::new(), |p| {
+            format!(
+                ", {:.1}–{:.1} % of the {p:.1} GFLOP/s peak",
+                100.0 * lo / p,
+                100.0 * hi / p
+            )
+        });
+        format!(
+            "; {}–{} flops per step: {lo:.2}–{hi:.2} GFLOP/s{share}",
+            self.least, self.most
+        )
+    }
+}
+
+/// One measurement as the JSON line `--json` prints.
+fn json_line(
+    t: &crate::bench::Throughput,
+    model: &str,
+    roofline: Option<&Roofline>,
+) -> serde_json::Value {
+    let mut line = serde_json::json!({
+        "adapter": t.adapter,
+        "backend": t.backend,
+        "model": model,
+        "rollouts": t.rollouts,
+        "horizon": t.horizon,
+        "threads": t.threads,
+        "contacts": t.contacts,
+        "seconds": t.seconds,
+        "steps_per_second": t.steps_per_second,
+    });
+    if let (Some(r), Some(map)) = (roofline, line.as_object_mut()) {
+        let (lo, hi) = r.gflops(t.steps_per_second);
+        map.insert("flops_per_step_least".into(), r.least.into());
+        map.insert("flops_per_step_most".into(), r.most.into());
+        map.insert("gflops_least".into(), lo.into());
+        map.insert("gflops_most".into(), hi.into());
+        if let Some(p) = r.peak {
+            map.insert("peak_gflops".into(), p.into());
+            map.insert("fraction_of_peak_least".into(), (lo / p).into());
+            map.insert("fraction_of_peak_most".into(), (hi / p).into());
+        }
+    }
+    line
 }

@@ -21,9 +21,10 @@ const SHARED: [(&str, &str); 3] = [
 ];
 
 /// Every kernel: name (its file is `shaders/<name>.wgsl`) and source.
-pub const KERNELS: [(&str, &str); 2] = [
+pub const KERNELS: [(&str, &str); 3] = [
     ("rollout", include_str!("../../shaders/rollout.wgsl")),
     ("mppi", include_str!("../../shaders/mppi.wgsl")),
+    ("peak", include_str!("../../shaders/peak.wgsl")),
 ];
 
 /// A kernel's source with its imports inlined (each shared file once).
