@@ -1,5 +1,5 @@
 //! `bodygen scene`: a scene's top and side views, to check its layout before
-//! planning in it.
+//! planning in it, and the composed scene as MJCF, for MuJoCo.
 
 use std::path::PathBuf;
 
@@ -13,6 +13,7 @@ use crate::scene::Scene;
 
 /// `bodygen scene`'s flags.
 #[derive(Args, Debug)]
+#[command(group(clap::ArgGroup::new("output").required(true).multiple(true).args(["out", "mjcf"])))]
 pub struct SceneArgs {
     /// Environment: standing, sitting, obstacle, or an MJCF path.
     #[arg(long, default_value = "standing")]
@@ -22,21 +23,42 @@ pub struct SceneArgs {
     actor: String,
     /// Where to write the SVG.
     #[arg(long)]
-    out: PathBuf,
+    out: Option<PathBuf>,
+    /// Where to write the composed scene (the actor placed in the environment) as MJCF.
+    #[arg(long)]
+    mjcf: Option<PathBuf>,
 }
 
 impl SceneArgs {
-    /// Draws the scene in its start pose to `--out`.
+    /// Draws the scene in its start pose to `--out`, and writes it to `--mjcf`.
     pub fn run(self) -> Result<(), Error> {
         let scene = Scene::load(&self.scene, &self.actor)?;
-        let data = Data::new(&scene.model);
-        write_file(&self.out, scene_svg(&scene, &data).as_bytes())?;
-        eprintln!(
-            "wrote {} ({} in {})",
-            self.out.display(),
-            scene.actor,
-            scene.environment
-        );
+        if let Some(out) = &self.out {
+            let data = Data::new(&scene.model);
+            write_file(out, scene_svg(&scene, &data).as_bytes())?;
+            eprintln!(
+                "wrote {} ({} in {})",
+                out.display(),
+                scene.actor,
+                scene.environment
+            );
+        }
+        if let Some(path) = &self.mjcf {
+            let (text, notes) = crate::mjcf::write::to_mjcf(&scene.model);
+            write_file(path, text.as_bytes())?;
+            eprintln!(
+                "wrote {} ({} in {}: {} bodies, {} joints, {} contact pairs)",
+                path.display(),
+                scene.actor,
+                scene.environment,
+                scene.model.bodies.len() - 1,
+                scene.model.nv(),
+                scene.model.contact_pairs.len()
+            );
+            for note in notes {
+                eprintln!("note: {note}");
+            }
+        }
         Ok(())
     }
 }

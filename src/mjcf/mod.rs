@@ -31,6 +31,7 @@
 
 mod attrs;
 pub mod frames;
+pub mod write;
 
 use std::collections::HashMap;
 use std::path::Path;
