@@ -4,7 +4,8 @@ actor in the standing scene, contacts on, five rounds, medians.
 
 Three measurements per round:
 - `bodygen.rollout(scene, start, control)`: given controls, each rollout its
-  own (uploaded with the batch), final states and wrist paths read back.
+  own (uploaded with the batch), final states and wrist paths read back;
+  and with `wrists=False`, the final states and costs only.
 - `bodygen bench --backend gpu --given-controls`: the same work from Rust
   (the library's `batch::Runner`): what the binding adds is the difference.
 - `bodygen bench --backend gpu`: the kernel's noisy rollouts about one
@@ -45,18 +46,22 @@ def main():
     control = lo + (hi - lo) * rng.random((ROLLOUTS, HORIZON, m.nu))
     start = np.tile(m.initial_state, (ROLLOUTS, 1))
     bodygen.rollout(scene, start, control)  # the kernel is compiled once, as bench warms up
-    python, given, noisy = [], [], []
+    python, bare, given, noisy = [], [], [], []
     for _ in range(ROUNDS):
         t0 = time.perf_counter()
         bodygen.rollout(scene, start, control)
         python.append(ROLLOUTS * HORIZON / (time.perf_counter() - t0))
+        t0 = time.perf_counter()
+        bodygen.rollout(scene, start, control, wrists=False)
+        bare.append(ROLLOUTS * HORIZON / (time.perf_counter() - t0))
         given.append(bench(binary, "--given-controls"))
         noisy.append(bench(binary))
-    p, g, n = (float(np.median(x)) for x in (python, given, noisy))
+    p, b, g, n = (float(np.median(x)) for x in (python, bare, given, noisy))
     print(f"{ROLLOUTS} x {HORIZON}, contacts on, median of {ROUNDS} interleaved rounds (steps/s):")
     print(f"  bodygen.rollout (Python)               {p:12.0f}")
     print(f"  bodygen bench --given-controls (Rust)  {g:12.0f}   Python / this = {p / g:.3f}")
     print(f"  bodygen bench (noisy, one nominal)     {n:12.0f}   Python / this = {p / n:.3f}")
+    print(f"  bodygen.rollout(..., wrists=False)     {b:12.0f}   this / noisy bench = {b / n:.3f}")
 
 
 if __name__ == "__main__":

@@ -413,6 +413,7 @@ fn given_controls_run_alike_on_the_kernel_its_mirror_and_the_reference() {
         horizon,
         goal: scene.reach_point_of(9),
         weights: CostWeights::default(),
+        record_wrists: true,
     };
     let mut runner = Runner::new(m).expect("runner");
     let mirror = runner.run(None, Backend::Mirror, &batch).expect("mirror");
@@ -468,6 +469,19 @@ fn given_controls_run_alike_on_the_kernel_its_mirror_and_the_reference() {
             1e-4,
         );
     }
+    // Without the wrists the same states and costs come back, and no paths.
+    let bare = Controlled {
+        record_wrists: false,
+        ..batch.clone()
+    };
+    let without = runner
+        .run(None, Backend::Mirror, &bare)
+        .expect("mirror without wrists");
+    assert!(without.wrists.is_empty());
+    assert_eq!(
+        (&without.finals, &without.costs),
+        (&mirror.finals, &mirror.costs)
+    );
     let short = Controlled {
         controls: &controls[..controls.len() - 1],
         ..batch.clone()

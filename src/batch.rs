@@ -12,7 +12,9 @@
 //!
 //! Layout of every array: rollout-major, C order. A state is nv positions
 //! then nv velocities; controls are horizon × nu per rollout; a wrist path
-//! is horizon × (right wrist xyz, left wrist xyz), m, after each step.
+//! is horizon × (right wrist xyz, left wrist xyz), m, after each step. The
+//! paths are recorded on request: the kernel's six scattered stores per step
+//! cost it about a fifth of its throughput on lavapipe.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -84,6 +86,9 @@ pub struct Controlled<'a> {
     pub goal: DVec3,
     /// The cost's weights.
     pub weights: CostWeights,
+    /// Whether to record the wrist paths (writing them costs the kernel
+    /// about a fifth of its throughput on lavapipe).
+    pub record_wrists: bool,
 }
 
 /// What a batch gave.
@@ -93,7 +98,7 @@ pub struct Rollouts {
     pub finals: Vec<f64>,
     /// Per rollout, the summed cost (None from the reference).
     pub costs: Option<Vec<f64>>,
-    /// Per rollout, horizon × 6 wrist coordinates, m.
+    /// Per rollout, horizon × 6 wrist coordinates, m (empty unless recorded).
     pub wrists: Vec<f64>,
 }
 
@@ -224,7 +229,7 @@ impl Runner {
             seed: 0,
             weights: batch.weights.weights,
             speed_weight: batch.weights.speed,
-            path_sample: Some(0),
+            path_sample: batch.record_wrists.then_some(0),
             final_states: true,
             control_skip: 1,
             starts_per_pair: false,
@@ -252,14 +257,16 @@ impl Runner {
                 d.qpos.copy_from_slice(&start[..nv]);
                 d.qvel.copy_from_slice(&start[nv..]);
                 kinematics(m, &mut d);
-                let mut wrists = Vec::with_capacity(h * 6);
+                let mut wrists = Vec::with_capacity(if batch.record_wrists { h * 6 } else { 0 });
                 for t in 0..h {
                     d.ctrl
                         .copy_from_slice(&batch.controls[(i * h + t) * nu..][..nu]);
                     step(m, &mut d)
                         .map_err(|e| Error::Model(format!("rollout {i}, step {t}: {e}")))?;
-                    for &s in &self.sites {
-                        wrists.extend(d.site_xpos[s].to_array());
+                    if batch.record_wrists {
+                        for &s in &self.sites {
+                            wrists.extend(d.site_xpos[s].to_array());
+                        }
                     }
                 }
                 let state = d.qpos.iter().chain(&d.qvel).copied().collect();

@@ -192,6 +192,7 @@ pub fn given_controls_throughput(
         horizon,
         goal,
         weights: CostWeights::default(),
+        record_wrists: true,
     };
     runner.run(Some(ctx), Backend::Gpu, &batch)?;
     let mut times = Vec::new();

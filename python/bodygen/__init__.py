@@ -105,6 +105,7 @@ def rollout(
     goal: Optional[Sequence[float]] = None,
     weights: Optional[Sequence[float]] = None,
     speed_weight: Optional[float] = None,
+    wrists: bool = True,
 ):
     """Rollouts of given controls, as ``mujoco.rollout`` hands them out.
 
@@ -118,7 +119,9 @@ def rollout(
     target 1 reach point, else 1 m above the origin) with the planner's
     ``weights`` p1–p4 and ``speed_weight`` p5 (None from ``"cpu"``, which
     steps the physics only), and the wrists after every step (n, T, 2, 3),
-    right then left, m. The kernel is compiled once per model and reused.
+    right then left, m; ``wrists=False`` leaves them out (None), which
+    spares the kernel about a fifth of its time. The kernel is compiled once
+    per model and reused.
     """
     m = _model_of(model)
     nv2 = 2 * m.nv
@@ -142,7 +145,9 @@ def rollout(
     if len(w) != 4:
         raise ValueError(f"weights: expected the four cost weights p1..p4, given {len(w)}")
     p5 = defaults["speed_weight"] if speed_weight is None else speed_weight
-    return _bodygen.rollout(m, state, control, backend, bool(contacts), tuple(goal), tuple(float(x) for x in w), float(p5))
+    return _bodygen.rollout(
+        m, state, control, backend, bool(contacts), tuple(goal), tuple(float(x) for x in w), float(p5), bool(wrists)
+    )
 
 
 def plan(

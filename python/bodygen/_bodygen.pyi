@@ -117,7 +117,8 @@ def rollout(
     goal: Tuple[float, float, float],
     weights: Tuple[float, float, float, float],
     speed_weight: float,
-) -> Tuple[npt.NDArray[np.float64], Optional[npt.NDArray[np.float64]], npt.NDArray[np.float64]]: ...
+    wrists: bool,
+) -> Tuple[npt.NDArray[np.float64], Optional[npt.NDArray[np.float64]], Optional[npt.NDArray[np.float64]]]: ...
 def plan(
     scene: Scene,
     targets: Optional[List[int]],

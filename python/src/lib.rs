@@ -313,7 +313,7 @@ fn simulate<'py>(
 
 /// Rollouts of given controls from given start states (see `bodygen.rollout`).
 #[pyfunction]
-#[pyo3(signature = (model, initial_state, control, backend, contacts, goal, weights, speed_weight))]
+#[pyo3(signature = (model, initial_state, control, backend, contacts, goal, weights, speed_weight, wrists))]
 #[allow(clippy::too_many_arguments)]
 fn rollout<'py>(
     py: Python<'py>,
@@ -325,6 +325,7 @@ fn rollout<'py>(
     goal: [f64; 3],
     weights: [f32; 4],
     speed_weight: f32,
+    wrists: bool,
 ) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
     let backend = Backend::named(backend).map_err(py_err)?;
     let (rollouts, horizon) = (control.shape()[0], control.shape()[1]);
@@ -346,6 +347,7 @@ fn rollout<'py>(
             weights,
             speed: speed_weight,
         },
+        record_wrists: wrists,
     };
     let runners = &model.runners;
     let base = &model.model;
@@ -367,15 +369,19 @@ fn rollout<'py>(
         })
         .map_err(py_err)?;
     let state = out.finals.into_pyarray(py).reshape([rollouts, 2 * nv])?;
-    let wrists = out
-        .wrists
-        .into_pyarray(py)
-        .reshape([rollouts, horizon, 2, 3])?;
+    let wrists = if wrists {
+        out.wrists
+            .into_pyarray(py)
+            .reshape([rollouts, horizon, 2, 3])?
+            .into_any()
+    } else {
+        py.None().into_bound(py)
+    };
     let cost = match out.costs {
         Some(c) => c.into_pyarray(py).into_any(),
         None => py.None().into_bound(py),
     };
-    pyo3::types::PyTuple::new(py, [state.into_any(), cost, wrists.into_any()])
+    pyo3::types::PyTuple::new(py, [state.into_any(), cost, wrists])
 }
 
 /// The planner's settings: PlanConfig's defaults with `overrides` (its field

@@ -123,6 +123,18 @@ def test_the_kernel_matches_its_mirror_and_the_reference(scene):
     assert np.all(np.isfinite(gpu[1]))
 
 
+def test_the_wrists_can_be_left_out(scene):
+    m = scene.model
+    control = random_controls(m, 8, 20, seed=9)
+    for backend in ["gpu", "mirror", "cpu"]:
+        full = bodygen.rollout(scene, m.initial_state, control, backend=backend)
+        bare = bodygen.rollout(scene, m.initial_state, control, backend=backend, wrists=False)
+        assert bare[2] is None and full[2].shape == (8, 20, 2, 3)
+        np.testing.assert_array_equal(bare[0], full[0])
+        if full[1] is not None:
+            np.testing.assert_array_equal(bare[1], full[1])
+
+
 def test_contacts_off_changes_nothing_when_nothing_touches(scene):
     m = scene.model
     control = np.zeros((2, 10, m.nu))
