@@ -128,24 +128,42 @@ pub fn gpu_throughput(
         control_skip: 1,
         starts_per_pair: false,
     };
-    kernel.run(ctx, &setup, &batch, None)?;
+    let run = || -> Result<(), Error> {
+        let out = kernel.run(ctx, &setup, &batch, None)?;
+        match out.costs.iter().position(|c| !c.is_finite()) {
+            Some(i) => Err(Error::Gpu(format!(
+                "kernel rollout: rollout {i} has cost {}",
+                out.costs[i]
+            ))),
+            None => Ok(()),
+        }
+    };
+    device_throughput(ctx, model, "gpu", rollouts, horizon, repeats, run)
+}
+
+/// Times `run` on the device (median of `repeats` runs after a warm-up) as
+/// `rollouts` × `horizon` steps of `model`.
+fn device_throughput(
+    ctx: &crate::gpu::context::GpuContext,
+    model: &Model,
+    backend: &str,
+    rollouts: usize,
+    horizon: usize,
+    repeats: usize,
+    mut run: impl FnMut() -> Result<(), Error>,
+) -> Result<Throughput, Error> {
+    run()?;
     let mut times = Vec::new();
     for _ in 0..repeats.max(1) {
         let t0 = Instant::now();
-        let out = kernel.run(ctx, &setup, &batch, None)?;
+        run()?;
         times.push(t0.elapsed().as_secs_f64());
-        if let Some(i) = out.costs.iter().position(|c| !c.is_finite()) {
-            return Err(Error::Gpu(format!(
-                "kernel rollout: rollout {i} has cost {}",
-                out.costs[i]
-            )));
-        }
     }
     times.sort_by(f64::total_cmp);
     let seconds = times[times.len() / 2];
     Ok(Throughput {
         adapter: crate::gpu::context::describe(&ctx.info),
-        backend: "gpu".into(),
+        backend: backend.into(),
         rollouts,
         horizon,
         threads: 0,
@@ -194,23 +212,14 @@ pub fn given_controls_throughput(
         weights: CostWeights::default(),
         record_wrists: true,
     };
-    runner.run(Some(ctx), Backend::Gpu, &batch)?;
-    let mut times = Vec::new();
-    for _ in 0..repeats.max(1) {
-        let t0 = Instant::now();
-        runner.run(Some(ctx), Backend::Gpu, &batch)?;
-        times.push(t0.elapsed().as_secs_f64());
-    }
-    times.sort_by(f64::total_cmp);
-    let seconds = times[times.len() / 2];
-    Ok(Throughput {
-        adapter: crate::gpu::context::describe(&ctx.info),
-        backend: "gpu-given-controls".into(),
+    let run = || runner.run(Some(ctx), Backend::Gpu, &batch).map(|_| ());
+    device_throughput(
+        ctx,
+        model,
+        "gpu-given-controls",
         rollouts,
         horizon,
-        threads: 0,
-        contacts: model.options.contact,
-        seconds,
-        steps_per_second: (rollouts * horizon) as f64 / seconds,
-    })
+        repeats,
+        run,
+    )
 }

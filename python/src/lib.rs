@@ -869,27 +869,13 @@ fn fit<'py>(
     seed: u64,
     draws: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use bodygen::fit::analysis::{FitOptions, analyse};
-    use bodygen::fit::observers::read_truth;
+    use bodygen::fit::analysis::{FitOptions, analyse_files};
     use bodygen::fit::pointwise;
-    use bodygen::fit::stimuli::Stimuli;
     let job = move || -> Result<_, Error> {
-        let stimuli = Stimuli::load(&results)?;
-        let answers = bodygen::fit::responses::read(&responses, &stimuli)?;
-        let truth = truth
-            .as_deref()
-            .map(|t| read_truth(t, &stimuli))
-            .transpose()?;
-        let report = analyse(
-            &stimuli,
-            &answers,
-            truth.as_deref(),
-            &FitOptions { bootstrap, seed },
-        )?;
-        std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
-        bodygen::report::fit::write_tables(&out, &stimuli, &report)?;
-        let rows = pointwise::pointwise(&stimuli, &answers, &report)?;
-        bodygen::report::fit::write_pointwise(&out, &stimuli, &answers, &rows)?;
+        let options = FitOptions { bootstrap, seed };
+        let (stimuli, answers, report) =
+            analyse_files(&results, &responses, truth.as_deref(), &options)?;
+        bodygen::report::fit::write_fit(&out, &stimuli, &answers, &report)?;
         let draws = pointwise::draws(&stimuli, &answers, &report, draws, seed)?;
         Ok((answers.subjects, answers.observations.len(), draws))
     };

@@ -9,12 +9,11 @@ use clap::Args;
 use crate::error::Error;
 use crate::experiment::Experiment;
 use crate::experiment::run::read_settings;
-use crate::fit::analysis::{FitOptions, analyse};
-use crate::fit::observers::{Mix, read_truth, simulate, write_truth};
-use crate::fit::pointwise::pointwise;
+use crate::fit::analysis::{FitOptions, analyse_files};
+use crate::fit::observers::{Mix, simulate, write_truth};
 use crate::fit::responses;
 use crate::fit::stimuli::Stimuli;
-use crate::report::fit::{write_pointwise, write_tables};
+use crate::report::fit::write_fit;
 
 /// `bodygen observers`'s flags.
 #[derive(Args, Debug)]
@@ -132,27 +131,13 @@ impl FitArgs {
     pub fn run(self) -> Result<(), Error> {
         let out = self.out.as_path();
         let t0 = std::time::Instant::now();
-        let stimuli = Stimuli::load(&self.results)?;
-        let answers = responses::read(&self.responses, &stimuli)?;
-        let truth = self
-            .truth
-            .as_deref()
-            .map(|t| read_truth(t, &stimuli))
-            .transpose()?;
-        let report = analyse(
-            &stimuli,
-            &answers,
-            truth.as_deref(),
+        let (stimuli, answers, report) = analyse_files(
+            &self.results,
+            &self.responses,
+            self.truth.as_deref(),
             &FitOptions::from(&self),
         )?;
-        std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-        write_tables(out, &stimuli, &report)?;
-        write_pointwise(
-            out,
-            &stimuli,
-            &answers,
-            &pointwise(&stimuli, &answers, &report)?,
-        )?;
+        write_fit(out, &stimuli, &answers, &report)?;
         eprintln!(
             "fitted {} model(s) to {} answers of {} subjects in {:.1} s; tables and figures in {}",
             report.families.len(),

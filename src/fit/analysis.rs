@@ -202,6 +202,25 @@ pub fn is_training(stimuli: &Stimuli, o: &Observation) -> bool {
     stimuli.stimuli[o.stimulus].target % 2 == 1
 }
 
+/// A fit as `bodygen fit` (and the Python package's `fit`) makes it from
+/// files: the stimuli of a results folder, the answers checked against
+/// them, and with `truth` (from `bodygen observers`) the subjects' true
+/// models for recovery; then [`analyse`].
+pub fn analyse_files(
+    results: &std::path::Path,
+    responses: &std::path::Path,
+    truth: Option<&std::path::Path>,
+    options: &FitOptions,
+) -> Result<(Stimuli, Observations, FitReport), Error> {
+    let stimuli = Stimuli::load(results)?;
+    let answers = super::responses::read(responses, &stimuli)?;
+    let truth = truth
+        .map(|t| super::observers::read_truth(t, &stimuli))
+        .transpose()?;
+    let report = analyse(&stimuli, &answers, truth.as_deref(), options)?;
+    Ok((stimuli, answers, report))
+}
+
 /// Runs the analysis.
 pub fn analyse(
     stimuli: &Stimuli,

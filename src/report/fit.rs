@@ -507,6 +507,20 @@ struct PointwiseLine<'a> {
     log_likelihood: f64,
 }
 
+/// Writes every table and figure of a fit into `out` (made if missing),
+/// `pointwise.csv` among them.
+pub fn write_fit(
+    out: &Path,
+    stimuli: &Stimuli,
+    answers: &Observations,
+    report: &FitReport,
+) -> Result<(), Error> {
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    write_tables(out, stimuli, report)?;
+    let rows = crate::fit::pointwise::pointwise(stimuli, answers, report)?;
+    write_pointwise(out, stimuli, answers, &rows)
+}
+
 /// Writes `pointwise.csv` (answer-major, then model).
 pub fn write_pointwise(
     out: &Path,
