@@ -197,7 +197,7 @@ impl Runner {
                 let out = self
                     .setup
                     .mirror(&self.kernel_batch(batch)?, Split::WHOLE)?;
-                Ok(self.unpack(out))
+                self.unpack(out, batch.horizon)
             }
             Backend::Gpu => {
                 let ctx = ctx.ok_or_else(|| {
@@ -209,7 +209,7 @@ impl Runner {
                 let kernel_batch = self.kernel_batch(batch)?;
                 let kernel = self.kernel.as_ref().expect("compiled just above");
                 let out = kernel.run(ctx, &self.setup, &kernel_batch, None)?;
-                Ok(self.unpack(out))
+                self.unpack(out, batch.horizon)
             }
         }
     }
@@ -236,13 +236,30 @@ impl Runner {
         })
     }
 
-    fn unpack(&self, out: RolloutOutput) -> Rollouts {
+    /// The kernel's output as f64, or an error naming the first rollout
+    /// whose state or cost is not finite (the kernel carries on through a
+    /// divergence where the reference stops).
+    fn unpack(&self, out: RolloutOutput, horizon: usize) -> Result<Rollouts, Error> {
+        let width = 2 * self.model.nv();
+        let bad = out
+            .finals
+            .iter()
+            .position(|x| !x.is_finite())
+            .map(|i| i / width)
+            .into_iter()
+            .chain(out.costs.iter().position(|c| !c.is_finite()))
+            .min();
+        if let Some(i) = bad {
+            return Err(Error::Model(format!(
+                "simulation diverged: rollout {i}'s state or cost is not finite after its {horizon} steps on the kernel; lower the timestep or the actuator forces, or check its start state and controls"
+            )));
+        }
         let f64s = |x: Vec<f32>| x.into_iter().map(f64::from).collect::<Vec<f64>>();
-        Rollouts {
+        Ok(Rollouts {
             finals: f64s(out.finals),
             costs: Some(f64s(out.costs)),
             wrists: f64s(out.paths),
-        }
+        })
     }
 
     /// The batch on the f64 reference, one rollout per task.

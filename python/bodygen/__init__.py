@@ -15,7 +15,10 @@ numpy arrays or pandas tables. See ``docs/python.md`` in the repository.
 from __future__ import annotations
 
 import json
+import math
+import operator
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any, Dict, Iterable, Mapping, Optional, Sequence, Union
@@ -38,6 +41,8 @@ __version__ = _bodygen.__version__
 __all__ = [
     "BodygenError",
     "FitResult",
+    "MODELS",
+    "STOPS",
     "Model",
     "Recording",
     "Scene",
@@ -47,6 +52,7 @@ __all__ = [
     "fit",
     "infer",
     "plan",
+    "plan_defaults",
     "read_recording",
     "read_results",
     "rollout",
@@ -62,6 +68,29 @@ ModelLike = Union[Model, Scene]
 MODELS = ("bodygen", "distance", "linh", "paramh")
 #: The stops `bodygen infer` uses when none are given.
 STOPS = (0.2, 0.35, 0.5, 0.65, 0.8)
+
+
+def _whole(name: str, x: Any, least: int = 0) -> int:
+    """`x` as a whole number of at least `least`, or an error naming `name`
+    (a float or a string is refused, not truncated)."""
+    try:
+        n = operator.index(x)
+    except TypeError:
+        raise TypeError(f"{name}: expected a whole number, given {x!r}") from None
+    if n < least:
+        raise ValueError(f"{name}: expected a whole number of at least {least}, given {n}")
+    return n
+
+
+def _models(models: Union[str, Sequence[str]]) -> list:
+    """The model names, one at least and none twice."""
+    names = [models] if isinstance(models, str) else list(models)
+    if not names:
+        raise ValueError(f"models: give at least one of {', '.join(MODELS)}")
+    twice = sorted({m for m in names if names.count(m) > 1})
+    if twice:
+        raise ValueError(f"models: {', '.join(twice)} given more than once")
+    return names
 
 
 def _model_of(model: ModelLike) -> Model:
@@ -142,8 +171,8 @@ def rollout(
         raise ValueError(f"goal: expected shape (3,), given {goal.shape}")
     defaults = _bodygen.plan_defaults()
     w = defaults["weights"] if weights is None else weights
-    if len(w) != 4:
-        raise ValueError(f"weights: expected the four cost weights p1..p4, given {len(w)}")
+    if isinstance(w, (str, bytes)) or not hasattr(w, "__len__") or len(w) != 4:
+        raise ValueError(f"weights: expected the four cost weights p1..p4, given {w!r}")
     p5 = defaults["speed_weight"] if speed_weight is None else speed_weight
     return _bodygen.rollout(
         m, state, control, backend, bool(contacts), tuple(goal), tuple(float(x) for x in w), float(p5), bool(wrists)
@@ -166,9 +195,13 @@ def plan(
     and control step, with the columns of ``bodygen plan``'s CSV;
     ``.attrs["closest"]`` holds each reach's closest approach (m) and when (s).
     """
-    ids = None if targets is None else [int(t) for t in targets]
+    if isinstance(targets, (str, bytes)):
+        raise TypeError(f"targets: expected target ids, given {targets!r}")
+    ids = None if targets is None else [_whole("targets", t, 1) for t in targets]
+    if ids is not None and not ids:
+        raise ValueError("targets: give at least one target id (1-18), or None for all")
     start = None if initial_state is None else _array("initial_state", initial_state, 1, f"({2 * scene.model.nv},)")
-    paths, closest = _bodygen.plan(scene, ids, config, int(restarts), value, start)
+    paths, closest = _bodygen.plan(scene, ids, config, _whole("restarts", restarts, 1), value, start)
     table = pd.DataFrame(paths)
     table.attrs["closest"] = pd.DataFrame(closest)
     return table
@@ -190,9 +223,9 @@ def synth(scene: Scene, target: int, seed: int = 1, noise: float = 0.01, hand: s
 
     Returns ``recording`` (a Recording: the noisy keypoints), and the truth
     behind it: ``target``, ``hand``, ``goal`` (3,), ``qpos`` (frames, nv)
-    and ``wrists`` (frames, 2, 3: left, right), m.
+    and ``wrists`` (frames, 2, 3: right, then left, as ``rollout``'s), m.
     """
-    return _bodygen.synth(scene, int(target), int(seed), float(noise), hand)
+    return _bodygen.synth(scene, _whole("target", target, 1), _whole("seed", seed), float(noise), hand)
 
 
 def infer(
@@ -207,8 +240,10 @@ def infer(
     ``"bodygen"`` plans on the device with the shipped value."""
     if not isinstance(recording, Recording):
         recording = read_recording(recording)
-    models = [models] if isinstance(models, str) else list(models)
-    return pd.DataFrame(_bodygen.infer(scene, recording, models, [float(s) for s in stops]))
+    stops = [float(s) for s in stops]
+    if not stops:
+        raise ValueError("stops: give at least one fraction of the recording (0 to 1)")
+    return pd.DataFrame(_bodygen.infer(scene, recording, _models(models), stops))
 
 
 class Stream:
@@ -225,17 +260,37 @@ class Stream:
     """
 
     def __init__(self, scene: Scene, models: Sequence[str] = ("distance", "linh", "paramh")):
-        models = [models] if isinstance(models, str) else list(models)
-        self._stream = _bodygen.Stream(scene, models)
+        self._stream = _bodygen.Stream(scene, _models(models))
 
     def push(self, frame: Union[Mapping[str, Any], str]) -> Dict[str, Optional[np.ndarray]]:
-        line = frame if isinstance(frame, str) else json.dumps(frame, default=_json_number)
-        return self._stream.push_line(line)
+        """Takes one frame; every model's posterior after it (None: not enough frames yet)."""
+        if isinstance(frame, str):
+            return self._stream.push_line(frame)
+        _check_finite(frame)
+        return self._stream.push_line(json.dumps(frame, default=_json_number))
 
     @property
     def frames(self) -> int:
         """Frames taken so far."""
         return self._stream.frames
+
+
+def _check_finite(frame: Mapping[str, Any]) -> None:
+    """A frame's time and coordinates must be finite numbers (JSON has no NaN)."""
+    def bad(x: Any) -> bool:
+        try:
+            return not math.isfinite(float(x))
+        except (TypeError, ValueError):
+            return False  # not a number: the library's parser says what is wrong
+
+    if "time" in frame and bad(frame["time"]):
+        raise ValueError(f"frame: time {frame['time']} is not finite")
+    joints = frame.get("joints", {})
+    if isinstance(joints, Mapping):
+        for name, values in joints.items():
+            for axis, x in zip(("x", "y", "z", "confidence"), np.ravel(values)):
+                if bad(x):
+                    raise ValueError(f"frame at {frame.get('time')} s: joint {name}: {axis} is {x}")
 
 
 def _json_number(x: Any) -> Any:
@@ -269,10 +324,15 @@ def run(
     if shard is None:
         shard = "1/1"
     elif not isinstance(shard, str):
-        i, n = shard
-        shard = f"{int(i)}/{int(n)}"
-    models = [models] if isinstance(models, str) else list(models)
-    return _bodygen.run(experiment, os.fspath(recordings), os.fspath(out), shard, bool(progress), models, bool(resume), adapter)
+        try:
+            i, n = shard
+        except (TypeError, ValueError):
+            raise ValueError(f"shard: expected (i, n) or \"i/n\", given {shard!r}") from None
+        shard = f"{_whole('shard', i, 1)}/{_whole('shard', n, 1)}"
+    return _bodygen.run(
+        os.fspath(experiment), os.fspath(recordings), os.fspath(out), shard, bool(progress), _models(models),
+        bool(resume), adapter,
+    )
 
 
 def read_results(results: PathLike) -> Dict[str, pd.DataFrame]:
@@ -293,31 +353,43 @@ class FitResult:
     builds that InferenceData, so ``arviz.loo`` and ``arviz.compare`` run.
     """
 
-    def __init__(self, out: Path, raw: Dict[str, Any]):
+    #: The tables a fit writes; with the truth, also recovery, recovery-rates and parameters.
+    TABLES = ("group", "crossval", "subjects", "targets", "pointwise")
+    RECOVERY_TABLES = ("recovery", "recovery-rates", "parameters")
+
+    def __init__(self, out: Optional[Path], folder: Path, raw: Dict[str, Any], with_truth: bool):
         self.out = out
         self.subjects = list(raw["subjects"])
-        self.tables = {p.stem: pd.read_csv(p) for p in sorted(out.glob("*.csv")) if p.stem != "responses"}
+        names = self.TABLES + (self.RECOVERY_TABLES if with_truth else ())
+        self.tables = {name: pd.read_csv(folder / f"{name}.csv") for name in names}
         self._draws = raw["draws"]
         self.models = list(self._draws)
 
+    def _model(self, model: str) -> Dict[str, np.ndarray]:
+        if model not in self._draws:
+            raise KeyError(f"no model {model!r} in this fit: its models are {', '.join(self.models)}")
+        return self._draws[model]
+
     @property
     def pointwise(self) -> pd.DataFrame:
+        """Every answer's log-likelihood under every model (``pointwise.csv``)."""
         return self.tables["pointwise"]
 
     @property
     def log_likelihood(self) -> Dict[str, np.ndarray]:
-        return {m: d["log_likelihood"][None] for m, d in self._draws.items()}
+        """Per model, (chain 1, draws, answers): for ``arviz.from_dict(log_likelihood=...)``."""
+        return {m: d["log_likelihood"][None].copy() for m, d in self._draws.items()}
 
     def draws(self, model: str) -> Dict[str, np.ndarray]:
         """The bootstrap draws of ``model``: beta and lapse (draws × subjects),
         log_likelihood (draws × answers)."""
-        return self._draws[model]
+        return self._model(model)
 
     def to_arviz(self, model: str):
         """ArviZ's InferenceData of ``model`` (needs arviz installed)."""
         import arviz as az
 
-        d = self._draws[model]
+        d = self._model(model)
         return az.from_dict(
             posterior={"beta": d["beta"][None], "lapse": d["lapse"][None]},
             log_likelihood={"answer": d["log_likelihood"][None]},
@@ -347,19 +419,47 @@ def fit(
     (default: a new temporary folder). ``truth`` (from ``bodygen
     observers``) adds model and parameter recovery. ``draws``: bootstrap
     refits per subject and model for the log-likelihood ArviZ takes."""
-    out = Path(tempfile.mkdtemp(prefix="bodygen-fit-")) if out is None else Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    if isinstance(responses, pd.DataFrame):
-        path = out / "responses.csv"
-        responses.to_csv(path, index=False)
-        responses = path
-    raw = _bodygen.fit(
-        os.fspath(results),
-        os.fspath(responses),
-        None if truth is None else os.fspath(truth),
-        os.fspath(out),
-        int(bootstrap),
-        int(seed),
-        int(draws),
-    )
-    return FitResult(out, raw)
+    folder = Path(tempfile.mkdtemp(prefix="bodygen-fit-")) if out is None else Path(out)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        if isinstance(responses, pd.DataFrame):
+            path = folder / "responses.csv"
+            _answers_table(responses).to_csv(path, index=False)
+            responses = path
+        raw = _bodygen.fit(
+            os.fspath(results),
+            os.fspath(responses),
+            None if truth is None else os.fspath(truth),
+            os.fspath(folder),
+            _whole("bootstrap", bootstrap, 1),
+            _whole("seed", seed),
+            _whole("draws", draws, 2),
+        )
+        return FitResult(None if out is None else folder, folder, raw, truth is not None)
+    finally:
+        if out is None:
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+#: The columns of an answers table, in the order ``bodygen fit`` reads them.
+ANSWER_COLUMNS = ("subject", "experiment", "condition", "actor", "target", "stop", "response")
+
+
+def _answers_table(answers: pd.DataFrame) -> pd.DataFrame:
+    """The seven columns of an answers DataFrame, by name, whole numbers as
+    integers; a missing column or a missing target or response is an error
+    that names it."""
+    if not set(ANSWER_COLUMNS) <= set(answers.columns):
+        answers = answers.reset_index()
+    missing = [c for c in ANSWER_COLUMNS if c not in answers.columns]
+    if missing:
+        raise ValueError(f"responses: no column {', '.join(missing)} (an answers table has {', '.join(ANSWER_COLUMNS)})")
+    table = answers.loc[:, list(ANSWER_COLUMNS)].copy()
+    for column in ("target", "response"):
+        values = pd.to_numeric(table[column], errors="coerce")
+        bad = values.isna() | (values != values.round())
+        if bad.any():
+            rows = ", ".join(str(i) for i in table.index[bad][:5])
+            raise ValueError(f"responses: {column} must be a target id (a whole number); not in row(s) {rows}")
+        table[column] = values.astype(int)
+    return table

@@ -2,10 +2,14 @@
 functions of the `bodygen` package itself: they check shapes and build the
 pandas tables."""
 
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+import os
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
+
+PathLike = Union[str, "os.PathLike[str]"]
 
 __version__: str
 
@@ -16,7 +20,7 @@ class Model:
     """A rigid-body model from MJCF (the actor alone, or a scene's composition)."""
 
     @staticmethod
-    def from_mjcf(path: str) -> Model:
+    def from_mjcf(path: PathLike) -> Model:
         """Loads an MJCF file."""
     @property
     def name(self) -> str: ...
@@ -50,7 +54,7 @@ class Model:
 class Scene:
     """An actor placed in an environment, with its 18 targets."""
 
-    def __init__(self, environment: str = "standing", actor: str = "male") -> None:
+    def __init__(self, environment: PathLike = "standing", actor: PathLike = "male") -> None:
         """Built-in names (standing, sitting, obstacle; male, female, ...) or MJCF paths."""
     @property
     def environment(self) -> str: ...
@@ -69,7 +73,8 @@ class Recording:
     """A recording of one body: 19 keypoints per frame."""
 
     @property
-    def source(self) -> str: ...
+    def source(self) -> Path:
+        """Where it was read from (for a synthetic reach, a description)."""
     @property
     def joints(self) -> List[str]:
         """The keypoints' names, in the order of the arrays' second axis."""
@@ -89,14 +94,14 @@ class Recording:
         """Seconds from the first frame to the last."""
     def report(self) -> str:
         """What is missing, in words."""
-    def write_compact(self, path: str) -> None:
+    def write_compact(self, path: PathLike) -> None:
         """Writes the compact CSV."""
-    def write_panoptic(self, dir: str) -> None:
+    def write_panoptic(self, dir: PathLike) -> None:
         """Writes a Panoptic folder of body3DScene_*.json files."""
     def __len__(self) -> int: ...
 
 class Stream:
-    def __init__(self, scene: Scene, models: Sequence[str] = ...) -> None: ...
+    def __init__(self, scene: Scene, models: Sequence[str] = ("distance", "linh", "paramh")) -> None: ...
     def push_line(self, line: str) -> Dict[str, Optional[npt.NDArray[np.float64]]]:
         """Takes one frame as a JSON line; every model's posterior after it."""
     @property
@@ -128,7 +133,7 @@ def plan(
     initial_state: Optional[npt.NDArray[np.float64]] = None,
 ) -> Tuple[Dict[str, Any], Dict[str, Any]]: ...
 def plan_defaults() -> Dict[str, Any]: ...
-def read_recording(path: str, body: Optional[int] = None) -> Recording: ...
+def read_recording(path: PathLike, body: Optional[int] = None) -> Recording: ...
 def synth(scene: Scene, target: int, seed: int, noise: float, hand: str) -> Dict[str, Any]: ...
 def infer(scene: Scene, recording: Recording, models: List[str], stops: List[float]) -> Dict[str, Any]: ...
 def cli(args: List[str]) -> None: ...

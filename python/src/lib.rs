@@ -96,38 +96,47 @@ impl PyModel {
         Ok(PyModel::new(model))
     }
 
+    /// The model's name.
     #[getter]
     fn name(&self) -> String {
         self.model.name.clone()
     }
+    /// Degrees of freedom (one per joint).
     #[getter]
     fn nv(&self) -> usize {
         self.model.nv()
     }
+    /// Actuators.
     #[getter]
     fn nu(&self) -> usize {
         self.model.nu()
     }
+    /// The physics step, s.
     #[getter]
     fn timestep(&self) -> f64 {
         self.model.options.timestep
     }
+    /// The joints' names, in the order of a state's entries.
     #[getter]
     fn joints(&self) -> Vec<String> {
         names(self.model.joints.iter().map(|j| &j.name))
     }
+    /// The actuators' names, in the order of a control's entries.
     #[getter]
     fn actuators(&self) -> Vec<String> {
         names(self.model.actuators.iter().map(|a| &a.name))
     }
+    /// The sites' names, in the order of `simulate`'s `site_xpos`.
     #[getter]
     fn sites(&self) -> Vec<String> {
         names(self.model.sites.iter().map(|s| &s.name))
     }
+    /// The bodies' names, the world first.
     #[getter]
     fn bodies(&self) -> Vec<String> {
         names(self.model.bodies.iter().map(|b| &b.name))
     }
+    /// What the MJCF loader ignored or changed, in words.
     #[getter]
     fn warnings(&self) -> Vec<String> {
         self.model.warnings.clone()
@@ -180,9 +189,10 @@ impl PyScene {
     /// `environment` and `actor`: built-in names (standing, sitting,
     /// obstacle; male, female, …) or MJCF paths.
     #[new]
-    #[pyo3(signature = (environment = "standing", actor = "male"))]
-    fn new(py: Python<'_>, environment: &str, actor: &str) -> PyResult<PyScene> {
-        let (e, a) = (environment.to_string(), actor.to_string());
+    #[pyo3(signature = (environment = PathBuf::from("standing"), actor = PathBuf::from("male")))]
+    fn new(py: Python<'_>, environment: PathBuf, actor: PathBuf) -> PyResult<PyScene> {
+        let text = |p: PathBuf| p.to_string_lossy().into_owned();
+        let (e, a) = (text(environment), text(actor));
         let scene = py.detach(|| Scene::load(&e, &a)).map_err(py_err)?;
         let model = Py::new(py, PyModel::new(scene.model.clone()))?;
         Ok(PyScene {
@@ -190,10 +200,12 @@ impl PyScene {
             model,
         })
     }
+    /// The environment's name.
     #[getter]
     fn environment(&self) -> String {
         self.scene.environment.clone()
     }
+    /// The actor's name.
     #[getter]
     fn actor(&self) -> String {
         self.scene.actor.clone()
@@ -264,6 +276,12 @@ fn simulate<'py>(
             "ctrl: expected shape (steps, {nu}) for {nu} actuators, given {shape:?}"
         )));
     }
+    let steps = shape[0];
+    if steps > MAX_SIMULATE_STEPS {
+        return Err(PyValueError::new_err(format!(
+            "ctrl: {steps} steps; simulate takes at most {MAX_SIMULATE_STEPS} (every state is kept: use rollout for long or many runs)"
+        )));
+    }
     let controls = ctrl.as_slice()?.to_vec();
     let start = initial_state
         .map(|s| s.as_slice().map(<[f64]>::to_vec))
@@ -277,7 +295,25 @@ fn simulate<'py>(
             s.len()
         )));
     }
-    let steps = shape[0];
+    let not_finite = |name: &str, values: &[f64], width: usize| {
+        values.iter().position(|x| !x.is_finite()).map(|i| {
+            PyValueError::new_err(format!(
+                "{name}: row {}, entry {} is {}",
+                i / width.max(1),
+                i % width.max(1),
+                values[i]
+            ))
+        })
+    };
+    if let Some(e) = not_finite("ctrl", &controls, nu) {
+        return Err(e);
+    }
+    if let Some(e) = start
+        .as_deref()
+        .and_then(|s| not_finite("initial_state", s, 2 * nv))
+    {
+        return Err(e);
+    }
     let sites = m.sites.len();
     let run = move || -> Result<[Vec<f64>; 4], Error> {
         let mut d = Data::new(&m);
@@ -294,8 +330,8 @@ fn simulate<'py>(
             site.extend(d.site_xpos.iter().flat_map(|p| p.to_array()));
         };
         keep(&d);
-        for row in controls.chunks(nu.max(1)).take(steps) {
-            d.ctrl.copy_from_slice(&row[..nu]);
+        for k in 0..steps {
+            d.ctrl.copy_from_slice(&controls[k * nu..(k + 1) * nu]);
             step(&m, &mut d)?;
             keep(&d);
         }
@@ -310,6 +346,9 @@ fn simulate<'py>(
     out.set_item("site_xpos", site.into_pyarray(py).reshape([n, sites, 3])?)?;
     Ok(out)
 }
+
+/// Most steps `simulate` takes: it keeps every state (at 2 ms, 2000 s).
+const MAX_SIMULATE_STEPS: usize = 1_000_000;
 
 /// Rollouts of given controls from given start states (see `bodygen.rollout`).
 #[pyfunction]
@@ -681,10 +720,13 @@ fn synth<'py>(
         "qpos",
         trial.qpos.concat().into_pyarray(py).reshape([frames, nv])?,
     )?;
+    // The library keeps (left, right); the package hands out (right, left),
+    // the order of rollout's and plan's wrists.
     let wrists: Vec<f64> = trial
         .wrists
         .iter()
-        .flat_map(|w| w.iter().flat_map(|p| p.to_array()))
+        .flat_map(|[left, right]| [right.to_array(), left.to_array()])
+        .flatten()
         .collect();
     out.set_item("wrists", wrists.into_pyarray(py).reshape([frames, 2, 3])?)?;
     out.set_item(

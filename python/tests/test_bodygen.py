@@ -167,6 +167,49 @@ def test_bad_arrays_say_which_argument_and_what_shape(scene):
         bodygen.simulate(m, [["a"]])
 
 
+def test_simulate_refuses_what_it_cannot_keep_and_steps_a_model_without_motors(scene, tmp_path):
+    m = scene.model
+    with pytest.raises(ValueError, match="ctrl: 2000000 steps; simulate takes at most 1000000"):
+        bodygen.simulate(m, np.broadcast_to(0.0, (2_000_000, m.nu)))
+    bad = np.zeros((5, m.nu))
+    bad[3, 2] = np.nan
+    with pytest.raises(ValueError, match="ctrl: row 3, entry 2 is NaN"):
+        bodygen.simulate(m, bad)
+    start = m.initial_state
+    start[1] = np.inf
+    with pytest.raises(ValueError, match="initial_state: row 0, entry 1 is inf"):
+        bodygen.simulate(m, np.zeros((5, m.nu)), start)
+    world = bodygen.Model.from_mjcf(ROOT / "scenes" / "environments" / "standing.xml")
+    assert world.nu == 0
+    out = bodygen.simulate(world, np.zeros((3, 0)))
+    assert out["time"].shape == (4,)
+
+
+def test_a_diverging_rollout_raises_on_every_backend(scene):
+    m = scene.model
+    start = np.tile(m.initial_state, (2, 1))
+    start[1, m.nv :] = 1e30
+    control = np.zeros((2, 10, m.nu))
+    for backend in ["gpu", "mirror", "cpu"]:
+        with pytest.raises(bodygen.BodygenError, match="diverged"):
+            bodygen.rollout(scene, start, control, backend=backend)
+
+
+def test_whole_numbers_are_not_truncated(scene):
+    with pytest.raises(TypeError, match="target: expected a whole number, given 2.9"):
+        bodygen.synth(scene, 2.9)
+    with pytest.raises(ValueError, match="seed: expected a whole number of at least 0"):
+        bodygen.synth(scene, 3, seed=-1)
+    with pytest.raises(TypeError, match="targets: expected target ids"):
+        bodygen.plan(scene, targets="12")
+    with pytest.raises(ValueError, match="targets: give at least one"):
+        bodygen.plan(scene, targets=[])
+    with pytest.raises(ValueError, match="models: linh given more than once"):
+        bodygen.infer(scene, bodygen.synth(scene, 3)["recording"], models=["linh", "linh"])
+    with pytest.raises(ValueError, match="models: give at least one"):
+        bodygen.Stream(scene, [])
+
+
 def test_a_1d_start_is_every_rollouts(scene):
     m = scene.model
     control = random_controls(m, 3, 5, seed=7)
@@ -191,8 +234,10 @@ def test_plan_gives_wrist_paths_and_refuses_unknown_settings(scene):
     pd.testing.assert_frame_equal(table, again)
     with pytest.raises(ValueError, match='no setting "sample"'):
         bodygen.plan(scene, targets=[3], sample=3)
-    with pytest.raises(ValueError, match="target 0 does not exist"):
+    with pytest.raises(ValueError, match="targets: expected a whole number of at least 1, given 0"):
         bodygen.plan(scene, targets=[0])
+    with pytest.raises(ValueError, match="target 19 does not exist: targets are 1 to 18"):
+        bodygen.plan(scene, targets=[19])
     assert bodygen.plan_defaults()["samples"] > 0
 
 
@@ -204,6 +249,9 @@ def test_a_synthetic_reach_reads_back(reach, tmp_path):
     assert reach["target"] == 8 and reach["hand"] in ("left", "right")
     assert rec.positions.shape == (len(rec), 19, 3) and rec.joints[0] == "neck"
     assert reach["qpos"].shape[0] == len(rec) and reach["wrists"].shape == (len(rec), 2, 3)
+    # Right, then left: the reaching hand moves further.
+    travel = np.abs(np.diff(reach["wrists"], axis=0)).sum(axis=(0, 2))
+    assert (travel[0] > travel[1]) == (reach["hand"] == "right")
     rec.write_compact(tmp_path / "reach.csv")
     back = bodygen.read_recording(tmp_path / "reach.csv")
     np.testing.assert_allclose(back.times, rec.times, atol=1e-4)
@@ -255,6 +303,9 @@ def test_the_stream_says_what_infer_does(scene, reach):
     offline = bodygen.infer(scene, rec, models=models, stops=[0.5, 0.8])
     for (model, frame), rows in offline.groupby(["model", "frame"]):
         np.testing.assert_allclose(streamed[frame][model], rows.probability, atol=1e-9)
+    nan = {"time": 1e3, "joints": {**joints, "neck": [np.nan, 0.0, 1.0]}}
+    with pytest.raises(ValueError, match="joint neck: x is nan"):
+        stream.push(nan)
     with pytest.raises(ValueError, match="frame: missing joints"):
         stream.push({"time": 1e3, "joints": {}})
     again = {"time": float(rec.times[-1]), "joints": joints}
@@ -356,6 +407,25 @@ def test_arviz_ranks_the_generating_model_first(generator, tmp_path):
     assert np.isfinite(loo.elpd_loo) and loo.loo_i.shape == (len(pd.read_csv(answers)),)
     ranking = result.compare()
     assert ranking.index[0] == generator, ranking
+
+
+def test_an_answers_table_is_read_by_column_name(observed, tmp_path):
+    answers, _ = observed
+    table = pd.read_csv(answers)
+    shuffled = table[list(reversed(table.columns))].assign(extra=1.0)
+    shuffled["response"] = shuffled["response"].astype(float)
+    a = bodygen.fit(FIT_RESULTS, shuffled, bootstrap=10, draws=2)
+    b = bodygen.fit(FIT_RESULTS, answers, bootstrap=10, draws=2, out=tmp_path / "fit")
+    pd.testing.assert_frame_equal(a.tables["subjects"], b.tables["subjects"])
+    assert a.out is None and b.out == tmp_path / "fit" and "recovery" not in a.tables
+    with pytest.raises(ValueError, match="responses: no column stop"):
+        bodygen.fit(FIT_RESULTS, table.drop(columns="stop"), bootstrap=10, draws=2)
+    holey = table.copy()
+    holey.loc[3, "response"] = np.nan
+    with pytest.raises(ValueError, match=r"response must be a target id .* row\(s\) 3"):
+        bodygen.fit(FIT_RESULTS, holey, bootstrap=10, draws=2)
+    with pytest.raises(KeyError, match="its models are"):
+        a.to_arviz("nope")
 
 
 def test_fit_errors_name_the_file(tmp_path):
