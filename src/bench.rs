@@ -51,14 +51,20 @@ pub fn rollout(
 ) -> Result<Data, Error> {
     let mut d = start.clone();
     for t in 0..horizon as u64 {
-        for (a, act) in model.actuators.iter().enumerate() {
-            let (lo, hi) = act.ctrlrange.unwrap_or((-1.0, 1.0));
-            let key = seed ^ (index << 40) ^ (t << 8) ^ a as u64;
-            d.ctrl[a] = lo + (uniform(key) + 1.0) / 2.0 * (hi - lo);
+        for (a, u) in d.ctrl.iter_mut().enumerate() {
+            *u = random_control(model, seed, index, t, a);
         }
         step(model, &mut d)?;
     }
     Ok(d)
+}
+
+/// Rollout `index`'s control of actuator `a` at step `t`: uniform in the
+/// motor's ctrlrange (or [-1, 1]), keyed by `(seed, index, t, a)`.
+fn random_control(model: &Model, seed: u64, index: u64, t: u64, a: usize) -> f64 {
+    let (lo, hi) = model.actuators[a].ctrlrange.unwrap_or((-1.0, 1.0));
+    let key = seed ^ (index << 40) ^ (t << 8) ^ a as u64;
+    lo + (uniform(key) + 1.0) / 2.0 * (hi - lo)
 }
 
 /// Runs `rollouts` rollouts on `threads` threads and times them.
@@ -196,10 +202,8 @@ pub fn given_controls_throughput(
     let mut controls = vec![0.0; rollouts * horizon * nu];
     for (i, per) in controls.chunks_mut(horizon * nu).enumerate() {
         for (t, row) in per.chunks_mut(nu).enumerate() {
-            for (a, (u, act)) in row.iter_mut().zip(&model.actuators).enumerate() {
-                let (lo, hi) = act.ctrlrange.unwrap_or((-1.0, 1.0));
-                let key = seed ^ ((i as u64) << 40) ^ ((t as u64) << 8) ^ a as u64;
-                *u = lo + (uniform(key) + 1.0) / 2.0 * (hi - lo);
+            for (a, u) in row.iter_mut().enumerate() {
+                *u = random_control(model, seed, i as u64, t as u64, a);
             }
         }
     }

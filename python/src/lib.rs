@@ -13,7 +13,9 @@ use bodygen::batch::{Backend, Controlled, CostWeights, Runner};
 use bodygen::dynamics::{Data, kinematics, step};
 use bodygen::error::Error;
 use bodygen::gpu::context::{AdapterRequest, GpuContext, describe};
-use bodygen::inference::{BodyGen, BodyGenConfig, Observer, split_models, stop_frame};
+use bodygen::inference::{
+    BodyGen, BodyGenConfig, Observer, StopPosterior, check_stops, split_models,
+};
 use bodygen::model::Model;
 use bodygen::planner::{PlanConfig, Planner, ValueChoice, best_of_restarts, closest_approach};
 use bodygen::recording::{JOINTS, Recording};
@@ -751,26 +753,11 @@ fn infer<'py>(
     models: Vec<String>,
     stops: Vec<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if let Some(bad) = stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
-        return Err(PyValueError::new_err(format!(
-            "stop {bad} is not a fraction of the recording (0 to 1)"
-        )));
-    }
+    check_stops(&stops).map_err(py_err)?;
     let (s, rec) = (scene.scene.clone(), recording.recording.clone());
-    type Rows = (
-        Vec<f64>,
-        Vec<usize>,
-        Vec<f64>,
-        Vec<String>,
-        Vec<usize>,
-        Vec<f64>,
-    );
-    let run = move || -> Result<Rows, Error> {
-        rec.check_usable()?;
+    let run = move || -> Result<Vec<StopPosterior>, Error> {
         let (heuristics, with_bodygen) = split_models(&models)?;
         let fit = bodygen::ik::fit(&s.model, &rec, &bodygen::ik::IkOptions::default())?;
-        let n = fit.times.len();
-        let frames: Vec<usize> = stops.iter().map(|&x| stop_frame(n, x)).collect();
         let config = BodyGenConfig::default();
         let ctx = if with_bodygen { Some(device()?) } else { None };
         let planner = match &ctx {
@@ -786,30 +773,19 @@ fn infer<'py>(
                 planner,
             });
         let observer = Observer::of_scene(&s, heuristics, bodygen)?;
-        let observed = observer.observe(&fit, &frames)?;
-        let mut rows: Rows = Default::default();
-        for (model, at) in &observed.posteriors {
-            for ((&stop, &frame), p) in stops.iter().zip(&frames).zip(at) {
-                for (&target, &p) in observer.ids().iter().zip(p) {
-                    rows.0.push(stop);
-                    rows.1.push(frame);
-                    rows.2.push(fit.times[frame]);
-                    rows.3.push(model.clone());
-                    rows.4.push(target);
-                    rows.5.push(p);
-                }
-            }
-        }
-        Ok(rows)
+        Ok(observer.at_stops(&fit, &stops)?.rows)
     };
-    let (stop, frame, time, model, target, probability) = py.detach(run).map_err(py_err)?;
+    let rows = py.detach(run).map_err(py_err)?;
+    let column = |f: fn(&StopPosterior) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    let ids = |f: fn(&StopPosterior) -> usize| rows.iter().map(f).collect::<Vec<usize>>();
     let out = PyDict::new(py);
-    out.set_item("stop", stop.into_pyarray(py))?;
-    out.set_item("frame", frame.into_pyarray(py))?;
-    out.set_item("time", time.into_pyarray(py))?;
-    out.set_item("model", PyList::new(py, model)?)?;
-    out.set_item("target", target.into_pyarray(py))?;
-    out.set_item("probability", probability.into_pyarray(py))?;
+    out.set_item("stop", column(|r| r.stop).into_pyarray(py))?;
+    out.set_item("frame", ids(|r| r.frame).into_pyarray(py))?;
+    out.set_item("time", column(|r| r.time).into_pyarray(py))?;
+    let models: Vec<&str> = rows.iter().map(|r| r.model.as_str()).collect();
+    out.set_item("model", PyList::new(py, models)?)?;
+    out.set_item("target", ids(|r| r.target).into_pyarray(py))?;
+    out.set_item("probability", column(|r| r.probability).into_pyarray(py))?;
     Ok(out)
 }
 

@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::table::write_csv;
 use crate::error::Error;
 use crate::ik;
-use crate::inference::{BodyGen, BodyGenConfig, Observer, split_models, stop_frame};
+use crate::inference::{AtStops, BodyGen, BodyGenConfig, Observer, check_stops, split_models};
 use crate::io::write_file;
 use crate::planner::Planner;
 use crate::recording::Recording;
@@ -74,15 +74,10 @@ impl InferArgs {
         let rec = Recording::load(recording, self.body)?;
         let report = rec.report();
         eprintln!("{}: {report}", recording.display());
-        if let Some(bad) = stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
-            return Err(Error::Usage(format!(
-                "stop {bad} is not a fraction of the recording (0 to 1)"
-            )));
-        }
+        check_stops(stops)?;
         let (heuristics, with_bodygen) = split_models(&self.models)?;
         let fit = ik::fit(&scene.model, &rec, &ik::IkOptions::default())?;
         let n = fit.times.len();
-        let frames: Vec<usize> = stops.iter().map(|&s| stop_frame(n, s)).collect();
         let config = BodyGenConfig::default();
         let device = if with_bodygen {
             let ctx = super::adapters::open(None)?;
@@ -97,22 +92,22 @@ impl InferArgs {
             planner,
         });
         let observer = Observer::of_scene(&scene, heuristics, bodygen)?;
-        let observed = observer.observe(&fit, &frames)?;
-        let mut table = Vec::new();
-        for (model, at) in &observed.posteriors {
-            for ((&s, &stop), p) in stops.iter().zip(&frames).zip(at) {
-                for (&target, p) in observer.ids().iter().zip(p) {
-                    table.push(PosteriorRow {
-                        stop: s.to_string(),
-                        frame: stop,
-                        time: format!("{:.4}", fit.times[stop]),
-                        model,
-                        target,
-                        probability: format!("{p:.6}"),
-                    });
-                }
-            }
-        }
+        let AtStops {
+            frames,
+            observation: observed,
+            rows,
+        } = observer.at_stops(&fit, stops)?;
+        let table: Vec<PosteriorRow> = rows
+            .iter()
+            .map(|r| PosteriorRow {
+                stop: r.stop.to_string(),
+                frame: r.frame,
+                time: format!("{:.4}", r.time),
+                model: &r.model,
+                target: r.target,
+                probability: format!("{:.6}", r.probability),
+            })
+            .collect();
         // The posterior of every model at every frame where it can be computed (for the picture).
         let mut curves: Vec<PosteriorCurve> = Vec::new();
         for h in observer.heuristics() {

@@ -42,7 +42,9 @@ pub use evidence::{
     BodyGenConfig, Evidence, Timing, Window, control_dt, evidence, executed_for, open_window,
     plan_windows, posterior, posterior_of_sums, sums_at, window_pairs, window_starts,
 };
-pub use observer::{BodyGen, Observation, Observer, reaching_path, stop_frame};
+pub use observer::{
+    AtStops, BodyGen, Observation, Observer, StopPosterior, check_stops, reaching_path, stop_frame,
+};
 
 /// The heuristics named in `models` (`distance`, `linh`, `paramh`, with
 /// their default parameters), and whether `bodygen` is among them.

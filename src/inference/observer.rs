@@ -52,6 +52,45 @@ impl BodyGen<'_> {
     }
 }
 
+/// Stops must be fractions of a recording, 0 to 1 (checked before any work).
+pub fn check_stops(stops: &[f64]) -> Result<(), Error> {
+    match stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+        Some(bad) => Err(Error::Usage(format!(
+            "stop {bad} is not a fraction of the recording (0 to 1)"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// One model's probability of one target at one stop: a row of `bodygen
+/// infer`'s table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StopPosterior {
+    /// The stop as given, a fraction of the recording.
+    pub stop: f64,
+    /// Its frame.
+    pub frame: usize,
+    /// The frame's time, s.
+    pub time: f64,
+    /// `distance`, `linh`, `paramh` or `bodygen-q<q>`.
+    pub model: String,
+    /// Target id.
+    pub target: usize,
+    /// P(target).
+    pub probability: f64,
+}
+
+/// What [`Observer::at_stops`] gives.
+#[derive(Clone, Debug)]
+pub struct AtStops {
+    /// Each stop's frame.
+    pub frames: Vec<usize>,
+    /// The posteriors and BodyGen's evidence.
+    pub observation: Observation,
+    /// The table's rows.
+    pub rows: Vec<StopPosterior>,
+}
+
 /// Every model's posterior at the frames asked for.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Observation {
@@ -243,6 +282,39 @@ impl<'p> Observer<'p> {
     pub fn bodygen_posterior(&self, evidence: &[Evidence], q: usize, frame: usize) -> Vec<f64> {
         let beta3 = self.bodygen.as_ref().map_or(0.0, |b| b.config.beta3);
         posterior(evidence, q, frame, beta3, &self.ids)
+    }
+
+    /// Every model's posterior at `stops` (fractions of the recording, 0–1)
+    /// of a fitted recording, as the rows of `bodygen infer`'s table (model,
+    /// then stop, then target), with the frames and the observation behind
+    /// them.
+    pub fn at_stops(&self, fit: &IkFit, stops: &[f64]) -> Result<AtStops, Error> {
+        check_stops(stops)?;
+        let frames: Vec<usize> = stops
+            .iter()
+            .map(|&s| stop_frame(fit.times.len(), s))
+            .collect();
+        let observation = self.observe(fit, &frames)?;
+        let mut rows = Vec::new();
+        for (model, at) in &observation.posteriors {
+            for ((&stop, &frame), p) in stops.iter().zip(&frames).zip(at) {
+                for (&target, &probability) in self.ids.iter().zip(p) {
+                    rows.push(StopPosterior {
+                        stop,
+                        frame,
+                        time: fit.times[frame],
+                        model: model.clone(),
+                        target,
+                        probability,
+                    });
+                }
+            }
+        }
+        Ok(AtStops {
+            frames,
+            observation,
+            rows,
+        })
     }
 
     /// Every model's posterior at each of `frames` of a fitted recording
