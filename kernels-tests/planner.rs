@@ -506,6 +506,7 @@ fn the_mirror_finishes_pairs_early_as_the_device_does() {
     let (config, planner, start, goals) = small_obstacle(&ctx);
     let nv = planner.setup.sizes.nv;
     let q = config.executed as usize;
+    let per_nominal = config.horizon as usize * planner.setup.sizes.nu;
     let full = planner
         .plan_mirror(&start, &goals, &config)
         .expect("full mirror plan");
@@ -554,6 +555,11 @@ fn the_mirror_finishes_pairs_early_as_the_device_does() {
             state(&shorter, pair),
             "pair {pair}'s final state"
         );
+        assert_eq!(
+            &until.nominals[pair * per_nominal..][..per_nominal],
+            &shorter.nominals[pair * per_nominal..][..per_nominal],
+            "pair {pair}'s nominal where it finished"
+        );
     }
     // The device, asked the same, stops the same pairs at the same controls.
     let starts = start.repeat(goals.len());
@@ -578,6 +584,73 @@ fn the_mirror_finishes_pairs_early_as_the_device_does() {
         let tol = if i % (2 * nv) < nv { 1e-3 } else { 1e-2 };
         assert!((g - c).abs() < tol, "final state value {i}: {g} vs {c}");
     }
+    assert_close_nominals(&gpu.nominals, &until.nominals);
+}
+
+/// Nominal controls (−1…1) of the device and the mirror within 1e-3.
+fn assert_close_nominals(gpu: &[f32], mirror: &[f32]) {
+    assert_eq!(gpu.len(), mirror.len());
+    for (i, (g, c)) in gpu.iter().zip(mirror).enumerate() {
+        assert!((g - c).abs() < 1e-3, "nominal control {i}: gpu {g} vs mirror {c}");
+    }
+}
+
+/// A plan can go on from where another left off: from its final states and
+/// nominals (the warm start of BodyGen's next window), on the device as on
+/// the mirror; zero nominals are the cold start, and nominals of the wrong
+/// size or not finite are refused.
+#[test]
+fn a_plan_goes_on_from_given_nominals_as_on_the_mirror() {
+    let Some(ctx) = device() else { return };
+    let (config, planner, start, goals) = small_obstacle(&ctx);
+    let starts = start.repeat(goals.len());
+    let first = planner
+        .plan_mirror(&start, &goals, &config)
+        .expect("first mirror plan");
+    let zeros = vec![0.0_f32; first.nominals.len()];
+    assert_eq!(
+        planner
+            .plan_mirror_pairs_from(&starts, &zeros, &goals, &config, None)
+            .expect("from zero nominals"),
+        first,
+        "zero nominals are the cold start"
+    );
+    let (from, nominals) = (&first.final_states, &first.nominals);
+    let mirror = planner
+        .plan_mirror_pairs_from(from, nominals, &goals, &config, None)
+        .expect("mirror plan going on");
+    let cold = planner
+        .plan_mirror_pairs_from(from, &zeros, &goals, &config, None)
+        .expect("mirror plan from the same states, cold");
+    assert_ne!(mirror.wrists, cold.wrists, "the nominals are used");
+    let gpu = planner
+        .plan_pairs_from(&ctx, from, nominals, &goals, &config, None)
+        .expect("device plan going on");
+    for (i, (g, c)) in gpu.wrists.iter().zip(&mirror.wrists).enumerate() {
+        assert!((g - c).abs() < 1e-3, "wrist value {i}: gpu {g} vs mirror {c}");
+    }
+    assert_close_nominals(&gpu.nominals, &mirror.nominals);
+    // Finished early, it keeps the nominal it had then, on both.
+    let mut done = |_: usize, w: &[f32]| w.len() / 6 >= 2;
+    let gpu_until = planner
+        .plan_pairs_from(&ctx, from, nominals, &goals, &config, Some(&mut done))
+        .expect("device plan going on, cut");
+    let mut done = |_: usize, w: &[f32]| w.len() / 6 >= 2;
+    let mirror_until = planner
+        .plan_mirror_pairs_from(from, nominals, &goals, &config, Some(&mut done))
+        .expect("mirror plan going on, cut");
+    assert_eq!(gpu_until.planned, vec![2; goals.len()]);
+    assert_close_nominals(&gpu_until.nominals, &mirror_until.nominals);
+    let err = planner
+        .plan_pairs_from(&ctx, from, &nominals[1..], &goals, &config, None)
+        .expect_err("a nominal short");
+    assert!(format!("{err}").contains("nominal controls for 4 pairs"), "{err}");
+    let mut bad = nominals.clone();
+    bad[7] = f32::NAN;
+    let err = planner
+        .plan_pairs_from(&ctx, from, &bad, &goals, &config, None)
+        .expect_err("a NaN nominal");
+    assert!(format!("{err}").contains("nominal control 7 of pair 0"), "{err}");
 }
 
 /// The value's training targets (MPPI-improved costs, the value at the

@@ -2,14 +2,15 @@
 //! yields, after every frame, the heuristics' posteriors `bodygen infer`
 //! computes at that frame from the whole recording, bit for bit; and (on the
 //! device, frames waiting for their windows) BodyGen's posteriors from the
-//! offline evidence table. Bad lines are reported and skipped without losing
+//! offline evidence table, its windows warm-started or not. Bad lines are reported and skipped without losing
 //! the stream.
 
 use std::path::PathBuf;
 
 use bodygen::heuristics::{Heuristic, active_wrist, posterior};
 use bodygen::ik::{IkOptions, fit};
-use bodygen::inference::{BodyGenConfig, evidence, window_starts};
+use bodygen::gpu::context::GpuContext;
+use bodygen::inference::{BodyGenConfig, Evidence, evidence, window_starts};
 use bodygen::planner::{PlanConfig, Planner};
 use bodygen::scene::{Scene, TABLE_HEIGHT};
 use bodygen::stream::live::{Source, run};
@@ -83,7 +84,6 @@ fn every_frames_heuristic_posteriors_equal_the_offline_ones() {
 #[test]
 fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_windows() {
     let Some(ctx) = device() else { return };
-    let (scene, rec) = reach(5);
     let config = BodyGenConfig {
         q: vec![6],
         runs: 2,
@@ -93,12 +93,34 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
         },
         ..BodyGenConfig::default()
     };
+    let cold = stream_equals_offline(&ctx, &config);
+    // Warm-started, the stream plans each window from the one before, as
+    // the offline chain does; the first window starts cold either way.
+    let warm = stream_equals_offline(
+        &ctx,
+        &BodyGenConfig {
+            warm_start: true,
+            ..config
+        },
+    );
+    let first = |rows: &[Evidence]| -> Vec<Evidence> {
+        rows.iter().filter(|e| e.start == 1).cloned().collect()
+    };
+    assert_eq!(first(&warm), first(&cold));
+    assert!(warm.len() > first(&warm).len(), "more than one window");
+    assert_ne!(warm, cold, "the later windows start from the earlier ones' nominals");
+}
+
+/// Streams reach 5 with BodyGen's `config`, checks its posterior after every
+/// frame against the offline evidence's, and returns that evidence.
+fn stream_equals_offline(ctx: &GpuContext, config: &BodyGenConfig) -> Vec<Evidence> {
+    let (scene, rec) = reach(5);
     let offline = fit(&scene.model, &rec, &IkOptions::default()).expect("ik");
     let value = ValueEnsemble::builtin("male", "standing")
         .transpose()
         .expect("value");
     let planner = Planner::with_value(
-        &ctx,
+        ctx,
         &scene.model,
         &config.plan,
         TABLE_HEIGHT,
@@ -111,7 +133,7 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
     let last = rec.frames.len() - 1;
     let last = window_starts(6, last).last().expect("a window") + 5;
     let rows =
-        evidence(&ctx, &planner, &offline, &goals, &[last], &config).expect("offline evidence");
+        evidence(ctx, &planner, &offline, &goals, &[last], config).expect("offline evidence");
     let ids: Vec<usize> = (1..=18).collect();
 
     let dir = temp_dir("stream-bodygen");
@@ -159,6 +181,7 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
         assert_eq!(line["bodygen"]["pending"], 0);
     }
     assert_eq!(summary.window_seconds.len(), rows.len() / 18);
+    rows
 }
 
 #[test]

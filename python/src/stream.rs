@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex};
 
 use bodygen::error::Error;
 use bodygen::gpu::context::GpuContext;
-use bodygen::inference::{BodyGen, BodyGenConfig, Observer, split_models};
+use bodygen::inference::{BodyGen, BodyGenConfig, Observer, WarmStarts, split_models};
 use bodygen::planner::Planner;
 use bodygen::scene::Scene;
 use bodygen::stream::{Stream, StreamOptions, parse_frame};
@@ -30,6 +30,8 @@ struct Owner {
 struct Live<'a> {
     stream: Stream<'a>,
     planner: Option<Observer<'a>>,
+    /// What each window length's last planned window left for the next.
+    warm: WarmStarts,
 }
 
 self_cell::self_cell!(
@@ -84,7 +86,11 @@ impl PyStream {
                         )?),
                         None => None,
                     };
-                    Ok(Live { stream, planner })
+                    Ok(Live {
+                        stream,
+                        planner,
+                        warm: WarmStarts::default(),
+                    })
                 })
             })
             .map_err(py_err)?;
@@ -110,9 +116,8 @@ impl PyStream {
                         .map_err(|e| Error::Invalid(format!("frame at {} s: {e}", frame.time)))?;
                     if let Some(observer) = &live.planner {
                         for job in &jobs {
-                            for rows in observer.plan_windows(&[&job.window], job.index)? {
-                                live.stream.add_evidence(&rows);
-                            }
+                            let rows = observer.plan_window(&job.window, job.index, &mut live.warm)?;
+                            live.stream.add_evidence(&rows);
                         }
                     }
                     Ok(live.stream.posteriors())

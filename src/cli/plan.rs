@@ -391,6 +391,7 @@ mod tests {
             wrists,
             final_states: Vec::new(),
             costs: vec![0.0; 2],
+            nominals: Vec::new(),
         };
         assert_eq!(
             wrists_through_boxes(&scene.model, &d, &plan, 0, 0.02),

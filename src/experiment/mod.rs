@@ -180,6 +180,9 @@ pub struct Models {
     /// BodyGen's planner draws its samples in antithetic pairs
     /// ([`crate::planner::PlanConfig::antithetic`]).
     pub bodygen_antithetic: bool,
+    /// Each of BodyGen's windows is planned from the nominal controls the
+    /// previous window's plans left ([`crate::inference::BodyGenConfig::warm_start`]).
+    pub bodygen_warm_start: bool,
 }
 
 impl Default for Models {
@@ -210,6 +213,7 @@ impl Default for Models {
             bodygen_timing: b.timing,
             bodygen_common_noise: b.common_noise,
             bodygen_antithetic: b.plan.antithetic,
+            bodygen_warm_start: b.warm_start,
         }
     }
 }
@@ -327,6 +331,7 @@ impl Models {
             beta3: self.bodygen_beta3,
             timing: self.bodygen_timing,
             common_noise: self.bodygen_common_noise,
+            warm_start: self.bodygen_warm_start,
             plan: crate::planner::PlanConfig {
                 samples: self.bodygen_samples,
                 horizon: self.bodygen_horizon,

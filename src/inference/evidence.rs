@@ -44,6 +44,17 @@ pub struct BodyGenConfig {
     /// differences between goals, which then come from the goals, not from
     /// independent draws (at R = 2, K = 64 those swamped them).
     pub common_noise: bool,
+    /// Each window's plans start from the nominal controls the previous
+    /// window's plans (same run, same goal) left ([`Plan::nominals`]), not
+    /// from zero controls: the planner goes on along the reach instead of
+    /// starting cold at every window. Under matched timing a pair stops
+    /// where its wrist has gone as far as the observed one went, which is
+    /// where the observed reach stands at the next window's start, so its
+    /// nominal is taken as it was then. The windows of one q are then
+    /// planned one after another, not in one call.
+    ///
+    /// [`Plan::nominals`]: crate::planner::Plan::nominals
+    pub warm_start: bool,
 }
 
 impl BodyGenConfig {
@@ -68,6 +79,7 @@ impl Default for BodyGenConfig {
             beta3: 20.0,
             timing: Timing::Matched,
             common_noise: true,
+            warm_start: false,
         }
     }
 }
@@ -415,49 +427,65 @@ pub fn evidence(
         if planned.is_empty() {
             continue;
         }
+        // In window order: the whole ones, then the one open at the last stop.
+        planned.sort_unstable();
         let windows: Vec<Window> = planned
             .iter()
             .map(|&(t, frames)| Window::of_fit(fit, t, q, frames))
             .collect();
-        // Enough controls to cover the longest window of this q.
-        let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
-        let plan_config = PlanConfig {
+        let per_window = goals.len() * runs;
+        let plan_config = |span: f64, first: usize| PlanConfig {
             executed: executed_for(span, control_dt),
+            noise_offset: config.plan.noise_offset + (first * per_window) as u32,
             noise_share: config.noise_share(goals.len()),
             ..config.plan.clone()
         };
-        let refs: Vec<&Window> = windows.iter().collect();
-        let plan = plan_window_pairs(
-            planner,
-            ctx,
-            &refs,
-            goals,
-            runs,
-            &plan_config,
-            config.timing,
-        )?;
-        let per_window = goals.len() * runs;
-        for (k, (w, &(t, frames))) in windows.iter().zip(&planned).enumerate() {
-            if frames == q {
-                rows.extend(w.evidence(
-                    &plan,
-                    k * per_window,
+        // The plans, and per planned window: which plan holds its pairs, from which pair.
+        let mut plans = Vec::with_capacity(windows.len());
+        let mut at = Vec::with_capacity(windows.len());
+        if config.warm_start {
+            // One after another, each from the nominals the last one left;
+            // window k draws the noise it draws in one call with all of them.
+            let mut nominals: Option<Vec<f32>> = None;
+            for (k, w) in windows.iter().enumerate() {
+                let plan = plan_window_pairs(
+                    planner,
+                    ctx,
+                    &[w],
                     goals,
                     runs,
+                    &plan_config(w.span(), k),
                     config.timing,
-                    control_dt,
-                )?);
+                    nominals.as_deref(),
+                )?;
+                nominals = Some(plan.nominals.clone());
+                at.push((plans.len(), 0));
+                plans.push(plan);
+            }
+        } else {
+            // Enough controls to cover the longest window of this q.
+            let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
+            let refs: Vec<&Window> = windows.iter().collect();
+            plans.push(plan_window_pairs(
+                planner,
+                ctx,
+                &refs,
+                goals,
+                runs,
+                &plan_config(span, 0),
+                config.timing,
+                None,
+            )?);
+            at.extend((0..windows.len()).map(|k| (0, k * per_window)));
+        }
+        for ((w, &(t, frames)), &(p, first)) in windows.iter().zip(&planned).zip(&at) {
+            let plan = &plans[p];
+            if frames == q {
+                rows.extend(w.evidence(plan, first, goals, runs, config.timing, control_dt)?);
             }
             for &(_, m) in open.iter().filter(|&&(start, _)| start == t) {
                 let part = Window::of_fit(fit, t, q, m);
-                rows.extend(part.evidence(
-                    &plan,
-                    k * per_window,
-                    goals,
-                    runs,
-                    config.timing,
-                    control_dt,
-                )?);
+                rows.extend(part.evidence(plan, first, goals, runs, config.timing, control_dt)?);
             }
         }
     }
@@ -496,7 +524,7 @@ pub fn plan_windows(
     timing: Timing,
 ) -> Result<Vec<Vec<Evidence>>, Error> {
     let per_window = goals.len() * runs;
-    let plan = plan_window_pairs(planner, ctx, windows, goals, runs, config, timing)?;
+    let plan = plan_window_pairs(planner, ctx, windows, goals, runs, config, timing, None)?;
     let control_dt = control_dt(planner, config);
     windows
         .iter()
@@ -505,8 +533,63 @@ pub fn plan_windows(
         .collect()
 }
 
-/// The plan of every window's pairs, in one call, each pair cut once it has
-/// all its window's evidence reads ([`Window::planned_enough`]).
+/// One window's evidence rows and the nominals its plans left
+/// ([`BodyGenConfig::warm_start`]): planned from `nominals` (the previous
+/// window's, as this returns them; zero controls where `None`), window
+/// number `index` of its trial drawing the noise it draws in the whole
+/// trial's call after `config.noise_offset`'s.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_window_from(
+    ctx: &GpuContext,
+    planner: &Planner,
+    window: &Window,
+    nominals: Option<&[f32]>,
+    goals: &[(usize, DVec3)],
+    runs: usize,
+    config: &PlanConfig,
+    timing: Timing,
+) -> Result<(Vec<Evidence>, Vec<f32>), Error> {
+    let plan = plan_window_pairs(planner, ctx, &[window], goals, runs, config, timing, nominals)?;
+    let rows = window.evidence(&plan, 0, goals, runs, timing, control_dt(planner, config))?;
+    Ok((rows, plan.nominals))
+}
+
+/// What each window length's last planned window left for the next one
+/// ([`BodyGenConfig::warm_start`]): a stream plans its windows one at a
+/// time as they complete, and window `k` must start from what window
+/// `k − 1` left, as in the offline chain ([`evidence`]).
+#[derive(Clone, Debug, Default)]
+pub struct WarmStarts {
+    /// Per q: the last window's number and the nominals its plans left.
+    last: std::collections::BTreeMap<usize, (usize, Vec<f32>)>,
+}
+
+impl WarmStarts {
+    /// The nominals window `index` of length `q` starts from: none for the
+    /// first; an error if window `index − 1` is not the last one kept.
+    pub fn before(&self, q: usize, index: usize) -> Result<Option<&[f32]>, Error> {
+        if index == 0 {
+            return Ok(None);
+        }
+        match self.last.get(&q) {
+            Some((k, nominals)) if *k + 1 == index => Ok(Some(nominals)),
+            kept => Err(Error::Invalid(format!(
+                "BodyGen warm start: window {index} of q = {q} after {}",
+                kept.map_or("none".to_string(), |(k, _)| format!("window {k}"))
+            ))),
+        }
+    }
+
+    /// Keeps what window `index` of length `q` left.
+    pub fn keep(&mut self, q: usize, index: usize, nominals: Vec<f32>) {
+        self.last.insert(q, (index, nominals));
+    }
+}
+
+/// The plan of every window's pairs, in one call (from `nominals` where
+/// given), each pair cut once it has all its window's evidence reads
+/// ([`Window::planned_enough`]).
+#[allow(clippy::too_many_arguments)]
 fn plan_window_pairs(
     planner: &Planner,
     ctx: &GpuContext,
@@ -515,12 +598,16 @@ fn plan_window_pairs(
     runs: usize,
     config: &PlanConfig,
     timing: Timing,
+    nominals: Option<&[f32]>,
 ) -> Result<crate::planner::Plan, Error> {
     let per_window = goals.len() * runs;
     let (states, targets) = window_pairs(windows, goals, runs);
-    planner.plan_pairs_until(ctx, &states, &targets, config, &mut |pair, wrists| {
-        windows[pair / per_window].planned_enough(wrists, timing)
-    })
+    let mut enough =
+        |pair: usize, wrists: &[f32]| windows[pair / per_window].planned_enough(wrists, timing);
+    match nominals {
+        Some(n) => planner.plan_pairs_from(ctx, &states, n, &targets, config, Some(&mut enough)),
+        None => planner.plan_pairs_until(ctx, &states, &targets, config, &mut enough),
+    }
 }
 
 /// BodyGen's posterior over `goals` (target ids) at frame `stop` from the
@@ -619,6 +706,7 @@ mod tests {
             wrists: wrists.clone(),
             final_states: Vec::new(),
             costs: vec![0.0; 2 * executed],
+            nominals: Vec::new(),
         };
         let enough = |pair: usize| {
             (1..=executed)
@@ -682,6 +770,7 @@ mod tests {
             wrists,
             final_states: Vec::new(),
             costs: vec![0.0; executed],
+            nominals: Vec::new(),
         };
         let goals = [(7, DVec3::Y)];
         let rows = |frames| {

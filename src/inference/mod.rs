@@ -39,8 +39,9 @@ pub mod evidence;
 pub mod observer;
 
 pub use evidence::{
-    BodyGenConfig, Evidence, Timing, Window, control_dt, evidence, executed_for, open_window,
-    plan_windows, posterior, posterior_of_sums, sums_at, window_pairs, window_starts,
+    BodyGenConfig, Evidence, Timing, WarmStarts, Window, control_dt, evidence, executed_for,
+    open_window, plan_window_from, plan_windows, posterior, posterior_of_sums, sums_at,
+    window_pairs, window_starts,
 };
 pub use observer::{
     AtStops, BodyGen, Observation, Observer, StopPosterior, check_stops, reaching_path, stop_frame,

@@ -8,7 +8,8 @@
 use glam::DVec3;
 
 use super::evidence::{
-    BodyGenConfig, Evidence, Window, control_dt, evidence, executed_for, plan_windows, posterior,
+    BodyGenConfig, Evidence, WarmStarts, Window, control_dt, evidence, executed_for,
+    plan_window_from, plan_windows, posterior,
 };
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
@@ -242,7 +243,8 @@ impl<'p> Observer<'p> {
     /// trial from window number `first` on, planned in one call with the
     /// noise those windows draw in the whole trial's call (so a stream gives
     /// the offline numbers), for as many controls as the first one's span
-    /// needs.
+    /// needs. Where BodyGen warm-starts, each window needs the one before
+    /// it: [`Observer::plan_window`] plans them one by one.
     pub fn plan_windows(
         &self,
         windows: &[&Window],
@@ -252,11 +254,16 @@ impl<'p> Observer<'p> {
         let Some(head) = windows.first() else {
             return Ok(Vec::new());
         };
+        if b.config.warm_start {
+            return Err(Error::Invalid(
+                "BodyGen warm-starts each window from the one before: plan them one by one".into(),
+            ));
+        }
         let goals = self.goals();
         let runs = b.config.runs as usize;
         let plan_config = PlanConfig {
             executed: executed_for(head.span(), self.control_dt()?),
-            noise_offset: (first * goals.len() * runs) as u32,
+            noise_offset: b.config.plan.noise_offset + (first * goals.len() * runs) as u32,
             noise_share: b.config.noise_share(goals.len()),
             ..b.config.plan.clone()
         };
@@ -269,6 +276,49 @@ impl<'p> Observer<'p> {
             &plan_config,
             b.config.timing,
         )
+    }
+
+    /// Whether BodyGen plans each window from the previous one's nominals
+    /// ([`BodyGenConfig::warm_start`]): its windows must then be planned one
+    /// by one, in order ([`Observer::plan_window`]).
+    pub fn warm_starts(&self) -> bool {
+        self.bodygen.as_ref().is_some_and(|b| b.config.warm_start)
+    }
+
+    /// The evidence rows of window number `index` of its length, planned
+    /// alone as the whole trial's evidence plans it: with the noise it draws
+    /// there and, where BodyGen warm-starts, from the nominals window
+    /// `index − 1` left in `warm` (which then keeps this one's).
+    pub fn plan_window(
+        &self,
+        window: &Window,
+        index: usize,
+        warm: &mut WarmStarts,
+    ) -> Result<Vec<Evidence>, Error> {
+        let b = self.bodygen_or_error()?;
+        if !b.config.warm_start {
+            return Ok(self.plan_windows(&[window], index)?.concat());
+        }
+        let goals = self.goals();
+        let runs = b.config.runs as usize;
+        let plan_config = PlanConfig {
+            executed: executed_for(window.span(), self.control_dt()?),
+            noise_offset: b.config.plan.noise_offset + (index * goals.len() * runs) as u32,
+            noise_share: b.config.noise_share(goals.len()),
+            ..b.config.plan.clone()
+        };
+        let (rows, nominals) = plan_window_from(
+            b.ctx,
+            b.planner,
+            window,
+            warm.before(window.q, index)?,
+            &goals,
+            runs,
+            &plan_config,
+            b.config.timing,
+        )?;
+        warm.keep(window.q, index, nominals);
+        Ok(rows)
     }
 
     /// The planner's control interval, s.

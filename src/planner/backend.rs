@@ -31,6 +31,8 @@ pub(super) trait MppiBackend {
     fn executed_wrists(&mut self) -> Result<Vec<f32>, Error>;
     /// Per pair: its current state (positions, velocities).
     fn current_states(&mut self) -> Result<Vec<f32>, Error>;
+    /// Per pair: its nominal controls (horizon × nu, pair-major).
+    fn nominals(&mut self) -> Result<Vec<f32>, Error>;
     /// Replaces the goals with `goals`, where w ≠ 0 marks a finished pair
     /// (its rollouts leave every output as it was).
     fn mark_finished(&mut self, goals: &[[f32; 4]]) -> Result<(), Error>;

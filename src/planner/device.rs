@@ -82,12 +82,15 @@ pub(super) struct DeviceBackend<'a> {
 
 impl<'a> DeviceBackend<'a> {
     /// The device buffers of a plan of pair `i` from `starts[i]` to
-    /// `goals[i]`, with room for `executed` executed controls per pair;
-    /// `label` names it in the device's messages.
+    /// `goals[i]`, its nominal controls `nominals` (pair-major, horizon × nu
+    /// each; zero where `None`), with room for `executed` executed controls
+    /// per pair; `label` names it in the device's messages.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn new(
         ctx: &'a GpuContext,
         planner: &'a Planner,
         starts: &[f32],
+        nominals: Option<&[f32]>,
         goals: &[[f32; 4]],
         config: &'a PlanConfig,
         executed: usize,
@@ -120,7 +123,10 @@ impl<'a> DeviceBackend<'a> {
         let buffers = ctx.checked("plan", || PlanBuffers {
             goals: init("goals", &goals),
             current: init("current", starts),
-            nominal: init("nominal", &zeros(pairs * h * nu)),
+            nominal: match nominals {
+                Some(given) => init("nominal", given),
+                None => init("nominal", &zeros(pairs * h * nu)),
+            },
             costs: init("costs", &zeros(rollouts)),
             weights: init("weights", &zeros(rollouts)),
             paths: init("paths", &zeros(pairs * h * 6)),
@@ -283,6 +289,12 @@ impl MppiBackend for DeviceBackend<'_> {
         self.flush()?;
         let nv = self.planner.setup.sizes.nv;
         read(self.ctx, &self.buffers.current, self.pairs * 2 * nv)
+    }
+
+    fn nominals(&mut self) -> Result<Vec<f32>, Error> {
+        self.flush()?;
+        let n = self.pairs * self.config.horizon as usize * self.planner.setup.sizes.nu;
+        read(self.ctx, &self.buffers.nominal, n)
     }
 
     fn mark_finished(&mut self, goals: &[[f32; 4]]) -> Result<(), Error> {

@@ -38,11 +38,13 @@ pub(super) struct MirrorBackend<'a> {
 }
 
 impl<'a> MirrorBackend<'a> {
-    /// The buffers of a plan of pair `i` from `starts[i]` to `goals[i]`, with
-    /// room for `executed` executed controls per pair.
+    /// The buffers of a plan of pair `i` from `starts[i]` to `goals[i]`, its
+    /// nominal controls `nominals` (zero where `None`), with room for
+    /// `executed` executed controls per pair.
     pub(super) fn new(
         planner: &'a Planner,
         starts: &[f32],
+        nominals: Option<&[f32]>,
         goals: &[[f32; 4]],
         config: &'a PlanConfig,
         executed: usize,
@@ -57,7 +59,7 @@ impl<'a> MirrorBackend<'a> {
             executed,
             goals: goals.to_vec(),
             current: starts.to_vec(),
-            nominal: vec![0.0; pairs * h * nu],
+            nominal: nominals.map_or_else(|| vec![0.0; pairs * h * nu], <[f32]>::to_vec),
             costs: vec![0.0; pairs * k],
             weights: vec![0.0; pairs * k],
             paths: vec![0.0; pairs * h * 6],
@@ -167,6 +169,10 @@ impl MppiBackend for MirrorBackend<'_> {
 
     fn current_states(&mut self) -> Result<Vec<f32>, Error> {
         Ok(self.current.clone())
+    }
+
+    fn nominals(&mut self) -> Result<Vec<f32>, Error> {
+        Ok(self.nominal.clone())
     }
 
     fn mark_finished(&mut self, goals: &[[f32; 4]]) -> Result<(), Error> {

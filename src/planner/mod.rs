@@ -166,11 +166,42 @@ impl Planner {
         let (per_pair, pair_goals) = self.pairs_of(starts, goals)?;
         self.check_pairs(&per_pair, &pair_goals, config)?;
         let q = config.executed as usize;
-        let backend = DeviceBackend::new(ctx, self, &per_pair, &pair_goals, config, q, "plan")?
-            .keeping_states()?;
-        let (plan, states) =
-            mppi_loop::plan(backend, &pair_goals, config, self.setup.sizes.nv, None)?;
+        let backend =
+            DeviceBackend::new(ctx, self, &per_pair, None, &pair_goals, config, q, "plan")?
+                .keeping_states()?;
+        let (plan, states) = mppi_loop::plan(backend, &pair_goals, config, self.sizes(), None)?;
         Ok((plan, states.expect("the backend keeps the states")))
+    }
+
+    /// Degrees of freedom and actuators.
+    fn sizes(&self) -> (usize, usize) {
+        (self.setup.sizes.nv, self.setup.sizes.nu)
+    }
+
+    /// Refuses nominal controls that are not `pairs` × horizon × nu finite numbers.
+    fn check_nominals(
+        &self,
+        nominals: &[f32],
+        pairs: usize,
+        config: &PlanConfig,
+    ) -> Result<(), Error> {
+        let (h, nu) = (config.horizon as usize, self.setup.sizes.nu);
+        if nominals.len() != pairs * h * nu {
+            return Err(Error::Invalid(format!(
+                "plan: {} nominal controls for {pairs} pairs of {h} controls × {nu} actuators",
+                nominals.len()
+            )));
+        }
+        if let Some(i) = nominals.iter().position(|x| !x.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "plan: nominal control {} of pair {} (control {}, actuator {}) is not finite",
+                i,
+                i / (h * nu),
+                i / nu % h,
+                i % nu
+            )));
+        }
+        Ok(())
     }
 
     /// Every (start, goal) pair's start state and goal, start-major.
@@ -205,7 +236,7 @@ impl Planner {
         goals: &[[f32; 4]],
         config: &PlanConfig,
     ) -> Result<Plan, Error> {
-        self.run_pairs(ctx, starts, goals, config, None)
+        self.run_pairs(ctx, starts, None, goals, config, None)
     }
 
     /// [`Planner::plan_pairs`], where pair `i` stops being planned as soon as
@@ -224,21 +255,42 @@ impl Planner {
         config: &PlanConfig,
         finished: &mut Finished<'_>,
     ) -> Result<Plan, Error> {
-        self.run_pairs(ctx, starts, goals, config, Some(finished))
+        self.run_pairs(ctx, starts, None, goals, config, Some(finished))
+    }
+
+    /// [`Planner::plan_pairs`] (or, with `finished`,
+    /// [`Planner::plan_pairs_until`]) where pair `i` starts from the nominal
+    /// controls `nominals[i]` (horizon × nu each, pair-major) instead of
+    /// zero controls: the warm start of a plan that goes on from where an
+    /// earlier one along the same reach left off ([`Plan::nominals`]).
+    pub fn plan_pairs_from(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        nominals: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+        finished: Option<&mut Finished<'_>>,
+    ) -> Result<Plan, Error> {
+        self.run_pairs(ctx, starts, Some(nominals), goals, config, finished)
     }
 
     fn run_pairs(
         &self,
         ctx: &GpuContext,
         starts: &[f32],
+        nominals: Option<&[f32]>,
         goals: &[[f32; 4]],
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<Plan, Error> {
-        self.check_pairs(starts, goals, config)?;
+        let pairs = self.check_pairs(starts, goals, config)?;
+        if let Some(n) = nominals {
+            self.check_nominals(n, pairs, config)?;
+        }
         let q = config.executed as usize;
-        let backend = DeviceBackend::new(ctx, self, starts, goals, config, q, "plan")?;
-        Ok(mppi_loop::plan(backend, goals, config, self.setup.sizes.nv, finished)?.0)
+        let backend = DeviceBackend::new(ctx, self, starts, nominals, goals, config, q, "plan")?;
+        Ok(mppi_loop::plan(backend, goals, config, self.sizes(), finished)?.0)
     }
 
     /// MPPI-improved costs: for pair `i`, from state `starts[i]` toward
@@ -254,7 +306,7 @@ impl Planner {
         config: &PlanConfig,
     ) -> Result<Vec<f32>, Error> {
         self.check_pairs(starts, goals, config)?;
-        let backend = DeviceBackend::new(ctx, self, starts, goals, config, 1, "improve")?;
+        let backend = DeviceBackend::new(ctx, self, starts, None, goals, config, 1, "improve")?;
         mppi_loop::improve(backend, config)
     }
 
@@ -266,7 +318,7 @@ impl Planner {
         config: &PlanConfig,
     ) -> Result<Vec<f32>, Error> {
         self.check_pairs(starts, goals, config)?;
-        let backend = MirrorBackend::new(self, starts, goals, config, 1);
+        let backend = MirrorBackend::new(self, starts, None, goals, config, 1);
         mppi_loop::improve(backend, config)
     }
 
@@ -308,6 +360,23 @@ impl Planner {
             .0)
     }
 
+    /// [`Planner::plan_pairs_from`] on the CPU mirrors of the kernels: pair
+    /// `i` from `starts[i]` and `nominals[i]` to `goals[i]`.
+    pub fn plan_mirror_pairs_from(
+        &self,
+        starts: &[f32],
+        nominals: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+        finished: Option<&mut Finished<'_>>,
+    ) -> Result<Plan, Error> {
+        let pairs = self.check_pairs(starts, goals, config)?;
+        self.check_nominals(nominals, pairs, config)?;
+        let q = config.executed as usize;
+        let backend = MirrorBackend::new(self, starts, Some(nominals), goals, config, q);
+        Ok(mppi_loop::plan(backend, goals, config, self.sizes(), finished)?.0)
+    }
+
     /// Every start × goal planned on the mirrors; with `keep_states`, the
     /// state after each executed control beside the plan.
     fn run_mirror(
@@ -321,10 +390,10 @@ impl Planner {
         self.check(starts, goals, config)?;
         let (per_pair, pair_goals) = self.pairs_of(starts, goals)?;
         let q = config.executed as usize;
-        let mut backend = MirrorBackend::new(self, &per_pair, &pair_goals, config, q);
+        let mut backend = MirrorBackend::new(self, &per_pair, None, &pair_goals, config, q);
         if keep_states {
             backend = backend.keeping_states();
         }
-        mppi_loop::plan(backend, &pair_goals, config, self.setup.sizes.nv, finished)
+        mppi_loop::plan(backend, &pair_goals, config, self.sizes(), finished)
     }
 }

@@ -27,14 +27,15 @@ fn seed_for(seed: u32, step: u32, iteration: u32) -> u32 {
 /// planned once it says so, after an executed control (the executed wrists
 /// are read back after each, the states only where some pair finishes). A
 /// finished pair's later wrists and costs are NaN and its final state is the
-/// one it had when it finished. Beside the plan, the state after each
+/// one it had when it finished, its nominal the one it had then (`nv`
+/// degrees of freedom, `nu` actuators). Beside the plan, the state after each
 /// executed control where the backend keeps them (a finished pair's later
 /// ones NaN).
 pub(super) fn plan<B: MppiBackend>(
     mut backend: B,
     goals: &[[f32; 4]],
     config: &PlanConfig,
-    nv: usize,
+    (nv, nu): (usize, usize),
     mut finished: Option<&mut Finished<'_>>,
 ) -> Result<(Plan, Option<ExecutedStates>), Error> {
     let pairs = goals.len();
@@ -42,6 +43,8 @@ pub(super) fn plan<B: MppiBackend>(
     // Per pair: controls planned, and the state after them once it is finished.
     let mut planned = vec![q; pairs];
     let mut finals: Vec<Option<Vec<f32>>> = vec![None; pairs];
+    let mut final_nominals: Vec<Option<Vec<f32>>> = vec![None; pairs];
+    let per_nominal = config.horizon as usize * nu;
     let mut marked = goals.to_vec();
     for step in 0..config.executed {
         for it in 0..config.iterations {
@@ -63,15 +66,26 @@ pub(super) fn plan<B: MppiBackend>(
             continue;
         }
         let current = backend.current_states()?;
+        let nominals = backend.nominals()?;
         for &pair in &newly {
             planned[pair] = steps;
             finals[pair] = Some(current[pair * 2 * nv..][..2 * nv].to_vec());
+            final_nominals[pair] = Some(nominals[pair * per_nominal..][..per_nominal].to_vec());
             marked[pair][3] = 1.0;
         }
         if finals.iter().all(Option::is_some) {
             break;
         }
         backend.mark_finished(&marked)?;
+    }
+    // A finished pair's rollouts leave its costs as they were, but the
+    // update and the shift still run over it: its nominal is the one read
+    // when it finished.
+    let mut nominals = backend.nominals()?;
+    for (pair, nominal) in final_nominals.into_iter().enumerate() {
+        if let Some(nominal) = nominal {
+            nominals[pair * per_nominal..][..per_nominal].copy_from_slice(&nominal);
+        }
     }
     let Executed {
         mut wrists,
@@ -96,6 +110,7 @@ pub(super) fn plan<B: MppiBackend>(
         wrists,
         final_states,
         costs,
+        nominals,
     };
     let states = states.map(|values| ExecutedStates {
         nv,

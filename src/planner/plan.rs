@@ -1,5 +1,5 @@
 //! What a plan produced ([`Plan`]: per pair the executed wrists, running
-//! costs and final state; [`ExecutedStates`]: where asked for, the state
+//! costs, final state and nominal; [`ExecutedStates`]: where asked for, the state
 //! after every executed control) and what callers read from it: one wrist's
 //! path, the closest approach to a goal, the cheapest of several restarts.
 //! The MPPI loop ([`super::mppi_loop`]) fills it; `inference`, `cli`,
@@ -26,6 +26,11 @@ pub struct Plan {
     /// pair's `planned`). Their sum over a pair is the cost the
     /// planner's reach paid, the measure by which [`best_of_restarts`] keeps one.
     pub costs: Vec<f32>,
+    /// Per pair: its nominal controls after its last planned control
+    /// (horizon × nu, pair-major; the plan from its final state on), where a
+    /// later plan along the same reach can start
+    /// ([`Planner::plan_pairs_from`](super::Planner::plan_pairs_from)).
+    pub nominals: Vec<f32>,
 }
 
 /// One of the two wrists a plan records per control, in its order.
@@ -186,6 +191,7 @@ mod tests {
             wrists: vec![0.0; 6 * 3 * 6],
             final_states: Vec::new(),
             costs,
+            nominals: Vec::new(),
         };
         assert_eq!(best_of_restarts(&plan, 3), vec![0, 4, 2]);
         // One run: every goal keeps it.

@@ -27,7 +27,7 @@ use std::time::{Duration, Instant};
 use super::{Stream, StreamOptions, WindowJob, frame_line, parse_frame};
 use crate::error::Error;
 use crate::gpu::context::{AdapterRequest, GpuContext};
-use crate::inference::{BodyGen, Evidence, Observer, Window, executed_for};
+use crate::inference::{BodyGen, Evidence, Observer, WarmStarts, Window, executed_for};
 use crate::planner::Planner;
 use crate::scene::Scene;
 
@@ -453,6 +453,7 @@ fn spawn_planner(
                 return;
             }
         };
+        let mut warm = WarmStarts::default();
         while let Ok(first) = jobs_rx.recv() {
             // Windows that queued while the last plan ran go in one call:
             // consecutive windows of one length draw consecutive noise
@@ -468,18 +469,25 @@ fn spawn_planner(
                     return;
                 }
                 let head = &queued[i];
-                let executed = executed_for(head.window.span(), dt);
-                let mut end = i + 1;
-                while end < queued.len()
-                    && queued[end].window.q == head.window.q
-                    && queued[end].index == queued[end - 1].index + 1
-                    && executed_for(queued[end].window.span(), dt) == executed
-                {
-                    end += 1;
-                }
-                let group = &queued[i..end];
-                let windows: Vec<&Window> = group.iter().map(|job| &job.window).collect();
-                match observer.plan_windows(&windows, group[0].index) {
+                let (planned, end) = if observer.warm_starts() {
+                    // Each window starts from what the one before it left.
+                    let rows = observer.plan_window(&head.window, head.index, &mut warm);
+                    (rows.map(|r| vec![r]), i + 1)
+                } else {
+                    let executed = executed_for(head.window.span(), dt);
+                    let mut end = i + 1;
+                    while end < queued.len()
+                        && queued[end].window.q == head.window.q
+                        && queued[end].index == queued[end - 1].index + 1
+                        && executed_for(queued[end].window.span(), dt) == executed
+                    {
+                        end += 1;
+                    }
+                    let windows: Vec<&Window> =
+                        queued[i..end].iter().map(|job| &job.window).collect();
+                    (observer.plan_windows(&windows, head.index), end)
+                };
+                match planned {
                     Ok(rows) => {
                         let done = Instant::now();
                         for r in rows {
@@ -491,7 +499,7 @@ fn spawn_planner(
                     Err(e) => {
                         let _ = tx.send(Event::Failed(format!(
                             "window at frame {}: {e}",
-                            group[0].window.start
+                            head.window.start
                         )));
                         return;
                     }
