@@ -3,7 +3,8 @@
 //! target 10 (75 frames), inverse kinematics done beforehand, every 10-frame
 //! window up to the last stop (80 %) planned to all 18 targets × 2 runs with
 //! the default settings (K = 64, H = 15, the shipped value ensemble), DTW and
-//! the evidence table; beside it, the same pairs planned for the whole
+//! the evidence table; the same with each window warm-started from the one
+//! before (`bodygen_warm_start`, one call per window); beside them, the same pairs planned for the whole
 //! window (what the evidence cost before a pair stopped once its plan held
 //! what the evidence reads).
 
@@ -43,6 +44,16 @@ fn trial(c: &mut Criterion) {
     c.bench_function("bodygen_evidence_one_trial_18_goals", |b| {
         b.iter(|| {
             evidence(&ctx, &planner, &fit, &goals, &[black_box(last)], &config).expect("evidence")
+        })
+    });
+    // Each window planned from the nominals the one before left, one call per window.
+    let warm = BodyGenConfig {
+        warm_start: true,
+        ..config.clone()
+    };
+    c.bench_function("bodygen_evidence_one_trial_18_goals_warm_start", |b| {
+        b.iter(|| {
+            evidence(&ctx, &planner, &fit, &goals, &[black_box(last)], &warm).expect("evidence")
         })
     });
     // The same pairs planned for the whole window, as before pairs stopped

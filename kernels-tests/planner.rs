@@ -591,7 +591,10 @@ fn the_mirror_finishes_pairs_early_as_the_device_does() {
 fn assert_close_nominals(gpu: &[f32], mirror: &[f32]) {
     assert_eq!(gpu.len(), mirror.len());
     for (i, (g, c)) in gpu.iter().zip(mirror).enumerate() {
-        assert!((g - c).abs() < 1e-3, "nominal control {i}: gpu {g} vs mirror {c}");
+        assert!(
+            (g - c).abs() < 1e-3,
+            "nominal control {i}: gpu {g} vs mirror {c}"
+        );
     }
 }
 
@@ -627,7 +630,10 @@ fn a_plan_goes_on_from_given_nominals_as_on_the_mirror() {
         .plan_pairs_from(&ctx, from, nominals, &goals, &config, None)
         .expect("device plan going on");
     for (i, (g, c)) in gpu.wrists.iter().zip(&mirror.wrists).enumerate() {
-        assert!((g - c).abs() < 1e-3, "wrist value {i}: gpu {g} vs mirror {c}");
+        assert!(
+            (g - c).abs() < 1e-3,
+            "wrist value {i}: gpu {g} vs mirror {c}"
+        );
     }
     assert_close_nominals(&gpu.nominals, &mirror.nominals);
     // Finished early, it keeps the nominal it had then, on both.
@@ -644,13 +650,19 @@ fn a_plan_goes_on_from_given_nominals_as_on_the_mirror() {
     let err = planner
         .plan_pairs_from(&ctx, from, &nominals[1..], &goals, &config, None)
         .expect_err("a nominal short");
-    assert!(format!("{err}").contains("nominal controls for 4 pairs"), "{err}");
+    assert!(
+        format!("{err}").contains("nominal controls for 4 pairs"),
+        "{err}"
+    );
     let mut bad = nominals.clone();
     bad[7] = f32::NAN;
     let err = planner
         .plan_pairs_from(&ctx, from, &bad, &goals, &config, None)
         .expect_err("a NaN nominal");
-    assert!(format!("{err}").contains("nominal control 7 of pair 0"), "{err}");
+    assert!(
+        format!("{err}").contains("nominal control 7 of pair 0"),
+        "{err}"
+    );
 }
 
 /// The value's training targets (MPPI-improved costs, the value at the

@@ -7,9 +7,9 @@
 
 use std::path::PathBuf;
 
+use bodygen::gpu::context::GpuContext;
 use bodygen::heuristics::{Heuristic, active_wrist, posterior};
 use bodygen::ik::{IkOptions, fit};
-use bodygen::gpu::context::GpuContext;
 use bodygen::inference::{BodyGenConfig, Evidence, evidence, window_starts};
 use bodygen::planner::{PlanConfig, Planner};
 use bodygen::scene::{Scene, TABLE_HEIGHT};
@@ -108,7 +108,10 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
     };
     assert_eq!(first(&warm), first(&cold));
     assert!(warm.len() > first(&warm).len(), "more than one window");
-    assert_ne!(warm, cold, "the later windows start from the earlier ones' nominals");
+    assert_ne!(
+        warm, cold,
+        "the later windows start from the earlier ones' nominals"
+    );
 }
 
 /// Streams reach 5 with BodyGen's `config`, checks its posterior after every

@@ -462,6 +462,11 @@ fn plan_config(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PlanConfig> {
     Ok(c)
 }
 
+/// An f32 setting as the decimal it was written as (0.3, not 0.30000001192092896).
+fn decimal(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(f64::from(x))
+}
+
 /// The planner's default settings, by the names `plan` takes.
 #[pyfunction]
 fn plan_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -475,13 +480,13 @@ fn plan_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("seed", c.seed)?;
     d.set_item("noise", c.noise)?;
     d.set_item("platform_noise", c.platform_noise)?;
-    d.set_item("lambda_", c.lambda)?;
-    d.set_item("relative_lambda", c.relative_lambda)?;
+    d.set_item("lambda_", decimal(c.lambda))?;
+    d.set_item("relative_lambda", c.relative_lambda.map(decimal))?;
     d.set_item("antithetic", c.antithetic)?;
     d.set_item("noise_knots", c.noise_knots)?;
-    d.set_item("weights", c.weights.to_vec())?;
-    d.set_item("speed_weight", c.speed_weight)?;
-    d.set_item("value_weight", c.value_weight)?;
+    d.set_item("weights", c.weights.map(decimal).to_vec())?;
+    d.set_item("speed_weight", decimal(c.speed_weight))?;
+    d.set_item("value_weight", decimal(c.value_weight))?;
     Ok(d)
 }
 

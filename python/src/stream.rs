@@ -116,7 +116,8 @@ impl PyStream {
                         .map_err(|e| Error::Invalid(format!("frame at {} s: {e}", frame.time)))?;
                     if let Some(observer) = &live.planner {
                         for job in &jobs {
-                            let rows = observer.plan_window(&job.window, job.index, &mut live.warm)?;
+                            let rows =
+                                observer.plan_window(&job.window, job.index, &mut live.warm)?;
                             live.stream.add_evidence(&rows);
                         }
                     }

@@ -238,7 +238,10 @@ def test_plan_gives_wrist_paths_and_refuses_unknown_settings(scene):
         bodygen.plan(scene, targets=[0])
     with pytest.raises(ValueError, match="target 19 does not exist: targets are 1 to 18"):
         bodygen.plan(scene, targets=[19])
-    assert bodygen.plan_defaults()["samples"] > 0
+    defaults = bodygen.plan_defaults()
+    assert defaults["samples"] > 0
+    # f32 settings as the decimals they were written as.
+    assert defaults["weights"] == [5.0, 0.1, 0.001, 0.0005] and defaults["lambda_"] == 0.05
 
 
 # ---- recordings, synth, infer, stream ---------------------------------------

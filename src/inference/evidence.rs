@@ -549,7 +549,16 @@ pub fn plan_window_from(
     config: &PlanConfig,
     timing: Timing,
 ) -> Result<(Vec<Evidence>, Vec<f32>), Error> {
-    let plan = plan_window_pairs(planner, ctx, &[window], goals, runs, config, timing, nominals)?;
+    let plan = plan_window_pairs(
+        planner,
+        ctx,
+        &[window],
+        goals,
+        runs,
+        config,
+        timing,
+        nominals,
+    )?;
     let rows = window.evidence(&plan, 0, goals, runs, timing, control_dt(planner, config))?;
     Ok((rows, plan.nominals))
 }
