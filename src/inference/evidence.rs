@@ -51,7 +51,10 @@ pub struct BodyGenConfig {
     /// where its wrist has gone as far as the observed one went, which is
     /// where the observed reach stands at the next window's start, so its
     /// nominal is taken as it was then. The windows of one q are then
-    /// planned one after another, not in one call.
+    /// planned one after another, not in one call. Off by default: while
+    /// the planner reaches three times faster than people, what a cut pair
+    /// leaves is the rest of a fast reach, and on Obstacle trials it
+    /// lowered the true target's probability (docs/results.md, warm start).
     ///
     /// [`Plan::nominals`]: crate::planner::Plan::nominals
     pub warm_start: bool,
