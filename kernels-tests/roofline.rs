@@ -78,7 +78,7 @@ fn the_peak_kernel_counts_as_its_loop_says() {
 
 /// One physics step of the specialised rollout kernel: every function is
 /// counted with no loop left unread; the least and the most agree but for
-/// the forces (noise, limits) and the contacts, which add between their
+/// the controls (noise), the forces (limits) and the contacts, which add between their
 /// first tests (least) and every pair touching (most).
 #[test]
 fn a_rollout_step_is_counted_function_by_function() {
@@ -96,10 +96,10 @@ fn a_rollout_step_is_counted_function_by_function() {
     }
     assert_eq!(with.most.unresolved_loops, 0, "{with:?}");
     assert_eq!(with.least.unresolved_loops, 0, "{with:?}");
-    // Straight-line code but for the motors' noise and the joint limits
-    // (forces) and the contacts.
+    // Straight-line code but for the motors' noise (controls), the joint
+    // limits (forces) and the contacts.
     for (name, least, most) in &without.by_function {
-        if *name != "forces" {
+        if *name != "controls" && *name != "forces" {
             assert_eq!(least, most, "{name} is straight-line code");
         }
     }

@@ -33,11 +33,13 @@ override NPAIR: u32 = MAX_PAIR;
 @group(0) @binding(7) var<storage, read_write> states: array<f32>;
 // The value ensemble's packed weights (shared/value.wgsl); unused when
 // params.value_members is 0.
-@group(0) @binding(8) var<storage, read> value_net: array<vec4<f32>>;
+@group(0) @binding(8) var value_net: texture_2d<f32>;
 
 var<private> qpos: array<f32, MAX_DOF>;
 var<private> qvel: array<f32, MAX_DOF>;
 var<private> qfrc: array<f32, MAX_DOF>;
+// The motors' controls of the current control interval (see `controls`).
+var<private> ctrl: array<f32, MAX_DOF>;
 var<private> jac: array<f32, MAX_DOF>;
 var<private> mass: array<f32, 256>; // MAX_DOF², row-major
 var<private> xpos: array<vec3<f32>, MAX_BODY>;
@@ -208,19 +210,15 @@ fn bias_forces() {
 }
 // end specialize
 
-// specialize: forces
-// Springs, dampers, motors (nominal plus noise, clamped), limits and the
-// implicit damping's diagonal; returns the step's control effort Σu².
-fn forces(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32 {
-    let nv = NV;
+// specialize: controls
+// The motors' controls of control interval `t` (nominal plus noise, clamped
+// to the control range) into ctrl; returns their effort Σu². The controls
+// hold for the interval's `control_skip` physics steps, so the kernel draws
+// them once per interval: each is a read of the nominal (on a software
+// adapter a loop over the lanes, its index differing from pair to pair) and
+// a Gaussian draw (four hashes, a log, a cosine).
+fn controls(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32 {
     let nu = NU;
-    let h = params.timestep;
-    // Springs and dampers.
-    for (var j = 0u; j < nv; j++) {
-        let joint = model.joints[j];
-        qfrc[j] += -joint.limits.w * (qpos[j] - joint.params.x) - joint.limits.z * qvel[j];
-    }
-    // Motors: nominal plus noise, clamped.
     var effort = 0.0;
     let base = (pair_index * params.horizon + t) * NU;
     // The noise of pair noise_pair_offset + pair_index (see Params).
@@ -235,6 +233,28 @@ fn forces(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32 {
             u = clamp(u, act.gear_ctrl.y, act.gear_ctrl.z);
         }
         effort += u * u;
+        ctrl[a] = u;
+    }
+    return effort;
+}
+// end specialize
+
+// specialize: forces
+// Springs, dampers, motors (the controls in ctrl, clamped to the force
+// range), limits and the implicit damping's diagonal.
+fn forces() {
+    let nv = NV;
+    let nu = NU;
+    let h = params.timestep;
+    // Springs and dampers.
+    for (var j = 0u; j < nv; j++) {
+        let joint = model.joints[j];
+        qfrc[j] += -joint.limits.w * (qpos[j] - joint.params.x) - joint.limits.z * qvel[j];
+    }
+    // Motors.
+    for (var a = 0u; a < nu; a++) {
+        let act = model.actuators[a];
+        var u = ctrl[a];
         if act.topo.z == 1u {
             u = clamp(u, act.force.x, act.force.y);
         }
@@ -259,7 +279,6 @@ fn forces(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32 {
             mass[j * MAX_DOF + j] += h * model.joints[j].limits.z;
         }
     }
-    return effort;
 }
 // end specialize
 
@@ -590,13 +609,18 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // The wrists where the step before ended, for their speed (m/s).
     var last = site_positions();
     let skip = max(params.control_skip, 1u);
+    var effort = 0.0;
     for (var t = params.step_offset; t < params.step_offset + params.steps; t++) {
-        // The nominal control (and its noise) of this physics step.
+        // The nominal control (and its noise) of this physics step, drawn
+        // where its interval starts (or the dispatch does).
         let control = t / skip;
+        if t == params.step_offset || t % skip == 0u {
+            effort = controls(rollout, pair_index, control, noisy);
+        }
         velocities();
         bias_forces();
         mass_matrix();
-        let effort = forces(rollout, pair_index, control, noisy);
+        forces();
         var contact = 0.0;
         if (params.flags & FLAG_CONTACT) != 0u {
             contact = contacts();

@@ -7,11 +7,25 @@
 // and after the last member one vec4: the lowest and highest training target,
 // to which the value is clamped, and the baseline's cost per metre of the
 // nearer wrist's distance to the goal (added to the members' combination).
-// The importing kernel binds them as `value_net: array<vec4<f32>>` and fills
-// `value_x` with the features (zero-padded) before calling `ensemble_value`.
+// The importing kernel binds them as `value_net`, a texture of
+// VALUE_TEXTURE_WIDTH texels a row (vec4 i at (i mod width, i / width)), and
+// fills `value_x` with the features (zero-padded) before calling
+// `ensemble_value`. A texture, not a storage buffer: a software adapter
+// (llvmpipe) reads a storage buffer at an index that differs from lane to lane
+// (or that it cannot prove the same) one lane at a time in a loop with a
+// branch per lane, but fetches texels for all the lanes at once; the
+// ensemble's 9,000 vec4s read from a buffer cost more than a rollout's 150
+// physics steps.
 // CPU mirror: src/gpu/mirror/value.rs.
 
 const VALUE_HIDDEN_VEC4S: u32 = 16u;
+// Texels per row of `value_net` (a power of two; src/gpu/rollout.rs packs it).
+const VALUE_TEXTURE_WIDTH: u32 = 1024u;
+
+// vec4 `i` of the packed ensemble.
+fn value_weight(i: u32) -> vec4<f32> {
+    return textureLoad(value_net, vec2<u32>(i % VALUE_TEXTURE_WIDTH, i / VALUE_TEXTURE_WIDTH), 0);
+}
 // Features of at most 16 dofs: 2 × 16 + 9 = 41, in 11 vec4s.
 const VALUE_MAX_FEATURE_VEC4S: u32 = 11u;
 
@@ -37,13 +51,13 @@ fn value_member(base: u32, nf4: u32) -> f32 {
         for (var i = 0u; i < nf4; i++) {
             let x = value_x[i];
             a += vec4<f32>(
-                dot(value_net[row + i], x),
-                dot(value_net[row + nf4 + i], x),
-                dot(value_net[row + 2u * nf4 + i], x),
-                dot(value_net[row + 3u * nf4 + i], x),
+                dot(value_weight(row + i), x),
+                dot(value_weight(row + nf4 + i), x),
+                dot(value_weight(row + 2u * nf4 + i), x),
+                dot(value_weight(row + 3u * nf4 + i), x),
             );
         }
-        value_h1[o] = tanh(a + value_net[b1 + o]);
+        value_h1[o] = tanh(a + value_weight(b1 + o));
     }
     for (var o = 0u; o < VALUE_HIDDEN_VEC4S; o++) {
         let row = w2 + 4u * o * 16u;
@@ -51,19 +65,19 @@ fn value_member(base: u32, nf4: u32) -> f32 {
         for (var i = 0u; i < VALUE_HIDDEN_VEC4S; i++) {
             let x = value_h1[i];
             a += vec4<f32>(
-                dot(value_net[row + i], x),
-                dot(value_net[row + 16u + i], x),
-                dot(value_net[row + 32u + i], x),
-                dot(value_net[row + 48u + i], x),
+                dot(value_weight(row + i), x),
+                dot(value_weight(row + 16u + i), x),
+                dot(value_weight(row + 32u + i), x),
+                dot(value_weight(row + 48u + i), x),
             );
         }
-        value_h2[o] = tanh(a + value_net[b2 + o]);
+        value_h2[o] = tanh(a + value_weight(b2 + o));
     }
     var y = 0.0;
     for (var i = 0u; i < VALUE_HIDDEN_VEC4S; i++) {
-        y += dot(value_net[w3 + i], value_h2[i]);
+        y += dot(value_weight(w3 + i), value_h2[i]);
     }
-    return y + value_net[b3].x;
+    return y + value_weight(b3).x;
 }
 
 // The baseline (per metre × `distance`, m) plus the members combined: their mean when kappa ≤ 0, else the optimistic
@@ -81,7 +95,7 @@ fn ensemble_value(members: u32, nf4: u32, kappa: f32, distance: f32) -> f32 {
         mean += v;
     }
     mean /= f32(members);
-    let tail = value_net[members * stride];
+    let tail = value_weight(members * stride);
     let base = tail.z * distance;
     if kappa <= 0.0 {
         return clamp(mean + base, tail.x, tail.y);

@@ -367,8 +367,10 @@ fn trip_count(module: &Module, f: &Function, body: &Block, continuing: &Block) -
 }
 
 /// The functions the rollout kernel calls once per physics step, in order
-/// (`contacts` only when the model's contacts are on).
-pub const STEP_FUNCTIONS: [&str; 9] = [
+/// (`contacts` only when the model's contacts are on; `controls` once per
+/// control interval, every step at the bench's control skip of 1).
+pub const STEP_FUNCTIONS: [&str; 10] = [
+    "controls",
     "velocities",
     "bias_forces",
     "mass_matrix",

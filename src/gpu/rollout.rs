@@ -7,7 +7,7 @@
 
 use wgpu::util::DeviceExt;
 
-use super::buffers::{bind_buffers, read, storage_entry, uniform_entry};
+use super::buffers::{read, storage_entry, uniform_entry};
 use super::context::GpuContext;
 use super::layout::{
     FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, NONE, Params, Sizes,
@@ -325,7 +325,50 @@ pub struct RolloutKernel {
     pipeline: wgpu::ComputePipeline,
     layout: wgpu::BindGroupLayout,
     model: wgpu::Buffer,
-    value_net: wgpu::Buffer,
+    value_net: wgpu::TextureView,
+}
+
+/// Texels per row of the value ensemble's texture (`VALUE_TEXTURE_WIDTH` of
+/// `shaders/shared/value.wgsl`).
+const VALUE_TEXTURE_WIDTH: usize = 1024;
+
+/// The packed value ensemble as the kernel reads it: an RGBA32 float texture,
+/// vec4 `i` at texel (i mod width, i / width), zero-padded; one zero texel
+/// for a kernel without a value.
+fn value_texture(ctx: &GpuContext, packed: &[[f32; 4]]) -> wgpu::TextureView {
+    let (width, rows) = if packed.is_empty() {
+        (1, 1)
+    } else {
+        (VALUE_TEXTURE_WIDTH, packed.len().div_ceil(VALUE_TEXTURE_WIDTH))
+    };
+    let mut texels = vec![[0.0_f32; 4]; width * rows];
+    texels[..packed.len()].copy_from_slice(packed);
+    let size = wgpu::Extent3d {
+        width: width as u32,
+        height: rows as u32,
+        depth_or_array_layers: 1,
+    };
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("value ensemble"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    ctx.queue.write_texture(
+        texture.as_image_copy(),
+        bytemuck::cast_slice(&texels),
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(width as u32 * 16),
+            rows_per_image: Some(rows as u32),
+        },
+        size,
+    );
+    texture.create_view(&wgpu::TextureViewDescriptor::default())
 }
 
 impl RolloutKernel {
@@ -373,7 +416,16 @@ impl RolloutKernel {
             for b in 5..=7 {
                 entries.push(storage_entry(b, false));
             }
-            entries.push(storage_entry(8, true));
+            entries.push(wgpu::BindGroupLayoutEntry {
+                binding: 8,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            });
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some("rollout"),
                 entries: &entries,
@@ -404,16 +456,7 @@ impl RolloutKernel {
                 contents: bytemuck::bytes_of(&setup.gpu_model),
                 usage: wgpu::BufferUsages::STORAGE,
             });
-            let packed: &[[f32; 4]] = if setup.value_net.is_empty() {
-                &[[0.0; 4]]
-            } else {
-                &setup.value_net
-            };
-            let value_net = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("value ensemble"),
-                contents: bytemuck::cast_slice(packed),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
+            let value_net = value_texture(ctx, &setup.value_net);
             RolloutKernel {
                 pipeline,
                 layout,
@@ -617,9 +660,24 @@ impl RolloutKernel {
                     bufs.costs,
                     bufs.paths,
                     bufs.states,
-                    &self.value_net,
                 ];
-                bind_buffers(device, &self.layout, "rollout", &buffers)
+                let mut entries: Vec<wgpu::BindGroupEntry> = buffers
+                    .iter()
+                    .enumerate()
+                    .map(|(i, b)| wgpu::BindGroupEntry {
+                        binding: i as u32,
+                        resource: b.as_entire_binding(),
+                    })
+                    .collect();
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 8,
+                    resource: wgpu::BindingResource::TextureView(&self.value_net),
+                });
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("rollout"),
+                    layout: &self.layout,
+                    entries: &entries,
+                })
             })?;
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {

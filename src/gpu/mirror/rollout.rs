@@ -17,6 +17,7 @@ struct Private {
     qpos: [f32; MAX_DOF],
     qvel: [f32; MAX_DOF],
     qfrc: [f32; MAX_DOF],
+    ctrl: [f32; MAX_DOF],
     jac: [f32; MAX_DOF],
     mass: [f32; MAX_DOF * MAX_DOF],
     xpos: [Vec3; MAX_BODY],
@@ -44,6 +45,7 @@ impl Private {
             qpos: [0.0; MAX_DOF],
             qvel: [0.0; MAX_DOF],
             qfrc: [0.0; MAX_DOF],
+            ctrl: [0.0; MAX_DOF],
             jac: [0.0; MAX_DOF],
             mass: [0.0; MAX_DOF * MAX_DOF],
             xpos: [Vec3::ZERO; MAX_BODY],
@@ -439,9 +441,9 @@ pub fn rollout(params: &Params, model: &GpuModel, io: &mut Buffers) {
     }
 }
 
-/// Springs, dampers, motors (nominal plus noise, clamped), limits and the
-/// implicit damping's diagonal; returns the step's control effort Σu².
-fn forces(
+/// The motors' controls of control interval `t` (nominal plus noise, clamped
+/// to the control range) into `s.ctrl`; returns their effort Σu².
+fn controls(
     k: &Bindings,
     s: &mut Private,
     nominal: &[f32],
@@ -451,12 +453,7 @@ fn forces(
     noisy: bool,
 ) -> f32 {
     let params = k.params;
-    let (nv, nu) = (params.nv as usize, params.nu as usize);
-    let h = params.timestep;
-    for j in 0..nv {
-        let joint = &k.model.joints[j];
-        s.qfrc[j] += -joint.limits[3] * (s.qpos[j] - joint.params[0]) - joint.limits[2] * s.qvel[j];
-    }
+    let nu = params.nu as usize;
     let mut effort = 0.0_f32;
     let base = ((pair_index * params.horizon + t) as usize) * nu;
     for a in 0..nu {
@@ -484,6 +481,24 @@ fn forces(
             u = u.clamp(act.gear_ctrl[1], act.gear_ctrl[2]);
         }
         effort += u * u;
+        s.ctrl[a] = u;
+    }
+    effort
+}
+
+/// Springs, dampers, motors (the controls in `s.ctrl`, clamped to the force
+/// range), limits and the implicit damping's diagonal.
+fn forces(k: &Bindings, s: &mut Private) {
+    let params = k.params;
+    let (nv, nu) = (params.nv as usize, params.nu as usize);
+    let h = params.timestep;
+    for j in 0..nv {
+        let joint = &k.model.joints[j];
+        s.qfrc[j] += -joint.limits[3] * (s.qpos[j] - joint.params[0]) - joint.limits[2] * s.qvel[j];
+    }
+    for a in 0..nu {
+        let act = &k.model.actuators[a];
+        let mut u = s.ctrl[a];
         if act.topo[2] == 1 {
             u = u.clamp(act.force[0], act.force[1]);
         }
@@ -508,7 +523,6 @@ fn forces(
             s.mass[j * MAX_DOF + j] += h * k.model.joints[j].limits[2];
         }
     }
-    effort
 }
 
 /// Right wrist, left wrist and head, world coordinates.
@@ -606,12 +620,16 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     // The wrists where the step before ended, for their speed (m/s).
     let [mut last_r, mut last_l, _] = site_positions(k, s);
     let skip = params.control_skip.max(1);
+    let mut effort = 0.0;
     for t in params.step_offset..params.step_offset + params.steps {
         let control = t / skip;
+        if t == params.step_offset || t % skip == 0 {
+            effort = controls(k, s, io.nominal, rollout, pair_index, control, noisy);
+        }
         velocities(k, s);
         bias_forces(k, s);
         mass_matrix(k, s);
-        let effort = forces(k, s, io.nominal, rollout, pair_index, control, noisy);
+        forces(k, s);
         let mut contact = 0.0;
         if params.flags & FLAG_CONTACT != 0 {
             contact = contacts(k, s);

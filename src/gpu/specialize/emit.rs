@@ -194,23 +194,14 @@ pub(super) fn mass_matrix(t: &Target) -> String {
     })
 }
 
-/// Springs, dampers, motors (nominal plus noise, clamped), limits and the
-/// implicit damping's diagonal; the WGSL function returns the effort Σu².
-pub(super) fn forces(t: &Target) -> String {
-    let (g, nv, nu) = (t.model, t.sizes.nv, t.sizes.nu);
+/// The motors' controls of one control interval: nominal plus noise,
+/// clamped to the control range, into `ctrl`; the WGSL function returns
+/// their effort Σu².
+pub(super) fn controls(t: &Target) -> String {
+    let (g, nu) = (t.model, t.sizes.nu);
     function(
-        "fn forces(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32",
+        "fn controls(rollout: u32, pair_index: u32, t: u32, noisy: bool) -> f32",
         |w| {
-            w.line("let h = params.timestep;");
-            for j in 0..nv {
-                let (l, pr) = (g.joints[j].limits, g.joints[j].params);
-                w.line(format!(
-                    "qfrc[{j}] += -{} * (qpos[{j}] - {}) - {} * qvel[{j}];",
-                    f(l[3]),
-                    f(pr[0]),
-                    f(l[2])
-                ));
-            }
             w.line("var effort = 0.0;");
             w.line(format!(
                 "let base = (pair_index * params.horizon + t) * {nu}u;"
@@ -234,6 +225,35 @@ pub(super) fn forces(t: &Target) -> String {
                         ));
                     }
                     w.line("effort += u * u;");
+                    w.line(format!("ctrl[{a}] = u;"));
+                });
+            }
+            w.line("return effort;");
+        },
+    )
+}
+
+/// Springs, dampers, motors (the controls in `ctrl`, clamped to the force
+/// range), limits and the implicit damping's diagonal.
+pub(super) fn forces(t: &Target) -> String {
+    let (g, nv, nu) = (t.model, t.sizes.nv, t.sizes.nu);
+    function(
+        "fn forces()",
+        |w| {
+            w.line("let h = params.timestep;");
+            for j in 0..nv {
+                let (l, pr) = (g.joints[j].limits, g.joints[j].params);
+                w.line(format!(
+                    "qfrc[{j}] += -{} * (qpos[{j}] - {}) - {} * qvel[{j}];",
+                    f(l[3]),
+                    f(pr[0]),
+                    f(l[2])
+                ));
+            }
+            for a in 0..nu {
+                let act = &g.actuators[a];
+                w.scope(|w| {
+                    w.line(format!("var u = ctrl[{a}];"));
                     if act.topo[2] == 1 {
                         w.line(format!(
                             "u = clamp(u, {}, {});",
@@ -273,7 +293,6 @@ pub(super) fn forces(t: &Target) -> String {
                     ));
                 }
             }
-            w.line("return effort;");
         },
     )
 }

@@ -37,6 +37,8 @@ pub enum Block {
     BiasForces,
     /// `mass_matrix`: the joint-space mass matrix.
     MassMatrix,
+    /// `controls`: the motors' controls of a control interval.
+    Controls,
     /// `forces`: springs, dampers, motors, limits, implicit damping.
     Forces,
     /// `contacts`: the penalty contacts.
@@ -57,11 +59,12 @@ pub enum Block {
 
 impl Block {
     /// Every block, in the kernel's order of a step.
-    pub const ALL: [Block; 12] = [
+    pub const ALL: [Block; 13] = [
         Block::Kinematics,
         Block::Velocities,
         Block::BiasForces,
         Block::MassMatrix,
+        Block::Controls,
         Block::Forces,
         Block::Contacts,
         Block::Solve,
@@ -79,6 +82,7 @@ impl Block {
             Block::Velocities => "velocities",
             Block::BiasForces => "bias_forces",
             Block::MassMatrix => "mass_matrix",
+            Block::Controls => "controls",
             Block::Forces => "forces",
             Block::Contacts => "contacts",
             Block::Solve => "solve",
@@ -97,6 +101,7 @@ impl Block {
             Block::Velocities => emit::velocities(target),
             Block::BiasForces => emit::bias_forces(target),
             Block::MassMatrix => emit::mass_matrix(target),
+            Block::Controls => emit::controls(target),
             Block::Forces => emit::forces(target),
             Block::Contacts => emit::contacts(target),
             Block::Solve => emit::solve(target),
