@@ -339,7 +339,10 @@ fn value_texture(ctx: &GpuContext, packed: &[[f32; 4]]) -> wgpu::TextureView {
     let (width, rows) = if packed.is_empty() {
         (1, 1)
     } else {
-        (VALUE_TEXTURE_WIDTH, packed.len().div_ceil(VALUE_TEXTURE_WIDTH))
+        (
+            VALUE_TEXTURE_WIDTH,
+            packed.len().div_ceil(VALUE_TEXTURE_WIDTH),
+        )
     };
     let mut texels = vec![[0.0_f32; 4]; width * rows];
     texels[..packed.len()].copy_from_slice(packed);

@@ -237,42 +237,40 @@ pub(super) fn controls(t: &Target) -> String {
 /// range), limits and the implicit damping's diagonal.
 pub(super) fn forces(t: &Target) -> String {
     let (g, nv, nu) = (t.model, t.sizes.nv, t.sizes.nu);
-    function(
-        "fn forces()",
-        |w| {
-            w.line("let h = params.timestep;");
-            for j in 0..nv {
-                let (l, pr) = (g.joints[j].limits, g.joints[j].params);
-                w.line(format!(
-                    "qfrc[{j}] += -{} * (qpos[{j}] - {}) - {} * qvel[{j}];",
-                    f(l[3]),
-                    f(pr[0]),
-                    f(l[2])
-                ));
-            }
-            for a in 0..nu {
-                let act = &g.actuators[a];
-                w.scope(|w| {
-                    w.line(format!("var u = ctrl[{a}];"));
-                    if act.topo[2] == 1 {
-                        w.line(format!(
-                            "u = clamp(u, {}, {});",
-                            f(act.force[0]),
-                            f(act.force[1])
-                        ));
-                    }
+    function("fn forces()", |w| {
+        w.line("let h = params.timestep;");
+        for j in 0..nv {
+            let (l, pr) = (g.joints[j].limits, g.joints[j].params);
+            w.line(format!(
+                "qfrc[{j}] += -{} * (qpos[{j}] - {}) - {} * qvel[{j}];",
+                f(l[3]),
+                f(pr[0]),
+                f(l[2])
+            ));
+        }
+        for a in 0..nu {
+            let act = &g.actuators[a];
+            w.scope(|w| {
+                w.line(format!("var u = ctrl[{a}];"));
+                if act.topo[2] == 1 {
                     w.line(format!(
-                        "qfrc[{}] += {} * u;",
-                        act.topo[0],
-                        f(act.gear_ctrl[0])
+                        "u = clamp(u, {}, {});",
+                        f(act.force[0]),
+                        f(act.force[1])
                     ));
-                });
-            }
-            if t.has(FLAG_LIMIT) {
-                for j in (0..nv).filter(|&j| g.joints[j].topo[3] == 1) {
-                    let (lo, hi) = (f(g.joints[j].limits[0]), f(g.joints[j].limits[1]));
-                    let d = mi(j, j);
-                    w.if_else(
+                }
+                w.line(format!(
+                    "qfrc[{}] += {} * u;",
+                    act.topo[0],
+                    f(act.gear_ctrl[0])
+                ));
+            });
+        }
+        if t.has(FLAG_LIMIT) {
+            for j in (0..nv).filter(|&j| g.joints[j].topo[3] == 1) {
+                let (lo, hi) = (f(g.joints[j].limits[0]), f(g.joints[j].limits[1]));
+                let d = mi(j, j);
+                w.if_else(
                         format!("qpos[{j}] < {lo}"),
                         |w| {
                             w.line(format!("qfrc[{j}] += max(-mass[{d}] * (params.limit_k * (qpos[{j}] - {lo}) + params.limit_b * qvel[{j}]), 0.0);"));
@@ -282,19 +280,18 @@ pub(super) fn forces(t: &Target) -> String {
                             w.line(format!("qfrc[{j}] += min(-mass[{d}] * (params.limit_k * (qpos[{j}] - {hi}) + params.limit_b * qvel[{j}]), 0.0);"));
                         },
                     );
-                }
             }
-            if t.has(FLAG_EULERDAMP) {
-                for j in 0..nv {
-                    w.line(format!(
-                        "mass[{}] += h * {};",
-                        mi(j, j),
-                        f(g.joints[j].limits[2])
-                    ));
-                }
+        }
+        if t.has(FLAG_EULERDAMP) {
+            for j in 0..nv {
+                w.line(format!(
+                    "mass[{}] += h * {};",
+                    mi(j, j),
+                    f(g.joints[j].limits[2])
+                ));
             }
-        },
-    )
+        }
+    })
 }
 
 /// The penalty contacts, one `loop { … break; }` per pair (each early out a
