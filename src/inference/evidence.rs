@@ -65,6 +65,25 @@ impl BodyGenConfig {
     pub fn noise_share(&self, goals: usize) -> u32 {
         if self.common_noise { goals as u32 } else { 1 }
     }
+
+    /// The planner's settings for windows `first..` of a trial (window `k`
+    /// draws the noise of pairs `k · goals · runs ..`, planned alone or in one
+    /// call with the others), with controls enough to cover `span` seconds
+    /// at `control_dt` seconds a control.
+    pub fn window_plan(
+        &self,
+        span: f64,
+        control_dt: f64,
+        first: usize,
+        goals: usize,
+    ) -> PlanConfig {
+        PlanConfig {
+            executed: executed_for(span, control_dt),
+            noise_offset: self.plan.noise_offset + (first * goals * self.runs as usize) as u32,
+            noise_share: self.noise_share(goals),
+            ..self.plan.clone()
+        }
+    }
 }
 
 impl Default for BodyGenConfig {
@@ -437,12 +456,8 @@ pub fn evidence(
             .map(|&(t, frames)| Window::of_fit(fit, t, q, frames))
             .collect();
         let per_window = goals.len() * runs;
-        let plan_config = |span: f64, first: usize| PlanConfig {
-            executed: executed_for(span, control_dt),
-            noise_offset: config.plan.noise_offset + (first * per_window) as u32,
-            noise_share: config.noise_share(goals.len()),
-            ..config.plan.clone()
-        };
+        let plan_config =
+            |span: f64, first: usize| config.window_plan(span, control_dt, first, goals.len());
         // The plans, and per planned window: which plan holds its pairs, from which pair.
         let mut plans = Vec::with_capacity(windows.len());
         let mut at = Vec::with_capacity(windows.len());

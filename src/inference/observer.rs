@@ -8,14 +8,14 @@
 use glam::DVec3;
 
 use super::evidence::{
-    BodyGenConfig, Evidence, WarmStarts, Window, control_dt, evidence, executed_for,
-    plan_window_from, plan_windows, posterior,
+    BodyGenConfig, Evidence, WarmStarts, Window, control_dt, evidence, plan_window_from,
+    plan_windows, posterior,
 };
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::{self, Heuristic, active_wrist, summed_distances};
 use crate::ik::IkFit;
-use crate::planner::{PlanConfig, Planner};
+use crate::planner::Planner;
 use crate::scene::Scene;
 
 /// The frame of the stop at `fraction` (0–1) of a recording of `frames`
@@ -261,12 +261,9 @@ impl<'p> Observer<'p> {
         }
         let goals = self.goals();
         let runs = b.config.runs as usize;
-        let plan_config = PlanConfig {
-            executed: executed_for(head.span(), self.control_dt()?),
-            noise_offset: b.config.plan.noise_offset + (first * goals.len() * runs) as u32,
-            noise_share: b.config.noise_share(goals.len()),
-            ..b.config.plan.clone()
-        };
+        let plan_config = b
+            .config
+            .window_plan(head.span(), self.control_dt()?, first, goals.len());
         plan_windows(
             b.ctx,
             b.planner,
@@ -301,12 +298,9 @@ impl<'p> Observer<'p> {
         }
         let goals = self.goals();
         let runs = b.config.runs as usize;
-        let plan_config = PlanConfig {
-            executed: executed_for(window.span(), self.control_dt()?),
-            noise_offset: b.config.plan.noise_offset + (index * goals.len() * runs) as u32,
-            noise_share: b.config.noise_share(goals.len()),
-            ..b.config.plan.clone()
-        };
+        let plan_config =
+            b.config
+                .window_plan(window.span(), self.control_dt()?, index, goals.len());
         let (rows, nominals) = plan_window_from(
             b.ctx,
             b.planner,
