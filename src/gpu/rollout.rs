@@ -7,7 +7,7 @@
 
 use wgpu::util::DeviceExt;
 
-use super::buffers::{read, storage_entry, uniform_entry};
+use super::buffers::{bind_resources, read, storage_entry, uniform_entry};
 use super::context::GpuContext;
 use super::layout::{
     FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, NONE, Params, Sizes,
@@ -664,23 +664,10 @@ impl RolloutKernel {
                     bufs.paths,
                     bufs.states,
                 ];
-                let mut entries: Vec<wgpu::BindGroupEntry> = buffers
-                    .iter()
-                    .enumerate()
-                    .map(|(i, b)| wgpu::BindGroupEntry {
-                        binding: i as u32,
-                        resource: b.as_entire_binding(),
-                    })
-                    .collect();
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 8,
-                    resource: wgpu::BindingResource::TextureView(&self.value_net),
-                });
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("rollout"),
-                    layout: &self.layout,
-                    entries: &entries,
-                })
+                let mut resources: Vec<wgpu::BindingResource> =
+                    buffers.iter().map(|b| b.as_entire_binding()).collect();
+                resources.push(wgpu::BindingResource::TextureView(&self.value_net));
+                bind_resources(device, &self.layout, "rollout", resources)
             })?;
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
