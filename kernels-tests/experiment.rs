@@ -70,6 +70,65 @@ fn the_planner_weights_reach_bodygen_settings() {
 }
 
 #[test]
+fn a_value_folder_gives_each_scene_its_file_and_a_missing_one_is_refused_before_any_trial() {
+    use bodygen::experiment::ValueSetting;
+    use bodygen::planner::ValueChoice;
+    let text = "name = \"v\"\nstops = [0.5]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\ntargets = [2]\n[models]\n";
+    let value_of = |line: &str| {
+        Experiment::parse(&format!("{text}{line}\n"), "v.toml").map(|e| e.models.bodygen_value)
+    };
+    assert_eq!(value_of("").expect("default"), ValueSetting::Shipped(true));
+    assert_eq!(
+        value_of("bodygen_value = false").expect("false"),
+        ValueSetting::Shipped(false)
+    );
+    assert_eq!(
+        value_of("bodygen_value = \"vals\"").expect("a folder"),
+        ValueSetting::Folder("vals".into())
+    );
+    assert!(value_of("bodygen_value = 3").is_err());
+
+    // A folder laid out as scenes/values gives the very ensemble shipped.
+    let dir = temp_dir("value-folder");
+    let scene = Scene::load("standing", "male").expect("scene");
+    let shipped =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/values/male-standing.safetensors");
+    let folder = dir.join("values");
+    std::fs::create_dir_all(&folder).expect("dir");
+    std::fs::copy(&shipped, folder.join("male-standing.safetensors")).expect("copy");
+    let (from_folder, _) = ValueChoice::parse(s(&folder))
+        .resolve(&scene)
+        .expect("resolves");
+    let (builtin, _) = ValueChoice::Builtin.resolve(&scene).expect("shipped");
+    assert_eq!(from_folder, builtin);
+
+    // A folder without the scene's file: refused, naming the file, before any trial runs.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).expect("dir");
+    let exp = dir.join("v.toml");
+    std::fs::write(&exp, format!("{text}bodygen_value = \"{}\"\n", s(&empty))).expect("toml");
+    let rec = dir.join("recordings");
+    std::fs::create_dir_all(&rec).expect("dir");
+    recordings(&rec, &[2]);
+    let out = dir.join("out");
+    let o = bodygen(&[
+        "run",
+        "--experiment",
+        s(&exp),
+        "--recordings",
+        s(&rec),
+        "--out",
+        s(&out),
+        "--models",
+        "distance,bodygen",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("male-standing.safetensors"), "{err}");
+    assert!(!out.exists(), "nothing is written");
+}
+
+#[test]
 fn bad_experiment_files_are_named_with_their_line() {
     let cases = [
         (

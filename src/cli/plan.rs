@@ -90,7 +90,8 @@ pub struct PlanArgs {
     #[arg(long)]
     from: Option<PathBuf>,
     /// Value ensemble at the horizon's end: "builtin" (the shipped one
-    /// for this actor and scene, if any), "none", or a safetensors file.
+    /// for this actor and scene, if any), "none", a safetensors file, or a
+    /// folder holding <actor>-<environment>.safetensors (as scenes/values).
     #[arg(long, default_value = "builtin")]
     value: String,
     /// GPU adapter (substring of its name).

@@ -121,6 +121,33 @@ pub const MAX_TEMPERATURE: f64 = 1e4;
 /// Most frames a window, history or shift count may span (10 s at 30 fps).
 pub const MAX_FRAMES: usize = 300;
 
+/// Which value ensembles BodyGen's planners add: `true` the shipped one for
+/// each actor and environment, `false` none, or a folder (relative to the
+/// working directory) holding `<actor>-<environment>.safetensors` for every
+/// scene of the experiment, as `scenes/values` does: values trained for other
+/// planner settings (`bodygen train-value --speed-weight`, other weights)
+/// without rebuilding the binary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ValueSetting {
+    /// The shipped ensembles (`true`) or none (`false`).
+    Shipped(bool),
+    /// A folder of `<actor>-<environment>.safetensors` files.
+    Folder(std::path::PathBuf),
+}
+
+impl ValueSetting {
+    /// The planner's choice of value for every scene.
+    pub fn choice(&self) -> crate::planner::ValueChoice {
+        use crate::planner::ValueChoice;
+        match self {
+            ValueSetting::Shipped(true) => ValueChoice::Builtin,
+            ValueSetting::Shipped(false) => ValueChoice::None,
+            ValueSetting::Folder(folder) => ValueChoice::Folder(folder.clone()),
+        }
+    }
+}
+
 /// Settings of the four models.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -171,8 +198,8 @@ pub struct Models {
     /// BodyGen's cost per physics step of each wrist's squared speed, per
     /// (m/s)² ([`crate::planner::PlanConfig::speed_weight`]).
     pub bodygen_speed_weight: f32,
-    /// Use the shipped value ensemble for each actor and environment.
-    pub bodygen_value: bool,
+    /// The value ensembles BodyGen's planners add at the horizon's end.
+    pub bodygen_value: ValueSetting,
     /// How planned paths meet the observed frames (`matched` or `clock`).
     pub bodygen_timing: crate::inference::Timing,
     /// Every goal of one planner run draws the same noise (common random numbers).
@@ -209,7 +236,7 @@ impl Default for Models {
             bodygen_relative_lambda: b.plan.relative_lambda.unwrap_or(0.0),
             bodygen_weights: b.plan.weights,
             bodygen_speed_weight: b.plan.speed_weight,
-            bodygen_value: true,
+            bodygen_value: ValueSetting::Shipped(true),
             bodygen_timing: b.timing,
             bodygen_common_noise: b.common_noise,
             bodygen_antithetic: b.plan.antithetic,

@@ -316,11 +316,7 @@ impl Cache<'_> {
         }
         let models = &self.experiment.models;
         let config = models.bodygen().plan;
-        let choice = if models.bodygen_value {
-            ValueChoice::Builtin
-        } else {
-            ValueChoice::None
-        };
+        let choice = models.bodygen_value.choice();
         let scene = self.scene(env, actor)?.clone();
         // Where none ships, BodyGen plans without one (as `bodygen plan` says on stderr).
         let (value, _notes) = choice.resolve(&scene)?;
@@ -518,6 +514,19 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
         )));
     }
     crate::io::refuse_inputs("--out", &options.out, [options.recordings.as_path()])?;
+    let value = experiment.models.bodygen_value.choice();
+    if options.models.iter().any(|m| m == "bodygen") && matches!(value, ValueChoice::Folder(_)) {
+        // A value folder missing a scene's file is refused before anything
+        // is written, not at that scene's first trial.
+        let scenes: std::collections::BTreeSet<(String, String)> = experiment
+            .trials()
+            .into_iter()
+            .map(|t| (t.environment, t.actor))
+            .collect();
+        for (env, actor) in scenes {
+            value.resolve(&Scene::load(&env, &actor)?)?;
+        }
+    }
     let t0 = std::time::Instant::now();
     let settings = RunSettings {
         shard: (options.shard.count > 1).then_some([options.shard.index, options.shard.count]),

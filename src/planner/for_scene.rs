@@ -21,14 +21,21 @@ pub enum ValueChoice {
     None,
     /// A safetensors file written by `bodygen train-value`.
     File(PathBuf),
+    /// A folder laid out as `scenes/values` is, one
+    /// `<actor>-<environment>.safetensors` per scene: an experiment over
+    /// several scenes with values trained for other planner settings (a speed
+    /// cost, other weights) needs one per scene, and no rebuild.
+    Folder(PathBuf),
 }
 
 impl ValueChoice {
-    /// `builtin`, `none` or a file path (the `--value` flag's forms).
+    /// `builtin`, `none`, a folder (one file per scene, as `scenes/values`)
+    /// or a file path (the `--value` flag's forms).
     pub fn parse(text: &str) -> ValueChoice {
         match text {
             "builtin" => ValueChoice::Builtin,
             "none" => ValueChoice::None,
+            path if std::path::Path::new(path).is_dir() => ValueChoice::Folder(PathBuf::from(path)),
             path => ValueChoice::File(PathBuf::from(path)),
         }
     }
@@ -52,6 +59,19 @@ impl ValueChoice {
                 }
             }
             ValueChoice::File(path) => ValueEnsemble::load(path)?,
+            ValueChoice::Folder(folder) => {
+                let path =
+                    folder.join(format!("{}-{}.safetensors", scene.actor, scene.environment));
+                if !path.is_file() {
+                    return Err(Error::Invalid(format!(
+                        "{}: no value ensemble for {} in {} there (a value folder holds <actor>-<environment>.safetensors per scene)",
+                        path.display(),
+                        scene.actor,
+                        scene.environment
+                    )));
+                }
+                ValueEnsemble::load(&path)?
+            }
         };
         if value.meta.actor != scene.actor || value.meta.environment != scene.environment {
             notes.push(format!(
