@@ -337,7 +337,9 @@ def run(
 
 def read_results(results: PathLike) -> Dict[str, pd.DataFrame]:
     """The tables of a results folder (posteriors, summary, steps, targets,
-    versus, evidence: those present), checked against its run.json."""
+    versus, evidence: those present), checked against its run.json and
+    its trial files (tables written before a trial file was deleted are
+    refused)."""
     return {name: pd.read_csv(path) for name, path in _bodygen.results_tables(os.fspath(results))}
 
 

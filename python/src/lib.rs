@@ -852,10 +852,10 @@ fn run<'py>(
 /// every trial file), and names its tables: (name, path) pairs.
 #[pyfunction]
 fn results_tables(py: Python<'_>, dir: PathBuf) -> PyResult<Vec<(String, PathBuf)>> {
-    use bodygen::experiment::run::{read_settings, read_trials};
+    use bodygen::experiment::run::read_settings;
     py.detach(|| -> Result<_, Error> {
         let settings = read_settings(&dir)?;
-        read_trials(&dir, &settings)?;
+        bodygen::report::results::check_tables_current(&dir, &settings)?;
         let mut tables = Vec::new();
         for name in [
             "posteriors",

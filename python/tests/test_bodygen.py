@@ -362,6 +362,14 @@ def test_run_and_read_results(tmp_path):
     assert set(post.model) == {"distance", "linh"}
     again = bodygen.run(str(experiment), recordings, out, models=["distance", "linh"], progress=False, resume=True)
     assert again["computed"] == 0 and again["skipped"] == 3
+    # A trial file deleted after the tables were written: they are refused,
+    # naming it, until a resumed run rewrites them.
+    (out / "trials" / "standing-male-t05.json").unlink()
+    with pytest.raises(ValueError, match="no trial file for standing-male-t05"):
+        bodygen.read_results(out)
+    again = bodygen.run(str(experiment), recordings, out, models=["distance", "linh"], progress=False, resume=True)
+    assert again["computed"] == 1
+    assert len(set(bodygen.read_results(out)["posteriors"].trial)) == 3
     with pytest.raises(ValueError, match="shard"):
         bodygen.run(str(experiment), recordings, tmp_path / "x", shard="3/2")
     with pytest.raises((ValueError, OSError, bodygen.BodygenError), match="run.json"):

@@ -45,6 +45,63 @@ struct PosteriorRow<'a> {
     probability: f64,
 }
 
+/// Refuses tables that no longer match `out`'s finished trials: a trial file
+/// deleted (or one added by hand) since `posteriors.csv` was written leaves
+/// every table describing trials that are not there (or missing one that
+/// is). Nothing to check where no table has been written yet.
+pub fn check_tables_current(out: &Path, settings: &RunSettings) -> Result<(), Error> {
+    let path = out.join("posteriors.csv");
+    if !path.is_file() {
+        return Ok(());
+    }
+    let mut reader = csv::Reader::from_path(&path)
+        .map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))?;
+    let column = reader
+        .headers()
+        .map_err(|e| Error::Invalid(format!("{}: {e}", path.display())))?
+        .iter()
+        .position(|h| h == "trial")
+        .ok_or_else(|| Error::Invalid(format!("{}: no trial column", path.display())))?;
+    let mut tabled = std::collections::BTreeSet::new();
+    for (i, record) in reader.records().enumerate() {
+        let record = record
+            .map_err(|e| Error::Invalid(format!("{}: row {}: {e}", path.display(), i + 2)))?;
+        tabled.insert(record.get(column).unwrap_or_default().to_string());
+    }
+    let finished: std::collections::BTreeSet<String> = read_trials(out, settings)?
+        .into_iter()
+        .map(|r| r.trial)
+        .collect();
+    if tabled == finished {
+        return Ok(());
+    }
+    let list = |names: Vec<&String>| {
+        let shown: Vec<&str> = names.iter().take(5).map(|s| s.as_str()).collect();
+        let more = names.len().saturating_sub(5);
+        if more > 0 {
+            format!("{} and {more} more", shown.join(", "))
+        } else {
+            shown.join(", ")
+        }
+    };
+    let gone: Vec<&String> = tabled.difference(&finished).collect();
+    let new: Vec<&String> = finished.difference(&tabled).collect();
+    let mut what = Vec::new();
+    if !gone.is_empty() {
+        what.push(format!("no trial file for {}", list(gone)));
+    }
+    if !new.is_empty() {
+        what.push(format!("trial files not in the tables: {}", list(new)));
+    }
+    Err(Error::Invalid(format!(
+        "{}: its tables were written from {} trials, but trials/ holds {} ({}): `bodygen run --resume` with the same experiment and recordings rewrites them",
+        out.display(),
+        tabled.len(),
+        finished.len(),
+        what.join("; ")
+    )))
+}
+
 /// Writes the tables and figures of every finished trial in `out`; returns
 /// the steps between stops ([`crate::experiment::scores::steps`]).
 pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<Vec<Step>, Error> {
