@@ -8,7 +8,7 @@
 #   benches/convergence.sh [CONDITION] [WORK]   (defaults: obstacle, target/convergence)
 # Environment: SETTINGS (one setting per line, `label|[models] entries`
 # separated by `;`), TARGETS and ADAPTER as benches/seeds.sh takes them.
-# One run of one setting over a condition's 36 trials takes minutes on 2
+# One run of one setting over a condition's 36 trials takes 15-30 minutes on 2
 # cores with lavapipe, times its compute; a subset (TARGETS) is a quick probe.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -18,10 +18,11 @@ mkdir -p "$work"
 cargo build --release --manifest-path "$root/Cargo.toml"
 # A copy: the runs take long, and a rebuild must not change the binary under them.
 cp "$root/target/release/bodygen" "$work/bodygen"
-default_settings='k64-absolute|bodygen_samples = 64
-k64|bodygen_samples = 64; bodygen_relative_lambda = 1.0
-k128|bodygen_samples = 128; bodygen_relative_lambda = 1.0
-k256|bodygen_samples = 256; bodygen_relative_lambda = 1.0'
+# A ladder of compute at BodyGen's defaults (K 64, R 2, two iterations).
+default_settings='r1|bodygen_runs = 1
+r2|bodygen_runs = 2
+r4|bodygen_runs = 4
+r8|bodygen_runs = 8'
 out="$work/convergence.csv"
 header_written=
 while IFS='|' read -r label models; do
@@ -30,7 +31,7 @@ while IFS='|' read -r label models; do
   get() { sed -n "s/^$1 *= *//p" <<<"$models_lines" | tail -1; }
   samples="$(get bodygen_samples)"; samples="${samples:-64}"
   runs="$(get bodygen_runs)"; runs="${runs:-2}"
-  iterations="$(get bodygen_iterations)"; iterations="${iterations:-1}"
+  iterations="$(get bodygen_iterations)"; iterations="${iterations:-2}"
   rollouts=$((samples * runs * iterations))
   echo "== $label: $rollouts rollouts per window and goal"
   MODELS="$models_lines" BODYGEN="$work/bodygen" \
@@ -42,3 +43,6 @@ while IFS='|' read -r label models; do
   tail -n +2 "$work/$label/agreement.csv" | grep bodygen | sed "s/^/$label,$rollouts,/" >>"$out"
 done <<<"${SETTINGS:-$default_settings}"
 column -s, -t <"$out"
+# The picture (matplotlib, where it is installed).
+python3 "$root/benches/convergence_plot.py" "$out" "$work/convergence.svg" ||
+  echo "no picture: benches/convergence_plot.py needs matplotlib (pip install matplotlib)"

@@ -1,0 +1,66 @@
+"""The picture of benches/convergence.sh: BodyGen's seed agreement against
+its compute (rollouts per window and goal, K x R x MPPI iterations), one line
+per stop, for the two measures the issue bounds: the share of trials whose
+most probable target is the same with both seeds, and r of the
+log-posteriors over trials x targets. Dashed: the aims (80 % at the 50 % stop,
+90 % at 65 and 80 %; r 0.95).
+
+    python3 benches/convergence_plot.py convergence.csv convergence.svg
+
+convergence.csv: the columns benches/convergence.sh writes (setting,
+rollouts_per_window_goal, environment, stop, model, trials, same_argmax,
+log_posterior_r, mean_total_variation); several settings at one compute are
+drawn as separate points.
+"""
+
+import csv
+import sys
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("svg")
+matplotlib.rcParams["svg.fonttype"] = "none"  # text stays text: a small, diffable file
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
+
+
+def main(table: str, out: str) -> None:
+    rows = [r for r in csv.DictReader(open(table)) if r["model"].startswith("bodygen")]
+    if not rows:
+        sys.exit(f"{table}: no BodyGen rows")
+    by_stop = defaultdict(list)
+    for r in rows:
+        by_stop[(r["environment"], float(r["stop"]))].append(
+            (int(r["rollouts_per_window_goal"]), float(r["same_argmax"]), float(r["log_posterior_r"]), r["setting"])
+        )
+    fig, (top, corr) = plt.subplots(1, 2, figsize=(10, 4))
+    for (env, stop), points in sorted(by_stop.items()):
+        points.sort()
+        x = [p[0] for p in points]
+        label = f"{env} {stop:.0%}"
+        top.plot(x, [100 * p[1] for p in points], marker="o", label=label)
+        corr.plot(x, [p[2] for p in points], marker="o", label=label)
+    top.axhline(80, color="grey", linestyle="--", linewidth=0.8)
+    top.axhline(90, color="grey", linestyle="--", linewidth=0.8)
+    corr.axhline(0.95, color="grey", linestyle="--", linewidth=0.8)
+    for ax, name in ((top, "same top target, % of trials"), (corr, "r(ln P) over trials x targets")):
+        ax.set_xscale("log", base=2)
+        ax.set_xticks(sorted({p[0] for points in by_stop.values() for p in points}))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
+        ax.set_xlabel("rollouts per window and goal (K x R x iterations)")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    trials = sorted({r["trials"] for r in rows})
+    fig.suptitle(f"BodyGen's agreement between two planner seeds ({'/'.join(trials)} trials a condition)")
+    corr.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    main(sys.argv[1], sys.argv[2])
