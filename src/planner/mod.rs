@@ -204,6 +204,23 @@ impl Planner {
         Ok(())
     }
 
+    /// [`Planner::check_pairs`], and the nominal controls the pairs start
+    /// from where there are any ([`Planner::check_nominals`]): what the
+    /// device's plan and its mirror both refuse.
+    fn check_pairs_from(
+        &self,
+        starts: &[f32],
+        nominals: Option<&[f32]>,
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<usize, Error> {
+        let pairs = self.check_pairs(starts, goals, config)?;
+        if let Some(n) = nominals {
+            self.check_nominals(n, pairs, config)?;
+        }
+        Ok(pairs)
+    }
+
     /// Every (start, goal) pair's start state and goal, start-major.
     fn pairs_of(
         &self,
@@ -284,10 +301,7 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<Plan, Error> {
-        let pairs = self.check_pairs(starts, goals, config)?;
-        if let Some(n) = nominals {
-            self.check_nominals(n, pairs, config)?;
-        }
+        self.check_pairs_from(starts, nominals, goals, config)?;
         let q = config.executed as usize;
         let backend = DeviceBackend::new(ctx, self, starts, nominals, goals, config, q, "plan")?;
         Ok(mppi_loop::plan(backend, goals, config, self.sizes(), finished)?.0)
@@ -370,8 +384,7 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<Plan, Error> {
-        let pairs = self.check_pairs(starts, goals, config)?;
-        self.check_nominals(nominals, pairs, config)?;
+        self.check_pairs_from(starts, Some(nominals), goals, config)?;
         let q = config.executed as usize;
         let backend = MirrorBackend::new(self, starts, Some(nominals), goals, config, q);
         Ok(mppi_loop::plan(backend, goals, config, self.sizes(), finished)?.0)
