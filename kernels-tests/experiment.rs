@@ -111,17 +111,7 @@ fn a_value_folder_gives_each_scene_its_file_and_a_missing_one_is_refused_before_
     std::fs::create_dir_all(&rec).expect("dir");
     recordings(&rec, &[2]);
     let out = dir.join("out");
-    let o = bodygen(&[
-        "run",
-        "--experiment",
-        s(&exp),
-        "--recordings",
-        s(&rec),
-        "--out",
-        s(&out),
-        "--models",
-        "distance,bodygen",
-    ]);
+    let o = run_experiment(&exp, &rec, &out, &["--models", "distance,bodygen"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(err.contains("male-standing.safetensors"), "{err}");
@@ -223,6 +213,26 @@ fn recordings(dir: &Path, targets: &[usize]) {
     }
 }
 
+/// The arguments of `bodygen run --experiment exp --recordings rec --out out` and `extra`.
+fn run_args<'a>(exp: &'a Path, rec: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "run",
+        "--experiment",
+        s(exp),
+        "--recordings",
+        s(rec),
+        "--out",
+        s(out),
+    ];
+    args.extend(extra);
+    args
+}
+
+/// Runs [`run_args`].
+fn run_experiment(exp: &Path, rec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    bodygen(&run_args(exp, rec, out, extra))
+}
+
 const TINY: &str = r#"
 name = "tiny"
 stops = [0.3, 0.6, 0.9]
@@ -268,24 +278,8 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
     recordings(&rec, &[2, 5, 9, 14, 17]);
     let exp = dir.join("tiny.toml");
     std::fs::write(&exp, TINY).expect("toml");
-    let args = |out: &Path, extra: &[&str]| -> Vec<String> {
-        let mut args: Vec<String> = [
-            "run",
-            "--experiment",
-            s(&exp),
-            "--recordings",
-            s(&rec),
-            "--out",
-            s(out),
-        ]
-        .map(String::from)
-        .to_vec();
-        args.extend(extra.iter().map(|x| x.to_string()));
-        args
-    };
     let run = |out: &Path, extra: &[&str]| {
-        let a = args(out, extra);
-        let o = bodygen(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        let o = run_experiment(&exp, &rec, out, extra);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
@@ -301,8 +295,7 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
         evidence.lines().count()
     );
     // A second run into the same folder without --resume is refused.
-    let a = args(&whole, &[]);
-    let o = bodygen(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let o = run_experiment(&exp, &rec, &whole, &[]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--resume"));
 
     // Shards 1/2 and 2/2, merged.
@@ -319,7 +312,7 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
     // Killed (SIGKILL) after its first trial, then resumed.
     let killed = dir.join("killed");
     let mut child = Command::new(env!("CARGO_BIN_EXE_bodygen"))
-        .args(args(&killed, &[]))
+        .args(run_args(&exp, &rec, &killed, &[]))
         .stderr(Stdio::null())
         .spawn()
         .expect("spawn");
@@ -402,15 +395,7 @@ fn end_point_and_distractor_layouts_run_end_to_end() {
         let text = TINY.replace("name = \"tiny\"", &format!("name = \"{name}\""));
         std::fs::write(&exp, format!("{text}[targets]\n{layout}")).expect("toml");
         let out = dir.join(name);
-        let o = bodygen(&[
-            "run",
-            "--experiment",
-            s(&exp),
-            "--recordings",
-            s(&rec),
-            "--out",
-            s(&out),
-        ]);
+        let o = run_experiment(&exp, &rec, &out, &[]);
         assert!(
             o.status.success(),
             "{name}: {}",
@@ -485,18 +470,9 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
     }
     let run = |name: &str, out: &Path, extra: &[&str]| {
         let exp = dir.join(format!("{name}.toml"));
-        let mut args = vec![
-            "run",
-            "--experiment",
-            s(&exp),
-            "--recordings",
-            s(&rec),
-            "--out",
-            s(out),
-        ];
-        args.extend(["--models", "distance,linh,paramh"]);
+        let mut args = vec!["--models", "distance,linh,paramh"];
         args.extend(extra);
-        bodygen(&args)
+        run_experiment(&exp, &rec, out, &args)
     };
     let shards: Vec<std::path::PathBuf> = (1..=3).map(|i| dir.join(format!("shard{i}"))).collect();
     for (i, shard) in shards.iter().enumerate() {
