@@ -181,6 +181,60 @@ fn synthetic_bodies_keep_off_the_table_and_the_panel() {
     assert!(wrong.is_empty(), "{wrong:#?}");
 }
 
+/// People's hand paths are nearly straight (Morasso 1981; Flash & Hogan
+/// 1985) and people step towards what they reach for: standing, the
+/// reaching wrist of every Experiment 1 trial sets off within 15° of the
+/// line to where it was sent (the wrist where joint-space interpolation put
+/// it set off up to 35° off), and the walk heads along that line (the
+/// least-moving pose stepped up to 80° off it). So do the Obstacle trials
+/// in front of the panel; behind it, a walk along the line takes the body
+/// into the panel or the table for some targets, and it steps around.
+/// Seated, the line runs into the table and the walk goes along it; the
+/// hand rises over the table's edge first.
+#[test]
+fn reaching_hands_head_for_their_goal_and_the_walk_steps_towards_it() {
+    let mut wrong = Vec::new();
+    for (env, targets) in [("standing", 1..=18), ("obstacle", 1..=12)] {
+        for (actor, _) in ACTORS {
+            let mut worst_heading = 0.0_f64;
+            let mut worst_walk = 0.0_f64;
+            for target in targets.clone() {
+                let (scene, t) = trial(env, actor, target, 0.0, trial_seed(1, target));
+                let px = scene.model.joint_id("platform_x").expect("slide");
+                let py = scene.model.joint_id("platform_y").expect("slide");
+                let w = usize::from(t.hand == Hand::Right);
+                let start = t.wrists[0][w];
+                let line = (t.goal - start).with_z(0.0);
+                let angle = |v: DVec3| v.with_z(0.0).angle_between(line).to_degrees();
+                for d in [0.1, 0.2] {
+                    let at = t
+                        .wrists
+                        .iter()
+                        .map(|p| p[w] - start)
+                        .find(|v| v.with_z(0.0).length() >= d)
+                        .expect("the wrist travels 20 cm");
+                    worst_heading = worst_heading.max(angle(at));
+                }
+                let (a, b) = (&t.qpos[0], t.qpos.last().expect("frames"));
+                let walk = DVec3::new(b[px] - a[px], b[py] - a[py], 0.0);
+                if walk.length() > 0.05 {
+                    worst_walk = worst_walk.max(angle(walk));
+                }
+            }
+            eprintln!(
+                "{env}/{actor}, targets {targets:?}: the wrist sets off at most {worst_heading:.1}° \
+                 off the line to its goal; the walk heads at most {worst_walk:.1}° off it"
+            );
+            if worst_heading > 15.0 || worst_walk > 10.0 {
+                wrong.push(format!(
+                    "{env}/{actor}: wrist {worst_heading:.1}°, walk {worst_walk:.1}° off the line"
+                ));
+            }
+        }
+    }
+    assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
 #[test]
 fn sitting_walks_to_the_far_side_and_trials_vary() {
     let (scene, t) = trial("sitting", "male", 1, 0.0, 1);

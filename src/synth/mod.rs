@@ -2,14 +2,17 @@
 //! planner*, so that inference can be tested on motion the planner did not
 //! produce.
 //!
-//! A reach is planned in joint space: the end pose puts the chosen wrist at
-//! the target's reach point, 5 cm above its centre ([`Scene::reach_point`]),
-//! plus a random end-point error ([`EndScatter`]), by inverse kinematics from the start
-//! pose, moving as little as it must (so the platform walks only when the arm
-//! cannot reach, as for the left targets when sitting). Every joint follows a
-//! minimum-jerk profile `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`; the platform's joints walk
-//! first (about 0.8 m/s) and the arm starts halfway through the walk.
-//! Durations vary by ±15 % from trial to trial.
+//! The end pose puts the chosen wrist at the target's reach point, 5 cm
+//! above its centre ([`Scene::reach_point`]), plus a random end-point error
+//! ([`EndScatter`]), by inverse kinematics from the start pose, moving as
+//! little as it must (so the platform walks only when the arm cannot reach,
+//! as for the left targets when sitting). The platform's joints walk there on
+//! a minimum-jerk profile `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` (about 0.8 m/s) and the
+//! arm starts halfway through the walk. The reaching wrist goes on a straight
+//! line relative to the walk, on the same profile, as people's hands do
+//! (Morasso 1981; Flash & Hogan 1985); the other joints' minimum-jerk
+//! interpolation is only the prior of each frame's pose. Durations vary by
+//! ±15 % from trial to trial.
 //!
 //! Each frame's pose is then corrected by inverse kinematics of the torso and
 //! arms (the walk stays as interpolated), for three things interpolated joints
@@ -55,7 +58,7 @@ use rand_distr::{Distribution, Normal};
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::ik::{Clearance, IkOptions, Markers, Moving, solve_frame_moving};
-use crate::model::Model;
+use crate::model::{JointKind, Model};
 use crate::recording::{Frame, Keypoint, PANOPTIC_FPS, Recording, joint};
 use crate::scene::Scene;
 
@@ -205,7 +208,9 @@ fn occluded(model: &Model, d: &Data, eye: DVec3, point: DVec3) -> bool {
 /// misses (the legs meet the table's edge before the body has walked
 /// along it), one solved freely and then pushed clear; where that fails
 /// too (a seated chest meets the table before the wrist reaches a far
-/// target), the free pose, through the box.
+/// target), the free pose, through the box. Where that pose walks, the
+/// walk is then laid on the line towards the goal, if the body reaches
+/// the goal clear from there.
 fn pose_reaching(
     model: &Model,
     markers: &Markers,
@@ -217,7 +222,12 @@ fn pose_reaching(
     let mut d = Data::new(model);
     d.qpos.copy_from_slice(from);
     kinematics(model, &mut d);
-    let other = markers.wrists(&d)[1 - wrist];
+    let [left, right] = markers.wrists(&d);
+    let (start, other) = if wrist == 0 {
+        (left, right)
+    } else {
+        (right, left)
+    };
     let (jw, jo) = if wrist == 0 {
         (joint::L_WRIST, joint::R_WRIST)
     } else {
@@ -230,11 +240,17 @@ fn pose_reaching(
         smoothness: 2e-4,
     };
     let every = vec![true; model.nv()];
-    let mut solve = |passes: &[Option<&Clearance>]| {
-        let mut q = from.to_vec();
+    let walk = |name: &str| {
+        model
+            .joint_id(name)
+            .filter(|&j| model.joints[j].kind == JointKind::Slide)
+    };
+    let slides = [walk("platform_x"), walk("platform_y")];
+    let mut solve = |start: &[f64], joints: &[bool], passes: &[Option<&Clearance>]| {
+        let mut q = start.to_vec();
         for &keep in passes {
             let moving = Moving {
-                joints: &every,
+                joints,
                 clearance: keep,
             };
             solve_frame_moving(model, markers, &mut d, &mut q, &observed, &options, moving);
@@ -243,15 +259,72 @@ fn pose_reaching(
         let clear = clearance.lacking(model, &d) <= CLEAR_ENOUGH;
         (q, miss, clear)
     };
-    let kept = solve(&[Some(clearance)]);
-    if kept.1 <= REACHED {
-        return kept;
+    // The least-moving pose, the walk free: kept clear from `from`, or
+    // solved freely and pushed clear, or else through the box.
+    let free = {
+        let kept = solve(from, &every, &[Some(clearance)]);
+        if kept.1 <= REACHED {
+            kept
+        } else {
+            let pushed = solve(from, &every, &[None, Some(clearance)]);
+            if pushed.1 <= REACHED && pushed.2 {
+                pushed
+            } else {
+                solve(from, &every, &[None])
+            }
+        }
+    };
+    let [Some(px), Some(py)] = slides else {
+        return free;
+    };
+    // People step towards what they reach for, but the least-moving pose
+    // steps where it is cheapest in joint space: up to 80° off the line to
+    // the target (15 cm to the right for the standing left hand's reach to a
+    // target ahead of it), and the wrist set off along the step. So the walk
+    // keeps the free pose's length but is laid on the line from the wrist's
+    // start towards the goal; where the body does not reach the goal clear
+    // from there, the nearest length that does, in STEP_SCAN increments;
+    // where none does (seated, the line runs into the table), the free pose.
+    let axes = [model.joints[px].axis, model.joints[py].axis];
+    let walk_of = |q: &[f64]| axes[0] * (q[px] - from[px]) + axes[1] * (q[py] - from[py]);
+    let length = walk_of(&free.0).length();
+    if length < WALKS {
+        return free;
     }
-    let pushed = solve(&[None, Some(clearance)]);
-    if pushed.1 <= REACHED && pushed.2 {
-        return pushed;
+    // The walk there keeps clear as well, the body still in its start
+    // posture (the walk leads, the arm starts halfway): seated, a step
+    // along the line slid the legs under the table on the way.
+    let mut walking = Data::new(model);
+    let mut walk_clear = |to: &[f64]| {
+        (1..=WALK_CHECKS).all(|k| {
+            let f = k as f64 / WALK_CHECKS as f64;
+            walking.qpos.copy_from_slice(from);
+            for j in [px, py] {
+                walking.qpos[j] += f * (to[j] - from[j]);
+            }
+            kinematics(model, &mut walking);
+            clearance.lacking(model, &walking) <= CLEAR_ENOUGH
+        })
+    };
+    let toward = (goal - start).with_z(0.0).normalize_or_zero();
+    let fixed: Vec<bool> = (0..model.nv()).map(|j| j != px && j != py).collect();
+    let scans = (STEP_LONGEST / STEP_SCAN).ceil() as i64;
+    let mut lengths: Vec<f64> = (-scans..=scans)
+        .map(|k| length + k as f64 * STEP_SCAN)
+        .filter(|l| (0.0..=STEP_LONGEST.max(length)).contains(l))
+        .collect();
+    lengths.sort_by(|a, b| (a - length).abs().total_cmp(&(b - length).abs()));
+    for l in lengths {
+        let step = toward * l;
+        let mut stepped_from = from.to_vec();
+        stepped_from[px] += step.dot(axes[0]);
+        stepped_from[py] += step.dot(axes[1]);
+        let stepped = solve(&stepped_from, &fixed, &[Some(clearance)]);
+        if stepped.1 <= free.1.max(STEPPED_CLOSE) && stepped.2 && walk_clear(&stepped_from) {
+            return stepped;
+        }
     }
-    solve(&[None])
+    free
 }
 
 /// Where a wrist rests at a moment of the walk: the start pose translated
@@ -319,6 +392,19 @@ fn place_wrists(
 const BODY_CLEARANCE: f64 = 0.0;
 /// How far an end pose's wrist may miss the reach point, m.
 const REACHED: f64 = 0.03;
+/// How close a pose stepped towards the goal may leave the wrist, m, where
+/// the free pose came closer: about the keypoints' noise (the solve's
+/// smoothness and the idle wrist's hold leave about a centimetre even where
+/// the arm reaches).
+const STEPPED_CLOSE: f64 = 0.015;
+/// The step towards the goal is sought in increments of this, m.
+const STEP_SCAN: f64 = 0.04;
+/// The longest step towards the goal sought, m.
+const STEP_LONGEST: f64 = 1.2;
+/// A walk shorter than this is standing still, m.
+const WALKS: f64 = 0.02;
+/// Points along a step towards the goal at which the body is checked clear.
+const WALK_CHECKS: usize = 4;
 /// How many end points are drawn before the aim itself is taken.
 const END_DRAWS: usize = 8;
 /// How far a frame kept clear may leave the reaching wrist from where it
@@ -517,7 +603,7 @@ pub fn synthesize(
         .joints
         .iter()
         .zip(&is_platform)
-        .map(|(j, &p)| p && j.kind == crate::model::JointKind::Slide)
+        .map(|(j, &p)| p && j.kind == JointKind::Slide)
         .collect();
     let body: Vec<bool> = is_platform.iter().map(|p| !p).collect();
     let walk: f64 = (0..model.nv())
@@ -527,7 +613,7 @@ pub fn synthesize(
         .sqrt();
     let scale = rng.random_range(0.85..1.15);
     let reach = (goal - start_wrist).length();
-    let walk_time = if walk > 0.02 {
+    let walk_time = if walk > WALKS {
         (0.6 + walk / 0.8) * scale
     } else {
         0.0
@@ -552,14 +638,27 @@ pub fn synthesize(
             })
             .collect()
     };
-    // The reaching wrist where the interpolated joints put it, lifted where
-    // it would pass through, or too close above, a box of the scene.
-    let swept: Vec<DVec3> = (0..frames)
+    // The reaching wrist goes straight, relative to the walk, from where the
+    // walk carries its start to the end point, on the arm's minimum-jerk
+    // profile, and is lifted where it would pass through, or too close
+    // above, a box of the scene. People's hand paths are nearly straight
+    // lines with a bell-shaped speed (Morasso 1981, Exp Brain Res 42;
+    // Flash & Hogan 1985, J Neurosci 5: minimum jerk of the hand, not of
+    // the joints); the wrist where joint-space interpolation puts it set
+    // off up to 35° from the line to its target and curved back.
+    let carried_start: Vec<DVec3> = (0..frames)
         .map(|i| {
-            d.qpos
-                .copy_from_slice(&interpolate(i as f64 * dt - hold_start));
-            kinematics(model, &mut d);
-            markers.wrists(&d)[wrist]
+            let q = interpolate(i as f64 * dt - hold_start);
+            carried_wrist(model, &markers, &mut d, &q, &q0, &walks, wrist)
+        })
+        .collect();
+    let walked_end = *carried_start.last().expect("at least one frame");
+    let swept: Vec<DVec3> = carried_start
+        .iter()
+        .enumerate()
+        .map(|(i, carried)| {
+            let t = i as f64 * dt - hold_start;
+            *carried + (goal - walked_end) * min_jerk((t - arm_start) / arm_time)
         })
         .collect();
     let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt, Passing::REACHING);
