@@ -79,6 +79,7 @@ fn compact_recordings_refuse_what_no_body_gives() {
     let [rw, nose, elbow, neck_z, neck_x] =
         ["r_wrist.c", "nose.c", "l_elbow.y", "neck.z", "neck.x"].map(col);
     type Edit = Box<dyn Fn(usize, &mut Vec<String>)>;
+    let every_frame_dropped = format!("{} dropped", rows.len());
     let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
         (
             "fractional frame",
@@ -138,7 +139,7 @@ fn compact_recordings_refuse_what_no_body_gives() {
         (
             "every cell empty",
             Box::new(|_, r| r.iter_mut().skip(2).for_each(|c| c.clear())),
-            vec!["0 of", "show a wrist", "65 dropped"],
+            vec!["0 of", "show a wrist", &every_frame_dropped],
         ),
         (
             "every confidence below the threshold",

@@ -7,9 +7,9 @@
 //! log-likelihoods per target → posteriors at the stopping points.
 //!
 //! # Two wrists
-//! All three use the **active wrist**: the one that has travelled farther
-//! (path length) from the first frame up to the stopping point. The other
-//! wrist, at rest, says nothing about the target.
+//! All three use the **active wrist**: the one that has gone farther from
+//! where it was in the first frame, at the stopping point ([`active_wrist`]).
+//! The other wrist, at rest, says nothing about the target.
 //!
 //! # Forward extrapolation
 //! - LinH fits a 3-D line to the last `h1` points (least squares: the centroid
@@ -162,15 +162,18 @@ pub fn fit_parabola(points: &[DVec3], times: &[f64]) -> Option<Parabola> {
     })
 }
 
-/// Index of the active wrist (0 or 1) over `frames` of (wrist 0, wrist 1) positions.
+/// Index of the active wrist (0 or 1) over `frames` of (wrist 0, wrist 1)
+/// positions: the one that has gone farther from where it was in the first
+/// frame. Not the longer path: keypoint noise lengthens a path by about as
+/// much each frame whether the wrist moves or not (1 cm per axis, some 2 cm a
+/// frame), so over a two-second trial the idle wrist, carried 30 cm by the
+/// walk, outran a straight 60 cm reach in a tenth of the stops.
 pub fn active_wrist(wrists: &[[DVec3; 2]]) -> usize {
-    let travel = |k: usize| {
-        wrists
-            .windows(2)
-            .map(|w| (w[1][k] - w[0][k]).length())
-            .sum::<f64>()
+    let (Some(first), Some(last)) = (wrists.first(), wrists.last()) else {
+        return 0;
     };
-    usize::from(travel(1) > travel(0))
+    let gone = |k: usize| (last[k] - first[k]).length();
+    usize::from(gone(1) > gone(0))
 }
 
 /// Parameters of the three heuristics.
@@ -487,5 +490,18 @@ mod tests {
             .map(|i| [DVec3::ZERO, DVec3::new(i as f64 * 0.01, 0.0, 0.0)])
             .collect();
         assert_eq!(active_wrist(&frames), 1);
+        // A wrist that jitters in place by 2 cm a frame has the longer path,
+        // but the one that went 30 cm is the one reaching.
+        let frames: Vec<[DVec3; 2]> = (0..31)
+            .map(|i| {
+                let jitter = if i % 2 == 0 { 0.0 } else { 0.02 };
+                [
+                    DVec3::new(i as f64 * 0.01, 0.0, 0.0),
+                    DVec3::new(0.0, jitter, 0.0),
+                ]
+            })
+            .collect();
+        assert_eq!(active_wrist(&frames), 0);
+        assert_eq!(active_wrist(&[]), 0);
     }
 }

@@ -20,7 +20,7 @@
 //!
 //! # Bounded state
 //! The last `max(q + 3, h + α)` frames (positions, wrists, times), the IK's
-//! pose, each wrist's distance travelled, and per window length the sum of
+//! pose, where each wrist started, and per window length the sum of
 //! each goal's DTW — not the stream's history.
 
 pub mod live;
@@ -31,7 +31,7 @@ use glam::DVec3;
 use serde::Deserialize;
 
 use crate::error::Error;
-use crate::heuristics::Heuristic;
+use crate::heuristics::{Heuristic, active_wrist};
 use crate::ik::{FITTED, IkOptions, IkTracker, smoothed_velocity};
 use crate::inference::{BodyGenConfig, Evidence, Observer, Window, posterior_of_sums};
 use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint, keypoint_fault};
@@ -203,7 +203,9 @@ pub struct Stream<'m> {
     recent: VecDeque<Recent>,
     capacity: usize,
     frames: usize,
-    travel: [f64; 2],
+    /// The wrists in the first frame: the active wrist is the one that has
+    /// gone farther from there ([`active_wrist`]).
+    first_wrists: Option<[DVec3; 2]>,
     /// Per window length: each goal's summed mean DTW, and windows folded in.
     sums: BTreeMap<usize, (Vec<f64>, usize)>,
     /// Per window length: windows handed out.
@@ -236,7 +238,7 @@ impl<'m> Stream<'m> {
             recent: VecDeque::with_capacity(capacity + 1),
             capacity,
             frames: 0,
-            travel: [0.0; 2],
+            first_wrists: None,
             sums,
             handed: BTreeMap::new(),
         })
@@ -269,11 +271,7 @@ impl<'m> Stream<'m> {
             ));
         }
         let solved = self.tracker.push(&frame.joints);
-        if let Some(prev) = self.recent.back() {
-            for k in 0..2 {
-                self.travel[k] += (solved.wrists[k] - prev.wrists[k]).length();
-            }
-        }
+        self.first_wrists.get_or_insert(solved.wrists);
         self.recent.push_back(Recent {
             time: frame.time,
             qpos: solved.qpos,
@@ -316,7 +314,7 @@ impl<'m> Stream<'m> {
         let times: Vec<f64> = (lo..=hi).map(|f| self.kept(f).time).collect();
         let qs: Vec<Vec<f64>> = (lo..=hi).map(|f| self.kept(f).qpos.clone()).collect();
         let qvel = smoothed_velocity(&times, &qs, from - lo, qs.len());
-        let wrist = usize::from(self.travel[1] > self.travel[0]);
+        let wrist = self.active_wrist();
         let t0 = self.kept(from).time;
         Window {
             q,
@@ -356,10 +354,19 @@ impl<'m> Stream<'m> {
         self.sums.iter().map(|(&q, (_, n))| (q, *n)).collect()
     }
 
+    /// The active wrist after the last frame ([`active_wrist`] over the
+    /// first frame and the last).
+    fn active_wrist(&self) -> usize {
+        match (self.first_wrists, self.recent.back()) {
+            (Some(first), Some(last)) => active_wrist(&[first, last.wrists]),
+            _ => 0,
+        }
+    }
+
     /// Every model's posterior after the last frame.
     pub fn posteriors(&self) -> Vec<ModelPosterior> {
         let mut out = Vec::new();
-        let wrist = usize::from(self.travel[1] > self.travel[0]);
+        let wrist = self.active_wrist();
         let path: Vec<DVec3> = self.recent.iter().map(|r| r.wrists[wrist]).collect();
         let times: Vec<f64> = self.recent.iter().map(|r| r.time).collect();
         for h in self.observer.heuristics() {
