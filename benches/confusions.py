@@ -17,6 +17,7 @@ target_1 ... target_18), so the script runs from a checkout.
 
 import argparse
 import csv
+import functools
 import re
 import statistics
 import sys
@@ -26,6 +27,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+@functools.cache
 def targets(environment):
     """target id -> (x, y), m, from the environment's MJCF."""
     xml = (ROOT / "scenes" / "environments" / f"{environment}.xml").read_text()

@@ -21,22 +21,13 @@ scenes/environments/SCENE.xml.
 
 import csv
 import math
-import re
 import statistics
 import sys
 from collections import defaultdict
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from confusions import targets
+
 DISTANCES = (0.1, 0.2, 0.3)
-
-
-def targets(environment):
-    xml = (ROOT / "scenes" / "environments" / f"{environment}.xml").read_text()
-    return {
-        int(m.group(1)): tuple(float(v) for v in m.group(2).split()[:2])
-        for m in re.finditer(r'<site name="target_(\d+)"[^>]*pos="([^"]+)"', xml)
-    }
 
 
 def headings(path, target):
