@@ -67,6 +67,7 @@ fn trial(c: &mut Criterion) {
         &windows.iter().collect::<Vec<_>>(),
         &goals,
         config.runs as usize,
+        config.pace(),
     );
     let span = windows.iter().map(Window::span).fold(0.0_f64, f64::max);
     let whole = PlanConfig {

@@ -340,6 +340,10 @@ fn experiments_refuse_settings_that_mean_nothing() {
             "bodygen_speed_weight = -1",
         ),
         (
+            base("0.2, 0.5", actors, "bodygen_clock_scale = 0"),
+            "bodygen_clock_scale = 0",
+        ),
+        (
             base("0.2, 0.5", actors, "bodygen_weights = [5, 0.1, nan, 0]"),
             "NaN is not a weight",
         ),

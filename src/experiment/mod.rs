@@ -202,6 +202,9 @@ pub struct Models {
     pub bodygen_value: ValueSetting,
     /// How planned paths meet the observed frames (`matched` or `clock`).
     pub bodygen_timing: crate::inference::Timing,
+    /// Under clock timing, planner seconds per observed second
+    /// ([`crate::inference::Pace`]).
+    pub bodygen_clock_scale: f64,
     /// Every goal of one planner run draws the same noise (common random numbers).
     pub bodygen_common_noise: bool,
     /// BodyGen's planner draws its samples in antithetic pairs
@@ -238,6 +241,7 @@ impl Default for Models {
             bodygen_speed_weight: b.plan.speed_weight,
             bodygen_value: ValueSetting::Shipped(true),
             bodygen_timing: b.timing,
+            bodygen_clock_scale: b.clock_scale,
             bodygen_common_noise: b.common_noise,
             bodygen_antithetic: b.plan.antithetic,
             bodygen_warm_start: b.warm_start,
@@ -294,6 +298,7 @@ impl Models {
             100,
         )?;
         positive("bodygen_noise", self.bodygen_noise, 10.0)?;
+        positive("bodygen_clock_scale", self.bodygen_clock_scale, 10.0)?;
         if !(self.bodygen_platform_noise.is_finite()
             && (0.0..=10.0).contains(&self.bodygen_platform_noise))
         {
@@ -357,6 +362,7 @@ impl Models {
             runs: self.bodygen_runs,
             beta3: self.bodygen_beta3,
             timing: self.bodygen_timing,
+            clock_scale: self.bodygen_clock_scale,
             common_noise: self.bodygen_common_noise,
             warm_start: self.bodygen_warm_start,
             plan: crate::planner::PlanConfig {

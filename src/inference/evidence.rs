@@ -26,6 +26,54 @@ pub enum Timing {
     Matched,
 }
 
+/// How the observed reach's seconds meet the planner's: the timing, and
+/// under clock timing the planner's pace relative to the observed person's.
+///
+/// The planner reaches about three times faster than people
+/// (docs/results.md, human speed), and slowing it costs its reaches. A
+/// clock scale κ < 1 reads the observed reach as the plan slowed down by
+/// 1/κ: the frame `t` seconds into a window meets the plan at `κ·t`, and
+/// the start state's velocities are the observed ones × 1/κ (what they are
+/// at the planner's pace). The speed, which matched timing throws away, then
+/// still counts, relative to the planner's own: what tells a near target
+/// from a far one on the same line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pace {
+    /// Clock or matched.
+    pub timing: Timing,
+    /// Planner seconds per observed second under clock timing (1: eq. 3 as
+    /// the paper writes it); matched timing does not read it.
+    pub clock_scale: f64,
+}
+
+impl From<Timing> for Pace {
+    fn from(timing: Timing) -> Pace {
+        Pace {
+            timing,
+            clock_scale: 1.0,
+        }
+    }
+}
+
+impl Pace {
+    /// The planner's seconds for `observed` seconds of a window: what its
+    /// plans must cover.
+    pub fn planner_seconds(self, observed: f64) -> f64 {
+        match self.timing {
+            Timing::Clock => observed * self.clock_scale,
+            Timing::Matched => observed,
+        }
+    }
+
+    /// What the observed start state's velocities are multiplied by.
+    pub fn velocity_factor(self) -> f32 {
+        match self.timing {
+            Timing::Clock => (1.0 / self.clock_scale) as f32,
+            Timing::Matched => 1.0,
+        }
+    }
+}
+
 /// Settings of the BodyGen likelihood.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyGenConfig {
@@ -39,6 +87,8 @@ pub struct BodyGenConfig {
     pub beta3: f64,
     /// How planned paths meet the observed frames.
     pub timing: Timing,
+    /// Under clock timing, planner seconds per observed second ([`Pace`]).
+    pub clock_scale: f64,
     /// Every goal of one run of a window draws the same noise (common random
     /// numbers, [`PlanConfig::noise_share`]): the posterior rests on the
     /// differences between goals, which then come from the goals, not from
@@ -61,6 +111,14 @@ pub struct BodyGenConfig {
 }
 
 impl BodyGenConfig {
+    /// How the observed seconds meet the planner's.
+    pub fn pace(&self) -> Pace {
+        Pace {
+            timing: self.timing,
+            clock_scale: self.clock_scale,
+        }
+    }
+
     /// [`PlanConfig::noise_share`] for a window with `goals` goals.
     pub fn noise_share(&self, goals: usize) -> u32 {
         if self.common_noise { goals as u32 } else { 1 }
@@ -69,7 +127,7 @@ impl BodyGenConfig {
     /// The planner's settings for windows `first..` of a trial (window `k`
     /// draws the noise of pairs `k · goals · runs ..`, planned alone or in one
     /// call with the others), with controls enough to cover `span` seconds
-    /// at `control_dt` seconds a control.
+    /// observed at `control_dt` planner seconds a control ([`Pace`]).
     pub fn window_plan(
         &self,
         span: f64,
@@ -78,7 +136,7 @@ impl BodyGenConfig {
         goals: usize,
     ) -> PlanConfig {
         PlanConfig {
-            executed: executed_for(span, control_dt),
+            executed: executed_for(self.pace().planner_seconds(span), control_dt),
             noise_offset: self.plan.noise_offset + (first * goals * self.runs as usize) as u32,
             noise_share: self.noise_share(goals),
             ..self.plan.clone()
@@ -100,6 +158,7 @@ impl Default for BodyGenConfig {
             },
             beta3: 20.0,
             timing: Timing::Matched,
+            clock_scale: 1.0,
             common_noise: true,
             warm_start: false,
         }
@@ -276,13 +335,27 @@ impl Window {
 
     /// The pairs to plan for it: (states, goals), run-major then goal, so
     /// that one run's goals are consecutive pairs (and can share a noise
-    /// stream, [`BodyGenConfig::common_noise`]).
-    pub fn pairs(&self, goals: &[(usize, DVec3)], runs: usize) -> (Vec<f32>, Vec<[f32; 4]>) {
-        let mut states = Vec::with_capacity(goals.len() * runs * self.state.len());
+    /// stream, [`BodyGenConfig::common_noise`]); the start state at the
+    /// planner's pace ([`Pace::velocity_factor`]).
+    pub fn pairs(
+        &self,
+        goals: &[(usize, DVec3)],
+        runs: usize,
+        pace: Pace,
+    ) -> (Vec<f32>, Vec<[f32; 4]>) {
+        // Every joint has one degree of freedom: as many velocities as positions.
+        let nv = self.state.len() / 2;
+        let factor = pace.velocity_factor();
+        let state: Vec<f32> = self.state[..nv]
+            .iter()
+            .copied()
+            .chain(self.state[nv..].iter().map(|v| v * factor))
+            .collect();
+        let mut states = Vec::with_capacity(goals.len() * runs * state.len());
         let mut targets = Vec::with_capacity(goals.len() * runs);
         for _ in 0..runs {
             for &(_, point) in goals {
-                states.extend_from_slice(&self.state);
+                states.extend_from_slice(&state);
                 targets.push(point.as_vec3().extend(0.0).to_array());
             }
         }
@@ -334,14 +407,15 @@ impl Window {
     }
 
     /// The window's evidence rows from `plan`, whose pairs `first..` are this
-    /// window's (as [`Window::pairs`] lays them out).
+    /// window's (as [`Window::pairs`] lays them out), at `control_dt`
+    /// planner seconds a control.
     pub fn evidence(
         &self,
         plan: &crate::planner::Plan,
         first: usize,
         goals: &[(usize, DVec3)],
         runs: usize,
-        timing: Timing,
+        pace: Pace,
         control_dt: f64,
     ) -> Result<Vec<Evidence>, Error> {
         let frames = self.frames();
@@ -351,8 +425,12 @@ impl Window {
             for r in 0..runs {
                 let pair = first + r * goals.len() + g;
                 let planned = plan.wrist_path(pair, self.planned_wrist());
-                let at: Vec<f64> = match timing {
-                    Timing::Clock => self.at.iter().map(|t| t / control_dt).collect(),
+                let at: Vec<f64> = match pace.timing {
+                    Timing::Clock => self
+                        .at
+                        .iter()
+                        .map(|&t| pace.planner_seconds(t) / control_dt)
+                        .collect(),
                     Timing::Matched => {
                         let until = controls_to_travel(self.from, &planned, self.travel());
                         // a / last ≤ 1, so no position passes `until`: the
@@ -473,7 +551,7 @@ pub fn evidence(
                     goals,
                     runs,
                     &plan_config(w.span(), k),
-                    config.timing,
+                    config.pace(),
                     nominals.as_deref(),
                 )?;
                 nominals = Some(plan.nominals.clone());
@@ -491,7 +569,7 @@ pub fn evidence(
                 goals,
                 runs,
                 &plan_config(span, 0),
-                config.timing,
+                config.pace(),
                 None,
             )?);
             at.extend((0..windows.len()).map(|k| (0, k * per_window)));
@@ -499,11 +577,11 @@ pub fn evidence(
         for ((w, &(t, frames)), &(p, first)) in windows.iter().zip(&planned).zip(&at) {
             let plan = &plans[p];
             if frames == q {
-                rows.extend(w.evidence(plan, first, goals, runs, config.timing, control_dt)?);
+                rows.extend(w.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
             for &(_, m) in open.iter().filter(|&&(start, _)| start == t) {
                 let part = Window::of_fit(fit, t, q, m);
-                rows.extend(part.evidence(plan, first, goals, runs, config.timing, control_dt)?);
+                rows.extend(part.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
         }
     }
@@ -516,10 +594,11 @@ pub fn window_pairs(
     windows: &[&Window],
     goals: &[(usize, DVec3)],
     runs: usize,
+    pace: Pace,
 ) -> (Vec<f32>, Vec<[f32; 4]>) {
     let (mut states, mut targets) = (Vec::new(), Vec::new());
     for w in windows {
-        let (s, t) = w.pairs(goals, runs);
+        let (s, t) = w.pairs(goals, runs, pace);
         states.extend(s);
         targets.extend(t);
     }
@@ -539,15 +618,15 @@ pub fn plan_windows(
     goals: &[(usize, DVec3)],
     runs: usize,
     config: &PlanConfig,
-    timing: Timing,
+    pace: Pace,
 ) -> Result<Vec<Vec<Evidence>>, Error> {
     let per_window = goals.len() * runs;
-    let plan = plan_window_pairs(planner, ctx, windows, goals, runs, config, timing, None)?;
+    let plan = plan_window_pairs(planner, ctx, windows, goals, runs, config, pace, None)?;
     let control_dt = control_dt(planner, config);
     windows
         .iter()
         .enumerate()
-        .map(|(k, w)| w.evidence(&plan, k * per_window, goals, runs, timing, control_dt))
+        .map(|(k, w)| w.evidence(&plan, k * per_window, goals, runs, pace, control_dt))
         .collect()
 }
 
@@ -565,19 +644,10 @@ pub fn plan_window_from(
     goals: &[(usize, DVec3)],
     runs: usize,
     config: &PlanConfig,
-    timing: Timing,
+    pace: Pace,
 ) -> Result<(Vec<Evidence>, Vec<f32>), Error> {
-    let plan = plan_window_pairs(
-        planner,
-        ctx,
-        &[window],
-        goals,
-        runs,
-        config,
-        timing,
-        nominals,
-    )?;
-    let rows = window.evidence(&plan, 0, goals, runs, timing, control_dt(planner, config))?;
+    let plan = plan_window_pairs(planner, ctx, &[window], goals, runs, config, pace, nominals)?;
+    let rows = window.evidence(&plan, 0, goals, runs, pace, control_dt(planner, config))?;
     Ok((rows, plan.nominals))
 }
 
@@ -624,13 +694,14 @@ fn plan_window_pairs(
     goals: &[(usize, DVec3)],
     runs: usize,
     config: &PlanConfig,
-    timing: Timing,
+    pace: Pace,
     nominals: Option<&[f32]>,
 ) -> Result<crate::planner::Plan, Error> {
     let per_window = goals.len() * runs;
-    let (states, targets) = window_pairs(windows, goals, runs);
-    let mut enough =
-        |pair: usize, wrists: &[f32]| windows[pair / per_window].planned_enough(wrists, timing);
+    let (states, targets) = window_pairs(windows, goals, runs, pace);
+    let mut enough = |pair: usize, wrists: &[f32]| {
+        windows[pair / per_window].planned_enough(wrists, pace.timing)
+    };
     match nominals {
         Some(n) => planner.plan_pairs_from(ctx, &states, n, &targets, config, Some(&mut enough)),
         None => planner.plan_pairs_until(ctx, &states, &targets, config, &mut enough),
@@ -749,10 +820,10 @@ mod tests {
         cut.wrists[2 * 6..executed * 6].fill(f32::NAN);
         let goals = [(1, DVec3::X), (2, DVec3::Y)];
         let a = window
-            .evidence(&full, 0, &goals, 1, Timing::Matched, 0.02)
+            .evidence(&full, 0, &goals, 1, Timing::Matched.into(), 0.02)
             .expect("full");
         let b = window
-            .evidence(&cut, 0, &goals, 1, Timing::Matched, 0.02)
+            .evidence(&cut, 0, &goals, 1, Timing::Matched.into(), 0.02)
             .expect("cut");
         assert_eq!(a, b);
         assert!(a[0].mean < a[1].mean, "{a:?}");
@@ -802,7 +873,7 @@ mod tests {
         let goals = [(7, DVec3::Y)];
         let rows = |frames| {
             window(frames)
-                .evidence(&plan, 0, &goals, 1, Timing::Matched, 0.02)
+                .evidence(&plan, 0, &goals, 1, Timing::Matched.into(), 0.02)
                 .expect("evidence")
         };
         // Two frames, 1 and 2 cm along x; the plan's first 2 cm of travel at
@@ -820,6 +891,69 @@ mod tests {
         assert!((whole[0].mean - 0.006_f64.sqrt()).abs() < 1e-7, "{whole:?}");
         // The part's plan reads no further than the whole's does.
         assert!(window(2).planned_enough(&plan.wrists[..6], Timing::Matched));
+    }
+
+    /// Under clock timing with scale κ the frame t seconds in meets the plan
+    /// at κ·t: by hand, an observed wrist at 1 cm a frame (30 fps, 0.3 m/s)
+    /// against a plan at 1.5 cm a control (20 ms, 0.75 m/s), which at κ = 0.4
+    /// lies on it exactly, at κ = 1/3 lags it a little and at κ = 1 runs far
+    /// ahead.
+    #[test]
+    fn a_clock_scale_reads_the_plan_at_the_planners_pace() {
+        let window = Window {
+            q: 3,
+            start: 1,
+            state: vec![0.1, 0.2, 3.0, -6.0],
+            wrist: 1,
+            from: DVec3::ZERO,
+            observed: (1..=3).map(|k| [0.01 * k as f64, 0.0, 0.0]).collect(),
+            at: (1..=3).map(|k| k as f64 / 30.0).collect(),
+        };
+        let executed = 6;
+        let mut wrists = Vec::new();
+        for k in 1..=executed {
+            wrists.extend([0.015 * k as f32, 0.0, 0.0]);
+            wrists.extend([0.3, 0.0, 0.0]);
+        }
+        let plan = Plan {
+            pairs: 1,
+            executed,
+            planned: vec![executed],
+            wrists,
+            final_states: Vec::new(),
+            costs: vec![0.0; executed],
+            nominals: Vec::new(),
+        };
+        let goals = [(4, DVec3::X)];
+        let at_scale = |clock_scale| {
+            let pace = Pace {
+                timing: Timing::Clock,
+                clock_scale,
+            };
+            window
+                .evidence(&plan, 0, &goals, 1, pace, 0.02)
+                .expect("evidence")[0]
+                .mean
+        };
+        // Frame k meets the plan 0.015 m × κ·(k/30 s) / 0.02 s = 0.025·κ·k m
+        // out; the observed wrist is 0.01·k m out.
+        let slow = at_scale(1.0 / 3.0);
+        let paper = at_scale(1.0);
+        let exact = at_scale(0.4);
+        assert!(exact < 1e-9, "{exact}");
+        assert!(slow < paper, "{slow} {paper}");
+        // The plans cover the window at the planner's pace, and start from
+        // the observed velocities at that pace.
+        let pace = Pace {
+            timing: Timing::Clock,
+            clock_scale: 0.25,
+        };
+        assert_eq!(pace.planner_seconds(0.4), 0.1);
+        assert_eq!(Pace::from(Timing::Matched).planner_seconds(0.4), 0.4);
+        let (states, _) = window.pairs(&goals, 2, pace);
+        assert_eq!(states, [0.1, 0.2, 12.0, -24.0, 0.1, 0.2, 12.0, -24.0]);
+        let (states, _) = window.pairs(&goals, 1, Timing::Matched.into());
+        assert_eq!(states, window.state);
     }
 
     #[test]

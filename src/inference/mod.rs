@@ -39,7 +39,7 @@ pub mod evidence;
 pub mod observer;
 
 pub use evidence::{
-    BodyGenConfig, Evidence, Timing, WarmStarts, Window, control_dt, evidence, executed_for,
+    BodyGenConfig, Evidence, Pace, Timing, WarmStarts, Window, control_dt, evidence, executed_for,
     open_window, plan_window_from, plan_windows, posterior, posterior_of_sums, sums_at,
     window_pairs, window_starts,
 };

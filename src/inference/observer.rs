@@ -271,7 +271,7 @@ impl<'p> Observer<'p> {
             &goals,
             runs,
             &plan_config,
-            b.config.timing,
+            b.config.pace(),
         )
     }
 
@@ -309,7 +309,7 @@ impl<'p> Observer<'p> {
             &goals,
             runs,
             &plan_config,
-            b.config.timing,
+            b.config.pace(),
         )?;
         warm.keep(window.q, index, nominals);
         Ok(rows)
