@@ -840,6 +840,25 @@ mod tests {
         assert_eq!(open_window(1, 7), None);
     }
 
+    /// One pair's plan of `executed` controls: the right wrist `per_control`
+    /// further from the origin after each (m), the left at rest.
+    fn straight_plan(executed: usize, per_control: [f32; 3]) -> Plan {
+        let mut wrists = Vec::new();
+        for k in 1..=executed {
+            wrists.extend(per_control.map(|x| x * k as f32));
+            wrists.extend([0.3, 0.0, 0.0]);
+        }
+        Plan {
+            pairs: 1,
+            executed,
+            planned: vec![executed],
+            wrists,
+            final_states: Vec::new(),
+            costs: vec![0.0; executed],
+            nominals: Vec::new(),
+        }
+    }
+
     /// A window open at a stop compares the frames it has with the plan's
     /// stretch over the same span: by hand, observed along x, planned along y
     /// at 2.5 cm per control, matched timing.
@@ -855,21 +874,7 @@ mod tests {
             observed: observed[..frames].to_vec(),
             at: (1..=frames).map(|k| k as f64 / 30.0).collect(),
         };
-        let executed = 8;
-        let mut wrists = Vec::new();
-        for k in 1..=executed {
-            wrists.extend([0.0, 0.025 * k as f32, 0.0]);
-            wrists.extend([0.3, 0.0, 0.0]);
-        }
-        let plan = Plan {
-            pairs: 1,
-            executed,
-            planned: vec![executed],
-            wrists,
-            final_states: Vec::new(),
-            costs: vec![0.0; executed],
-            nominals: Vec::new(),
-        };
+        let plan = straight_plan(8, [0.0, 0.025, 0.0]);
         let goals = [(7, DVec3::Y)];
         let rows = |frames| {
             window(frames)
@@ -909,21 +914,7 @@ mod tests {
             observed: (1..=3).map(|k| [0.01 * k as f64, 0.0, 0.0]).collect(),
             at: (1..=3).map(|k| k as f64 / 30.0).collect(),
         };
-        let executed = 6;
-        let mut wrists = Vec::new();
-        for k in 1..=executed {
-            wrists.extend([0.015 * k as f32, 0.0, 0.0]);
-            wrists.extend([0.3, 0.0, 0.0]);
-        }
-        let plan = Plan {
-            pairs: 1,
-            executed,
-            planned: vec![executed],
-            wrists,
-            final_states: Vec::new(),
-            costs: vec![0.0; executed],
-            nominals: Vec::new(),
-        };
+        let plan = straight_plan(6, [0.015, 0.0, 0.0]);
         let goals = [(4, DVec3::X)];
         let at_scale = |clock_scale| {
             let pace = Pace {
