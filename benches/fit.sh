@@ -17,7 +17,9 @@
 #                             only the first run pays for the two
 #                             `bodygen run`s (7–10 minutes each on 2 cores,
 #                             lavapipe).
-# Environment: SUBJECTS (30), SEED (1), MIX (the observers' default), REPLAN (1).
+# Environment: SUBJECTS (30), SEED (1), MIX (the observers' default), REPLAN (1),
+# BODYGEN (the binary to run, not built: a copy keeps a long run safe from
+# rebuilds).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 work="${1:-$root/target/fit-bench}"
@@ -25,8 +27,12 @@ subjects="${SUBJECTS:-30}"
 seed="${SEED:-1}"
 mix="${MIX:-bodygen:0.4,paramh:0.3,linh:0.2,distance:0.1}"
 mkdir -p "$work"
-cargo build --release --manifest-path "$root/Cargo.toml"
-bodygen="$root/target/release/bodygen"
+if [ -n "${BODYGEN:-}" ]; then
+  bodygen="$BODYGEN"
+else
+  cargo build --release --manifest-path "$root/Cargo.toml"
+  bodygen="$root/target/release/bodygen"
+fi
 clock() { date +%s.%N; }
 if [ ! -d "$work/recordings" ]; then
   "$bodygen" synth --experiment exp1 --out "$work/recordings"

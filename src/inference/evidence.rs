@@ -299,8 +299,9 @@ pub struct Window {
 
 impl Window {
     /// Window `start` of length `q` of a fitted recording, with its first
-    /// `frames` (≤ `q`) frames: the active wrist is the one that has
-    /// travelled further by the last of them, and nothing after it is read.
+    /// `frames` (≤ `q`) frames: the active wrist is the one farthest from its
+    /// first-frame position by the last of them ([`active_wrist`]), and
+    /// nothing after it is read.
     pub fn of_fit(fit: &IkFit, start: usize, q: usize, frames: usize) -> Window {
         debug_assert!(frames >= 1 && frames <= q);
         let wrist = active_wrist(&fit.wrists[..start + frames]);

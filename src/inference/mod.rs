@@ -22,8 +22,8 @@
 //! `timestep × control_skip` (20 ms by default), so it executes enough
 //! controls to cover the window and its path is interpolated linearly at the
 //! window's frame times before DTW. The wrist compared is the active one
-//! (the one that has travelled further up to the window's end), planned and
-//! observed alike. Goals are the targets' reach points
+//! (the one farthest from its first-frame position by the window's end,
+//! [`crate::heuristics::active_wrist`]), planned and observed alike. Goals are the targets' reach points
 //! ([`crate::scene::Scene::reach_point`]). Under matched timing ([`Timing`])
 //! a pair stops being planned at the control where its wrist has gone as far
 //! as the observed one ([`plan_windows`]): nothing after it is read.
