@@ -327,23 +327,22 @@ fn pose_reaching(
     free
 }
 
-/// Where a wrist rests at a moment of the walk: the start pose translated
+/// Where the wrists rest at a moment of the walk: the start pose translated
 /// by the platform's slides in `q` (not turned), m.
-fn carried_wrist(
+fn carried_wrists(
     model: &Model,
     markers: &Markers,
     d: &mut Data,
     q: &[f64],
     q0: &[f64],
     walks: &[bool],
-    wrist: usize,
-) -> DVec3 {
+) -> [DVec3; 2] {
     let carried: Vec<f64> = (0..q.len())
         .map(|j| if walks[j] { q[j] } else { q0[j] })
         .collect();
     d.qpos.copy_from_slice(&carried);
     kinematics(model, d);
-    markers.wrists(d)[wrist]
+    markers.wrists(d)
 }
 
 /// The pose nearest `q` that puts the reaching wrist (`wrist`) at `reach`
@@ -646,30 +645,27 @@ pub fn synthesize(
     // Flash & Hogan 1985, J Neurosci 5: minimum jerk of the hand, not of
     // the joints); the wrist where joint-space interpolation puts it set
     // off up to 35° from the line to its target and curved back.
-    let carried_start: Vec<DVec3> = (0..frames)
+    let carried: Vec<[DVec3; 2]> = (0..frames)
         .map(|i| {
             let q = interpolate(i as f64 * dt - hold_start);
-            carried_wrist(model, &markers, &mut d, &q, &q0, &walks, wrist)
+            carried_wrists(model, &markers, &mut d, &q, &q0, &walks)
         })
         .collect();
-    let walked_end = *carried_start.last().expect("at least one frame");
-    let swept: Vec<DVec3> = carried_start
+    let walked_end = carried.last().expect("at least one frame")[wrist];
+    let swept: Vec<DVec3> = carried
         .iter()
         .enumerate()
         .map(|(i, carried)| {
             let t = i as f64 * dt - hold_start;
-            *carried + (goal - walked_end) * min_jerk((t - arm_start) / arm_time)
+            carried[wrist] + (goal - walked_end) * min_jerk((t - arm_start) / arm_time)
         })
         .collect();
+    // Only the world's boxes are read from `d`: the pose it holds does not
+    // matter to either lift.
     let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt, Passing::REACHING);
     // The idle wrist where the walk carries it, lifted over what it would be
     // carried into.
-    let carried: Vec<DVec3> = (0..frames)
-        .map(|i| {
-            let q = interpolate(i as f64 * dt - hold_start);
-            carried_wrist(model, &markers, &mut d, &q, &q0, &walks, 1 - wrist)
-        })
-        .collect();
+    let carried: Vec<DVec3> = carried.iter().map(|w| w[1 - wrist]).collect();
     d.qpos.copy_from_slice(&q0);
     kinematics(model, &mut d);
     let hanging = Passing::hanging(model, &markers, &d, 1 - wrist);
