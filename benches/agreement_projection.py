@@ -4,26 +4,26 @@ a projection from two results folders of the same trials run with two
 
 Per trial and stop, the two seeds' log-posteriors over the targets, each
 centred over the targets (the normaliser is common to all targets), differ
-by the planner's draw: their difference d gives the draw's spread over the
-targets, sd_draw = sd_g(d) / sqrt(2) for one seed at today's runs R. The
-mean of the two is the signal, its spread shrunk by the part the draw adds
-(sd_draw² / 2), so that the projection does not start from gaps the draw
-made. Then R is multiplied by c: the draw's spread falls as 1/sqrt(c)
-(the evidence is the mean DTW over the runs, each run's noise independent),
-and two new seeds are drawn as signal + Gaussian noise of that spread, 200
-times. Printed per condition and stop: the share of trials whose most
-probable target is the same, and r(ln P) over (trial, target), measured (the
-two folders) and projected at c = 1 (a check on the model), 2, 4, 8, 16, 32,
-as rows of benches/convergence.sh's CSV (setting `measured` or `projected`,
-compute in rollouts per window and goal: today's × c), which
+by the planner's draw d. One seed's draw spread at today's runs R is taken
+per (trial, target): the trial's own scale, sd_g(d) / sqrt(2), times the
+targets' profile by their rank in the seeds' mean, pooled over the trials
+of the condition and stop; the draw's correlation between targets is pooled
+the same way (neighbouring targets' plans share their noise). The seeds'
+mean is the signal, its spread shrunk by the part the draw adds, so that
+the projection does not start from gaps the draw made. Then R is multiplied
+by c: the draw's spread falls as 1/sqrt(c) (the evidence is the mean DTW
+over the runs, each run's noise independent), and two new seeds are drawn
+as signal + Gaussian noise of that spread and correlation, 200 times.
+
+Printed per condition and stop: the share of trials whose most probable
+target is the same, r(ln P) over (trial, target) and the mean total
+variation, measured (the two folders; the same figures as `bodygen
+agreement`) and projected at c = 1 (a check on the model), 2, 4, 8, 16, 32,
+as rows of benches/convergence.sh's CSV (setting `measured` or
+`projected`, compute in rollouts per window and goal: today's x c), which
 benches/convergence_plot.py draws.
 
-The draw is taken as Gaussian and the same for every target of a trial and
-stop; a seed's noise on the top targets can differ from the rest (targets
-the plan can reach in the window are the ones whose DTW moves most), which
-the c = 1 column against the measured one shows.
-
-    python3 benches/agreement_projection.py A[,A2…] B[,B2…] [MODEL] [--rollouts N]
+    python3 benches/agreement_projection.py A[,A2...] B[,B2...] [MODEL] [--rollouts N]
         MODEL: default bodygen-q10; N: the runs' rollouts per window and goal,
         K x R x MPPI iterations (default 256, BodyGen's defaults 64 x 2 x 2)
 
@@ -31,6 +31,7 @@ Each side is one or more results folders (comma-separated: e.g. a run of
 Standing and Obstacle and another of Sitting).
 """
 
+import argparse
 import csv
 import sys
 from collections import defaultdict
@@ -114,8 +115,9 @@ def main(side_a, side_b, model, rollouts):
         same, r = agreement(la, lb)
         print(f"measured,{row},{same:.2f},{r:.3f},{total_variation(la, lb):.3f}")
         ca, cb = centred(la), centred(lb)
+        d = ca - cb
         mean = (ca + cb) / 2
-        draw_sd = draw_spread(ca - cb, mean)
+        draw_sd = draw_spread(d, mean)
         spread = mean.std(axis=-1, ddof=1, keepdims=True)
         shrink = np.sqrt(np.clip(1 - (draw_sd**2).mean(axis=-1, keepdims=True) / 2 / np.maximum(spread**2, 1e-300), 0, 1))
         signal = mean * shrink
@@ -123,7 +125,6 @@ def main(side_a, side_b, model, rollouts):
         # targets are the same in every trial of a condition; neighbours'
         # plans share their noise), shrunk halfway to none so that a few
         # trials still give a full-rank matrix.
-        d = ca - cb
         corr = np.corrcoef(d, rowvar=False)
         corr = 0.5 * corr + 0.5 * np.eye(corr.shape[0])
         root = np.linalg.cholesky(corr)
@@ -137,12 +138,10 @@ def main(side_a, side_b, model, rollouts):
 
 
 if __name__ == "__main__":
-    args = sys.argv[1:]
-    rollouts = 256
-    if "--rollouts" in args:
-        i = args.index("--rollouts")
-        rollouts = int(args[i + 1])
-        del args[i : i + 2]
-    if len(args) < 2:
-        sys.exit(__doc__)
-    main(args[0], args[1], args[2] if len(args) > 2 else "bodygen-q10", rollouts)
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("side_a", help="results folder(s) of one seed, comma-separated")
+    parser.add_argument("side_b", help="results folder(s) of the other seed, comma-separated")
+    parser.add_argument("model", nargs="?", default="bodygen-q10")
+    parser.add_argument("--rollouts", type=int, default=256, help="rollouts per window and goal of the runs")
+    args = parser.parse_args()
+    main(args.side_a, args.side_b, args.model, args.rollouts)

@@ -23,10 +23,11 @@
 //! controls to cover the window and its path is interpolated linearly at the
 //! window's frame times before DTW. The wrist compared is the active one
 //! (the one farthest from its first-frame position by the window's end,
-//! [`crate::heuristics::active_wrist`]), planned and observed alike. Goals are the targets' reach points
-//! ([`crate::scene::Scene::reach_point`]). Under matched timing ([`Timing`])
-//! a pair stops being planned at the control where its wrist has gone as far
-//! as the observed one ([`plan_windows`]): nothing after it is read.
+//! [`crate::heuristics::active_wrist`]), planned and observed alike. Goals
+//! are the targets' reach points ([`crate::scene::Scene::reach_point`]).
+//! Under matched timing ([`Timing`]) a pair stops being planned at the
+//! control where its wrist has gone as far as the observed one
+//! ([`plan_windows`]): nothing after it is read.
 //!
 //! Run `r` of a window plans to every goal with the same noise (common
 //! random numbers, [`BodyGenConfig::common_noise`]): the posterior compares
