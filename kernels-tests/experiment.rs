@@ -1,14 +1,18 @@
 //! Experiments as data and `bodygen run`: the built-in files parse and list
 //! their trials, bad files are named by line, Experiment 3's distractors obey
-//! their rules, Experiments 2 and 3's layouts run end to end, and a run killed with SIGKILL and resumed, or cut into shards
-//! and merged, writes exactly what one uninterrupted run writes. The runs
+//! their rules, Experiments 2 and 3's layouts run end to end, and a run killed with SIGKILL and resumed, interrupted
+//! and resumed, or cut into shards and merged, writes exactly what one
+//! uninterrupted run writes. The runs
 //! need the GPU (lavapipe in CI); `BODYGEN_SKIP_GPU_TESTS=1` skips them.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
+use bodygen::Error;
+use bodygen::experiment::run::{RunOptions, Shard, run as run_in_process};
 use bodygen::experiment::{Experiment, Positions, TargetLayout, Trial, adjacent, distractors};
+use bodygen::interrupt::Interrupt;
 use bodygen::scene::Scene;
 use bodygen::synth::{SynthOptions, synthesize};
 
@@ -316,28 +320,10 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
         .stderr(Stdio::null())
         .spawn()
         .expect("spawn");
-    let trials = killed.join("trials");
-    let started = std::time::Instant::now();
-    loop {
-        let done = std::fs::read_dir(&trials)
-            .map(|d| {
-                d.filter_map(Result::ok)
-                    .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
-                    .count()
-            })
-            .unwrap_or(0);
-        if done >= 1 || started.elapsed().as_secs() > 300 {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
+    wait_for_a_trial(&killed);
     child.kill().expect("kill -9");
     let _ = child.wait();
-    let finished = std::fs::read_dir(&trials)
-        .expect("trials")
-        .filter_map(Result::ok)
-        .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
-        .count();
+    let finished = trial_files(&killed);
     assert!(
         finished < 5,
         "the run was not killed in the middle ({finished} trials done)"
@@ -348,7 +334,68 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
         tables(&killed) == reference,
         "a killed and resumed run differs from one run"
     );
+
+    // Interrupted from another thread once a trial is written (what the
+    // Python package does on Ctrl-C), then resumed.
+    let stopped = dir.join("interrupted");
+    let token = Interrupt::new();
+    let asker = {
+        let (token, stopped) = (token.clone(), stopped.clone());
+        std::thread::spawn(move || {
+            wait_for_a_trial(&stopped);
+            token.request();
+        })
+    };
+    let options = RunOptions {
+        recordings: rec.clone(),
+        out: stopped.clone(),
+        resume: false,
+        shard: Shard::ALL,
+        adapter: None,
+        models: ["bodygen", "distance", "linh", "paramh"]
+            .map(String::from)
+            .to_vec(),
+        progress: false,
+    };
+    let experiment = Experiment::load(s(&exp)).expect("tiny.toml");
+    let result = token.watch(|| run_in_process(&experiment, &options));
+    asker.join().expect("the asking thread");
+    let finished = trial_files(&stopped);
+    match result {
+        Err(Error::Interrupted(message)) => assert!(
+            message.contains(&format!("{finished} of this run's 5 trials are finished"))
+                && message.contains("--resume"),
+            "{message}"
+        ),
+        other => panic!("an interrupted run gave {other:?}"),
+    }
+    assert!((1..5).contains(&finished), "{finished} trials done");
+    let said = run(&stopped, &["--resume"]);
+    assert!(said.contains(&format!("{finished} already done")), "{said}");
+    assert!(
+        tables(&stopped) == reference,
+        "an interrupted and resumed run differs from one run"
+    );
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// The trial files in results folder `out`.
+fn trial_files(out: &Path) -> usize {
+    std::fs::read_dir(out.join("trials"))
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .filter(|e| e.path().extension().is_some_and(|x| x == "json"))
+                .count()
+        })
+        .unwrap_or(0)
+}
+
+/// Returns once results folder `out` holds a trial file (or after 300 s).
+fn wait_for_a_trial(out: &Path) {
+    let started = std::time::Instant::now();
+    while trial_files(out) == 0 && started.elapsed().as_secs() < 300 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
 }
 
 /// Each shown target of every trial of the run in `dir`: trial → id →

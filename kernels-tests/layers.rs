@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 /// The layers from the bottom, as docs/design.md draws them.
 const LAYERS: &[&[&str]] = &[
-    &["model", "error", "io", "stats", "adam"],
+    &["model", "error", "interrupt", "io", "stats", "adam"],
     &["mjcf", "dynamics", "trajectory"],
     &["scene", "recording", "ik", "dtw", "heuristics"],
     &["gpu", "value"],

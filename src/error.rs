@@ -66,6 +66,10 @@ pub enum Error {
     /// from and what is allowed.
     #[error("{0}")]
     Invalid(String),
+    /// The job was asked to stop ([`crate::interrupt`]); the message says
+    /// what was finished and how to go on.
+    #[error("{0}")]
+    Interrupted(String),
 }
 
 /// Shorthand for results with [`Error`].

@@ -25,6 +25,7 @@ pub mod gpu;
 pub mod heuristics;
 pub mod ik;
 pub mod inference;
+pub mod interrupt;
 pub mod io;
 pub mod mjcf;
 pub mod model;

@@ -320,7 +320,8 @@ def run(
     """Runs ``experiment`` (exp1, exp2, exp3 or a TOML file) over a folder of
     recordings into the results folder ``out``, as ``bodygen run``;
     ``shard``: ``(i, n)`` or ``"i/n"`` for part i of n. Returns what was
-    computed; ``read_results(out)`` has the tables."""
+    computed; ``read_results(out)`` has the tables. Ctrl-C stops it within
+    seconds, keeping the trials it finished (``resume=True`` goes on)."""
     if shard is None:
         shard = "1/1"
     elif not isinstance(shard, str):

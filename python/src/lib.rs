@@ -4,10 +4,14 @@
 //! back numpy arrays, plain columns (which `bodygen/__init__.py` turns into
 //! pandas tables) or library objects. The library's errors become
 //! `bodygen.BodygenError` (or `ValueError` for a bad argument, `OSError`
-//! for a file), with the library's message: file, line, what to do.
+//! for a file), with the library's message: file, line, what to do. The
+//! long calls (plans, inference, runs, the command line) answer Ctrl-C
+//! ([`interruptible`]).
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 use bodygen::batch::{Backend, Controlled, CostWeights, Runner};
 use bodygen::dynamics::{Data, kinematics, step};
@@ -16,6 +20,7 @@ use bodygen::gpu::context::{AdapterRequest, GpuContext, describe};
 use bodygen::inference::{
     BodyGen, BodyGenConfig, Observer, StopPosterior, check_stops, split_models,
 };
+use bodygen::interrupt::Interrupt;
 use bodygen::model::Model;
 use bodygen::planner::{PlanConfig, Planner, ValueChoice, best_of_restarts, closest_approach};
 use bodygen::recording::{JOINTS, Recording};
@@ -26,7 +31,7 @@ use numpy::{
     PyUntypedArrayMethods,
 };
 use pyo3::create_exception;
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -45,6 +50,61 @@ fn py_err(e: Error) -> PyErr {
         Error::Io { .. } => PyOSError::new_err(message),
         _ => BodygenError::new_err(message),
     }
+}
+
+/// Runs `job` on a thread of its own while this one waits without the GIL,
+/// looking at Python's signals every 50 ms. With the GIL released for the
+/// whole call, Python would see Ctrl-C only once the job ended (an
+/// experiment's run: an hour); here KeyboardInterrupt stops the job at its
+/// next check ([`bodygen::interrupt`]: before a trial, after a plan's
+/// executed control), and is raised with what the job says it left (a run:
+/// how many trials are finished, and `resume=True`). Another exception a
+/// signal handler raises stops the job the same way and is raised as it is.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    job: impl FnOnce() -> Result<T, Error> + Send,
+) -> PyResult<T> {
+    /// Marks the job ended and wakes the waiting thread, also if it panics.
+    struct Ended(Arc<AtomicBool>, std::thread::Thread);
+    impl Drop for Ended {
+        fn drop(&mut self) {
+            self.0.store(true, Ordering::SeqCst);
+            self.1.unpark();
+        }
+    }
+    let token = Interrupt::new();
+    let ended = Arc::new(AtomicBool::new(false));
+    std::thread::scope(|scope| {
+        let worker = {
+            let (token, ended) = (token.clone(), Ended(ended.clone(), std::thread::current()));
+            scope.spawn(move || {
+                let _ended = ended;
+                token.watch(job)
+            })
+        };
+        let mut signal = None;
+        while !ended.load(Ordering::SeqCst) {
+            py.detach(|| std::thread::park_timeout(Duration::from_millis(50)));
+            if signal.is_none()
+                && let Err(e) = py.check_signals()
+            {
+                token.request();
+                signal = Some(e);
+            }
+        }
+        let outcome = worker
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        match (signal, outcome) {
+            (None, outcome) => outcome.map_err(py_err),
+            (Some(e), Err(Error::Interrupted(message)))
+                if e.is_instance_of::<PyKeyboardInterrupt>(py) =>
+            {
+                Err(PyKeyboardInterrupt::new_err(message))
+            }
+            (Some(e), _) => Err(e),
+        }
+    })
 }
 
 /// The device every call shares, opened on first use (the best adapter, or
@@ -559,7 +619,7 @@ fn plan<'py>(
         }
         Ok((rows, reaches))
     };
-    let ((target, step, time, wrists), (ids, distance, at)) = py.detach(run).map_err(py_err)?;
+    let ((target, step, time, wrists), (ids, distance, at)) = interruptible(py, run)?;
     let paths = PyDict::new(py);
     paths.set_item("target", target.into_pyarray(py))?;
     paths.set_item("step", step.into_pyarray(py))?;
@@ -780,7 +840,7 @@ fn infer<'py>(
         let observer = Observer::of_scene(&s, heuristics, bodygen)?;
         Ok(observer.at_stops(&fit, &stops)?.rows)
     };
-    let rows = py.detach(run).map_err(py_err)?;
+    let rows = interruptible(py, run)?;
     let column = |f: fn(&StopPosterior) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
     let ids = |f: fn(&StopPosterior) -> usize| rows.iter().map(f).collect::<Vec<usize>>();
     let out = PyDict::new(py);
@@ -798,7 +858,7 @@ fn infer<'py>(
 /// --experiment, observers, merge, report, …), its messages on stderr.
 #[pyfunction]
 fn cli(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
-    py.detach(|| bodygen::cli::run_args(args)).map_err(py_err)
+    interruptible(py, || bodygen::cli::run_args(args))
 }
 
 /// Runs an experiment (or one shard of it) over a folder of recordings and
@@ -838,7 +898,7 @@ fn run<'py>(
         let trend = bodygen::report::trend::describe(&exp, &steps);
         Ok((report, trend))
     };
-    let (report, trend) = py.detach(job).map_err(py_err)?;
+    let (report, trend) = interruptible(py, job)?;
     let d = PyDict::new(py);
     d.set_item("computed", report.computed)?;
     d.set_item("skipped", report.skipped)?;

@@ -376,6 +376,35 @@ def test_run_and_read_results(tmp_path):
         bodygen.read_results(recordings)
 
 
+def test_ctrl_c_stops_a_run_and_resume_goes_on(tmp_path):
+    """KeyboardInterrupt reaches a run at its next check (not at its end),
+    says how many trials are finished, and a resumed run finishes them."""
+    import _thread
+    import threading
+
+    recordings = tmp_path / "recordings"
+    trials = "standing-male-t02,standing-male-t09,standing-male-t14"
+    bodygen.cli("synth", "--experiment", "exp1", "--trials", trials, "--out", str(recordings))
+    experiment = tmp_path / "small.toml"
+    experiment.write_text(
+        'name = "small"\nstops = [0.35, 0.65]\n[targets]\nlayout = "fixed"\n'
+        '[[conditions]]\nenvironment = "standing"\nactors = ["male"]\ntargets = [2, 9, 14]\n'
+        "[models]\nbodygen_samples = 8\nbodygen_horizon = 4\nbodygen_runs = 1\nbodygen_iterations = 1\n"
+        "bodygen_q = [8]\nbodygen_value = false\n"
+    )
+    out = tmp_path / "results"
+    # Ctrl-C half a second in: while the first trial is planned (a trial of
+    # BodyGen's takes seconds on lavapipe, the device's set-up more).
+    threading.Timer(0.5, _thread.interrupt_main).start()
+    with pytest.raises(KeyboardInterrupt, match=r"of this run's 3 trials are finished.*resume"):
+        bodygen.run(str(experiment), recordings, out, progress=False)
+    finished = len(list((out / "trials").glob("*.json")))
+    assert finished < 3
+    report = bodygen.run(str(experiment), recordings, out, progress=False, resume=True)
+    assert (report["skipped"], report["computed"]) == (finished, 3 - finished)
+    assert len(set(bodygen.read_results(out)["posteriors"].trial)) == 3
+
+
 def observers(d, mix, subjects=16, seed=4):
     """Synthetic observers of the fitting fixture: their answers and truth."""
     answers, truth = d / "answers.csv", d / "truth.csv"

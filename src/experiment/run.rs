@@ -572,7 +572,16 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
             continue;
         }
         bar.set_message(trial.name.clone());
-        match compute(&mut cache, trial, &options.models)? {
+        let computed =
+            crate::interrupt::check().and_then(|()| compute(&mut cache, trial, &options.models));
+        let computed = computed.map_err(|e| match e {
+            Error::Interrupted(_) => {
+                bar.abandon();
+                interrupted(&options.out, trial, &report, trials.len())
+            }
+            e => e,
+        })?;
+        match computed {
             Some(result) => {
                 let text = serde_json::to_string(&result).map_err(|e| {
                     Error::Invalid(format!(
@@ -590,6 +599,19 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
     bar.finish_and_clear();
     report.seconds = t0.elapsed().as_secs_f64();
     Ok(report)
+}
+
+/// What an interrupted run says: the trial it was on, how many of the run's
+/// trials are finished (written, or there from before), where, and how to go
+/// on. The trial it was on left nothing behind.
+fn interrupted(out: &Path, trial: &Trial, report: &RunReport, trials: usize) -> Error {
+    let finished = report.computed + report.skipped + report.dropped.len();
+    Error::Interrupted(format!(
+        "interrupted during trial {}: {finished} of this run's {trials} trials are finished, in {}; \
+         run it again with --resume (resume=True from Python) to go on from there",
+        trial.name,
+        out.join("trials").display()
+    ))
 }
 
 /// Joins the trials of `shards` (the results folders of the shards of one

@@ -4,7 +4,9 @@
 //! every pair → softmax weights → nominal update), then the first control is
 //! executed noise-free for `control_skip` physics steps and the nominal is
 //! shifted (warm start). Where the caller asks, a pair stops being planned
-//! as soon as its executed wrists say it is finished.
+//! as soon as its executed wrists say it is finished. Before each executed
+//! step the loop gives up if its job has been interrupted
+//! ([`crate::interrupt`]): a plan is seconds of device work.
 
 use crate::error::Error;
 use crate::gpu::mirror::math::hash32;
@@ -47,6 +49,7 @@ pub(super) fn plan<B: MppiBackend>(
     let per_nominal = config.horizon as usize * nu;
     let mut marked = goals.to_vec();
     for step in 0..config.executed {
+        crate::interrupt::check()?;
         for it in 0..config.iterations {
             backend.iterate(seed_for(config.seed, step, it))?;
         }
@@ -128,6 +131,7 @@ pub(super) fn improve<B: MppiBackend>(
     config: &PlanConfig,
 ) -> Result<Vec<f32>, Error> {
     for it in 0..config.iterations {
+        crate::interrupt::check()?;
         backend.iterate(seed_for(config.seed, 0, it))?;
     }
     backend.nominal_costs()
