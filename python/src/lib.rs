@@ -33,7 +33,7 @@ use numpy::{
 use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyTuple};
 
 create_exception!(
     _bodygen,
@@ -134,13 +134,52 @@ fn adapter(py: Python<'_>) -> PyResult<String> {
 struct PyModel {
     model: Arc<Model>,
     runners: Mutex<[Option<Runner>; 2]>,
+    /// Where it was loaded from, which is what a pickle keeps.
+    source: Source,
+}
+
+/// What a model or scene was made from: a pickle holds this and loads it
+/// again (a kernel or device is nothing a pickle can carry, and the files
+/// are the model's definition).
+#[derive(Clone, Debug)]
+enum Source {
+    /// `Model.from_mjcf(path)`, the path made absolute.
+    Mjcf(PathBuf),
+    /// `Scene(environment, actor).model`.
+    Scene(Origin),
+}
+
+/// A scene's arguments: built-in names as given, paths made absolute (so a
+/// pickle loads the same files from another working directory).
+#[derive(Clone, Debug)]
+struct Origin {
+    environment: String,
+    actor: String,
+}
+
+impl Origin {
+    fn new(environment: PathBuf, actor: PathBuf) -> Origin {
+        let named = |p: PathBuf| {
+            let p = if p.is_file() {
+                std::path::absolute(&p).unwrap_or(p)
+            } else {
+                p
+            };
+            p.to_string_lossy().into_owned()
+        };
+        Origin {
+            environment: named(environment),
+            actor: named(actor),
+        }
+    }
 }
 
 impl PyModel {
-    fn new(model: Model) -> PyModel {
+    fn new(model: Model, source: Source) -> PyModel {
         PyModel {
             model: Arc::new(model),
             runners: Mutex::new([None, None]),
+            source,
         }
     }
 }
@@ -155,7 +194,31 @@ impl PyModel {
     #[staticmethod]
     fn from_mjcf(py: Python<'_>, path: PathBuf) -> PyResult<PyModel> {
         let model = py.detach(|| bodygen::mjcf::load(&path)).map_err(py_err)?;
-        Ok(PyModel::new(model))
+        let path = std::path::absolute(&path).unwrap_or(path);
+        Ok(PyModel::new(model, Source::Mjcf(path)))
+    }
+
+    /// Pickled as what it was loaded from (`Model.from_mjcf(path)`, or
+    /// `Scene(environment, actor).model`), loaded again on unpickling.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        match &self.source {
+            Source::Mjcf(path) => Ok((
+                py.get_type::<PyModel>().getattr("from_mjcf")?,
+                PyTuple::new(py, [path.clone()])?,
+            )),
+            Source::Scene(origin) => {
+                let scene = py
+                    .get_type::<PyScene>()
+                    .call1((&origin.environment, &origin.actor))?;
+                Ok((
+                    py.import("builtins")?.getattr("getattr")?,
+                    PyTuple::new(py, [scene, "model".into_pyobject(py)?.into_any()])?,
+                ))
+            }
+        }
     }
 
     /// The model's name.
@@ -244,6 +307,7 @@ impl PyModel {
 struct PyScene {
     scene: Arc<Scene>,
     model: Py<PyModel>,
+    origin: Origin,
 }
 
 #[pymethods]
@@ -253,14 +317,26 @@ impl PyScene {
     #[new]
     #[pyo3(signature = (environment = PathBuf::from("standing"), actor = PathBuf::from("male")))]
     fn new(py: Python<'_>, environment: PathBuf, actor: PathBuf) -> PyResult<PyScene> {
-        let text = |p: PathBuf| p.to_string_lossy().into_owned();
-        let (e, a) = (text(environment), text(actor));
-        let scene = py.detach(|| Scene::load(&e, &a)).map_err(py_err)?;
-        let model = Py::new(py, PyModel::new(scene.model.clone()))?;
+        let origin = Origin::new(environment, actor);
+        let scene = py
+            .detach(|| Scene::load(&origin.environment, &origin.actor))
+            .map_err(py_err)?;
+        let model = Py::new(
+            py,
+            PyModel::new(scene.model.clone(), Source::Scene(origin.clone())),
+        )?;
         Ok(PyScene {
             scene: Arc::new(scene),
             model,
+            origin,
         })
+    }
+    /// Pickled as `Scene(environment, actor)`, loaded again on unpickling.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String, String))> {
+        Ok((
+            py.get_type::<PyScene>().into_any(),
+            (self.origin.environment.clone(), self.origin.actor.clone()),
+        ))
     }
     /// The environment's name.
     #[getter]

@@ -68,6 +68,30 @@ def test_a_model_loads_from_mjcf_and_bad_files_say_where(tmp_path):
         bodygen.Scene("moon", "male")
 
 
+def test_scenes_and_models_pickle_as_what_they_were_loaded_from(scene, tmp_path, monkeypatch):
+    import pickle
+    import shutil
+
+    for before in [scene, bodygen.Scene("obstacle", "female")]:
+        after = pickle.loads(pickle.dumps(before))
+        assert (after.environment, after.actor) == (before.environment, before.actor)
+        assert np.array_equal(after.targets, before.targets)
+    # A model pickles alone too, the scene's and one from a file, which is
+    # found again from another working directory.
+    mjcf = tmp_path / "male.xml"
+    shutil.copy(ROOT / "scenes" / "actors" / "male.xml", mjcf)
+    monkeypatch.chdir(tmp_path)
+    from_file = bodygen.Model.from_mjcf("male.xml")
+    for before in [scene.model, from_file]:
+        blob = pickle.dumps(before)
+        monkeypatch.chdir(ROOT)
+        after = pickle.loads(blob)
+        monkeypatch.chdir(tmp_path)
+        assert (after.name, after.joints, after.sites) == (before.name, before.joints, before.sites)
+        c = np.full((20, before.nu), 0.3)
+        assert np.array_equal(bodygen.simulate(after, c)["qpos"], bodygen.simulate(before, c)["qpos"])
+
+
 # ---- simulate and rollout ---------------------------------------------------
 
 
