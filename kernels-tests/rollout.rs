@@ -511,3 +511,47 @@ fn given_controls_run_alike_on_the_kernel_its_mirror_and_the_reference() {
         "{e}"
     );
 }
+
+/// A box on a body, not the world's: a tray held in the male actor's left
+/// hand, which the right arm, the chest and the head can touch. The kernel
+/// then gathers the box's pose, velocity and chain per pair, and the contact
+/// row has dofs on both chains (the torso's and the platform's, + for the
+/// primitive and − for the tray).
+#[test]
+fn a_box_on_a_body_matches_the_mirror() {
+    let actor = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/actors/male.xml"),
+    )
+    .expect("male.xml");
+    let hand = r#"<geom name="hand_l" type="sphere" pos="0 0 -0.3272" size="0.0445" mass="0.45"/>"#;
+    assert!(actor.contains(hand), "male.xml's left hand");
+    let tray = r#"<geom name="tray_l" type="box" pos="0.2 0.1 -0.36" size="0.25 0.2 0.01" mass="0.2" contype="0" conaffinity="1"/>"#;
+    let dir = std::env::temp_dir().join(format!("bodygen-tray-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("male_tray.xml");
+    std::fs::write(&path, actor.replace(hand, &format!("{hand}\n{tray}"))).expect("write");
+    let scene = Scene::load("standing", path.to_str().expect("utf-8")).expect("scene");
+    std::fs::remove_dir_all(&dir).ok();
+    let m = &scene.model;
+    let tray = m.geom_id("tray_l").expect("tray");
+    let on_tray = m.contact_pairs.iter().filter(|&&(_, b)| b == tray).count();
+    assert!(on_tray >= 3, "{on_tray} pairs with the tray");
+    let noise = vec![0.3; m.nu()];
+    let setup = RolloutSetup::new(m, &noise, 0.75).expect("setup");
+    let mut batch = batch(m, &scene.targets);
+    // Contact cost only: a rollout costs something only where it touches.
+    batch.weights = [0.0, 0.0, 0.0, 1.0];
+    batch.speed_weight = 0.0;
+    let cpu = setup.mirror(&batch, Split::WHOLE).expect("mirror");
+    let touching = cpu.costs.iter().filter(|&&c| c > 0.0).count();
+    eprintln!("{touching} of {} rollouts touch", cpu.costs.len());
+    assert!(touching > 0, "no rollout touches anything");
+    let Some(ctx) = device() else { return };
+    let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
+    let gpu = kernel
+        .run(&ctx, &setup, &batch, None)
+        .unwrap_or_else(|e| panic!("{e}"));
+    close("tray costs", &gpu.costs, &cpu.costs, 1e-3, 1e-4);
+    close("tray final states", &gpu.finals, &cpu.finals, 0.0, 1e-3);
+    close("tray wrist paths", &gpu.paths, &cpu.paths, 0.0, 1e-3);
+}

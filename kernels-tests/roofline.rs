@@ -79,7 +79,7 @@ fn the_peak_kernel_counts_as_its_loop_says() {
 /// One physics step of the specialised rollout kernel: every function is
 /// counted with no loop left unread; the least and the most agree but for
 /// the controls (noise), the forces (limits) and the contacts, which add between their
-/// first tests (least) and every pair touching (most).
+/// bounds (least) and every pair touching (most).
 #[test]
 fn a_rollout_step_is_counted_function_by_function() {
     let scene = Scene::load("obstacle", "male").expect("scene");
@@ -113,7 +113,7 @@ fn a_rollout_step_is_counted_function_by_function() {
     assert_eq!(with.least.flops, without.least.flops + least.flops);
     assert!(
         least.flops * 5 < most.flops,
-        "the first tests are cheap: {least:?} vs {most:?}"
+        "the bounds are cheap: {least:?} vs {most:?}"
     );
     // The mass matrix of 13 joints alone is hundreds of multiply-adds.
     assert!(without.most.flops > 1000, "{without:?}");

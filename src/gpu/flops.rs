@@ -12,9 +12,10 @@
 //! counts its callee's operations; an `if` its costlier side (the work of a
 //! lane that takes it; lanes that part run both, which this does not count);
 //! a `for` loop over a constant range its body times the trip count, a
-//! `loop { …; break; }` its body once (early `break`s taken as not). A loop
-//! whose trip count cannot be read from the code is counted once and
-//! reported in [`Flops::unresolved_loops`].
+//! `loop { …; break; }` its body once; the least takes a loop's first early
+//! `if … { break; }` (the contacts' loop over the pairs near: none), the
+//! most none. A loop whose trip count cannot be read from the code is
+//! counted once and reported in [`Flops::unresolved_loops`].
 
 use std::collections::HashMap;
 
@@ -59,9 +60,9 @@ pub enum Bound {
     /// Every `if` on its costlier side, every early `break` not taken: the
     /// most a lane can do.
     Most,
-    /// Every `if` on its cheaper side, and in a `loop { …; break; }` the
-    /// first early `break` taken: the least (for the contacts: every pair
-    /// left at its first test, as when nothing is near).
+    /// Every `if` on its cheaper side, and in a loop the first early
+    /// `break` taken: the least (for the contacts: every pair left at its
+    /// bound, as when nothing is near).
     Least,
 }
 
@@ -157,8 +158,10 @@ impl<'m> Counter<'m> {
             Statement::Loop {
                 body, continuing, ..
             } => {
-                if self.bound == Bound::Least && matches!(body.last(), Some(Statement::Break)) {
-                    return self.until_early_break(f, fi, body);
+                if self.bound == Bound::Least {
+                    if let Some(least) = self.until_early_break(f, fi, body) {
+                        return least;
+                    }
                 }
                 let once = self.block(f, fi, body) + self.block(f, fi, continuing);
                 match trip_count(self.module, f, body, continuing) {
@@ -174,25 +177,44 @@ impl<'m> Counter<'m> {
         }
     }
 
-    /// A `loop { …; break; }` body up to its first `if … { break; }`, taken.
+    /// A loop's body up to its first `if … { break; }` after the exit test
+    /// of a `for` (taken: the loop's least), or `None` when it has none.
     fn until_early_break(
         &mut self,
         f: &Function,
         fi: &naga::valid::FunctionInfo,
         body: &Block,
-    ) -> Flops {
+    ) -> Option<Flops> {
+        let only_break =
+            |b: &Block| b.len() == 1 && matches!(b.iter().next(), Some(Statement::Break));
+        // naga puts a `for`'s own body in a block after the exit test.
+        fn flatten<'b>(block: &'b Block, out: &mut Vec<&'b Statement>) {
+            for s in block.iter() {
+                match s {
+                    Statement::Block(inner) => flatten(inner, out),
+                    _ => out.push(s),
+                }
+            }
+        }
+        let mut statements = Vec::new();
+        flatten(body, &mut statements);
         let mut total = Flops::default();
-        for s in body.iter() {
+        let mut exit_test_seen = false;
+        for s in statements {
             if let Statement::If { accept, reject, .. } = s {
-                let only_break =
-                    |b: &Block| b.len() == 1 && matches!(b.iter().next(), Some(Statement::Break));
+                // A `for`'s exit test, `if (i < n) {} else { break; }`, first.
+                let exit_test = accept.is_empty() && only_break(reject);
+                if exit_test && !exit_test_seen && total.flops == 0 {
+                    exit_test_seen = true;
+                    continue;
+                }
                 if only_break(accept) || only_break(reject) {
-                    break;
+                    return Some(total);
                 }
             }
             total = total + self.statement(f, fi, s);
         }
-        total
+        None
     }
 
     /// The float type of expression `e`: (components, rows when a matrix).
@@ -387,7 +409,7 @@ pub const STEP_FUNCTIONS: [&str; 10] = [
 pub struct StepFlops {
     /// Per function of the step: the least and the most a lane does.
     pub by_function: Vec<(&'static str, Flops, Flops)>,
-    /// All of them, the least (contacts: every pair left at its first test).
+    /// All of them, the least (contacts: every pair left at its bound).
     pub least: Flops,
     /// All of them, the most (contacts: every pair touching).
     pub most: Flops,

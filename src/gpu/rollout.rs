@@ -486,8 +486,9 @@ impl RolloutKernel {
     /// Steps per dispatch this adapter can run: llvmpipe stops every loop of
     /// an invocation once all its loops together have iterated 65535 times
     /// (Mesa's `LP_MAX_TGSI_LOOP_ITERATIONS`). The specialised kernel loops
-    /// once per step and 25 times per contact pair per step (the search along
-    /// a capsule), so there the horizon is cut to stay well inside that;
+    /// once per step and, per step, at most once per contact pair near a box
+    /// and once more, and 25 times per such pair (the search along a
+    /// capsule), so there the horizon is cut to stay well inside that;
     /// elsewhere it runs in one go.
     pub fn max_steps_per_dispatch(ctx: &GpuContext, setup: &RolloutSetup) -> u32 {
         let software = ctx.info.driver.to_lowercase().contains("llvmpipe")

@@ -294,8 +294,16 @@ pub(super) fn forces(t: &Target) -> String {
     })
 }
 
-/// The penalty contacts, one `loop { … break; }` per pair (each early out a
-/// `break`), their implicit terms into the mass matrix; the WGSL function
+/// The penalty contacts: a cheap bound for every pair in straight-line
+/// code, then one loop over the pairs it leaves (`near`, a bit per pair, in
+/// pair order), whose body is one pair's generic code on data gathered by
+/// pair. Why not one block per pair: a software adapter (lavapipe in Mesa
+/// 22) runs every instruction of an `if` under a lane mask, taken or not,
+/// so the blocks cost their whole code at every step; a loop whose lanes
+/// have all left it stops, so the body costs one pass when nothing is near
+/// and one per pair near in the busiest lane. The forces and the implicit
+/// terms into the mass matrix are the per-pair code's, pair by pair in
+/// order; a dof off the pair's chains adds an exact zero. The WGSL function
 /// returns the summed normal force, N.
 pub(super) fn contacts(t: &Target) -> String {
     function("fn contacts() -> f32", |w| {
@@ -303,48 +311,230 @@ pub(super) fn contacts(t: &Target) -> String {
         w.line("let k = params.contact_k;");
         w.line("let c = params.contact_c;");
         w.line("var total = 0.0;");
-        if t.has(FLAG_CONTACT) {
-            for i in 0..t.sizes.npair {
-                w.block("loop", |w| contact_pair(w, t, i));
-            }
+        if t.has(FLAG_CONTACT) && t.sizes.npair > 0 {
+            let shapes = Shapes::of(t);
+            near_pairs(w, t, &shapes);
+            // A `for` over the pair count (not a bare `loop`) so that the
+            // operation count reads its most passes from the code.
+            w.block(
+                format!("for (var round = 0u; round < {}u; round++)", t.sizes.npair),
+                |w| {
+                    w.block("if near == 0u", |w| w.line("break;"));
+                    w.line("let i = firstTrailingBit(near);");
+                    w.line("near = near & (near - 1u);");
+                    gather_pair(w, t, &shapes);
+                    contact_pair(w, &shapes);
+                },
+            );
         }
         w.line("return total;");
     })
 }
 
-/// The body of contact pair `i`'s `loop` in [`contacts`].
-fn contact_pair(w: &mut Writer, t: &Target, i: usize) {
-    let pair = &t.model.pairs[i];
-    let (pb, bb) = (pair.topo[0] as usize, pair.topo[1] as usize);
-    let early_out =
-        |w: &mut Writer, condition: &str| w.block(format!("if {condition}"), |w| w.line("break;"));
-    w.line(format!(
-        "let center_p = xpos[{pb}] + xmat[{pb}] * {};",
-        v3(pair.prim_pos)
-    ));
-    w.line(format!(
-        "let axis = xmat[{pb}] * {} * {};",
-        v3(pair.prim_axis),
-        f(pair.prim_axis[3])
-    ));
+/// The distinct primitives (sphere or capsule on a body) and boxes of a
+/// model's contact pairs, and each pair's index into both.
+struct Shapes {
+    /// Index into `t.model.pairs` of a pair with each primitive.
+    prims: Vec<usize>,
+    /// Index into `t.model.pairs` of a pair with each box.
+    boxes: Vec<usize>,
+    /// Per pair: (primitive, box).
+    of_pair: Vec<(usize, usize)>,
+    /// Whether any box moves with a body (then its velocity and chain count).
+    moving_boxes: bool,
+    /// The dofs on any pair's chains, ascending.
+    dofs: Vec<usize>,
+}
+
+impl Shapes {
+    fn of(t: &Target) -> Shapes {
+        let pairs = &t.model.pairs[..t.sizes.npair];
+        let prim_key =
+            |p: &crate::gpu::layout::GpuContactPair| (p.topo[0], p.prim_pos, p.prim_axis);
+        let box_key = |p: &crate::gpu::layout::GpuContactPair| {
+            (
+                p.topo[1], p.box_pos, p.box_rot0, p.box_rot1, p.box_rot2, p.box_half,
+            )
+        };
+        let (mut prims, mut boxes, mut of_pair) = (Vec::new(), Vec::new(), Vec::new());
+        for (i, pair) in pairs.iter().enumerate() {
+            let find = |list: &mut Vec<usize>, same: &dyn Fn(usize) -> bool| {
+                list.iter().position(|&j| same(j)).unwrap_or_else(|| {
+                    list.push(i);
+                    list.len() - 1
+                })
+            };
+            let g = find(&mut prims, &|j| prim_key(&pairs[j]) == prim_key(pair));
+            let b = find(&mut boxes, &|j| box_key(&pairs[j]) == box_key(pair));
+            of_pair.push((g, b));
+        }
+        let moving_boxes = pairs.iter().any(|p| p.topo[1] != 0);
+        let mut dofs: Vec<usize> = pairs
+            .iter()
+            .flat_map(|p| {
+                let mut d = t.chain(p.topo[0] as usize);
+                d.extend(t.chain(p.topo[1] as usize));
+                d
+            })
+            .collect();
+        dofs.sort_unstable();
+        dofs.dedup();
+        Shapes {
+            prims,
+            boxes,
+            of_pair,
+            moving_boxes,
+            dofs,
+        }
+    }
+}
+
+/// A bit per dof of `dofs`, as a WGSL `u32` literal.
+fn dof_mask(dofs: &[usize]) -> String {
+    format!("{}u", dofs.iter().fold(0u32, |m, &j| m | 1 << j))
+}
+
+/// `var near`: a bit per pair whose primitive's bounding sphere (centre,
+/// radius plus half-length) reaches its box's bound: the box's world
+/// axis-aligned bounding box for a box of the world, its bounding sphere for
+/// a box on a body. Both are looser than the pair's own first test, which
+/// the loop's body repeats, so the pairs left out are pairs that test would
+/// leave out too.
+fn near_pairs(w: &mut Writer, t: &Target, shapes: &Shapes) {
+    for (g, &i) in shapes.prims.iter().enumerate() {
+        let pair = &t.model.pairs[i];
+        let pb = pair.topo[0] as usize;
+        w.line(format!(
+            "let center_p{g} = xpos[{pb}] + xmat[{pb}] * {};",
+            v3(pair.prim_pos)
+        ));
+    }
+    for (b, &i) in shapes.boxes.iter().enumerate() {
+        let pair = &t.model.pairs[i];
+        let bb = pair.topo[1] as usize;
+        if bb == 0 {
+            let rows = [pair.box_rot0, pair.box_rot1, pair.box_rot2];
+            // Half-extent of the world AABB: |R| · half, row by row (the
+            // matrix's columns are the box's axes in the world frame).
+            let extent: Vec<f32> = (0..3)
+                .map(|r| {
+                    (0..3)
+                        .map(|a| (rows[a][r] * pair.box_half[a]).abs())
+                        .sum::<f32>()
+                })
+                .collect();
+            w.line(format!("let center_b{b} = {};", v3(pair.box_pos)));
+            w.line(format!(
+                "let extent_b{b} = {};",
+                v3([extent[0], extent[1], extent[2], 0.0])
+            ));
+        } else {
+            w.line(format!(
+                "let center_b{b} = xpos[{bb}] + xmat[{bb}] * {};",
+                v3(pair.box_pos)
+            ));
+        }
+    }
+    w.line("var near = 0u;");
+    for (i, &(g, b)) in shapes.of_pair.iter().enumerate() {
+        let pair = &t.model.pairs[i];
+        // 10 µm of slack for the rounding of the bounds in f32.
+        let bound = pair.prim_pos[3] + pair.prim_axis[3] + 1e-5;
+        let reaches = if pair.topo[1] == 0 {
+            format!(
+                "all(abs(center_p{g} - center_b{b}) <= extent_b{b} + vec3<f32>({}))",
+                f(bound)
+            )
+        } else {
+            let half = pair.box_half;
+            let box_radius = (half[0] * half[0] + half[1] * half[1] + half[2] * half[2]).sqrt();
+            format!(
+                "distance(center_p{g}, center_b{b}) <= {}",
+                f(bound + box_radius)
+            )
+        };
+        w.line(format!(
+            "near = near | select(0u, {}u, {reaches});",
+            1u32 << i
+        ));
+    }
+}
+
+/// The loop body's data for pair `i`: its primitive's (body pose, axis,
+/// radius, velocity, chain) and its box's (centre, rotation, half-extents,
+/// and for a box on a body its velocity and chain), each chosen by index.
+fn gather_pair(w: &mut Writer, t: &Target, shapes: &Shapes) {
+    w.line("var g = 0u;");
+    w.line("var bx = 0u;");
+    for (i, &(g, b)) in shapes.of_pair.iter().enumerate() {
+        if g != 0 {
+            w.line(format!("g = select(g, {g}u, i == {i}u);"));
+        }
+        if b != 0 {
+            w.line(format!("bx = select(bx, {b}u, i == {i}u);"));
+        }
+    }
+    // The first primitive and box declare the variables, the others assign
+    // them under their index.
+    let set = |w: &mut Writer, first: bool, name: &str, value: String| {
+        let head = if first { "var " } else { "" };
+        w.line(format!("{head}{name} = {value};"));
+    };
+    let prim = |w: &mut Writer, g: usize| {
+        let first = g == 0;
+        let pair = &t.model.pairs[shapes.prims[g]];
+        let pb = pair.topo[0] as usize;
+        set(w, first, "center_p", format!("center_p{g}"));
+        set(w, first, "m_p", format!("xmat[{pb}]"));
+        set(w, first, "axis_dir", v3(pair.prim_axis));
+        set(w, first, "radius", f(pair.prim_pos[3]));
+        set(w, first, "reach", f(pair.prim_axis[3]));
+        set(w, first, "vel_pw", format!("cvel_w[{pb}]"));
+        set(w, first, "vel_pv", format!("cvel_v[{pb}]"));
+        set(w, first, "chain_p", dof_mask(&t.chain(pb)));
+    };
+    prim(w, 0);
+    for g in 1..shapes.prims.len() {
+        w.block(format!("if g == {g}u"), |w| prim(w, g));
+    }
+    let boxed = |w: &mut Writer, b: usize| {
+        let first = b == 0;
+        let pair = &t.model.pairs[shapes.boxes[b]];
+        let bb = pair.topo[1] as usize;
+        let rot = m3(pair.box_rot0, pair.box_rot1, pair.box_rot2);
+        set(w, first, "center", format!("center_b{b}"));
+        if bb == 0 {
+            set(w, first, "rot", rot);
+        } else {
+            set(w, first, "rot", format!("xmat[{bb}] * {rot}"));
+        }
+        set(w, first, "half", v3(pair.box_half));
+        if shapes.moving_boxes {
+            if bb == 0 {
+                set(w, first, "vel_bw", "vec3<f32>(0.0)".into());
+                set(w, first, "vel_bv", "vec3<f32>(0.0)".into());
+            } else {
+                set(w, first, "vel_bw", format!("cvel_w[{bb}]"));
+                set(w, first, "vel_bv", format!("cvel_v[{bb}]"));
+            }
+            set(w, first, "chain_b", dof_mask(&t.chain(bb)));
+        }
+    };
+    boxed(w, 0);
+    for b in 1..shapes.boxes.len() {
+        w.block(format!("if bx == {b}u"), |w| boxed(w, b));
+    }
+}
+
+/// One pair's code in the loop of [`contacts`] on the gathered data, each
+/// early out a `continue`.
+fn contact_pair(w: &mut Writer, shapes: &Shapes) {
+    let early_out = |w: &mut Writer, condition: &str| {
+        w.block(format!("if {condition}"), |w| w.line("continue;"))
+    };
+    w.line("let axis = m_p * axis_dir * reach;");
     w.line("let a = center_p - axis;");
     w.line("let e = center_p + axis;");
-    let rot = m3(pair.box_rot0, pair.box_rot1, pair.box_rot2);
-    if bb == 0 {
-        // A world box: the world frame is the identity, so its centre and
-        // axes are the literals themselves (exactly what the products give).
-        w.line(format!("let center = {};", v3(pair.box_pos)));
-        w.line(format!("let rot = {rot};"));
-    } else {
-        w.line(format!(
-            "let center = xpos[{bb}] + xmat[{bb}] * {};",
-            v3(pair.box_pos)
-        ));
-        w.line(format!("let rot = xmat[{bb}] * {rot};"));
-    }
-    w.line(format!("let half = {};", v3(pair.box_half)));
-    w.line(format!("let radius = {};", f(pair.prim_pos[3])));
-    w.line(format!("let reach = {};", f(pair.prim_axis[3])));
     w.line("let to_box = transpose(rot);");
     w.line("let fm = local_box_distance(to_box * (center_p - center), half);");
     early_out(w, "fm > radius + reach");
@@ -360,47 +550,43 @@ fn contact_pair(w: &mut Writer, t: &Target, i: usize) {
     early_out(w, "depth <= 0.0");
     w.line("let normal = dn.xyz;");
     w.line("let point = p - normal * (radius + dn.w) * 0.5;");
-    w.line(format!(
-        "let v_prim = cvel_v[{pb}] + cross(cvel_w[{pb}], point);"
-    ));
-    if bb == 0 {
-        w.line("let v_box = vec3<f32>(0.0);");
+    w.line("let v_prim = vel_pv + cross(vel_pw, point);");
+    if shapes.moving_boxes {
+        w.line("let v_box = vel_bv + cross(vel_bw, point);");
     } else {
-        w.line(format!(
-            "let v_box = cvel_v[{bb}] + cross(cvel_w[{bb}], point);"
-        ));
+        w.line("let v_box = vec3<f32>(0.0);");
     }
     w.line("let force = max(k * depth - c * dot(normal, v_prim - v_box), 0.0);");
     early_out(w, "force == 0.0");
     w.line("total += force;");
     w.line("let moment = cross(point, normal);");
     // The normal Jacobian row: + along the primitive's chain, − along the box's.
-    let mut dofs: Vec<(usize, &str)> = t.chain(pb).into_iter().map(|j| (j, "+=")).collect();
-    dofs.extend(t.chain(bb).into_iter().map(|j| (j, "-=")));
-    let mut touched: Vec<usize> = dofs.iter().map(|&(j, _)| j).collect();
-    touched.sort_unstable();
-    touched.dedup();
-    for &j in &touched {
-        w.line(format!("var jac{j} = 0.0;"));
-    }
-    for &(j, op) in &dofs {
+    for &j in &shapes.dofs {
+        let row = format!("dot(cdof_w[{j}], moment) + dot(cdof_v[{j}], normal)");
         w.line(format!(
-            "jac{j} {op} dot(cdof_w[{j}], moment) + dot(cdof_v[{j}], normal);"
+            "var jac{j} = select(0.0, 0.0 + {row}, (chain_p & {}u) != 0u);",
+            1u32 << j
         ));
+        if shapes.moving_boxes {
+            w.line(format!(
+                "jac{j} = select(jac{j}, jac{j} - ({row}), (chain_b & {}u) != 0u);",
+                1u32 << j
+            ));
+        }
     }
     w.line("var separating = 0.0;");
-    for &j in &touched {
+    for &j in &shapes.dofs {
         w.line(format!("separating += jac{j} * qvel[{j}];"));
     }
     w.line("let explicit_force = force - k * h * separating;");
     w.line("let stiff = k * h * h + c * h;");
-    for &r in &touched {
+    for &r in &shapes.dofs {
         w.line(format!("qfrc[{r}] += jac{r} * explicit_force;"));
-        for &s in &touched {
+        // The solve reads the lower triangle only.
+        for &s in shapes.dofs.iter().filter(|&&s| s <= r) {
             w.line(format!("mass[{}] += stiff * jac{r} * jac{s};", mi(r, s)));
         }
     }
-    w.line("break;");
 }
 
 /// `first - a * b - …` over the `(a, b)` pairs of `products`.
