@@ -244,7 +244,7 @@ fn held_controls_and_per_pair_starts_match_the_mirror() {
 fn split_dispatches_give_the_same_results() {
     let Some(ctx) = device() else { return };
     let (scene, setup) = setup("standing");
-    let batch = batch(&scene.model, &scene.targets);
+    let mut batch = batch(&scene.model, &scene.targets);
     let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
     let whole: RolloutOutput = kernel.run(&ctx, &setup, &batch, None).expect("whole");
     for (rollouts, steps) in [(1, u32::MAX), (5, 7), (17, 1), (41, 30)] {
@@ -253,6 +253,17 @@ fn split_dispatches_give_the_same_results() {
             .run(&ctx, &setup, &batch, Some(split))
             .expect("split");
         assert_eq!(whole, out, "{split:?}");
+    }
+    // Controls held for 4 physics steps, dispatches of 7 and 1 steps: most
+    // dispatches start inside a control interval.
+    batch.control_skip = 4;
+    let held: RolloutOutput = kernel.run(&ctx, &setup, &batch, None).expect("whole");
+    for steps in [7, 1] {
+        let split = Split { rollouts: 13, steps };
+        let out = kernel
+            .run(&ctx, &setup, &batch, Some(split))
+            .expect("split");
+        assert_eq!(held, out, "held controls, {split:?}");
     }
     let mirror = setup.mirror(&batch, Split::WHOLE).expect("mirror");
     assert_eq!(

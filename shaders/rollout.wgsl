@@ -609,40 +609,48 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // The wrists where the step before ended, for their speed (m/s).
     var last = site_positions();
     let skip = max(params.control_skip, 1u);
-    var effort = 0.0;
-    for (var t = params.step_offset; t < params.step_offset + params.steps; t++) {
-        // The nominal control (and its noise) of this physics step, drawn
-        // where its interval starts (or the dispatch does).
+    let end = params.step_offset + params.steps;
+    // One pass per control interval (or the part of it in this dispatch):
+    // the nominal control and its noise are drawn once, where the interval
+    // starts (or the dispatch does), then held for its physics steps. Not
+    // an `if` at each step: a software adapter runs an `if`'s code under a
+    // lane mask even where no lane takes it.
+    var t = params.step_offset;
+    loop {
+        if t >= end {
+            break;
+        }
         let control = t / skip;
-        if t == params.step_offset || t % skip == 0u {
-            effort = controls(rollout, pair_index, control, noisy);
-        }
-        velocities();
-        bias_forces();
-        mass_matrix();
-        forces();
-        var contact = 0.0;
-        if (params.flags & FLAG_CONTACT) != 0u {
-            contact = contacts();
-        }
-        solve();
-        integrate();
-        kinematics();
-        let sites = site_positions();
-        let wr = sites[0];
-        let wl = sites[1];
-        let head = sites[2];
-        let d = min(reach_distance(wr, goal), reach_distance(wl, goal));
-        let vr = (wr - last[0]) / h;
-        let vl = (wl - last[1]) / h;
-        last = sites;
-        let w = params.weights;
-        cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact
-            + params.speed_weight * (dot(vr, vr) + dot(vl, vl));
-        if record && (t + 1u) % skip == 0u {
-            let at = (pair_index * params.horizon + control) * 6u;
-            paths[at] = wr.x; paths[at + 1u] = wr.y; paths[at + 2u] = wr.z;
-            paths[at + 3u] = wl.x; paths[at + 4u] = wl.y; paths[at + 5u] = wl.z;
+        let effort = controls(rollout, pair_index, control, noisy);
+        let interval_end = min((control + 1u) * skip, end);
+        for (; t < interval_end; t++) {
+            velocities();
+            bias_forces();
+            mass_matrix();
+            forces();
+            var contact = 0.0;
+            if (params.flags & FLAG_CONTACT) != 0u {
+                contact = contacts();
+            }
+            solve();
+            integrate();
+            kinematics();
+            let sites = site_positions();
+            let wr = sites[0];
+            let wl = sites[1];
+            let head = sites[2];
+            let d = min(reach_distance(wr, goal), reach_distance(wl, goal));
+            let vr = (wr - last[0]) / h;
+            let vl = (wl - last[1]) / h;
+            last = sites;
+            let w = params.weights;
+            cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact
+                + params.speed_weight * (dot(vr, vr) + dot(vl, vl));
+            if record && (t + 1u) % skip == 0u {
+                let at = (pair_index * params.horizon + control) * 6u;
+                paths[at] = wr.x; paths[at + 1u] = wr.y; paths[at + 2u] = wr.z;
+                paths[at + 3u] = wl.x; paths[at + 4u] = wl.y; paths[at + 5u] = wl.z;
+            }
         }
     }
     // The cost still to come after the horizon, once its last step is done.
