@@ -352,9 +352,7 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
         resume: false,
         shard: Shard::ALL,
         adapter: None,
-        models: ["bodygen", "distance", "linh", "paramh"]
-            .map(String::from)
-            .to_vec(),
+        models: bodygen::experiment::run::MODELS.map(String::from).to_vec(),
         progress: false,
     };
     let experiment = Experiment::load(s(&exp)).expect("tiny.toml");

@@ -259,7 +259,10 @@ fn split_dispatches_give_the_same_results() {
     batch.control_skip = 4;
     let held: RolloutOutput = kernel.run(&ctx, &setup, &batch, None).expect("whole");
     for steps in [7, 1] {
-        let split = Split { rollouts: 13, steps };
+        let split = Split {
+            rollouts: 13,
+            steps,
+        };
         let out = kernel
             .run(&ctx, &setup, &batch, Some(split))
             .expect("split");

@@ -368,15 +368,24 @@ def test_the_streams_bodygen_is_infers_where_a_window_ends(scene, reach):
 # ---- run, read_results, fit ------------------------------------------------
 
 
-def test_run_and_read_results(tmp_path):
+def standing_trials(tmp_path, targets, models=""):
+    """Experiment 1's standing trials of the male actor to `targets`,
+    synthesised, and an experiment file of just them (stops at 35 and 65 %;
+    `models`: a TOML `[models]` table, or nothing for the defaults)."""
     recordings = tmp_path / "recordings"
-    trials = "standing-male-t01,standing-male-t05,standing-male-t09"
+    trials = ",".join(f"standing-male-t{t:02d}" for t in targets)
     bodygen.cli("synth", "--experiment", "exp1", "--trials", trials, "--out", str(recordings))
-    experiment = tmp_path / "tiny.toml"
+    experiment = tmp_path / "small.toml"
     experiment.write_text(
-        'name = "tiny"\ndescription = "three standing trials"\nstops = [0.35, 0.65]\n'
-        '[targets]\nlayout = "fixed"\n[[conditions]]\nenvironment = "standing"\nactors = ["male"]\ntargets = [1, 5, 9]\n'
+        'name = "small"\nstops = [0.35, 0.65]\n[targets]\nlayout = "fixed"\n'
+        '[[conditions]]\nenvironment = "standing"\nactors = ["male"]\n'
+        f"targets = {list(targets)}\n" + models
     )
+    return experiment, recordings
+
+
+def test_run_and_read_results(tmp_path):
+    experiment, recordings = standing_trials(tmp_path, [1, 5, 9])
     out = tmp_path / "results"
     report = bodygen.run(str(experiment), recordings, out, models=["distance", "linh"], progress=False)
     assert report["computed"] == 3
@@ -406,15 +415,11 @@ def test_ctrl_c_stops_a_run_and_resume_goes_on(tmp_path):
     import _thread
     import threading
 
-    recordings = tmp_path / "recordings"
-    trials = "standing-male-t02,standing-male-t09,standing-male-t14"
-    bodygen.cli("synth", "--experiment", "exp1", "--trials", trials, "--out", str(recordings))
-    experiment = tmp_path / "small.toml"
-    experiment.write_text(
-        'name = "small"\nstops = [0.35, 0.65]\n[targets]\nlayout = "fixed"\n'
-        '[[conditions]]\nenvironment = "standing"\nactors = ["male"]\ntargets = [2, 9, 14]\n'
+    experiment, recordings = standing_trials(
+        tmp_path,
+        [2, 9, 14],
         "[models]\nbodygen_samples = 8\nbodygen_horizon = 4\nbodygen_runs = 1\nbodygen_iterations = 1\n"
-        "bodygen_q = [8]\nbodygen_value = false\n"
+        "bodygen_q = [8]\nbodygen_value = false\n",
     )
     out = tmp_path / "results"
     # Ctrl-C half a second in: while the first trial is planned (a trial of

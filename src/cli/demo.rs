@@ -122,9 +122,7 @@ impl DemoArgs {
             resume: true,
             shard: Shard::ALL,
             adapter: None,
-            models: ["bodygen", "distance", "linh", "paramh"]
-                .map(String::from)
-                .to_vec(),
+            models: crate::experiment::run::MODELS.map(String::from).to_vec(),
             progress: false,
         };
         crate::experiment::run::run(&exp, &options)?;

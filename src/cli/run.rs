@@ -30,11 +30,7 @@ pub struct RunArgs {
     #[arg(long, default_value = "1/1")]
     shard: String,
     /// Models, comma-separated: bodygen, distance, linh, paramh.
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "bodygen,distance,linh,paramh"
-    )]
+    #[arg(long, value_delimiter = ',', default_values = crate::experiment::run::MODELS)]
     models: Vec<String>,
     /// GPU adapter (substring of its name).
     #[arg(long)]

@@ -504,13 +504,20 @@ fn compute(
     }))
 }
 
+/// The models an experiment runs: BodyGen and the three heuristics, by the
+/// names `RunOptions::models` takes.
+pub const MODELS: [&str; 4] = ["bodygen", "distance", "linh", "paramh"];
+
 /// Runs `experiment` as `options` say.
 pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, Error> {
-    let known = ["bodygen", "distance", "linh", "paramh"];
-    if let Some(m) = options.models.iter().find(|m| !known.contains(&m.as_str())) {
+    if let Some(m) = options
+        .models
+        .iter()
+        .find(|m| !MODELS.contains(&m.as_str()))
+    {
         return Err(Error::Invalid(format!(
             "no model \"{m}\": use {}",
-            known.join(", ")
+            MODELS.join(", ")
         )));
     }
     crate::io::refuse_inputs("--out", &options.out, [options.recordings.as_path()])?;
@@ -602,8 +609,9 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
 }
 
 /// What an interrupted run says: the trial it was on, how many of the run's
-/// trials are finished (written, or there from before), where, and how to go
-/// on. The trial it was on left nothing behind.
+/// trials are finished (written now, there from before, or dropped by the
+/// layout, as a resumed run drops them again), where, and how to go on.
+/// The trial it was on left nothing behind.
 fn interrupted(out: &Path, trial: &Trial, report: &RunReport, trials: usize) -> Error {
     let finished = report.computed + report.skipped + report.dropped.len();
     Error::Interrupted(format!(

@@ -485,15 +485,19 @@ impl RolloutKernel {
 
     /// Steps per dispatch this adapter can run: llvmpipe stops every loop of
     /// an invocation once all its loops together have iterated 65535 times
-    /// (Mesa's `LP_MAX_TGSI_LOOP_ITERATIONS`). The specialised kernel loops
-    /// once per step and, per step, at most once per contact pair near a box
-    /// and once more, and 25 times per such pair (the search along a
-    /// capsule), so there the horizon is cut to stay well inside that;
-    /// elsewhere it runs in one go.
+    /// (Mesa's `LP_MAX_TGSI_LOOP_ITERATIONS`). Per physics step the
+    /// specialised kernel loops at most once for the step, once for its
+    /// control interval, and in the contacts once per pair near a box and
+    /// once more, each of those passes with up to 25 of the search along a
+    /// capsule (a loop runs a first pass even with every lane masked), so
+    /// there the horizon is cut to stay well inside that; elsewhere it runs
+    /// in one go.
     pub fn max_steps_per_dispatch(ctx: &GpuContext, setup: &RolloutSetup) -> u32 {
         let software = ctx.info.driver.to_lowercase().contains("llvmpipe")
             || ctx.info.name.to_lowercase().contains("llvmpipe");
-        let per_step = 2 + 26 * setup.sizes.npair as u32;
+        let npair = setup.sizes.npair as u32;
+        let contacts = if npair > 0 { 26 * (npair + 1) } else { 0 };
+        let per_step = 2 + contacts;
         if software {
             (40_000 / per_step).max(1)
         } else {
