@@ -394,12 +394,11 @@ fn dof_mask(dofs: &[usize]) -> String {
     format!("{}u", dofs.iter().fold(0u32, |m, &j| m | 1 << j))
 }
 
-/// `var near`: a bit per pair whose primitive's bounding sphere (centre,
-/// radius plus half-length) reaches its box's bound: the box's world
-/// axis-aligned bounding box for a box of the world, its bounding sphere for
-/// a box on a body. Both are looser than the pair's own first test, which
-/// the loop's body repeats, so the pairs left out are pairs that test would
-/// leave out too.
+/// `var near`: a bit per pair whose primitive can reach its box: for a box
+/// of the world, the two world axis-aligned bounding boxes overlap; for a
+/// box on a body, the primitive's bounding sphere (centre, radius plus
+/// half-length) reaches the box's. Both hold wherever the two touch, so a
+/// pair left out has no force; the loop's body tests the pair itself.
 fn near_pairs(w: &mut Writer, t: &Target, shapes: &Shapes) {
     for (g, &i) in shapes.prims.iter().enumerate() {
         let pair = &t.model.pairs[i];
@@ -408,6 +407,19 @@ fn near_pairs(w: &mut Writer, t: &Target, shapes: &Shapes) {
             "let center_p{g} = xpos[{pb}] + xmat[{pb}] * {};",
             v3(pair.prim_pos)
         ));
+        // Half-extent of the primitive's world AABB (a capsule's core
+        // segment ± its radius; the radius is added with the slack below).
+        if pair.prim_axis[3] > 0.0 {
+            w.line(format!(
+                "let axis_p{g} = xmat[{pb}] * {} * {};",
+                v3(pair.prim_axis),
+                f(pair.prim_axis[3])
+            ));
+            w.line(format!("let span_p{g} = abs(axis_p{g});"));
+        } else {
+            w.line(format!("let axis_p{g} = vec3<f32>(0.0);"));
+            w.line(format!("let span_p{g} = vec3<f32>(0.0);"));
+        }
     }
     for (b, &i) in shapes.boxes.iter().enumerate() {
         let pair = &t.model.pairs[i];
@@ -441,9 +453,10 @@ fn near_pairs(w: &mut Writer, t: &Target, shapes: &Shapes) {
         // 10 µm of slack for the rounding of the bounds in f32.
         let bound = pair.prim_pos[3] + pair.prim_axis[3] + 1e-5;
         let reaches = if pair.topo[1] == 0 {
+            // The two AABBs overlap.
             format!(
-                "all(abs(center_p{g} - center_b{b}) <= extent_b{b} + vec3<f32>({}))",
-                f(bound)
+                "all(abs(center_p{g} - center_b{b}) <= extent_b{b} + span_p{g} + vec3<f32>({}))",
+                f(pair.prim_pos[3] + 1e-5)
             )
         } else {
             let half = pair.box_half;
@@ -485,8 +498,7 @@ fn gather_pair(w: &mut Writer, t: &Target, shapes: &Shapes) {
         let pair = &t.model.pairs[shapes.prims[g]];
         let pb = pair.topo[0] as usize;
         set(w, first, "center_p", format!("center_p{g}"));
-        set(w, first, "m_p", format!("xmat[{pb}]"));
-        set(w, first, "axis_dir", v3(pair.prim_axis));
+        set(w, first, "axis", format!("axis_p{g}"));
         set(w, first, "radius", f(pair.prim_pos[3]));
         set(w, first, "reach", f(pair.prim_axis[3]));
         set(w, first, "vel_pw", format!("cvel_w[{pb}]"));
@@ -532,7 +544,6 @@ fn contact_pair(w: &mut Writer, shapes: &Shapes) {
     let early_out = |w: &mut Writer, condition: &str| {
         w.block(format!("if {condition}"), |w| w.line("continue;"))
     };
-    w.line("let axis = m_p * axis_dir * reach;");
     w.line("let a = center_p - axis;");
     w.line("let e = center_p + axis;");
     w.line("let to_box = transpose(rot);");
