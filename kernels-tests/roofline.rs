@@ -2,7 +2,7 @@
 //! (`gpu::flops`) on hand-counted code, the peak kernel and the rollout
 //! kernel's step; and the peak measured on the device.
 
-use bodygen::gpu::flops::{Counter, rollout_step};
+use bodygen::gpu::flops::{Bound, Counter, rollout_step};
 use bodygen::gpu::rollout::RolloutSetup;
 use bodygen::scene::Scene;
 
@@ -63,6 +63,43 @@ fn g(x: f32, n: u32) -> f32 {
         (got.flops, got.unresolved_loops),
         (1, 1),
         "a loop of unknown length is counted once and said"
+    );
+}
+
+/// The least and the most of data-dependent code, counted by hand: the
+/// least takes an `if`'s cheaper side and a loop's first early `break`
+/// (nothing near: every pass leaves at its bound), the most neither.
+#[test]
+fn the_least_stops_at_a_loops_first_early_break() {
+    let source = r#"
+const N: u32 = 4u;
+fn h(x: f32, near: u32) -> f32 {
+    var s = x + 1.0;                          // 1
+    for (var i = 0u; i < N; i++) {
+        s = s * x;                            // 1: before the break
+        if ((near >> i) & 1u) == 0u {
+            break;
+        }
+        { s = sqrt(s) + x * x; }              // 3, in a nested block
+    }
+    if (s > 0.0) {
+        s = s * 2.0;                          // 1: the cheaper side
+    } else {
+        s = s / x + x * x;                    // 3: the costlier side
+    }
+    return s;
+}
+"#;
+    let (module, info) =
+        bodygen::gpu::shaders::validate_source("test", source).expect("valid WGSL");
+    let least = Counter::with_bound(&module, &info, Bound::Least)
+        .function("h")
+        .expect("counted");
+    let most = Counter::new(&module, &info).function("h").expect("counted");
+    assert_eq!((least.flops, least.unresolved_loops), (1 + 1 + 1, 0));
+    assert_eq!(
+        (most.flops, most.unresolved_loops),
+        (1 + 4 * (1 + 3) + 3, 0)
     );
 }
 

@@ -357,15 +357,19 @@ impl Shapes {
             )
         };
         let (mut prims, mut boxes, mut of_pair) = (Vec::new(), Vec::new(), Vec::new());
+        // Where in `firsts` the first pair `alike` pair i is, adding i if none is.
+        fn first_alike(firsts: &mut Vec<usize>, i: usize, alike: impl Fn(usize) -> bool) -> usize {
+            match firsts.iter().position(|&j| alike(j)) {
+                Some(k) => k,
+                None => {
+                    firsts.push(i);
+                    firsts.len() - 1
+                }
+            }
+        }
         for (i, pair) in pairs.iter().enumerate() {
-            let find = |list: &mut Vec<usize>, same: &dyn Fn(usize) -> bool| {
-                list.iter().position(|&j| same(j)).unwrap_or_else(|| {
-                    list.push(i);
-                    list.len() - 1
-                })
-            };
-            let g = find(&mut prims, &|j| prim_key(&pairs[j]) == prim_key(pair));
-            let b = find(&mut boxes, &|j| box_key(&pairs[j]) == box_key(pair));
+            let g = first_alike(&mut prims, i, |j| prim_key(&pairs[j]) == prim_key(pair));
+            let b = first_alike(&mut boxes, i, |j| box_key(&pairs[j]) == box_key(pair));
             of_pair.push((g, b));
         }
         let moving_boxes = pairs.iter().any(|p| p.topo[1] != 0);
@@ -572,6 +576,8 @@ fn contact_pair(w: &mut Writer, shapes: &Shapes) {
     w.line("total += force;");
     w.line("let moment = cross(point, normal);");
     // The normal Jacobian row: + along the primitive's chain, − along the box's.
+    // `0.0 + row` is the old per-pair code's `var jac = 0.0; jac += row`
+    // written as one select, so that its rounding (and the plans) stay the same.
     for &j in &shapes.dofs {
         let row = format!("dot(cdof_w[{j}], moment) + dot(cdof_v[{j}], normal)");
         w.line(format!(
