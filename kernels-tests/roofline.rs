@@ -9,10 +9,10 @@ use bodygen::scene::Scene;
 mod support;
 use support::device;
 
-fn count(source: &str, function: &str) -> bodygen::gpu::flops::Flops {
+fn count(source: &str, function: &str, bound: Bound) -> bodygen::gpu::flops::Flops {
     let (module, info) =
         bodygen::gpu::shaders::validate_source("test", source).expect("valid WGSL");
-    Counter::new(&module, &info)
+    Counter::with_bound(&module, &info, bound)
         .function(function)
         .expect("counted")
 }
@@ -48,7 +48,7 @@ fn f(x: f32, v: vec3<f32>, m: mat3x3<f32>, k: i32) -> f32 {
     return n + f32(i2);                       // 1
 }
 "#;
-    let got = count(source, "f");
+    let got = count(source, "f", Bound::Most);
     assert_eq!(got.unresolved_loops, 0);
     assert_eq!(got.flops, 2 + 2 + 15 + 9 + 13 + 10 + 12 + 4 + 1);
     let unknown = r#"
@@ -58,7 +58,7 @@ fn g(x: f32, n: u32) -> f32 {
     return s;
 }
 "#;
-    let got = count(unknown, "g");
+    let got = count(unknown, "g", Bound::Most);
     assert_eq!(
         (got.flops, got.unresolved_loops),
         (1, 1),
@@ -90,12 +90,10 @@ fn h(x: f32, near: u32) -> f32 {
     return s;
 }
 "#;
-    let (module, info) =
-        bodygen::gpu::shaders::validate_source("test", source).expect("valid WGSL");
-    let least = Counter::with_bound(&module, &info, Bound::Least)
-        .function("h")
-        .expect("counted");
-    let most = Counter::new(&module, &info).function("h").expect("counted");
+    let (least, most) = (
+        count(source, "h", Bound::Least),
+        count(source, "h", Bound::Most),
+    );
     assert_eq!((least.flops, least.unresolved_loops), (1 + 1 + 1, 0));
     assert_eq!(
         (most.flops, most.unresolved_loops),
