@@ -622,3 +622,168 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `bodygen pool` of two runs with distinct seeds is one run of all their
+/// planner runs: each evidence row holds the two runs' mean and sd, BodyGen's
+/// posteriors are the pooled rows' own, everything that draws nothing is the
+/// runs'; `agreement` compares the pool with a plain run of as many runs. A
+/// seed in both, other settings, a trial missing from one, and an --out
+/// among the inputs are refused before anything is written.
+#[test]
+fn pooled_runs_of_distinct_seeds_are_one_run_of_all_their_runs() {
+    use bodygen::experiment::run::{read_settings, read_trials};
+    use bodygen::inference::evidence::posterior;
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("pool");
+    let rec = dir.join("recordings");
+    std::fs::create_dir_all(&rec).expect("dir");
+    recordings(&rec, &[2, 9]);
+    let tiny = TINY.replace("[2, 5, 9, 14, 17]", "[2, 9]");
+    let run = |name: &str, seed: u32, runs: u32| {
+        let exp = dir.join(format!("{name}.toml"));
+        let text = tiny.replace(
+            "bodygen_runs = 2",
+            &format!("bodygen_runs = {runs}\nbodygen_seed = {seed}"),
+        );
+        std::fs::write(&exp, text).expect("toml");
+        let out = dir.join(name);
+        let o = run_experiment(&exp, &rec, &out, &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let a = run("a", 3, 1);
+    let b = run("b", 4, 1);
+    let pooled = dir.join("pooled");
+    let o = bodygen(&["pool", "--out", s(&pooled), s(&a), s(&b)]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{said}");
+    assert!(
+        said.contains("pooled 2 trial(s) from BodyGen seeds 3 (1 runs), 4 (1 runs)"),
+        "{said}"
+    );
+
+    let settings = read_settings(&pooled).expect("run.json");
+    assert_eq!(settings.experiment.models.bodygen_runs, 2);
+    let seeds: Vec<(u32, u32)> = settings.draws().iter().map(|d| (d.seed, d.runs)).collect();
+    assert_eq!(seeds, vec![(3, 1), (4, 1)]);
+    let trials = |d: &Path| read_trials(d, &read_settings(d).expect("settings")).expect("trials");
+    let (ta, tb, tp) = (trials(&a), trials(&b), trials(&pooled));
+    assert_eq!(tp.len(), 2);
+    let mut moved = 0;
+    for ((x, y), p) in ta.iter().zip(&tb).zip(&tp) {
+        assert_eq!(p.evidence.len(), x.evidence.len());
+        for ((ex, ey), ep) in x.evidence.iter().zip(&y.evidence).zip(&p.evidence) {
+            assert_eq!(
+                (ep.q, ep.start, ep.frames, ep.goal),
+                (ex.q, ex.start, ex.frames, ex.goal)
+            );
+            assert!(
+                (ep.mean - (ex.mean + ey.mean) / 2.0).abs() < 1e-15,
+                "{ep:?}"
+            );
+            let sd = (ex.mean - ey.mean).abs() / 2.0_f64.sqrt();
+            assert!((ep.sd - sd).abs() < 1e-15, "{ep:?}: sd {sd}");
+        }
+        let ids: Vec<usize> = p.shown.iter().map(|(id, _)| *id).collect();
+        for ((px, py), pp) in x.posteriors.iter().zip(&y.posteriors).zip(&p.posteriors) {
+            assert_eq!((&pp.model, pp.stop), (&px.model, px.stop));
+            if pp.model == "bodygen-q8" {
+                let frame = p
+                    .stops
+                    .iter()
+                    .find(|s| s.stop == pp.stop)
+                    .expect("stop")
+                    .frame;
+                assert_eq!(
+                    pp.probabilities,
+                    posterior(&p.evidence, 8, frame, 20.0, &ids)
+                );
+                if pp.probabilities != px.probabilities && pp.probabilities != py.probabilities {
+                    moved += 1;
+                }
+            } else {
+                assert_eq!(pp.probabilities, px.probabilities, "{}", pp.model);
+                assert_eq!(px.probabilities, py.probabilities, "{}", pp.model);
+            }
+        }
+        assert_eq!(p.heuristic_evidence, x.heuristic_evidence);
+    }
+    assert!(moved > 0, "no BodyGen posterior is the pool's own");
+
+    // Against a plain run of two planner runs: comparable, no seed shared.
+    let c = run("c", 5, 2);
+    let table = dir.join("agreement.csv");
+    let o = bodygen(&["agreement", s(&pooled), s(&c), "--out", s(&table)]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && !said.contains("drew from BodyGen seed"),
+        "{said}"
+    );
+    // The pool against one of its runs is refused (other runs), and a pool
+    // against a run of a seed it holds says so.
+    let o = bodygen(&["agreement", s(&pooled), s(&a), "--out", s(&table)]);
+    assert!(!o.status.success());
+    // Copies of a results folder under other settings (what they would say;
+    // the trials are the original's).
+    let copy = |from: &Path,
+                name: &str,
+                edit: &dyn Fn(&mut bodygen::experiment::run::RunSettings)| {
+        let to = dir.join(name);
+        std::fs::create_dir_all(to.join("trials")).expect("dir");
+        for entry in std::fs::read_dir(from.join("trials")).expect("trials") {
+            let entry = entry.expect("entry");
+            std::fs::copy(entry.path(), to.join("trials").join(entry.file_name())).expect("copy");
+        }
+        let mut settings = read_settings(from).expect("settings");
+        edit(&mut settings);
+        let text = serde_json::to_string_pretty(&settings).expect("json");
+        std::fs::write(to.join("run.json"), text).expect("run.json");
+        to
+    };
+    let d = copy(&c, "d", &|s| s.experiment.models.bodygen_seed = 4);
+    let o = bodygen(&["agreement", s(&pooled), s(&d), "--out", s(&table)]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && said.contains("drew from BodyGen seed(s) 4"),
+        "{said}"
+    );
+
+    // Refused, writing nothing.
+    let refused = |args: &[&str], says: &str| {
+        let out = dir.join("refused");
+        let mut all = vec!["pool", "--out", s(&out)];
+        all.extend(args);
+        let o = bodygen(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
+        assert!(!out.join("run.json").exists(), "{args:?} wrote run.json");
+    };
+    refused(&[s(&a), s(&pooled)], "both hold BodyGen seed 3");
+    refused(&[s(&b), s(&d)], "both hold BodyGen seed 4");
+    let wide = copy(&b, "wide", &|s| {
+        s.experiment.models.bodygen_seed = 7;
+        s.experiment.models.bodygen_samples = 16;
+    });
+    refused(&[s(&a), s(&wide)], "different settings");
+    let half = copy(&b, "half", &|s| s.experiment.models.bodygen_seed = 8);
+    std::fs::remove_file(half.join("trials/standing-male-t09.json")).expect("remove");
+    refused(&[s(&a), s(&half)], "trial standing-male-t09 is finished in");
+    refused(&[s(&a)], "pool two or more runs");
+    let o = bodygen(&["pool", "--out", s(&a), s(&a), s(&b)]);
+    assert!(
+        !o.status.success()
+            && String::from_utf8_lossy(&o.stderr).contains("one of the command's inputs"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Pooling again into the same folder writes nothing new.
+    let o = bodygen(&["pool", "--out", s(&pooled), s(&a), s(&b)]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && said.contains("pooled 0 trial(s)"),
+        "{said}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

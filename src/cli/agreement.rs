@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::Error;
-use crate::experiment::agreement::agreement;
+use crate::experiment::agreement::{agreement, shared_seeds};
 use crate::io::write_file;
 use crate::report::agreement::{csv, describe};
 
@@ -26,6 +26,14 @@ impl AgreementArgs {
     /// Compares the runs, writes the table, and says one line per condition and model.
     pub fn run(self) -> Result<(), Error> {
         let (rows, unmatched) = agreement(&self.first, &self.second)?;
+        let shared = shared_seeds(&self.first, &self.second)?;
+        if !shared.is_empty() {
+            let list: Vec<String> = shared.iter().map(u32::to_string).collect();
+            eprintln!(
+                "note: both runs drew from BodyGen seed(s) {}: BodyGen's agreement is partly a draw's with itself",
+                list.join(", ")
+            );
+        }
         write_file(&self.out, csv(&rows)?.as_bytes())?;
         if unmatched > 0 {
             eprintln!("note: {unmatched} trial(s) finished in only one of the runs are left out");

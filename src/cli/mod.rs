@@ -57,6 +57,9 @@ enum Command {
     Run(run::RunArgs),
     /// Joins the results folders of the shards of one run into one.
     Merge(run::MergeArgs),
+    /// Pools BodyGen's evidence of whole runs that differ only in its seed
+    /// (and runs) into one results folder, as one run of all their planner runs.
+    Pool(run::PoolArgs),
     /// How two runs that differ only in BodyGen's seed agree: per condition ×
     /// stop × model, the same most probable target, r of the log-posteriors,
     /// the mean total-variation distance.
@@ -88,6 +91,7 @@ impl Command {
             Command::TrainValue(args) => args.run(),
             Command::Run(args) => args.run(),
             Command::Merge(args) => args.run(),
+            Command::Pool(args) => args.run(),
             Command::Agreement(args) => args.run(),
             Command::Observers(args) => args.run(),
             Command::Fit(args) => args.run(),

@@ -1,6 +1,7 @@
-//! `bodygen run` and `bodygen merge`: an experiment over a folder of
-//! recordings (whole, or one shard of it), and the shards' results joined,
-//! each followed by the run's tables and figures.
+//! `bodygen run`, `bodygen merge` and `bodygen pool`: an experiment over a
+//! folder of recordings (whole, or one shard of it), the shards' results
+//! joined, and the BodyGen evidence of runs with distinct seeds pooled, each
+//! followed by the run's tables and figures.
 
 use std::path::PathBuf;
 
@@ -8,6 +9,7 @@ use clap::Args;
 
 use crate::error::Error;
 use crate::experiment::Experiment;
+use crate::experiment::pool::pool;
 use crate::experiment::run::{RunOptions, RunSettings, Shard, merge, run};
 use crate::report::{results::write_tables, trend::describe};
 
@@ -109,6 +111,39 @@ impl MergeArgs {
             self.out.display()
         );
         eprintln!("{trend}");
+        Ok(())
+    }
+}
+
+/// `bodygen pool`'s flags.
+#[derive(Args, Debug)]
+pub struct PoolArgs {
+    /// The pooled results folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// The runs' results folders (whole runs of one experiment and settings,
+    /// each with its own `bodygen_seed`).
+    #[arg(required = true)]
+    runs: Vec<PathBuf>,
+}
+
+impl PoolArgs {
+    /// Pools the runs into `--out` and writes the tables and figures.
+    pub fn run(self) -> Result<(), Error> {
+        let (n, settings) = pool(&self.out, &self.runs)?;
+        let steps = write_tables(&self.out, &settings)?;
+        let seeds: Vec<String> = settings
+            .pooled
+            .iter()
+            .map(|d| format!("{} ({} runs)", d.seed, d.runs))
+            .collect();
+        eprintln!(
+            "pooled {n} trial(s) from BodyGen seeds {} into {}: {} runs a window and goal",
+            seeds.join(", "),
+            self.out.display(),
+            settings.experiment.models.bodygen_runs
+        );
+        eprintln!("{}", describe(&settings.experiment, &steps));
         Ok(())
     }
 }

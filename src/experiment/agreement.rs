@@ -45,13 +45,28 @@ fn argmax(p: &[f64]) -> usize {
         .fold(0, |best, (i, &v)| if v > p[best] { i } else { best })
 }
 
-/// A run's settings with BodyGen's seed (and the experiment's description,
-/// words for people) left out: what two runs must share to be compared.
+/// A run's settings with BodyGen's seed (or the seeds of a pool) and the
+/// experiment's description (words for people) left out: what two runs must
+/// share to be compared.
 fn comparable(settings: &RunSettings) -> RunSettings {
     let mut s = settings.clone();
     s.experiment.models.bodygen_seed = 0;
     s.experiment.description.clear();
+    s.pooled.clear();
     s
+}
+
+/// The BodyGen seeds that the runs in results folders `a` and `b` both drew
+/// from: their agreement is then partly that of a draw with itself.
+pub fn shared_seeds(a: &Path, b: &Path) -> Result<Vec<u32>, Error> {
+    let (sa, sb) = (read_settings(a)?, read_settings(b)?);
+    let theirs: Vec<u32> = sb.draws().iter().map(|d| d.seed).collect();
+    Ok(sa
+        .draws()
+        .iter()
+        .map(|d| d.seed)
+        .filter(|s| theirs.contains(s))
+        .collect())
 }
 
 /// How the runs in results folders `a` and `b` agree, per condition × stop ×

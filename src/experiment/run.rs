@@ -109,6 +109,20 @@ pub struct RunSettings {
     /// for a whole run or a complete merge.
     #[serde(default)]
     pub shard: Option<[usize; 2]>,
+    /// The runs `bodygen pool` pooled into this folder, each one's BodyGen
+    /// seed and runs (the experiment's `bodygen_runs` is their sum, its
+    /// `bodygen_seed` the first's); empty for a folder that one run made.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub pooled: Vec<Draw>,
+}
+
+/// One run's BodyGen draw: its seed, and how many planner runs it made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Draw {
+    /// `bodygen_seed`.
+    pub seed: u32,
+    /// `bodygen_runs`.
+    pub runs: u32,
 }
 
 impl RunSettings {
@@ -119,6 +133,20 @@ impl RunSettings {
             experiment: experiment.clone(),
             models: models.to_vec(),
             shard: None,
+            pooled: Vec::new(),
+        }
+    }
+
+    /// The draws BodyGen's evidence in this folder comes from: the pooled
+    /// runs, or the one run that made it.
+    pub fn draws(&self) -> Vec<Draw> {
+        if self.pooled.is_empty() {
+            vec![Draw {
+                seed: self.experiment.models.bodygen_seed,
+                runs: self.experiment.models.bodygen_runs,
+            }]
+        } else {
+            self.pooled.clone()
         }
     }
 
@@ -228,7 +256,7 @@ pub struct RunReport {
     pub seconds: f64,
 }
 
-fn trial_path(out: &Path, name: &str) -> PathBuf {
+pub(super) fn trial_path(out: &Path, name: &str) -> PathBuf {
     out.join("trials").join(format!("{name}.json"))
 }
 
@@ -245,7 +273,7 @@ pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
 }
 
 /// Writes `run.json`, or checks that the one there matches.
-fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<(), Error> {
+pub(super) fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<(), Error> {
     let path = out.join("run.json");
     let text = serde_json::to_string_pretty(settings).map_err(|e| {
         Error::Invalid(format!(
@@ -256,8 +284,13 @@ fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<(), Error> 
     if path.exists() {
         let there = read_settings(out)?;
         if &there != settings {
+            let pooled = if there.pooled.is_empty() {
+                String::new()
+            } else {
+                format!(", pooled from {} runs by bodygen pool", there.pooled.len())
+            };
             return Err(Error::Invalid(format!(
-                "{} holds results of other settings (experiment {} with models {}); use another --out",
+                "{} holds results of other settings (experiment {} with models {}{pooled}); use another --out",
                 out.display(),
                 there.experiment.name,
                 there.models.join(",")
