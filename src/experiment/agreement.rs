@@ -48,7 +48,7 @@ fn argmax(p: &[f64]) -> usize {
 /// A run's settings with BodyGen's seed (or the seeds of a pool) and the
 /// experiment's description (words for people) left out: what two runs must
 /// share to be compared.
-fn comparable(settings: &RunSettings) -> RunSettings {
+pub(super) fn comparable(settings: &RunSettings) -> RunSettings {
     let mut s = settings.clone();
     s.experiment.models.bodygen_seed = 0;
     s.experiment.description.clear();

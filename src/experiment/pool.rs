@@ -22,6 +22,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use super::agreement::comparable;
 use super::run::{Draw, RunSettings, TrialResult, claim, read_settings, read_trials, trial_path};
 use crate::error::Error;
 use crate::inference::Evidence;
@@ -63,11 +64,8 @@ pub fn pool_runs(parts: &[Runs]) -> Runs {
 /// What runs of one experiment must share to be pooled: everything but
 /// BodyGen's seed and runs (and the description, words for people).
 fn poolable(settings: &RunSettings) -> RunSettings {
-    let mut s = settings.clone();
-    s.experiment.models.bodygen_seed = 0;
+    let mut s = comparable(settings);
     s.experiment.models.bodygen_runs = 0;
-    s.experiment.description.clear();
-    s.pooled.clear();
     s
 }
 
