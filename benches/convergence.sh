@@ -49,24 +49,7 @@ if [ -z "${SETTINGS:-}" ]; then
   "$bodygen" synth --experiment exp1 --out "$work/stimuli" >/dev/null
   for seed in $(seq 1 "$seeds"); do
     toml="$work/seed$seed.toml"
-    {
-      echo 'name = "exp1"'
-      echo 'description = "Experiment 1, run once per BodyGen seed"'
-      echo 'stops = [0.2, 0.35, 0.5, 0.65, 0.8]'
-      echo '[targets]'
-      echo 'layout = "fixed"'
-      for env in standing sitting obstacle; do
-        if [ "$condition" = all ] || [ "$condition" = "$env" ]; then
-          echo '[[conditions]]'
-          echo "environment = \"$env\""
-          echo 'actors = ["male", "female"]'
-          if [ -n "${TARGETS:-}" ]; then echo "targets = [$TARGETS]"; fi
-        fi
-      done
-      echo '[models]'
-      echo "bodygen_seed = $seed"
-      echo "${MODELS:-}"
-    } >"$toml"
+    "$root/benches/seed_experiment.sh" "$condition" "$seed" >"$toml"
     start=$(date +%s)
     "$bodygen" run --experiment "$toml" --recordings "$work/stimuli" --out "$work/seed$seed" \
       --resume "${adapter[@]}" 2>"$work/seed$seed.log"
