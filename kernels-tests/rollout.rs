@@ -49,7 +49,6 @@ fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
         seed: 1234,
         weights: [1.0, 0.5, 0.01, 0.001],
         speed_weight: 0.02,
-        acceleration_weight: 1e-5,
         path_sample: Some(0),
         final_states: true,
         control_skip: 1,
@@ -350,7 +349,6 @@ fn the_speed_cost_sums_both_wrists_squared_speeds() {
     let mut batch = batch(model, &scene.targets);
     batch.weights = [0.0; 4];
     batch.speed_weight = 0.25;
-    batch.acceleration_weight = 0.0;
     let h = model.options.timestep;
     let sites = [
         model.site_id("wrist_r").expect("wrist_r"),
@@ -396,100 +394,6 @@ fn the_speed_cost_sums_both_wrists_squared_speeds() {
             assert!(
                 (cost - by_hand).abs() <= 2e-3 * by_hand,
                 "{what} pair {pair}: cost {cost}, by hand {by_hand}"
-            );
-        }
-    }
-}
-
-/// The acceleration term by hand: with only p6 set, the noise-free
-/// rollout's cost is p6 × Σ over physics steps of every joint's squared
-/// acceleration, read here as the change of its velocity from the state
-/// after one step to the state after the next (rollouts of 1, 2, …, H steps,
-/// their final states); on the device as on the mirror. Added to the other
-/// terms it adds that much.
-#[test]
-fn the_acceleration_cost_sums_the_joints_squared_accelerations() {
-    let (scene, setup) = setup("standing");
-    let model = &scene.model;
-    let mut full = batch(model, &scene.targets);
-    let (nv, nu, steps) = (model.nv(), model.nu(), full.horizon as usize);
-    let pairs = full.starts.len() / (2 * nv) * full.goals.len();
-    let h = model.options.timestep;
-    let ctx = device();
-    let kernel = ctx
-        .as_ref()
-        .map(|ctx| RolloutKernel::new(ctx, &setup).unwrap_or_else(|e| panic!("{e}")));
-    let run = |batch: &RolloutBatch| -> Vec<(&str, RolloutOutput)> {
-        let mut out = vec![("mirror", setup.mirror(batch, Split::WHOLE).expect("mirror"))];
-        if let (Some(ctx), Some(kernel)) = (&ctx, &kernel) {
-            let gpu = kernel
-                .run(ctx, &setup, batch, None)
-                .unwrap_or_else(|e| panic!("{e}"));
-            out.push(("device", gpu));
-        }
-        out
-    };
-    // The states after each step, noise-free sample, per backend and pair.
-    let mut velocities: Vec<Vec<Vec<f32>>> = Vec::new();
-    for t in 1..=steps {
-        let mut short = full.clone();
-        short.horizon = t as u32;
-        short.nominal = (0..pairs)
-            .flat_map(|p| full.nominal[p * steps * nu..][..t * nu].iter().copied())
-            .collect();
-        for (b, (_, out)) in run(&short).into_iter().enumerate() {
-            if velocities.len() <= b {
-                velocities.push(vec![Vec::new(); pairs]);
-            }
-            for (pair, v) in velocities[b].iter_mut().enumerate() {
-                let rollout = pair * short.samples as usize;
-                v.extend_from_slice(&out.finals[(rollout * 2 + 1) * nv..][..nv]);
-            }
-        }
-    }
-    full.weights = [0.0; 4];
-    full.speed_weight = 0.0;
-    full.acceleration_weight = 1e-3;
-    let alone = run(&full);
-    let mut others = full.clone();
-    others.weights = [1.0, 0.5, 0.01, 0.001];
-    others.speed_weight = 0.02;
-    let mut without = others.clone();
-    without.acceleration_weight = 0.0;
-    others.acceleration_weight = full.acceleration_weight;
-    let (with_others, without_it) = (run(&others), run(&without));
-    for (b, (what, out)) in alone.iter().enumerate() {
-        for pair in 0..pairs {
-            let item = pair / full.goals.len();
-            let start = &full.starts[item * 2 * nv + nv..][..nv];
-            let v = &velocities[b][pair];
-            let mut by_hand = 0.0_f64;
-            for t in 0..steps {
-                let before = if t == 0 {
-                    start
-                } else {
-                    &v[(t - 1) * nv..][..nv]
-                };
-                for (now, was) in v[t * nv..][..nv].iter().zip(before) {
-                    by_hand += ((f64::from(*now) - f64::from(*was)) / h).powi(2);
-                }
-            }
-            by_hand *= f64::from(full.acceleration_weight);
-            let rollout = pair * full.samples as usize;
-            let cost = f64::from(out.costs[rollout]);
-            assert!(
-                by_hand > 0.01,
-                "{what} pair {pair}: the joints hardly accelerate ({by_hand})"
-            );
-            assert!(
-                (cost - by_hand).abs() <= 2e-3 * by_hand,
-                "{what} pair {pair}: cost {cost}, by hand {by_hand}"
-            );
-            let added = f64::from(with_others[b].1.costs[rollout])
-                - f64::from(without_it[b].1.costs[rollout]);
-            assert!(
-                (added - cost).abs() <= 2e-3 * cost + 1e-3,
-                "{what} pair {pair}: adds {added} to the other terms, alone {cost}"
             );
         }
     }
@@ -652,7 +556,6 @@ fn a_box_on_a_body_matches_the_mirror() {
     // Contact cost only: a rollout costs something only where it touches.
     batch.weights = [0.0, 0.0, 0.0, 1.0];
     batch.speed_weight = 0.0;
-    batch.acceleration_weight = 0.0;
     let cpu = setup.mirror(&batch, Split::WHOLE).expect("mirror");
     let touching = cpu.costs.iter().filter(|&&c| c > 0.0).count();
     eprintln!("{touching} of {} rollouts touch", cpu.costs.len());

@@ -92,7 +92,6 @@ fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
         seed: 4321,
         weights: [1.0, 0.5, 0.01, 0.001],
         speed_weight: 0.02,
-        acceleration_weight: 1e-5,
         path_sample: Some(0),
         final_states: true,
         control_skip: 1,
@@ -252,7 +251,6 @@ fn the_batch_exercises_contacts_and_the_value() {
         );
         batch.weights = [0.0, 0.0, 0.0, 1.0];
         batch.speed_weight = 0.0;
-        batch.acceleration_weight = 0.0;
         let contact = plain.mirror(&batch, SPLIT).expect("mirror");
         let touching = contact.costs.iter().filter(|&&c| c > 0.0).count();
         eprintln!(

@@ -486,18 +486,14 @@ fn site_positions() -> mat3x3<f32> {
 // end specialize
 
 // specialize: integrate
-// Semi-implicit Euler with the accelerations in qfrc; clears qfrc for the next
-// step. Returns the accelerations' sum of squares (for the p6 cost).
-fn integrate() -> f32 {
+// Semi-implicit Euler with the accelerations in qfrc; clears qfrc for the next step.
+fn integrate() {
     let h = params.timestep;
-    var acceleration = 0.0;
     for (var j = 0u; j < NV; j++) {
-        acceleration += qfrc[j] * qfrc[j];
         qvel[j] += h * qfrc[j];
         qpos[j] += h * qvel[j];
         qfrc[j] = 0.0;
     }
-    return acceleration;
 }
 // end specialize
 
@@ -637,7 +633,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 contact = contacts();
             }
             solve();
-            let acceleration = integrate();
+            integrate();
             kinematics();
             let sites = site_positions();
             let wr = sites[0];
@@ -650,9 +646,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             let w = params.weights;
             cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact
                 + params.speed_weight * (dot(vr, vr) + dot(vl, vl));
-            // Not weight × acceleration alone: at p6 0 a blown-up rollout
-            // keeps the cost it had, rather than 0 × ∞ = NaN.
-            cost += select(0.0, params.acceleration_weight * acceleration, params.acceleration_weight > 0.0);
             if record && (t + 1u) % skip == 0u {
                 let at = (pair_index * params.horizon + control) * 6u;
                 paths[at] = wr.x; paths[at + 1u] = wr.y; paths[at + 2u] = wr.z;

@@ -7,8 +7,7 @@
 //! the kernel's CPU mirror (the same f32 arithmetic, step for step), and the
 //! f64 CPU reference of [`crate::dynamics`], which is what the kernel is
 //! checked against. The reference has no planner cost: the cost is the
-//! kernel's own (reach, head, effort, contact, speed and acceleration terms
-//! in f32), so it
+//! kernel's own (reach, head, effort, contact and speed terms in f32), so it
 //! comes from the kernel or the mirror only.
 //!
 //! Layout of every array: rollout-major, C order. A state is nv positions
@@ -53,16 +52,13 @@ impl Backend {
 
 /// The cost's weights, as the planner's: p1 (wrist distance, per m), p2
 /// (head height, per m), p3 (effort, per squared control), p4 (contact,
-/// per N), p5 (each wrist's squared speed, per (m/s)²) and p6 (the joints'
-/// squared accelerations, per (rad/s²)²), summed over steps.
+/// per N), and p5 (each wrist's squared speed, per (m/s)²), summed over steps.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CostWeights {
     /// p1–p4.
     pub weights: [f32; 4],
     /// p5.
     pub speed: f32,
-    /// p6.
-    pub acceleration: f32,
 }
 
 impl Default for CostWeights {
@@ -71,7 +67,6 @@ impl Default for CostWeights {
         CostWeights {
             weights: plan.weights,
             speed: plan.speed_weight,
-            acceleration: plan.acceleration_weight,
         }
     }
 }
@@ -179,16 +174,10 @@ impl Runner {
             }
         }
         let w = batch.weights;
-        if !w
-            .weights
-            .iter()
-            .chain([&w.speed, &w.acceleration])
-            .all(|x| x.is_finite())
-            || !batch.goal.is_finite()
-        {
+        if !w.weights.iter().chain([&w.speed]).all(|x| x.is_finite()) || !batch.goal.is_finite() {
             return Err(Error::Usage(format!(
-                "the cost's weights {:?}, speed weight {}, acceleration weight {} and goal {} must be finite",
-                w.weights, w.speed, w.acceleration, batch.goal
+                "the cost's weights {:?}, speed weight {} and goal {} must be finite",
+                w.weights, w.speed, batch.goal
             )));
         }
         Ok(())
@@ -240,7 +229,6 @@ impl Runner {
             seed: 0,
             weights: batch.weights.weights,
             speed_weight: batch.weights.speed,
-            acceleration_weight: batch.weights.acceleration,
             path_sample: batch.record_wrists.then_some(0),
             final_states: true,
             control_skip: 1,

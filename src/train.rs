@@ -209,7 +209,6 @@ fn spread_like_rollouts(
         seed: plan.seed ^ 0x5eed,
         weights: plan.weights,
         speed_weight: plan.speed_weight,
-        acceleration_weight: plan.acceleration_weight,
         path_sample: None,
         final_states: true,
         control_skip: plan.control_skip,
@@ -594,7 +593,6 @@ pub fn train(
         control_skip: config.plan.control_skip,
         weights: config.plan.weights,
         speed_weight: config.plan.speed_weight,
-        acceleration_weight: config.plan.acceleration_weight,
         covers,
         notes: training_notes(config, &report),
     };

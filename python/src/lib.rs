@@ -523,7 +523,6 @@ fn rollout<'py>(
         weights: CostWeights {
             weights,
             speed: speed_weight,
-            acceleration: 0.0,
         },
         record_wrists: wrists,
     };
@@ -584,13 +583,12 @@ fn plan_config(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PlanConfig> {
                 "noise_knots" => c.noise_knots = value.extract()?,
                 "weights" => c.weights = value.extract()?,
                 "speed_weight" => c.speed_weight = value.extract()?,
-                "acceleration_weight" => c.acceleration_weight = value.extract()?,
                 "value_weight" => c.value_weight = value.extract()?,
                 other => {
                     return Err(PyValueError::new_err(format!(
                         "plan: no setting \"{other}\"; the settings are samples, horizon, iterations, \
                          control_skip, executed, seed, noise, platform_noise, lambda_, relative_lambda, \
-                         antithetic, noise_knots, weights, speed_weight, acceleration_weight, value_weight"
+                         antithetic, noise_knots, weights, speed_weight, value_weight"
                     )));
                 }
             }
@@ -624,7 +622,6 @@ fn plan_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("noise_knots", c.noise_knots)?;
     d.set_item("weights", c.weights.map(decimal).to_vec())?;
     d.set_item("speed_weight", decimal(c.speed_weight))?;
-    d.set_item("acceleration_weight", decimal(c.acceleration_weight))?;
     d.set_item("value_weight", decimal(c.value_weight))?;
     Ok(d)
 }

@@ -61,11 +61,6 @@ struct Params {
     // (p5): what a movement pays for its speed, so the planner's reach takes
     // as long as a person's instead of as little as the distance cost allows.
     speed_weight: f32,
-    // Cost per physics step of the joints' squared accelerations, per
-    // (rad/s²)² (per (m/s²)² for a slide) (p6): a motion pays for starting and
-    // stopping, not for going on or for holding still, as in the
-    // minimum-torque-change and minimum-jerk accounts of reaching.
-    acceleration_weight: f32,
     // Seconds; contact N/m and N·s/m; limit 1/s² and 1/s.
     timestep: f32,
     contact_k: f32,

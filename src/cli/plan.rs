@@ -79,10 +79,6 @@ pub struct PlanArgs {
     /// Cost p5 per physics step of each wrist's squared speed, per (m/s)².
     #[arg(long, default_value_t = PlanConfig::default().speed_weight)]
     speed_weight: f32,
-    /// Cost p6 per physics step of the joints' squared accelerations, per
-    /// (rad/s²)² (per (m/s²)² for a slide).
-    #[arg(long, default_value_t = PlanConfig::default().acceleration_weight)]
-    acceleration_weight: f32,
     /// Runs per target, each with its own noise: the one whose executed
     /// reach cost least is kept (MPPI is local; which route it commits to
     /// moves with the noise).
@@ -125,7 +121,6 @@ impl TryFrom<&PlanArgs> for PlanConfig {
         Ok(PlanConfig {
             weights,
             speed_weight: args.speed_weight,
-            acceleration_weight: args.acceleration_weight,
             noise: args.noise,
             platform_noise: args.platform_noise,
             lambda: args.lambda,

@@ -34,10 +34,6 @@ pub struct TrainValueArgs {
     /// speed, per (m/s)² (the value is the cost to go under it).
     #[arg(long, default_value_t = crate::planner::PlanConfig::default().speed_weight)]
     speed_weight: f32,
-    /// The planner's cost p6 per physics step of the joints' squared
-    /// accelerations, per (rad/s²)².
-    #[arg(long, default_value_t = crate::planner::PlanConfig::default().acceleration_weight)]
-    acceleration_weight: f32,
     /// Seed of samples, weights and noise.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -60,7 +56,6 @@ impl From<&TrainValueArgs> for TrainConfig {
             seed: args.seed,
             plan: crate::planner::PlanConfig {
                 speed_weight: args.speed_weight,
-                acceleration_weight: args.acceleration_weight,
                 ..TrainConfig::default().plan
             },
             ..Default::default()

@@ -199,9 +199,6 @@ pub struct Models {
     /// BodyGen's cost per physics step of each wrist's squared speed, per
     /// (m/s)² ([`crate::planner::PlanConfig::speed_weight`]).
     pub bodygen_speed_weight: f32,
-    /// BodyGen's cost per physics step of the joints' squared accelerations,
-    /// per (rad/s²)² ([`crate::planner::PlanConfig::acceleration_weight`]).
-    pub bodygen_acceleration_weight: f32,
     /// The value ensembles BodyGen's planners add at the horizon's end.
     pub bodygen_value: ValueSetting,
     /// How planned paths meet the observed frames (`matched` or `clock`).
@@ -243,7 +240,6 @@ impl Default for Models {
             bodygen_relative_lambda: b.plan.relative_lambda.unwrap_or(0.0),
             bodygen_weights: b.plan.weights,
             bodygen_speed_weight: b.plan.speed_weight,
-            bodygen_acceleration_weight: b.plan.acceleration_weight,
             bodygen_value: ValueSetting::Shipped(true),
             bodygen_timing: b.timing,
             bodygen_clock_scale: b.clock_scale,
@@ -336,12 +332,6 @@ impl Models {
                 "bodygen_speed_weight = {p5}: not a weight (finite, ≥ 0)"
             ));
         }
-        let p6 = self.bodygen_acceleration_weight;
-        if !(p6.is_finite() && p6 >= 0.0) {
-            return Err(format!(
-                "bodygen_acceleration_weight = {p6}: not a weight (finite, ≥ 0)"
-            ));
-        }
         Ok(())
     }
 
@@ -388,7 +378,6 @@ impl Models {
                     .then_some(self.bodygen_relative_lambda),
                 weights: self.bodygen_weights,
                 speed_weight: self.bodygen_speed_weight,
-                acceleration_weight: self.bodygen_acceleration_weight,
                 antithetic: self.bodygen_antithetic,
                 ..b.plan
             },

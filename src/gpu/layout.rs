@@ -62,8 +62,6 @@ pub struct Params {
     pub noise_knots: u32,
     /// Cost per physics step of each wrist's squared speed, per (m/s)² (p5).
     pub speed_weight: f32,
-    /// Cost per physics step of the joints' squared accelerations (p6).
-    pub acceleration_weight: f32,
     pub timestep: f32,
     pub contact_k: f32,
     pub contact_c: f32,
@@ -72,8 +70,6 @@ pub struct Params {
     pub table_height: f32,
     pub value_kappa: f32,
     pub value_weight: f32,
-    /// WGSL aligns `gravity` to 16 bytes.
-    pub _align: [u32; 3],
     pub gravity: [f32; 4],
     pub weights: [f32; 4],
     pub wrist_r_pos: [f32; 4],
@@ -357,7 +353,7 @@ mod tests {
         }
         let host = [
             fields!(Params; rollout_offset, rollout_count, horizon, samples, goals, nbody, nv, nu, npair, flags,
-                path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, control_skip, value_members, noise_pair_offset, noise_share, antithetic, noise_knots, speed_weight, acceleration_weight, timestep, contact_k, contact_c,
+                path_sample, seed, wrist_r_body, wrist_l_body, head_body, step_offset, steps, control_skip, value_members, noise_pair_offset, noise_share, antithetic, noise_knots, speed_weight, timestep, contact_k, contact_c,
                 limit_k, limit_b, table_height, value_kappa, value_weight, gravity, weights, wrist_r_pos, wrist_l_pos, head_pos, wall_top, wall_normal, wall_along),
             fields!(GpuBody; pos_mass, quat, com, inertia0, inertia1, inertia2, topo),
             fields!(GpuJoint; pos, axis, limits, params, topo),

@@ -41,9 +41,6 @@ pub struct RolloutBatch {
     pub weights: [f32; 4],
     /// Cost p5 per physics step of each wrist's squared speed, per (m/s)².
     pub speed_weight: f32,
-    /// Cost p6 per physics step of the joints' squared accelerations, per
-    /// (rad/s²)² (per (m/s²)² for a slide).
-    pub acceleration_weight: f32,
     /// The sample that runs noise-free and whose wrist paths are recorded.
     pub path_sample: Option<u32>,
     /// Whether to read back every rollout's final state.
@@ -237,7 +234,6 @@ impl RolloutSetup {
         p.seed = batch.seed;
         p.weights = batch.weights;
         p.speed_weight = batch.speed_weight;
-        p.acceleration_weight = batch.acceleration_weight;
         p.path_sample = batch.path_sample.unwrap_or(NONE);
         p.control_skip = batch.control_skip.max(1);
         if batch.starts_per_pair {

@@ -74,7 +74,6 @@ pub(super) fn rollout_params(
     p.seed = seed;
     p.weights = config.weights;
     p.speed_weight = config.speed_weight;
-    p.acceleration_weight = config.acceleration_weight;
     p.path_sample = 0;
     p.control_skip = config.control_skip.max(1);
     p.flags |= FLAG_STARTS_PER_PAIR;

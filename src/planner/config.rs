@@ -45,13 +45,6 @@ pub struct PlanConfig {
     /// effort costs (the arm stops short before it slows); paying for speed
     /// too makes the planner trade time against it, as a person does.
     pub speed_weight: f32,
-    /// p6: cost per physics step of the joints' squared accelerations, per
-    /// (rad/s²)² (per (m/s²)² for the platform's slides). Unlike p5 it
-    /// charges a motion's starts and stops, not its going on or holding
-    /// still (the minimum-torque-change and minimum-jerk accounts of
-    /// reaching: Uno, Kawato & Suzuki 1989; Flash & Hogan 1985), so a reach
-    /// is slowed without a price on being under way far from the goal.
-    pub acceleration_weight: f32,
     /// q: executed controls.
     pub executed: u32,
     /// Seed of the noise.
@@ -97,7 +90,6 @@ impl Default for PlanConfig {
             iterations: 1,
             weights: [5.0, 0.1, 0.001, 0.0005],
             speed_weight: 0.0,
-            acceleration_weight: 0.0,
             executed: 10,
             seed: 1,
             value_weight: 1.0,
@@ -184,13 +176,6 @@ impl PlanConfig {
             (
                 !(self.speed_weight >= 0.0 && self.speed_weight.is_finite()),
                 format!("speed weight {} (finite, at least 0)", self.speed_weight),
-            ),
-            (
-                !(self.acceleration_weight >= 0.0 && self.acceleration_weight.is_finite()),
-                format!(
-                    "acceleration weight {} (finite, at least 0)",
-                    self.acceleration_weight
-                ),
             ),
             (
                 !(self.noise >= 0.0 && self.noise.is_finite()),

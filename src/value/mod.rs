@@ -114,8 +114,6 @@ pub struct ValueMeta {
     pub weights: [f32; 4],
     /// p5, the cost of the wrists' squared speed (0 in files written before it existed).
     pub speed_weight: f32,
-    /// p6, the cost of the joints' squared accelerations (0 in files written before it existed).
-    pub acceleration_weight: f32,
     /// Controls after the horizon that the value covers (fitted rounds × horizon).
     pub covers: u32,
     /// Everything else worth keeping (seed, sizes, held-out errors), as text.
@@ -343,10 +341,6 @@ impl ValueEnsemble {
                 meta.weights.map(|w| w.to_string()).join(","),
             ),
             ("speed_weight".into(), meta.speed_weight.to_string()),
-            (
-                "acceleration_weight".into(),
-                meta.acceleration_weight.to_string(),
-            ),
             ("kappa".into(), self.kappa.to_string()),
             (
                 "features".into(),
@@ -422,21 +416,6 @@ impl ValueEnsemble {
                 .and_then(|v| v.parse().ok())
                 .ok_or_else(|| bad(format!("metadata {key} is missing or not a number")))
         };
-        // A weight added to the cost after some files were written: 0 where absent.
-        let weight = |key: &str| -> Result<f32, Error> {
-            match info.get(key) {
-                None => Ok(0.0),
-                Some(v) => v
-                    .parse()
-                    .ok()
-                    .filter(|w: &f32| w.is_finite() && *w >= 0.0)
-                    .ok_or_else(|| {
-                        bad(format!(
-                            "metadata {key} {v:?} is not a weight (finite, ≥ 0)"
-                        ))
-                    }),
-            }
-        };
         let weights: Vec<f32> = info
             .get("weights")
             .map(|w| w.split(',').filter_map(|x| x.parse().ok()).collect())
@@ -453,7 +432,6 @@ impl ValueEnsemble {
             "covers",
             "weights",
             "speed_weight",
-            "acceleration_weight",
             "kappa",
             "features",
         ];
@@ -483,8 +461,18 @@ impl ValueEnsemble {
                 horizon: number("horizon")?,
                 control_skip: number("control_skip")?,
                 weights,
-                speed_weight: weight("speed_weight")?,
-                acceleration_weight: weight("acceleration_weight")?,
+                speed_weight: match info.get("speed_weight") {
+                    None => 0.0,
+                    Some(v) => v
+                        .parse()
+                        .ok()
+                        .filter(|w: &f32| w.is_finite() && *w >= 0.0)
+                        .ok_or_else(|| {
+                            bad(format!(
+                                "metadata speed_weight {v:?} is not a weight (finite, ≥ 0)"
+                            ))
+                        })?,
+                },
                 covers: number("covers")?,
                 notes,
             },

@@ -564,18 +564,14 @@ pub fn reach_distance(params: &Params, wrist: Vec3, goal: Vec3) -> f32 {
     (along * along + off * off).sqrt()
 }
 
-/// Semi-implicit Euler with the accelerations in qfrc; clears qfrc for the
-/// next step. Returns the accelerations' sum of squares (for the p6 cost).
-fn integrate(k: &Bindings, s: &mut Private) -> f32 {
+/// Semi-implicit Euler with the accelerations in qfrc; clears qfrc for the next step.
+fn integrate(k: &Bindings, s: &mut Private) {
     let h = k.params.timestep;
-    let mut acceleration = 0.0;
     for j in 0..k.params.nv as usize {
-        acceleration += s.qfrc[j] * s.qfrc[j];
         s.qvel[j] += h * s.qfrc[j];
         s.qpos[j] += h * s.qvel[j];
         s.qfrc[j] = 0.0;
     }
-    acceleration
 }
 
 /// The state at `at` of `from` (start states or carried states).
@@ -639,7 +635,7 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
             contact = contacts(k, s);
         }
         solve(k, s);
-        let acceleration = integrate(k, s);
+        integrate(k, s);
         kinematics(k, s);
         let [wr, wl, head] = site_positions(k, s);
         let d = reach_distance(params, wr, goal).min(reach_distance(params, wl, goal));
@@ -651,9 +647,6 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
             + w[2] * effort
             + w[3] * contact
             + params.speed_weight * (vr.dot(vr) + vl.dot(vl));
-        if params.acceleration_weight > 0.0 {
-            cost += params.acceleration_weight * acceleration;
-        }
         if record && (t + 1) % skip == 0 {
             let at = ((pair_index * params.horizon + control) * 6) as usize;
             io.paths[at..at + 6].copy_from_slice(&[wr.x, wr.y, wr.z, wl.x, wl.y, wl.z]);

@@ -644,16 +644,13 @@ pub(super) fn solve(t: &Target) -> String {
 
 /// Semi-implicit Euler with the accelerations in `qfrc`, which it clears.
 pub(super) fn integrate(t: &Target) -> String {
-    function("fn integrate() -> f32", |w| {
+    function("fn integrate()", |w| {
         w.line("let h = params.timestep;");
-        w.line("var acceleration = 0.0;");
         for j in 0..t.sizes.nv {
-            w.line(format!("acceleration += qfrc[{j}] * qfrc[{j}];"));
             w.line(format!("qvel[{j}] += h * qfrc[{j}];"));
             w.line(format!("qpos[{j}] += h * qvel[{j}];"));
             w.line(format!("qfrc[{j}] = 0.0;"));
         }
-        w.line("return acceleration;");
     })
 }
 
