@@ -37,9 +37,6 @@ pub fn open(adapter: Option<String>) -> Result<GpuContext, Error> {
         name: adapter,
         backends: None,
     })?;
-    eprintln!("adapter: {}", describe(&ctx.info));
-    if let Some(warning) = crate::gpu::context::slow_adapter_warning(&ctx.info) {
-        eprintln!("{warning}");
-    }
+    crate::gpu::context::announce(&ctx.info);
     Ok(ctx)
 }

@@ -336,7 +336,7 @@ impl Cache<'_> {
                 name: self.adapter.clone(),
                 backends: None,
             })?;
-            eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
+            crate::gpu::context::announce(&ctx.info);
             self.ctx = Some(ctx);
         }
         Ok(self.ctx.as_ref().expect("set above"))

@@ -115,6 +115,16 @@ pub fn slow_adapter_warning(info: &wgpu::AdapterInfo) -> Option<String> {
     })
 }
 
+/// Says on stderr which adapter was opened, and warns if it is a slow one
+/// ([`slow_adapter_warning`]): every command that opens a device says it
+/// the same way, so a machine without lavapipe is noticed in a long run too.
+pub fn announce(info: &wgpu::AdapterInfo) {
+    eprintln!("adapter: {}", describe(info));
+    if let Some(warning) = slow_adapter_warning(info) {
+        eprintln!("{warning}");
+    }
+}
+
 /// One line about an adapter, for logs and `bodygen adapters`.
 pub fn describe(info: &wgpu::AdapterInfo) -> String {
     format!(

@@ -420,7 +420,7 @@ fn spawn_planner(
                 name: adapter,
                 backends: None,
             })?;
-            eprintln!("adapter: {}", crate::gpu::context::describe(&ctx.info));
+            crate::gpu::context::announce(&ctx.info);
             let planner = Planner::with_shipped_value(&ctx, &scene, &config.plan)?;
             Ok((ctx, planner))
         };
