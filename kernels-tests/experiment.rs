@@ -374,7 +374,6 @@ fn killed_resumed_and_sharded_runs_equal_one_run() {
         tables(&stopped) == reference,
         "an interrupted and resumed run differs from one run"
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// The trial files in results folder `out`.
@@ -496,7 +495,6 @@ fn end_point_and_distractor_layouts_run_end_to_end() {
         distractors.values().any(|shown| shown.len() > 1),
         "no trial shows a distractor: {distractors:?}"
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// Results folders that would mix runs are refused before anything is
@@ -620,7 +618,6 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
         std::fs::read(whole.join("run.json")).expect("whole"),
         "a complete merge's run.json is the whole run's"
     );
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// `bodygen pool` of two runs with distinct seeds is one run of all their
@@ -785,5 +782,4 @@ fn pooled_runs_of_distinct_seeds_are_one_run_of_all_their_runs() {
         o.status.success() && said.contains("pooled 0 trial(s)"),
         "{said}"
     );
-    let _ = std::fs::remove_dir_all(dir);
 }

@@ -122,7 +122,6 @@ fn safetensors_files_round_trip_and_bad_ones_are_named() {
         .expect_err("7-dof value on a 13-dof body")
         .to_string();
     assert!(err.contains("23 features") && err.contains("35"), "{err}");
-    let _ = std::fs::remove_dir_all(dir);
 }
 
 /// A small batch from two start states to three goals.

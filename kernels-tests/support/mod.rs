@@ -49,14 +49,43 @@ pub fn s(p: &Path) -> &str {
 /// A fresh, empty folder `bodygen-<name>-<pid>-<n>` in the system's temporary
 /// folder: `n` counts this process's calls, so no two calls (no two tests
 /// running in parallel, nor two test binaries) share one, whatever names they
-/// pass. A leftover of an earlier process with the same id is emptied.
-pub fn temp_dir(name: &str) -> PathBuf {
+/// pass. A leftover of an earlier process with the same id is emptied. The
+/// folder goes when the returned guard does, unless its thread is panicking:
+/// a failed test leaves what it wrote, for a look.
+pub fn temp_dir(name: &str) -> TempDir {
     static CALLS: AtomicUsize = AtomicUsize::new(0);
     let n = CALLS.fetch_add(1, Ordering::Relaxed);
     let dir = std::env::temp_dir().join(format!("bodygen-{name}-{}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
+    TempDir(dir)
+}
+
+/// A folder of [`temp_dir`], removed on drop unless the thread is panicking.
+pub struct TempDir(PathBuf);
+
+impl std::ops::Deref for TempDir {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TempDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("kept {} (the test failed)", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// Whether `BODYGEN_SKIP_GPU_TESTS=1` asks to skip the GPU tests (then says so).
