@@ -24,14 +24,6 @@ pub enum Timing {
     /// says which way the plan to each goal heads.
     #[default]
     Matched,
-    /// As matched, but over one stretch for every goal of a run: each goal's
-    /// plan is laid over the window up to the same control, the median over
-    /// the goals of the control at which a plan's wrist has gone as far as
-    /// the observed one. The planner's pace, a nuisance common to all
-    /// goals, still drops out; what differs between the goals' plans from
-    /// the same state, how fast each goes on (a plan to a near target brakes
-    /// where one to the far target behind it keeps going), counts.
-    Shared,
 }
 
 /// How the observed reach's seconds meet the planner's: the timing, and
@@ -69,7 +61,7 @@ impl Pace {
     pub fn planner_seconds(self, observed: f64) -> f64 {
         match self.timing {
             Timing::Clock => observed * self.clock_scale,
-            Timing::Matched | Timing::Shared => observed,
+            Timing::Matched => observed,
         }
     }
 
@@ -77,7 +69,7 @@ impl Pace {
     pub fn velocity_factor(self) -> f32 {
         match self.timing {
             Timing::Clock => (1.0 / self.clock_scale) as f32,
-            Timing::Matched | Timing::Shared => 1.0,
+            Timing::Matched => 1.0,
         }
     }
 }
@@ -264,19 +256,6 @@ fn resample(from: DVec3, path: &[DVec3], at: &[f64]) -> Vec<[f64; 3]> {
         .collect()
 }
 
-/// The median of `x` (the mean of the middle two of an even count).
-fn median(mut x: Vec<f64>) -> f64 {
-    x.sort_by(f64::total_cmp);
-    let n = x.len();
-    if n == 0 {
-        0.0
-    } else if n % 2 == 1 {
-        x[n / 2]
-    } else {
-        (x[n / 2 - 1] + x[n / 2]) / 2.0
-    }
-}
-
 /// Where (in controls, linearly between points) `path` (points 1, 2, …
 /// controls after `from`) first lies `reach` from `from`; its whole length
 /// if it never does. It reads the path up to that first point only, so a
@@ -392,7 +371,7 @@ impl Window {
     /// went by the frame compared last; the clock reads the whole window.
     pub fn planned_enough(&self, wrists: &[f32], timing: Timing) -> bool {
         match timing {
-            Timing::Clock | Timing::Shared => false,
+            Timing::Clock => false,
             Timing::Matched => {
                 let offset = self.planned_wrist().offset();
                 let reach = self.farthest();
@@ -441,33 +420,25 @@ impl Window {
         control_dt: f64,
     ) -> Result<Vec<Evidence>, Error> {
         let frames = self.frames();
-        let path =
-            |g: usize, r: usize| plan.wrist_path(first + r * goals.len() + g, self.planned_wrist());
-        let until = |planned: &[DVec3]| controls_to_travel(self.from, planned, self.travel());
-        // Under shared timing, each run's stretch: the median of its goals'.
-        let shared: Vec<f64> = match pace.timing {
-            Timing::Shared => (0..runs)
-                .map(|r| median((0..goals.len()).map(|g| until(&path(g, r))).collect()))
-                .collect(),
-            _ => Vec::new(),
-        };
         let mut rows = Vec::with_capacity(goals.len());
         for (g, &(id, _)) in goals.iter().enumerate() {
             let mut d = Vec::with_capacity(runs);
             for r in 0..runs {
-                let planned = path(g, r);
-                // a / last ≤ 1, so no position passes the stretch's end.
-                let last = self.at[frames - 1].max(1e-9);
-                let over = |stretch: f64| self.at.iter().map(|a| a / last * stretch).collect();
+                let pair = first + r * goals.len() + g;
+                let planned = plan.wrist_path(pair, self.planned_wrist());
                 let at: Vec<f64> = match pace.timing {
                     Timing::Clock => self
                         .at
                         .iter()
                         .map(|&t| pace.planner_seconds(t) / control_dt)
                         .collect(),
-                    // The points after `until` are never read.
-                    Timing::Matched => over(until(&planned)),
-                    Timing::Shared => over(shared[r]),
+                    Timing::Matched => {
+                        let until = controls_to_travel(self.from, &planned, self.travel());
+                        // a / last ≤ 1, so no position passes `until`: the
+                        // points after it are never read.
+                        let last = self.at[frames - 1].max(1e-9);
+                        self.at.iter().map(|a| a / last * until).collect()
+                    }
                 };
                 let planned = resample(self.from, &planned, &at);
                 d.push(crate::dtw::distance(&self.observed, &planned, None)?);
