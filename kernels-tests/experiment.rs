@@ -145,6 +145,11 @@ fn bad_experiment_files_are_named_with_their_line() {
             "bodygen_weights: -1",
             0,
         ),
+        (
+            "name = \"x\"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\ntargets = [3]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"female\", \"male\"]\n",
+            "trial standing-male-t03 is in two conditions",
+            0,
+        ),
         ("name = \"x\"\nstops = [0.2\n", "", 2),
     ];
     for (text, message, line) in cases {
@@ -618,6 +623,153 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
         std::fs::read(whole.join("run.json")).expect("whole"),
         "a complete merge's run.json is the whole run's"
     );
+    // Trial files with no run.json beside them: nothing can say what made
+    // them, so neither a merge nor a resume adopts them, and a refused merge
+    // writes no run.json.
+    let stray = dir.join("stray");
+    std::fs::create_dir_all(stray.join("trials")).expect("dir");
+    std::fs::copy(&theirs, stray.join("trials").join(name)).expect("copy");
+    refused(
+        &[&["merge", "--out", s(&stray)], &merge_all[3..]].concat(),
+        "differs",
+    );
+    assert!(
+        !stray.join("run.json").exists(),
+        "a refused merge wrote run.json"
+    );
+    std::fs::copy(
+        whole.join("trials").join(name),
+        stray.join("trials").join(name),
+    )
+    .expect("copy");
+    refused(
+        &[&["merge", "--out", s(&stray)], &merge_all[3..]].concat(),
+        "but no run.json",
+    );
+    let o = run("tiny", &stray, &["--resume"]);
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("but no run.json"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        !stray.join("run.json").exists(),
+        "a refused resume wrote run.json"
+    );
+    // Nothing writes inside a results folder it reads.
+    let settings = std::fs::read(whole.join("run.json")).expect("run.json");
+    let inside = shards[0].join("trials").join("more");
+    refused(
+        &[&["merge", "--out", s(&inside)], &merge_all[3..]].concat(),
+        "inside the results folder",
+    );
+    let (table, answers) = (whole.join("run.json"), whole.join("answers.csv"));
+    refused(
+        &["agreement", "--out", s(&table), s(&whole), s(&merged)],
+        "inside the results folder",
+    );
+    let tiny = dir.join("tiny.toml");
+    let observers = |out: &Path, truth: &Path| {
+        refused(
+            &[
+                "observers",
+                "--experiment",
+                s(&tiny),
+                "--results",
+                s(&whole),
+                "--subjects",
+                "2",
+                "--out",
+                s(out),
+                "--truth",
+                s(truth),
+            ],
+            "inside the results folder",
+        )
+    };
+    observers(&answers, &dir.join("truth.csv"));
+    observers(&dir.join("answers.csv"), &table);
+    let fine = dir.join("answers.csv");
+    let o = bodygen(&[
+        "observers",
+        "--experiment",
+        s(&tiny),
+        "--results",
+        s(&whole),
+        "--subjects",
+        "2",
+        "--mix",
+        "linh:0.5,paramh:0.5",
+        "--out",
+        s(&fine),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    refused(
+        &[
+            "fit",
+            "--results",
+            s(&whole),
+            "--responses",
+            s(&fine),
+            "--out",
+            s(&whole),
+        ],
+        "inside the results folder",
+    );
+    assert!(
+        !inside.exists() && !answers.exists(),
+        "a refused command wrote into the results"
+    );
+    assert_eq!(
+        std::fs::read(&table).expect("run.json"),
+        settings,
+        "run.json was written over"
+    );
+    // A run.json of another format is not read as this one's.
+    let older = dir.join("older");
+    std::fs::create_dir_all(&older).expect("dir");
+    let text = String::from_utf8(settings.clone()).expect("utf-8");
+    let format = text
+        .lines()
+        .find(|l| l.contains("\"format\""))
+        .expect("format line");
+    std::fs::write(
+        older.join("run.json"),
+        text.replacen(format, "  \"format\": 99,", 1),
+    )
+    .expect("write");
+    refused(
+        &[
+            "agreement",
+            "--out",
+            s(&dir.join("a.csv")),
+            s(&older),
+            s(&whole),
+        ],
+        "format 99",
+    );
+    // --models naming one twice, and recordings that are not there: refused
+    // before the --out is made.
+    let exp = dir.join("tiny.toml");
+    let twice = dir.join("twice");
+    let o = run_experiment(&exp, &rec, &twice, &["--models", "distance,distance"]);
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("names distance twice"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = run_experiment(
+        &exp,
+        &dir.join("no-recordings"),
+        &twice,
+        &["--models", "distance"],
+    );
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("no such folder"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!twice.exists(), "a refused run made its --out");
 }
 
 /// `bodygen pool` of two runs with distinct seeds is one run of all their

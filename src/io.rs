@@ -97,6 +97,55 @@ pub fn refuse_inputs<'a>(
     Ok(())
 }
 
+/// An error if `output` is one of the results `folders` or lies inside one
+/// (after links; for an output not there yet, after its nearest parent that
+/// is): a results folder is written by `bodygen run`, `merge` and `pool`
+/// alone, and a command that reads one must not write over what it holds.
+pub fn refuse_inside<'a>(
+    flag: &str,
+    output: &Path,
+    folders: impl IntoIterator<Item = &'a Path>,
+) -> Result<(), Error> {
+    let out = resolved(output);
+    for folder in folders {
+        if let Ok(f) = std::fs::canonicalize(folder)
+            && out.starts_with(&f)
+        {
+            return Err(Error::Usage(format!(
+                "{flag} {} is inside the results folder {}, which only bodygen run, merge and pool \
+                 write: choose a path outside it",
+                output.display(),
+                folder.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// `path` with its longest existing leading part resolved (links, `..`) and
+/// the rest, not there yet, applied to it as written.
+fn resolved(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let components: Vec<Component> = absolute.components().collect();
+    for split in (1..=components.len()).rev() {
+        let prefix: PathBuf = components[..split].iter().collect();
+        if let Ok(mut real) = std::fs::canonicalize(&prefix) {
+            for c in &components[split..] {
+                match c {
+                    Component::ParentDir => {
+                        real.pop();
+                    }
+                    Component::CurDir => {}
+                    other => real.push(other),
+                }
+            }
+            return real;
+        }
+    }
+    absolute
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,6 +155,21 @@ mod tests {
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).expect("dir");
         d
+    }
+
+    #[test]
+    fn an_output_inside_a_results_folder_is_refused_even_before_it_exists() {
+        let d = dir("inside");
+        let results = d.join("results");
+        std::fs::create_dir_all(results.join("trials")).expect("dir");
+        let inside = |p: &Path| refuse_inside("--out", p, [results.as_path()]).is_err();
+        assert!(inside(&results));
+        assert!(inside(&results.join("run.json")));
+        assert!(inside(&results.join("trials/new/deeper.csv")));
+        assert!(inside(&d.join("elsewhere/../results/x.csv")));
+        assert!(!inside(&d.join("results/../beside.csv")));
+        assert!(!inside(&d.join("results-2/x.csv")));
+        let _ = std::fs::remove_dir_all(&d);
     }
 
     #[test]

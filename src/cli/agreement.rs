@@ -25,6 +25,11 @@ pub struct AgreementArgs {
 impl AgreementArgs {
     /// Compares the runs, writes the table, and says one line per condition and model.
     pub fn run(self) -> Result<(), Error> {
+        crate::io::refuse_inside(
+            "--out",
+            &self.out,
+            [self.first.as_path(), self.second.as_path()],
+        )?;
         let (rows, unmatched) = agreement(&self.first, &self.second)?;
         let shared = shared_seeds(&self.first, &self.second)?;
         if !shared.is_empty() {

@@ -36,7 +36,8 @@ pub struct ObserversArgs {
     /// Answers CSV to write.
     #[arg(long)]
     out: PathBuf,
-    /// Where to write each subject's model and parameters [default: <out>.truth.csv].
+    /// Where to write each subject's model and parameters [default: beside
+    /// --out, its extension replaced by .truth.csv].
     #[arg(long)]
     truth: Option<PathBuf>,
 }
@@ -56,6 +57,15 @@ impl ObserversArgs {
             )));
         }
         let (subjects, out) = (self.subjects, self.out.as_path());
+        let truth_path = self.truth.clone().unwrap_or_else(|| default_truth(out));
+        crate::io::refuse_inside("--out", out, [self.results.as_path()])?;
+        crate::io::refuse_inside("--truth", &truth_path, [self.results.as_path()])?;
+        if truth_path == out {
+            return Err(Error::Usage(format!(
+                "--truth and --out are both {}: the answers and the subjects' models need a file each",
+                out.display()
+            )));
+        }
         if subjects == 0 {
             return Err(Error::Usage("--subjects must be at least 1".into()));
         }
@@ -63,13 +73,6 @@ impl ObserversArgs {
         let stimuli = Stimuli::load(&self.results)?;
         let (people, answers) = simulate(&stimuli, subjects, &mix, self.seed)?;
         responses::write(out, &answers)?;
-        let truth_path = self.truth.unwrap_or_else(|| default_truth(out));
-        if truth_path == out {
-            return Err(Error::Usage(format!(
-                "--truth and --out are both {}: the answers and the subjects' models need a file each",
-                out.display()
-            )));
-        }
         write_truth(&truth_path, &stimuli, &people)?;
         let counts: Vec<String> = mix
             .apportion(subjects)
@@ -130,6 +133,7 @@ impl FitArgs {
     /// to `--out`, the main figures on stderr.
     pub fn run(self) -> Result<(), Error> {
         let out = self.out.as_path();
+        crate::io::refuse_inside("--out", out, [self.results.as_path()])?;
         let t0 = std::time::Instant::now();
         let (stimuli, answers, report) = analyse_files(
             &self.results,

@@ -516,6 +516,17 @@ impl Experiment {
                 return Err(bad(format!("condition {} has no actors", c.environment)));
             }
         }
+        let trials = self.trials();
+        if let Some((_, t)) = trials
+            .iter()
+            .enumerate()
+            .find(|(i, t)| trials[..*i].iter().any(|u| u.name == t.name))
+        {
+            return Err(bad(format!(
+                "trial {} is in two conditions (environment {}, actor {}): each trial once",
+                t.name, t.environment, t.actor
+            )));
+        }
         if let TargetLayout::Distractors { min, max, .. } = self.targets
             && (min > max || max > 8)
         {

@@ -234,6 +234,7 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
         )));
     }
     crate::io::refuse_inputs("--out", out, folders.iter().map(PathBuf::as_path))?;
+    crate::io::refuse_inside("--out", out, folders.iter().map(PathBuf::as_path))?;
     let all: Vec<RunSettings> = folders
         .iter()
         .map(|d| read_settings(d))
@@ -286,9 +287,12 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
         })?;
         pooled.push((trial_path(out, name), text.into_bytes()));
     }
-    // Writes run.json only where there is none; refuses an --out of other settings.
-    std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
-    claim(out, &settings, true)?;
+    // An --out of other settings is refused before its trials are compared;
+    // run.json is written only after they have been, where there is none.
+    let claimed = out.join("run.json").exists();
+    if claimed {
+        claim(out, &settings, true)?;
+    }
     let mut writes = Vec::new();
     for (path, bytes) in pooled {
         if path.exists() {
@@ -302,6 +306,11 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
             continue;
         }
         writes.push((path, bytes));
+    }
+    if !claimed {
+        std::fs::create_dir_all(out.join("trials"))
+            .map_err(|e| Error::io(out.join("trials"), e))?;
+        claim(out, &settings, true)?;
     }
     let files = writes.len();
     for (path, bytes) in writes {

@@ -264,12 +264,30 @@ pub(super) fn trial_path(out: &Path, name: &str) -> PathBuf {
 pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
     let path = dir.join("run.json");
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    serde_json::from_str(&text).map_err(|e| {
+    let settings: RunSettings = serde_json::from_str(&text).map_err(|e| {
         Error::Invalid(format!(
             "{}: not a bodygen run.json of this version ({e})",
             path.display()
         ))
-    })
+    })?;
+    // What an experiment file must hold, a run.json must too: it is read as
+    // the settings its trials were made with.
+    if settings.format != FORMAT {
+        return Err(Error::Invalid(format!(
+            "{}: format {}, where this bodygen reads format {FORMAT}: made by another version",
+            path.display(),
+            settings.format
+        )));
+    }
+    settings.experiment.check(&path.display().to_string())?;
+    if let Some(d) = settings.pooled.iter().find(|d| d.runs == 0) {
+        return Err(Error::Invalid(format!(
+            "{}: pooled seed {} with 0 runs",
+            path.display(),
+            d.seed
+        )));
+    }
+    Ok(settings)
 }
 
 /// Writes `run.json`, or checks that the one there matches.
@@ -306,6 +324,19 @@ pub(super) fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<
             )));
         }
         return Ok(());
+    }
+    let stray = std::fs::read_dir(out.join("trials"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .find(|e| e.file_name().to_string_lossy().ends_with(".json"));
+    if let Some(entry) = stray {
+        return Err(Error::Invalid(format!(
+            "{} holds trial files ({} …) but no run.json: what made them cannot be checked; \
+             use another --out, or move them",
+            out.display(),
+            entry.path().display()
+        )));
     }
     write_file(&path, text.as_bytes())
 }
@@ -553,6 +584,23 @@ pub fn run(experiment: &Experiment, options: &RunOptions) -> Result<RunReport, E
             MODELS.join(", ")
         )));
     }
+    if let Some((_, m)) = options
+        .models
+        .iter()
+        .enumerate()
+        .find(|(i, m)| options.models[..*i].contains(m))
+    {
+        return Err(Error::Usage(format!(
+            "--models names {m} twice: name each model once"
+        )));
+    }
+    if !options.recordings.is_dir() {
+        return Err(Error::Usage(format!(
+            "--recordings {}: no such folder (make the stimuli with bodygen synth --experiment, \
+             or give the folder of the recordings)",
+            options.recordings.display()
+        )));
+    }
     crate::io::refuse_inputs("--out", &options.out, [options.recordings.as_path()])?;
     let value = experiment.models.bodygen_value.choice();
     if options.models.iter().any(|m| m == "bodygen") && matches!(value, ValueChoice::Folder(_)) {
@@ -665,6 +713,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
     let first = shards
         .first()
         .ok_or_else(|| Error::Invalid("merge: no shards given".into()))?;
+    crate::io::refuse_inside("--out", out, shards.iter().map(PathBuf::as_path))?;
     let settings = read_settings(first)?.whole();
     let mut count = None;
     let mut seen = BTreeMap::new();
@@ -743,8 +792,12 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
             missing.join(", ")
         )));
     }
-    // Writes run.json only where there is none; refuses an --out of other settings.
-    claim(out, &settings, true)?;
+    // An --out of other settings is refused before its trials are compared;
+    // run.json is written only after they have been, where there is none.
+    let claimed = out.join("run.json").exists();
+    if claimed {
+        claim(out, &settings, true)?;
+    }
     let mut files = 0;
     let mut writes = Vec::new();
     for (name, (from, bytes)) in &copies {
@@ -762,6 +815,9 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
             continue;
         }
         writes.push((target, bytes));
+    }
+    if !claimed {
+        claim(out, &settings, true)?;
     }
     std::fs::create_dir_all(out.join("trials")).map_err(|e| Error::io(out.join("trials"), e))?;
     for (target, bytes) in writes {
