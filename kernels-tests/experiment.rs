@@ -770,6 +770,56 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(!twice.exists(), "a refused run made its --out");
+    // A file that names the right trial but holds what no run writes is
+    // refused where it is read, naming the file.
+    let tampered = dir.join("tampered");
+    let o = bodygen(&["merge", "--out", s(&tampered), s(&whole)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let file = tampered.join("trials").join(name);
+    let good = std::fs::read_to_string(&file).expect("trial");
+    type Spoil = fn(&mut serde_json::Value);
+    let cases: [(&str, Spoil); 4] = [
+        ("summing to", |t| {
+            t["posteriors"][0]["probabilities"][0] = (-5.0).into()
+        }),
+        ("summing to", |t| {
+            t["posteriors"][1]["probabilities"] = serde_json::json!([1.0])
+        }),
+        ("not one", |t| {
+            t["posteriors"]
+                .as_array_mut()
+                .expect("posteriors")
+                .remove(0);
+        }),
+        ("leave out its target", |t| {
+            t["shown"] = serde_json::json!([])
+        }),
+    ];
+    for (says, spoil) in cases {
+        let mut t: serde_json::Value = serde_json::from_str(&good).expect("json");
+        spoil(&mut t);
+        std::fs::write(&file, t.to_string()).expect("write");
+        refused(
+            &[
+                "agreement",
+                "--out",
+                s(&dir.join("t.csv")),
+                s(&tampered),
+                s(&whole),
+            ],
+            says,
+        );
+        refused(
+            &[
+                "agreement",
+                "--out",
+                s(&dir.join("t.csv")),
+                s(&tampered),
+                s(&whole),
+            ],
+            s(&file),
+        );
+    }
 }
 
 /// `bodygen pool` of two runs with distinct seeds is one run of all their

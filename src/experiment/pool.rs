@@ -280,6 +280,11 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
     for (i, name) in first.iter().enumerate() {
         let these: Vec<&TrialResult> = results.iter().map(|r| &r[i]).collect();
         let trial = pool_trial(name, folders, &these, &draws, &settings)?;
+        if let Some(why) = super::run::damage(&trial, &settings) {
+            return Err(Error::Invalid(format!(
+                "pool: trial {name} pooled is not a trial result ({why}): check its folders' evidence"
+            )));
+        }
         let text = serde_json::to_string(&trial).map_err(|e| {
             Error::Invalid(format!(
                 "trial {name}: its pooled result cannot be written as JSON ({e})"

@@ -884,15 +884,106 @@ fn check_trial(
     } else {
         None
     };
-    match mismatch {
-        None => Ok(r),
-        Some(why) => Err(Error::Invalid(format!(
+    if let Some(why) = mismatch {
+        return Err(Error::Invalid(format!(
             "{}: not trial {} of this run of experiment {} ({why}); delete it, or use another --out",
             path.display(),
             trial.name,
             experiment.name
+        )));
+    }
+    match damage(&r, settings) {
+        None => Ok(r),
+        Some(why) => Err(Error::Invalid(format!(
+            "{}: {why}: not what bodygen writes; delete it and run with --resume",
+            path.display()
         ))),
     }
+}
+
+/// What in a trial file that names the right trial no run could have
+/// written: a posterior per stop and model of the run (one q of BodyGen
+/// each), each a probability per shown target that sums to 1; finite,
+/// non-negative evidence for shown goals; stops inside the recording.
+pub(super) fn damage(r: &TrialResult, settings: &RunSettings) -> Option<String> {
+    let shown: Vec<usize> = r.shown.iter().map(|(id, _)| *id).collect();
+    if shown.is_empty() || !shown.contains(&r.target) {
+        return Some(format!(
+            "its shown targets {shown:?} leave out its target {}",
+            r.target
+        ));
+    }
+    if let Some((id, p)) = r
+        .shown
+        .iter()
+        .find(|(_, p)| !p.iter().all(|x| x.is_finite()))
+    {
+        return Some(format!("shown target {id} is at {p:?}"));
+    }
+    if let Some(s) = r.stops.iter().find(|s| s.frame >= r.frames) {
+        return Some(format!(
+            "stop {} is frame {} of a {}-frame recording",
+            s.stop, s.frame, r.frames
+        ));
+    }
+    let mut expected: Vec<String> = Vec::new();
+    for m in &settings.models {
+        if m == "bodygen" {
+            expected.extend(
+                settings
+                    .experiment
+                    .models
+                    .bodygen_q
+                    .iter()
+                    .map(|q| format!("bodygen-q{q}")),
+            );
+        } else {
+            expected.push(m.clone());
+        }
+    }
+    for stop in &settings.experiment.stops {
+        for model in &expected {
+            let n = r
+                .posteriors
+                .iter()
+                .filter(|p| p.stop == *stop && &p.model == model)
+                .count();
+            if n != 1 {
+                return Some(format!("{n} posteriors of {model} at stop {stop}, not one"));
+            }
+        }
+    }
+    for p in &r.posteriors {
+        if !expected.contains(&p.model) || !settings.experiment.stops.contains(&p.stop) {
+            return Some(format!(
+                "a posterior of {} at stop {} that this run does not make",
+                p.model, p.stop
+            ));
+        }
+        let sum: f64 = p.probabilities.iter().sum();
+        if p.probabilities.len() != shown.len()
+            || !p.probabilities.iter().all(|x| (0.0..=1.0).contains(x))
+            || (sum - 1.0).abs() > 1e-6
+        {
+            return Some(format!(
+                "{}'s posterior at stop {} is {} numbers summing to {sum} for {} shown targets",
+                p.model,
+                p.stop,
+                p.probabilities.len(),
+                shown.len()
+            ));
+        }
+    }
+    if let Some(e) = r.evidence.iter().find(|e| {
+        !(e.mean.is_finite() && e.mean >= 0.0 && e.sd.is_finite() && e.sd >= 0.0)
+            || !shown.contains(&e.goal)
+    }) {
+        return Some(format!(
+            "evidence row (q {}, window {}, goal {}) has mean {} and sd {}",
+            e.q, e.start, e.goal, e.mean, e.sd
+        ));
+    }
+    None
 }
 
 /// Reads every finished trial of `out`, in the experiment's order.

@@ -53,14 +53,21 @@ impl BodyGen<'_> {
     }
 }
 
-/// Stops must be fractions of a recording, 0 to 1 (checked before any work).
+/// Stops must be fractions of a recording, 0 to 1, increasing (checked before any work).
 pub fn check_stops(stops: &[f64]) -> Result<(), Error> {
-    match stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
-        Some(bad) => Err(Error::Usage(format!(
+    if let Some(bad) = stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+        return Err(Error::Usage(format!(
             "stop {bad} is not a fraction of the recording (0 to 1)"
-        ))),
-        None => Ok(()),
+        )));
     }
+    // As an experiment's: each row of the table once, in the recording's order.
+    if let Some(w) = stops.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(Error::Usage(format!(
+            "stops must increase: {} then {}",
+            w[0], w[1]
+        )));
+    }
+    Ok(())
 }
 
 /// One model's probability of one target at one stop: a row of `bodygen
