@@ -975,8 +975,8 @@ pub(super) fn damage(r: &TrialResult, settings: &RunSettings) -> Option<String> 
         }
     }
     if let Some(e) = r.evidence.iter().find(|e| {
-        !(e.mean.is_finite() && e.mean >= 0.0 && e.sd.is_finite() && e.sd >= 0.0)
-            || !shown.contains(&e.goal)
+        let fine = e.mean.is_finite() && e.mean >= 0.0 && e.sd.is_finite() && e.sd >= 0.0;
+        !(fine && shown.contains(&e.goal))
     }) {
         return Some(format!(
             "evidence row (q {}, window {}, goal {}) has mean {} and sd {}",
