@@ -78,9 +78,10 @@ pub fn agreement(a: &Path, b: &Path) -> Result<(Vec<Agreement>, usize), Error> {
     let (sa, sb) = (read_settings(a)?, read_settings(b)?);
     if comparable(&sa) != comparable(&sb) {
         return Err(Error::Invalid(format!(
-            "{} and {} hold runs of different settings (beyond BodyGen's seed): compare two runs of one experiment with the same models",
+            "{} and {} hold runs of different settings (beyond BodyGen's seed; {}): compare two runs of one experiment with the same models",
             a.display(),
-            b.display()
+            b.display(),
+            super::run::first_difference(&comparable(&sa), &comparable(&sb))
         )));
     }
     let (ta, tb) = (read_trials(a, &sa)?, read_trials(b, &sb)?);
@@ -182,7 +183,7 @@ mod tests {
                 actor: t.actor.clone(),
                 target: t.target,
                 shown: vec![(1, [0.0; 3]), (2, [0.1, 0.0, 0.0]), (3, [0.2, 0.0, 0.0])],
-                frames: 0,
+                frames: 10,
                 ik_rms: 0.0,
                 stops: vec![crate::experiment::run::Stop {
                     fraction: 0.5,
@@ -243,7 +244,12 @@ mod tests {
         let json = serde_json::to_string_pretty(&settings).expect("json");
         crate::io::write_file(&b.join("run.json"), json.as_bytes()).expect("run.json");
         let e = agreement(&a, &b).expect_err("other settings");
-        assert!(format!("{e}").contains("different settings"), "{e}");
+        let runs = settings.experiment.models.bodygen_runs;
+        let says = format!("experiment.models.bodygen_runs: {}, not {runs}", runs - 1);
+        assert!(
+            format!("{e}").contains("different settings") && format!("{e}").contains(&says),
+            "{e}"
+        );
     }
 
     #[test]

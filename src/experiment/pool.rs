@@ -98,9 +98,10 @@ fn pooled_settings(folders: &[PathBuf], all: &[RunSettings]) -> Result<RunSettin
         }
         if poolable(s) != poolable(first) {
             return Err(Error::Invalid(format!(
-                "{} and {} hold runs of different settings (beyond BodyGen's seed and runs): only runs of one experiment, models and settings pool",
+                "{} and {} hold runs of different settings (beyond BodyGen's seed and runs; {}): only runs of one experiment, models and settings pool",
                 folders[0].display(),
-                dir.display()
+                dir.display(),
+                super::run::first_difference(&poolable(first), &poolable(s))
             )));
         }
         for d in s.draws() {

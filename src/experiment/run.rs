@@ -290,6 +290,38 @@ pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
     Ok(settings)
 }
 
+/// Where two settings first differ, as `field: a, not b` (the field's path
+/// in `run.json`), for an error that says what is other; empty if they do
+/// not.
+pub(super) fn first_difference(a: &RunSettings, b: &RunSettings) -> String {
+    fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value) -> Option<String> {
+        use serde_json::Value;
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                keys.into_iter().find_map(|k| {
+                    let (u, v) = (
+                        x.get(k).unwrap_or(&Value::Null),
+                        y.get(k).unwrap_or(&Value::Null),
+                    );
+                    let at = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    walk(&at, u, v)
+                })
+            }
+            _ if a == b => None,
+            _ => Some(format!("{path}: {a}, not {b}")),
+        }
+    }
+    let value = |s: &RunSettings| serde_json::to_value(s).unwrap_or_default();
+    walk("", &value(a), &value(b)).unwrap_or_default()
+}
+
 /// Writes `run.json`, or checks that the one there matches.
 pub(super) fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<(), Error> {
     let path = out.join("run.json");
@@ -308,10 +340,11 @@ pub(super) fn claim(out: &Path, settings: &RunSettings, resume: bool) -> Result<
                 format!(", pooled from {} runs by bodygen pool", there.pooled.len())
             };
             return Err(Error::Invalid(format!(
-                "{} holds results of other settings (experiment {} with models {}{pooled}); use another --out",
+                "{} holds results of other settings (experiment {} with models {}{pooled}; {}); use another --out",
                 out.display(),
                 there.experiment.name,
-                there.models.join(",")
+                there.models.join(","),
+                first_difference(&there, settings)
             )));
         }
         let any = std::fs::read_dir(out.join("trials"))
@@ -728,9 +761,10 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(usize, RunSettings), Err
         let s = read_settings(dir)?;
         if s.whole() != settings {
             return Err(Error::Invalid(format!(
-                "{} was run with other settings than {}; only shards of one run merge",
+                "{} was run with other settings than {} ({}); only shards of one run merge",
                 dir.display(),
-                first.display()
+                first.display(),
+                first_difference(&s.whole(), &settings)
             )));
         }
         let [index, n] = s.shard.unwrap_or([1, 1]);
