@@ -134,4 +134,31 @@ fn compact_file_errors_name_the_line() {
         ),
         other => panic!("expected a located CSV error, got {other:?}"),
     }
+    // A header with a misspelt joint, one column short, one too many: the
+    // error names the column.
+    let header = text.lines().next().expect("header").to_string();
+    let body: Vec<&str> = text.lines().skip(1).collect();
+    let columns: Vec<&str> = header.split(',').collect();
+    let misspelt = header.replacen("r_wrist.x", "r_wristy.x", 1);
+    let short = columns[..columns.len() - 1].join(",");
+    let long = format!("{header},extra");
+    for (bad, says) in [
+        (
+            misspelt.as_str(),
+            "is \"r_wristy.x\", where \"r_wrist.x\" belongs".to_string(),
+        ),
+        (
+            short.as_str(),
+            format!("ends after {} columns", columns.len() - 1),
+        ),
+        (long.as_str(), "(\"extra\") is one too many".to_string()),
+    ] {
+        std::fs::write(&path, format!("{bad}\n{}", body.join("\n"))).expect("write");
+        match Recording::load(&path, None) {
+            Err(Error::Csv { line, message, .. }) => {
+                assert!(line == 1 && message.contains(&says), "{line}: {message}")
+            }
+            other => panic!("expected a located CSV error, got {other:?}"),
+        }
+    }
 }

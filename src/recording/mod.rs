@@ -379,13 +379,24 @@ impl Recording {
             .map_err(|e| err(1, format!("cannot read the header: {e}")))?
             .clone();
         let expected = compact_header();
-        if header.iter().collect::<Vec<_>>()
-            != expected.iter().map(String::as_str).collect::<Vec<_>>()
-        {
+        let given: Vec<&str> = header.iter().collect();
+        if given != expected.iter().map(String::as_str).collect::<Vec<_>>() {
+            // The first column that is not where the format puts it.
+            let at = given
+                .iter()
+                .zip(&expected)
+                .position(|(g, e)| g != e)
+                .unwrap_or(given.len().min(expected.len()));
+            let what = match (given.get(at), expected.get(at)) {
+                (Some(g), Some(e)) => format!("column {} is {g:?}, where {e:?} belongs", at + 1),
+                (None, Some(e)) => format!("it ends after {at} columns, before {e:?}"),
+                (Some(g), None) => format!("column {} ({g:?}) is one too many", at + 1),
+                (None, None) => String::new(),
+            };
             return Err(err(
                 1,
                 format!(
-                    "the header is not bodygen's compact recording header ({} …)",
+                    "the header is not bodygen's compact recording header ({} …): {what}",
                     expected[..4].join(",")
                 ),
             ));
