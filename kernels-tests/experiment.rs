@@ -150,6 +150,11 @@ fn bad_experiment_files_are_named_with_their_line() {
             "trial standing-male-t03 is in two conditions",
             0,
         ),
+        (
+            "name = \"x\"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n[models]\nbodygen_value = 3\n",
+            "bodygen_value takes true",
+            7,
+        ),
         ("name = \"x\"\nstops = [0.2\n", "", 2),
     ];
     for (text, message, line) in cases {

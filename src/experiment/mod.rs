@@ -128,13 +128,33 @@ pub const MAX_FRAMES: usize = 300;
 /// scene of the experiment, as `scenes/values` does: values trained for other
 /// planner settings (`bodygen train-value --speed-weight`, other weights)
 /// without rebuilding the binary.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum ValueSetting {
     /// The shipped ensembles (`true`) or none (`false`).
     Shipped(bool),
     /// A folder of `<actor>-<environment>.safetensors` files.
     Folder(std::path::PathBuf),
+}
+
+impl<'de> Deserialize<'de> for ValueSetting {
+    /// As the derived untagged form, with an error that says what it takes
+    /// (the derived one names only the Rust type).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<ValueSetting, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Given {
+            Shipped(bool),
+            Folder(std::path::PathBuf),
+        }
+        match Given::deserialize(d) {
+            Ok(Given::Shipped(b)) => Ok(ValueSetting::Shipped(b)),
+            Ok(Given::Folder(f)) => Ok(ValueSetting::Folder(f)),
+            Err(_) => Err(serde::de::Error::custom(
+                "bodygen_value takes true (the shipped value ensembles), false (none) or a folder's path",
+            )),
+        }
+    }
 }
 
 impl ValueSetting {
