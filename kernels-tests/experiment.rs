@@ -155,6 +155,11 @@ fn bad_experiment_files_are_named_with_their_line() {
             "bodygen_value takes true",
             7,
         ),
+        (
+            "name = \" \"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
+            "needs a name",
+            0,
+        ),
         ("name = \"x\"\nstops = [0.2\n", "", 2),
     ];
     for (text, message, line) in cases {
@@ -721,6 +726,35 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
         ],
         "inside the results folder",
     );
+    // A truth file must name each subject once, with a temperature and a rate.
+    let truth = dir.join("answers.truth.csv");
+    let good_truth = std::fs::read_to_string(&truth).expect("truth");
+    let rows: Vec<&str> = good_truth.lines().collect();
+    let fit_out = dir.join("fit");
+    for (text, says) in [
+        (format!("{}\n", rows[0]), "no subjects"),
+        (
+            format!("{}\n{}\n", good_truth.trim_end(), rows[1]),
+            "listed twice",
+        ),
+    ] {
+        std::fs::write(&truth, text).expect("truth");
+        refused(
+            &[
+                "fit",
+                "--results",
+                s(&whole),
+                "--responses",
+                s(&fine),
+                "--truth",
+                s(&truth),
+                "--out",
+                s(&fit_out),
+            ],
+            says,
+        );
+    }
+    std::fs::write(&truth, &good_truth).expect("truth");
     assert!(
         !inside.exists() && !answers.exists(),
         "a refused command wrote into the results"

@@ -467,6 +467,11 @@ impl Experiment {
 
     fn check(&self, what: &str) -> Result<(), Error> {
         let bad = |m: String| Error::Invalid(format!("experiment {what}: {m}"));
+        if self.name.trim().is_empty() {
+            return Err(bad(
+                "name = \"\": an experiment needs a name (its trial files carry it)".into(),
+            ));
+        }
         if let Some(s) = self.stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
             return Err(bad(format!(
                 "stop {s} is not a fraction of a recording (0 to 1)"

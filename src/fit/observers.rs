@@ -256,15 +256,30 @@ pub fn read_truth(path: &std::path::Path, stimuli: &Stimuli) -> Result<Vec<Subje
                 .parse()
                 .map_err(|_| bad(format!("\"{}\" is not a number", &row[k])))
         };
+        let (beta, lapse) = (num(5)?, num(6)?);
+        if !(beta.is_finite() && beta > 0.0) {
+            return Err(bad(format!(
+                "beta {beta} is not a temperature (finite, above 0)"
+            )));
+        }
+        if !(0.0..=1.0).contains(&lapse) {
+            return Err(bad(format!("lapse {lapse} is not a rate (0 to 1)")));
+        }
+        if out.iter().any(|s: &Subject| s.name == row[0]) {
+            return Err(bad(format!("subject {} is listed twice", &row[0])));
+        }
         out.push(Subject {
             name: row[0].to_string(),
             family,
-            params: Params {
-                grid,
-                beta: num(5)?,
-                lapse: num(6)?,
-            },
+            params: Params { grid, beta, lapse },
         });
+    }
+    if out.is_empty() {
+        return Err(crate::trajectory::csv_error(
+            path,
+            1,
+            "no subjects: the truth file names none (write it with bodygen observers)".into(),
+        ));
     }
     Ok(out)
 }
