@@ -26,7 +26,11 @@ fn the_builtin_experiments_parse_and_list_their_trials() {
     assert_eq!(e1.stops, vec![0.2, 0.35, 0.5, 0.65, 0.8]);
     assert_eq!(e1.trials()[0].name, "standing-male-t01");
     let e2 = Experiment::load("exp2").expect("exp2");
-    assert_eq!(e2.targets, TargetLayout::EndPoints);
+    assert_eq!(e2.targets, TargetLayout::EndPoints {});
+    // run.json holds the layout as it always has.
+    let json = |l: &TargetLayout| serde_json::to_string(l).expect("json");
+    assert_eq!(json(&TargetLayout::default()), r#"{"layout":"fixed"}"#);
+    assert_eq!(json(&e2.targets), r#"{"layout":"end-points"}"#);
     let sitting = e2
         .conditions
         .iter()
@@ -158,6 +162,11 @@ fn bad_experiment_files_are_named_with_their_line() {
         (
             "name = \" \"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
             "needs a name",
+            0,
+        ),
+        (
+            "name = \"x\"\nstops = [0.2]\n[targets]\nlayout = \"fixed\"\nseed = 3\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
+            "unknown field",
             0,
         ),
         ("name = \"x\"\nstops = [0.2\n", "", 2),

@@ -53,7 +53,7 @@ fn experiment() -> Experiment {
                 stop_shift: 0.0,
             })
             .collect(),
-        targets: TargetLayout::Fixed,
+        targets: TargetLayout::Fixed {},
         models: Models {
             bodygen_samples: 32,
             bodygen_runs: 2,

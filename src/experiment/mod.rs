@@ -82,14 +82,16 @@ pub struct Condition {
 }
 
 /// Which targets a trial shows.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "layout", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum TargetLayout {
-    /// The environment's 18 targets.
-    #[default]
-    Fixed,
+    /// The environment's 18 targets. (Empty braces rather than a unit
+    /// variant: serde lets a unit variant of a tagged enum ignore fields it
+    /// does not know, and `layout = "fixed"` with a `seed` is a mistake to
+    /// say.)
+    Fixed {},
     /// Targets moved to the actor's wrist end-points; off-table ones dropped.
-    EndPoints,
+    EndPoints {},
     /// The true target and `min`–`max` non-adjacent distractors per trial.
     Distractors {
         /// Fewest distractors.
@@ -102,6 +104,12 @@ pub enum TargetLayout {
         #[serde(default)]
         positions: Positions,
     },
+}
+
+impl Default for TargetLayout {
+    fn default() -> TargetLayout {
+        TargetLayout::Fixed {}
+    }
 }
 
 /// Where a layout's targets are.

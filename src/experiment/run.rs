@@ -427,7 +427,7 @@ impl Cache<'_> {
     fn shown(&mut self, trial: &Trial) -> Result<Shown, Error> {
         let scene = self.scene(&trial.environment, &trial.actor)?.clone();
         match self.experiment.targets {
-            TargetLayout::Fixed => Ok(fixed_targets(&scene)),
+            TargetLayout::Fixed {} => Ok(fixed_targets(&scene)),
             TargetLayout::Distractors {
                 min,
                 max,
@@ -443,7 +443,7 @@ impl Cache<'_> {
                     .filter_map(|t| all.get(&t).map(|&p| (t, p)))
                     .collect())
             }
-            TargetLayout::EndPoints => self.end_point_layout(&scene, trial),
+            TargetLayout::EndPoints {} => self.end_point_layout(&scene, trial),
         }
     }
 
