@@ -129,7 +129,7 @@ impl Stimuli {
         let trials = read_trials(results, &settings)?;
         if trials.is_empty() {
             return Err(Error::Invalid(format!(
-                "{}: no finished trials to fit",
+                "{}: no finished trials here yet (bodygen run, or run --resume, finishes them)",
                 results.display()
             )));
         }
