@@ -414,24 +414,43 @@ def test_ctrl_c_stops_a_run_and_resume_goes_on(tmp_path):
     says how many trials are finished, and a resumed run finishes them."""
     import _thread
     import threading
+    import time
 
     experiment, recordings = standing_trials(
         tmp_path,
-        [2, 9, 14],
+        [2, 5, 9, 11, 14, 17],
         "[models]\nbodygen_samples = 8\nbodygen_horizon = 4\nbodygen_runs = 1\nbodygen_iterations = 1\n"
         "bodygen_q = [8]\nbodygen_value = false\n",
     )
     out = tmp_path / "results"
-    # Ctrl-C half a second in: while the first trial is planned (a trial of
-    # BodyGen's takes seconds on lavapipe, the device's set-up more).
-    threading.Timer(0.5, _thread.interrupt_main).start()
-    with pytest.raises(KeyboardInterrupt, match=r"of this run's 3 trials are finished.*resume"):
-        bodygen.run(str(experiment), recordings, out, progress=False)
+
+    # Ctrl-C once the first trial is on disk, with five still to plan, rather
+    # than after a fixed time: with the device already open (the suite's
+    # earlier tests open it) these small trials took less than the half
+    # second the test once waited, and the run ended before it.
+    returned = threading.Event()
+
+    def interrupt_after_the_first_trial():
+        for _ in range(1200):
+            if returned.is_set():
+                return
+            if list((out / "trials").glob("*.json")):
+                break
+            time.sleep(0.05)
+        if not returned.is_set():
+            _thread.interrupt_main()
+
+    threading.Thread(target=interrupt_after_the_first_trial, daemon=True).start()
+    try:
+        with pytest.raises(KeyboardInterrupt, match=r"of this run's 6 trials are finished.*resume"):
+            bodygen.run(str(experiment), recordings, out, progress=False)
+    finally:
+        returned.set()
     finished = len(list((out / "trials").glob("*.json")))
-    assert finished < 3
+    assert finished < 6
     report = bodygen.run(str(experiment), recordings, out, progress=False, resume=True)
-    assert (report["skipped"], report["computed"]) == (finished, 3 - finished)
-    assert len(set(bodygen.read_results(out)["posteriors"].trial)) == 3
+    assert (report["skipped"], report["computed"]) == (finished, 6 - finished)
+    assert len(set(bodygen.read_results(out)["posteriors"].trial)) == 6
 
 
 def observers(d, mix, subjects=16, seed=4):
