@@ -413,6 +413,7 @@ def test_ctrl_c_stops_a_run_and_resume_goes_on(tmp_path):
     """KeyboardInterrupt reaches a run at its next check (not at its end),
     says how many trials are finished, and a resumed run finishes them."""
     import _thread
+    import signal
     import threading
     import time
 
@@ -440,12 +441,17 @@ def test_ctrl_c_stops_a_run_and_resume_goes_on(tmp_path):
         if not returned.is_set():
             _thread.interrupt_main()
 
+    # Python's own Ctrl-C handler, whatever the test was started with: a
+    # shell's background job starts with SIGINT ignored, and then Python
+    # installs none and interrupt_main does nothing.
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
     threading.Thread(target=interrupt_after_the_first_trial, daemon=True).start()
     try:
         with pytest.raises(KeyboardInterrupt, match=r"of this run's 6 trials are finished.*resume"):
             bodygen.run(str(experiment), recordings, out, progress=False)
     finally:
         returned.set()
+        signal.signal(signal.SIGINT, before)
     finished = len(list((out / "trials").glob("*.json")))
     assert finished < 6
     report = bodygen.run(str(experiment), recordings, out, progress=False, resume=True)
