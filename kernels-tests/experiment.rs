@@ -688,28 +688,7 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
         "inside the results folder",
     );
     let tiny = dir.join("tiny.toml");
-    let observers = |out: &Path, truth: &Path| {
-        refused(
-            &[
-                "observers",
-                "--experiment",
-                s(&tiny),
-                "--results",
-                s(&whole),
-                "--subjects",
-                "2",
-                "--out",
-                s(out),
-                "--truth",
-                s(truth),
-            ],
-            "inside the results folder",
-        )
-    };
-    observers(&answers, &dir.join("truth.csv"));
-    observers(&dir.join("answers.csv"), &table);
-    let fine = dir.join("answers.csv");
-    let o = bodygen(&[
+    let base = [
         "observers",
         "--experiment",
         s(&tiny),
@@ -717,11 +696,23 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
         s(&whole),
         "--subjects",
         "2",
-        "--mix",
-        "linh:0.5,paramh:0.5",
-        "--out",
-        s(&fine),
-    ]);
+    ];
+    let observers = |out: &Path, truth: &Path| {
+        refused(
+            &[&base[..], &["--out", s(out), "--truth", s(truth)]].concat(),
+            "inside the results folder",
+        )
+    };
+    observers(&answers, &dir.join("truth.csv"));
+    observers(&dir.join("answers.csv"), &table);
+    let fine = dir.join("answers.csv");
+    let o = bodygen(
+        &[
+            &base[..],
+            &["--mix", "linh:0.5,paramh:0.5", "--out", s(&fine)],
+        ]
+        .concat(),
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     refused(
         &[
