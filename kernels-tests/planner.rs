@@ -453,6 +453,39 @@ fn pairs_finished_early_keep_their_plan_bit_for_bit() {
         let state = |p: &bodygen::planner::Plan| p.final_states[pair * 2 * nv..][..2 * nv].to_vec();
         assert_eq!(state(&until), state(&shorter), "pair {pair}'s final state");
     }
+    // Keeping the states changes no plan; they stop where each pair does.
+    let (kept, states) = planner
+        .plan_pairs_with_states(
+            &ctx,
+            &starts,
+            None,
+            &goals,
+            &config,
+            Some(&mut |pair, w| match pair {
+                0 => w.len() / 6 >= 2,
+                2 => moved(w),
+                3 => w.len() / 6 >= 4,
+                _ => false,
+            }),
+        )
+        .expect("plan until, keeping the states");
+    // Debug prints each float's shortest exact form, and NaN as NaN.
+    assert_eq!(
+        format!("{kept:?}"),
+        format!("{until:?}"),
+        "keeping the states changes no plan"
+    );
+    for (pair, &n) in kept.planned.iter().enumerate() {
+        for step in 0..q {
+            let finite = states.state(pair, step).iter().all(|x| x.is_finite());
+            assert_eq!(finite, step < n, "pair {pair}'s state after control {step}");
+        }
+        assert_eq!(
+            states.state(pair, n - 1),
+            &kept.final_states[pair * 2 * nv..][..2 * nv],
+            "pair {pair}'s last kept state is its final state"
+        );
+    }
     // Every pair finished after the first control: the plan stops there.
     let first = planner
         .plan_pairs_until(&ctx, &starts, &goals, &config, &mut |_, _| true)

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use bodygen::gpu::context::GpuContext;
 use bodygen::heuristics::{Heuristic, active_wrist, posterior};
 use bodygen::ik::{IkOptions, fit};
-use bodygen::inference::{BodyGenConfig, Evidence, evidence, window_starts};
+use bodygen::inference::{BodyGenConfig, BodyPoint, Evidence, evidence, window_starts};
 use bodygen::planner::{PlanConfig, Planner};
 use bodygen::scene::{Scene, TABLE_HEIGHT};
 use bodygen::stream::live::{Source, run};
@@ -100,7 +100,7 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
         &ctx,
         &BodyGenConfig {
             warm_start: true,
-            ..config
+            ..config.clone()
         },
     );
     let first = |rows: &[Evidence]| -> Vec<Evidence> {
@@ -111,6 +111,25 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
     assert_ne!(
         warm, cold,
         "the later windows start from the earlier ones' nominals"
+    );
+    // With body points beside the wrist the stream reads them off its IK
+    // poses as the offline table does off the fit's, and they count.
+    let body = stream_equals_offline(
+        &ctx,
+        &BodyGenConfig {
+            body_points: vec![BodyPoint::Shoulder, BodyPoint::BodyCentre],
+            ..config
+        },
+    );
+    let keys = |rows: &[Evidence]| -> Vec<(usize, usize, usize)> {
+        rows.iter().map(|e| (e.start, e.frames, e.goal)).collect()
+    };
+    assert_eq!(keys(&body), keys(&cold));
+    assert!(
+        body.iter()
+            .zip(&cold)
+            .all(|(b, c)| b.mean.is_finite() && b.mean != c.mean),
+        "the body points change every row"
     );
 }
 

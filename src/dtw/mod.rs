@@ -10,22 +10,30 @@
 
 use crate::error::Error;
 
-/// The DTW distance between paths `a` and `b` (same units as the points).
-pub fn distance<const D: usize>(
-    a: &[[f64; D]],
-    b: &[[f64; D]],
-    window: Option<usize>,
-) -> Result<f64, Error> {
+/// The DTW distance between paths `a` and `b` (same units as the points),
+/// whose points (arrays or slices) all have one dimension.
+pub fn distance<P: AsRef<[f64]>>(a: &[P], b: &[P], window: Option<usize>) -> Result<f64, Error> {
     let (n, m) = (a.len(), b.len());
     if n == 0 || m == 0 {
         return Err(Error::Invalid(format!(
             "DTW needs two non-empty paths (got {n} and {m} points)"
         )));
     }
+    let dimension = a[0].as_ref().len();
     if let Some(i) = a
         .iter()
         .chain(b)
-        .position(|p| p.iter().any(|x| !x.is_finite()))
+        .position(|p| p.as_ref().len() != dimension)
+    {
+        return Err(Error::Invalid(format!(
+            "DTW: point {i} of the paths has {} coordinates, the first {dimension}",
+            a.iter().chain(b).nth(i).map_or(0, |p| p.as_ref().len())
+        )));
+    }
+    if let Some(i) = a
+        .iter()
+        .chain(b)
+        .position(|p| p.as_ref().iter().any(|x| !x.is_finite()))
     {
         return Err(Error::Invalid(format!(
             "DTW: point {i} of the paths is not finite"
@@ -44,13 +52,14 @@ pub fn distance<const D: usize>(
     let mut costs = vec![0.0; m];
     let mut via_above = vec![0.0; m];
     for (i, p) in a.iter().enumerate() {
+        let p = p.as_ref();
         let start = (i + 1).saturating_sub(extra_n + w);
         let end = m.min(i + extra_m + w);
         let cost = &mut costs[start..end];
         for (c, q) in cost.iter_mut().zip(&b[start..end]) {
             let mut sum = 0.0;
-            for k in 0..D {
-                let d = p[k] - q[k];
+            for (x, y) in p.iter().zip(q.as_ref()) {
+                let d = x - y;
                 sum += d * d;
             }
             *c = sum;
@@ -105,5 +114,8 @@ mod tests {
         let a: [[f64; 3]; 0] = [];
         assert!(distance(&a, &[[0.0; 3]], None).is_err());
         assert!(distance(&[[f64::NAN, 0.0, 0.0]], &[[0.0; 3]], None).is_err());
+        let (three, six) = (vec![0.0; 3], vec![0.0; 6]);
+        let mixed = distance(&[three.as_slice()], &[six.as_slice()], None);
+        assert!(mixed.is_err_and(|e| e.to_string().contains("6 coordinates, the first 3")));
     }
 }

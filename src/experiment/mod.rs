@@ -242,6 +242,9 @@ pub struct Models {
     /// Each of BodyGen's windows is planned from the nominal controls the
     /// previous window's plans left ([`crate::inference::BodyGenConfig::warm_start`]).
     pub bodygen_warm_start: bool,
+    /// Body points BodyGen compares beside the active wrist
+    /// ([`crate::inference::BodyGenConfig::body_points`]; none by default).
+    pub bodygen_body_points: Vec<crate::inference::BodyPoint>,
 }
 
 impl Default for Models {
@@ -274,6 +277,7 @@ impl Default for Models {
             bodygen_common_noise: b.common_noise,
             bodygen_antithetic: b.plan.antithetic,
             bodygen_warm_start: b.warm_start,
+            bodygen_body_points: b.body_points,
         }
     }
 }
@@ -315,6 +319,14 @@ impl Models {
             count("bodygen_q", q, 1, MAX_FRAMES)?;
             if self.bodygen_q[..i].contains(&q) {
                 return Err(format!("bodygen_q: {q} is listed twice"));
+            }
+        }
+        for (i, p) in self.bodygen_body_points.iter().enumerate() {
+            if self.bodygen_body_points[..i].contains(p) {
+                return Err(format!(
+                    "bodygen_body_points: \"{}\" is listed twice",
+                    p.name()
+                ));
             }
         }
         count("bodygen_runs", self.bodygen_runs as usize, 1, 64)?;
@@ -394,6 +406,7 @@ impl Models {
             clock_scale: self.bodygen_clock_scale,
             common_noise: self.bodygen_common_noise,
             warm_start: self.bodygen_warm_start,
+            body_points: self.bodygen_body_points.clone(),
             plan: crate::planner::PlanConfig {
                 samples: self.bodygen_samples,
                 horizon: self.bodygen_horizon,

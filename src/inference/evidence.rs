@@ -4,11 +4,12 @@
 
 use glam::DVec3;
 
+use super::body::{BodyPoint, BodyPoints, by_point};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
 use crate::ik::IkFit;
-use crate::planner::{PlanConfig, Planner, Wrist};
+use crate::planner::{Plan, PlanConfig, Planner, Wrist};
 
 /// How a planned path is laid against an observed window's frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -108,6 +109,11 @@ pub struct BodyGenConfig {
     ///
     /// [`Plan::nominals`]: crate::planner::Plan::nominals
     pub warm_start: bool,
+    /// Body points compared beside the active wrist ([`BodyPoint`]; none:
+    /// the wrist alone, as the paper does). A frame's distance is then the
+    /// root mean square over the wrist and these points, so β3 keeps its
+    /// meaning per m.
+    pub body_points: Vec<BodyPoint>,
 }
 
 impl BodyGenConfig {
@@ -161,6 +167,7 @@ impl Default for BodyGenConfig {
             clock_scale: 1.0,
             common_noise: true,
             warm_start: false,
+            body_points: Vec::new(),
         }
     }
 }
@@ -295,16 +302,25 @@ pub struct Window {
     pub observed: Vec<[f64; 3]>,
     /// The frames' times after frame `start − 1`, s.
     pub at: Vec<f64>,
+    /// The body points compared beside the wrist ([`BodyGenConfig::body_points`]).
+    pub points: Vec<BodyPoint>,
+    /// Per point: where it is at frame `start − 1` and at each of the
+    /// window's frames so far, m (the arm's on the active wrist's side).
+    pub body: Vec<Vec<DVec3>>,
 }
 
 impl Window {
     /// Window `start` of length `q` of a fitted recording, with its first
     /// `frames` (≤ `q`) frames: the active wrist is the one farthest from its
     /// first-frame position by the last of them ([`active_wrist`]), and
-    /// nothing after it is read.
-    pub fn of_fit(fit: &IkFit, start: usize, q: usize, frames: usize) -> Window {
+    /// nothing after it is read. `body` reads the body points compared
+    /// beside the wrist off IK's poses.
+    pub fn of_fit(fit: &IkFit, start: usize, q: usize, frames: usize, body: &BodyPoints) -> Window {
         debug_assert!(frames >= 1 && frames <= q);
         let wrist = active_wrist(&fit.wrists[..start + frames]);
+        let poses: Vec<Vec<f64>> = (start - 1..start + frames)
+            .map(|f| body.of_pose(&fit.qpos[f], wrist))
+            .collect();
         Window {
             q,
             start,
@@ -321,6 +337,8 @@ impl Window {
             at: (start..start + frames)
                 .map(|f| fit.times[f] - fit.times[start - 1])
                 .collect(),
+            points: body.points().to_vec(),
+            body: by_point(&poses, body.points().len()),
         }
     }
 
@@ -407,12 +425,12 @@ impl Window {
             .fold(0.0, f64::max)
     }
 
-    /// The window's evidence rows from `plan`, whose pairs `first..` are this
-    /// window's (as [`Window::pairs`] lays them out), at `control_dt`
+    /// The window's evidence rows from `planned`, whose pairs `first..` are
+    /// this window's (as [`Window::pairs`] lays them out), at `control_dt`
     /// planner seconds a control.
     pub fn evidence(
         &self,
-        plan: &crate::planner::Plan,
+        planned: &Planned,
         first: usize,
         goals: &[(usize, DVec3)],
         runs: usize,
@@ -425,7 +443,7 @@ impl Window {
             let mut d = Vec::with_capacity(runs);
             for r in 0..runs {
                 let pair = first + r * goals.len() + g;
-                let planned = plan.wrist_path(pair, self.planned_wrist());
+                let wrist = planned.plan.wrist_path(pair, self.planned_wrist());
                 let at: Vec<f64> = match pace.timing {
                     Timing::Clock => self
                         .at
@@ -433,15 +451,19 @@ impl Window {
                         .map(|&t| pace.planner_seconds(t) / control_dt)
                         .collect(),
                     Timing::Matched => {
-                        let until = controls_to_travel(self.from, &planned, self.travel());
+                        let until = controls_to_travel(self.from, &wrist, self.travel());
                         // a / last ≤ 1, so no position passes `until`: the
                         // points after it are never read.
                         let last = self.at[frames - 1].max(1e-9);
                         self.at.iter().map(|a| a / last * until).collect()
                     }
                 };
-                let planned = resample(self.from, &planned, &at);
-                d.push(crate::dtw::distance(&self.observed, &planned, None)?);
+                let wrist = resample(self.from, &wrist, &at);
+                d.push(if self.points.is_empty() {
+                    crate::dtw::distance(&self.observed, &wrist, None)?
+                } else {
+                    self.with_body(planned, pair, wrist, &at)?
+                });
             }
             let mean = d.iter().sum::<f64>() / d.len() as f64;
             let sd = if d.len() > 1 {
@@ -459,6 +481,65 @@ impl Window {
             });
         }
         Ok(rows)
+    }
+
+    /// The DTW distance between the window and pair `pair` of `planned` over
+    /// the wrist and the body points: the plan's wrist already laid over the
+    /// frames (`wrist`, at `at` controls), its points laid over them the same
+    /// way; each frame's distance the root mean square over the points.
+    fn with_body(
+        &self,
+        planned: &Planned,
+        pair: usize,
+        wrist: Vec<[f64; 3]>,
+        at: &[f64],
+    ) -> Result<f64, Error> {
+        let mut observed: Vec<Vec<f64>> = self.observed.iter().map(|p| p.to_vec()).collect();
+        let mut plan: Vec<Vec<f64>> = wrist.iter().map(|p| p.to_vec()).collect();
+        for (k, path) in self.body.iter().enumerate() {
+            let laid = resample(path[0], planned.body_path(pair, k)?, at);
+            for (frame, (o, p)) in path[1..].iter().zip(laid).enumerate() {
+                observed[frame].extend(o.to_array());
+                plan[frame].extend(p);
+            }
+        }
+        let points = (self.points.len() + 1) as f64;
+        Ok(crate::dtw::distance(&observed, &plan, None)? / points.sqrt())
+    }
+}
+
+/// A plan of windows' pairs and, where they compare body points, each
+/// pair's points along it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Planned {
+    /// The plan.
+    pub plan: Plan,
+    /// Per pair and body point ([`Window::points`] of the pair's window):
+    /// where the point is after each control the pair was planned for, m.
+    /// Empty where no window compares any.
+    pub body: Vec<Vec<Vec<DVec3>>>,
+}
+
+impl Planned {
+    /// A plan whose windows compare the wrist alone.
+    pub fn wrists_only(plan: Plan) -> Planned {
+        Planned {
+            plan,
+            body: Vec::new(),
+        }
+    }
+
+    /// Pair `pair`'s body point `k` after each control it was planned for.
+    fn body_path(&self, pair: usize, k: usize) -> Result<&[DVec3], Error> {
+        self.body
+            .get(pair)
+            .and_then(|points| points.get(k))
+            .map(Vec::as_slice)
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "BodyGen evidence: pair {pair} of the plan has no body point {k}"
+                ))
+            })
     }
 }
 
@@ -506,6 +587,7 @@ pub fn evidence(
     }
     let control_dt = control_dt(planner, &config.plan);
     let runs = config.runs as usize;
+    let body = BodyPoints::new(planner.model(), &config.body_points)?;
     let mut rows = Vec::new();
     for &q in &config.q {
         let whole = window_starts(q, last_frame);
@@ -532,7 +614,7 @@ pub fn evidence(
         planned.sort_unstable();
         let windows: Vec<Window> = planned
             .iter()
-            .map(|&(t, frames)| Window::of_fit(fit, t, q, frames))
+            .map(|&(t, frames)| Window::of_fit(fit, t, q, frames, &body))
             .collect();
         let per_window = goals.len() * runs;
         let plan_config =
@@ -555,7 +637,7 @@ pub fn evidence(
                     config.pace(),
                     nominals.as_deref(),
                 )?;
-                nominals = Some(plan.nominals.clone());
+                nominals = Some(plan.plan.nominals.clone());
                 at.push((plans.len(), 0));
                 plans.push(plan);
             }
@@ -581,7 +663,7 @@ pub fn evidence(
                 rows.extend(w.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
             for &(_, m) in open.iter().filter(|&&(start, _)| start == t) {
-                let part = Window::of_fit(fit, t, q, m);
+                let part = Window::of_fit(fit, t, q, m, &body);
                 rows.extend(part.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
         }
@@ -649,7 +731,7 @@ pub fn plan_window_from(
 ) -> Result<(Vec<Evidence>, Vec<f32>), Error> {
     let plan = plan_window_pairs(planner, ctx, &[window], goals, runs, config, pace, nominals)?;
     let rows = window.evidence(&plan, 0, goals, runs, pace, control_dt(planner, config))?;
-    Ok((rows, plan.nominals))
+    Ok((rows, plan.plan.nominals))
 }
 
 /// What each window length's last planned window left for the next one
@@ -686,7 +768,8 @@ impl WarmStarts {
 
 /// The plan of every window's pairs, in one call (from `nominals` where
 /// given), each pair cut once it has all its window's evidence reads
-/// ([`Window::planned_enough`]).
+/// ([`Window::planned_enough`]); where the windows compare body points,
+/// with each pair's points along it, read off the planner's states.
 #[allow(clippy::too_many_arguments)]
 fn plan_window_pairs(
     planner: &Planner,
@@ -697,16 +780,42 @@ fn plan_window_pairs(
     config: &PlanConfig,
     pace: Pace,
     nominals: Option<&[f32]>,
-) -> Result<crate::planner::Plan, Error> {
+) -> Result<Planned, Error> {
     let per_window = goals.len() * runs;
     let (states, targets) = window_pairs(windows, goals, runs, pace);
     let mut enough = |pair: usize, wrists: &[f32]| {
         windows[pair / per_window].planned_enough(wrists, pace.timing)
     };
-    match nominals {
-        Some(n) => planner.plan_pairs_from(ctx, &states, n, &targets, config, Some(&mut enough)),
-        None => planner.plan_pairs_until(ctx, &states, &targets, config, &mut enough),
+    if windows.iter().all(|w| w.points.is_empty()) {
+        let plan = match nominals {
+            Some(n) => {
+                planner.plan_pairs_from(ctx, &states, n, &targets, config, Some(&mut enough))?
+            }
+            None => planner.plan_pairs_until(ctx, &states, &targets, config, &mut enough)?,
+        };
+        return Ok(Planned::wrists_only(plan));
     }
+    let (plan, executed) = planner.plan_pairs_with_states(
+        ctx,
+        &states,
+        nominals,
+        &targets,
+        config,
+        Some(&mut enough),
+    )?;
+    let mut body = Vec::with_capacity(plan.pairs);
+    let mut points = BodyPoints::new(planner.model(), &windows[0].points)?;
+    for pair in 0..plan.pairs {
+        let window = windows[pair / per_window];
+        if points.points() != window.points.as_slice() {
+            points = BodyPoints::new(planner.model(), &window.points)?;
+        }
+        let poses: Vec<Vec<f64>> = (0..plan.planned[pair])
+            .map(|step| points.of_state(executed.positions(pair, step), window.wrist))
+            .collect();
+        body.push(by_point(&poses, window.points.len()));
+    }
+    Ok(Planned { plan, body })
 }
 
 /// BodyGen's posterior over `goals` (target ids) at frame `stop` from the
@@ -781,6 +890,8 @@ mod tests {
             from: DVec3::ZERO,
             observed: vec![[0.01, 0.0, 0.0], [0.02, 0.0, 0.0], [0.03, 0.0, 0.0]],
             at: vec![1.0 / 30.0, 2.0 / 30.0, 3.0 / 30.0],
+            points: Vec::new(),
+            body: Vec::new(),
         };
         let executed = 8;
         // Goal 1's plan heads along x at 2.5 cm per control (right wrist, then
@@ -821,14 +932,101 @@ mod tests {
         cut.wrists[2 * 6..executed * 6].fill(f32::NAN);
         let goals = [(1, DVec3::X), (2, DVec3::Y)];
         let a = window
-            .evidence(&full, 0, &goals, 1, Timing::Matched.into(), 0.02)
+            .evidence(
+                &Planned::wrists_only(full.clone()),
+                0,
+                &goals,
+                1,
+                Timing::Matched.into(),
+                0.02,
+            )
             .expect("full");
         let b = window
-            .evidence(&cut, 0, &goals, 1, Timing::Matched.into(), 0.02)
+            .evidence(
+                &Planned::wrists_only(cut.clone()),
+                0,
+                &goals,
+                1,
+                Timing::Matched.into(),
+                0.02,
+            )
             .expect("cut");
         assert_eq!(a, b);
         assert!(a[0].mean < a[1].mean, "{a:?}");
         assert!(!window.planned_enough(&wrists[..executed * 6], Timing::Clock));
+    }
+
+    /// With a body point beside the wrist, each frame's distance is the root
+    /// mean square over the two: by hand, two goals whose plans move the
+    /// wrist exactly as observed, one keeping the shoulder where the
+    /// observed one goes and one leaving it 3 cm behind; and where no
+    /// shoulder is compared, nothing tells them apart.
+    #[test]
+    fn body_points_count_beside_the_wrist() {
+        let observed: Vec<[f64; 3]> = (1..=3).map(|k| [0.02 * k as f64, 0.0, 0.0]).collect();
+        let shoulder: Vec<DVec3> = (0..=3)
+            .map(|k| DVec3::new(0.0, 0.01 * k as f64, 1.4))
+            .collect();
+        let window = Window {
+            q: 3,
+            start: 1,
+            state: Vec::new(),
+            wrist: 1,
+            from: DVec3::ZERO,
+            observed: observed.clone(),
+            at: (1..=3).map(|k| k as f64 / 30.0).collect(),
+            points: vec![BodyPoint::Shoulder],
+            body: vec![shoulder.clone()],
+        };
+        // Two pairs whose right wrists go 2 cm along x a control, as observed.
+        let mut plan = straight_plan(3, [0.02, 0.0, 0.0]);
+        plan.pairs = 2;
+        plan.planned = vec![3, 3];
+        plan.wrists = [plan.wrists.clone(), plan.wrists.clone()].concat();
+        plan.costs = vec![0.0; 6];
+        let behind: Vec<DVec3> = shoulder[1..]
+            .iter()
+            .map(|p| *p - DVec3::new(0.0, 0.03, 0.0))
+            .collect();
+        let planned = Planned {
+            plan: plan.clone(),
+            body: vec![vec![shoulder[1..].to_vec()], vec![behind]],
+        };
+        let goals = [(3, DVec3::X), (9, DVec3::X)];
+        let rows = window
+            .evidence(&planned, 0, &goals, 1, Timing::Matched.into(), 0.02)
+            .expect("evidence");
+        assert!(rows[0].mean < 1e-7, "{rows:?}");
+        // Each frame: wrist 0, shoulder 3 cm (any warp costs more than the
+        // diagonal), so √(3 · 0.03²) / √2.
+        let expected = (3.0 * 0.03_f64.powi(2)).sqrt() / 2f64.sqrt();
+        assert!((rows[1].mean - expected).abs() < 1e-12, "{rows:?}");
+        let wrist_alone = Window {
+            points: Vec::new(),
+            body: Vec::new(),
+            ..window.clone()
+        };
+        let rows = wrist_alone
+            .evidence(
+                &Planned::wrists_only(plan),
+                0,
+                &goals,
+                1,
+                Timing::Matched.into(),
+                0.02,
+            )
+            .expect("evidence");
+        assert_eq!(rows[0].mean, rows[1].mean);
+        // A plan without the points the window compares is an error, not a zero.
+        let missing = window.evidence(
+            &Planned::wrists_only(planned.plan),
+            0,
+            &goals,
+            1,
+            Timing::Matched.into(),
+            0.02,
+        );
+        assert!(missing.is_err_and(|e| e.to_string().contains("no body point 0")));
     }
 
     #[test]
@@ -874,8 +1072,10 @@ mod tests {
             from: DVec3::ZERO,
             observed: observed[..frames].to_vec(),
             at: (1..=frames).map(|k| k as f64 / 30.0).collect(),
+            points: Vec::new(),
+            body: Vec::new(),
         };
-        let plan = straight_plan(8, [0.0, 0.025, 0.0]);
+        let plan = Planned::wrists_only(straight_plan(8, [0.0, 0.025, 0.0]));
         let goals = [(7, DVec3::Y)];
         let rows = |frames| {
             window(frames)
@@ -896,7 +1096,7 @@ mod tests {
         assert_eq!(whole[0].frames, 4);
         assert!((whole[0].mean - 0.006_f64.sqrt()).abs() < 1e-7, "{whole:?}");
         // The part's plan reads no further than the whole's does.
-        assert!(window(2).planned_enough(&plan.wrists[..6], Timing::Matched));
+        assert!(window(2).planned_enough(&plan.plan.wrists[..6], Timing::Matched));
     }
 
     /// Under clock timing with scale κ the frame t seconds in meets the plan
@@ -914,8 +1114,10 @@ mod tests {
             from: DVec3::ZERO,
             observed: (1..=3).map(|k| [0.01 * k as f64, 0.0, 0.0]).collect(),
             at: (1..=3).map(|k| k as f64 / 30.0).collect(),
+            points: Vec::new(),
+            body: Vec::new(),
         };
-        let plan = straight_plan(6, [0.015, 0.0, 0.0]);
+        let plan = Planned::wrists_only(straight_plan(6, [0.015, 0.0, 0.0]));
         let goals = [(4, DVec3::X)];
         let at_scale = |clock_scale| {
             let pace = Pace {

@@ -36,13 +36,15 @@
 //! argmax accuracy 0.28 with independent noise, 0.42 with common, 0.61 with
 //! R = 8 independent runs at four times the pairs).
 
+pub mod body;
 pub mod evidence;
 pub mod observer;
 
+pub use body::{BodyPoint, BodyPoints};
 pub use evidence::{
-    BodyGenConfig, Evidence, Pace, Timing, WarmStarts, Window, control_dt, evidence, executed_for,
-    open_window, plan_window_from, plan_windows, posterior, posterior_of_sums, sums_at,
-    window_pairs, window_starts,
+    BodyGenConfig, Evidence, Pace, Planned, Timing, WarmStarts, Window, control_dt, evidence,
+    executed_for, open_window, plan_window_from, plan_windows, posterior, posterior_of_sums,
+    sums_at, window_pairs, window_starts,
 };
 pub use observer::{
     AtStops, BodyGen, Observation, Observer, StopPosterior, check_stops, reaching_path, stop_frame,

@@ -38,6 +38,8 @@ use mirror::MirrorBackend;
 pub struct Planner {
     /// The rollout setup (model and fixed parameters).
     pub setup: RolloutSetup,
+    /// The model it plans for: what its states are poses of.
+    model: Model,
     rollout: RolloutKernel,
     mppi: MppiKernel,
     /// The MPPI kernels' per-actuator table ([`pack_actuators`]).
@@ -76,10 +78,17 @@ impl Planner {
         let actuators = pack_actuators(model, &noise);
         Ok(Planner {
             setup,
+            model: model.clone(),
             rollout,
             mppi,
             actuators,
         })
+    }
+
+    /// The model it plans for (an actor in its scene): its states are this
+    /// model's poses and velocities.
+    pub fn model(&self) -> &Model {
+        &self.model
     }
 
     /// Refuses what cannot be planned (`starts` not whole states, no goals,
@@ -290,6 +299,27 @@ impl Planner {
         finished: Option<&mut Finished<'_>>,
     ) -> Result<Plan, Error> {
         self.run_pairs(ctx, starts, Some(nominals), goals, config, finished)
+    }
+
+    /// [`Planner::plan_pairs_from`] (from zero controls where `nominals` is
+    /// `None`), keeping beside the plan every pair's state after each
+    /// executed control, as [`Planner::plan_with_states`] does: the plan is
+    /// the one without them bit for bit.
+    pub fn plan_pairs_with_states(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        nominals: Option<&[f32]>,
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+        finished: Option<&mut Finished<'_>>,
+    ) -> Result<(Plan, ExecutedStates), Error> {
+        self.check_pairs_from(starts, nominals, goals, config)?;
+        let q = config.executed as usize;
+        let backend = DeviceBackend::new(ctx, self, starts, nominals, goals, config, q, "plan")?
+            .keeping_states()?;
+        let (plan, states) = mppi_loop::plan(backend, goals, config, self.sizes(), finished)?;
+        Ok((plan, states.expect("the backend keeps the states")))
     }
 
     fn run_pairs(

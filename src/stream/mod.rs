@@ -33,7 +33,8 @@ use serde::Deserialize;
 use crate::error::Error;
 use crate::heuristics::{Heuristic, active_wrist};
 use crate::ik::{FITTED, IkOptions, IkTracker, smoothed_velocity};
-use crate::inference::{BodyGenConfig, Evidence, Observer, Window, posterior_of_sums};
+use crate::inference::body::by_point;
+use crate::inference::{BodyGenConfig, BodyPoints, Evidence, Observer, Window, posterior_of_sums};
 use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint, keypoint_fault};
 use crate::scene::Scene;
 
@@ -197,6 +198,8 @@ pub struct ModelPosterior {
 /// The stream's state.
 pub struct Stream<'m> {
     tracker: IkTracker<'m>,
+    /// BodyGen's body points, read off IK's poses for its windows.
+    body: BodyPoints<'m>,
     options: StreamOptions,
     /// The heuristics' observer (BodyGen's plans on the planner's thread).
     observer: Observer<'m>,
@@ -231,8 +234,13 @@ impl<'m> Stream<'m> {
                 sums.insert(q, (vec![0.0; scene.targets.len()], 0));
             }
         }
+        let points = options
+            .bodygen
+            .as_ref()
+            .map_or(&[][..], |b| b.body_points.as_slice());
         Ok(Stream {
             tracker: IkTracker::new(&scene.model, &IkOptions::default())?,
+            body: BodyPoints::new(&scene.model, points)?,
             observer: Observer::of_scene(scene, options.heuristics.clone(), None)?,
             options,
             recent: VecDeque::with_capacity(capacity + 1),
@@ -316,6 +324,9 @@ impl<'m> Stream<'m> {
         let qvel = smoothed_velocity(&times, &qs, from - lo, qs.len());
         let wrist = self.active_wrist();
         let t0 = self.kept(from).time;
+        let poses: Vec<Vec<f64>> = (from..start + q)
+            .map(|f| self.body.of_pose(&self.kept(f).qpos, wrist))
+            .collect();
         Window {
             q,
             start,
@@ -332,6 +343,8 @@ impl<'m> Stream<'m> {
                 .map(|f| self.kept(f).wrists[wrist].to_array())
                 .collect(),
             at: (start..start + q).map(|f| self.kept(f).time - t0).collect(),
+            points: self.body.points().to_vec(),
+            body: by_point(&poses, self.body.points().len()),
         }
     }
 
