@@ -111,8 +111,8 @@ pub struct BodyGenConfig {
     pub warm_start: bool,
     /// Body points compared beside the active wrist ([`BodyPoint`]; none:
     /// the wrist alone, as the paper does). A frame's distance is then the
-    /// root mean square over the wrist and these points, so β3 keeps its
-    /// meaning per m.
+    /// Euclidean one over the wrist's and these points' coordinates
+    /// together: where the points go as observed, the wrist's distance.
     pub body_points: Vec<BodyPoint>,
 }
 
@@ -486,7 +486,7 @@ impl Window {
     /// The DTW distance between the window and pair `pair` of `planned` over
     /// the wrist and the body points: the plan's wrist already laid over the
     /// frames (`wrist`, at `at` controls), its points laid over them the same
-    /// way; each frame's distance the root mean square over the points.
+    /// way; each frame's distance the Euclidean one over all their coordinates.
     fn with_body(
         &self,
         planned: &Planned,
@@ -503,8 +503,7 @@ impl Window {
                 plan[frame].extend(p);
             }
         }
-        let points = (self.points.len() + 1) as f64;
-        Ok(crate::dtw::distance(&observed, &plan, None)? / points.sqrt())
+        crate::dtw::distance(&observed, &plan, None)
     }
 }
 
@@ -956,8 +955,8 @@ mod tests {
         assert!(!window.planned_enough(&wrists[..executed * 6], Timing::Clock));
     }
 
-    /// With a body point beside the wrist, each frame's distance is the root
-    /// mean square over the two: by hand, two goals whose plans move the
+    /// With a body point beside the wrist, each frame's distance is the
+    /// Euclidean one over both points' coordinates: by hand, two goals whose plans move the
     /// wrist exactly as observed, one keeping the shoulder where the
     /// observed one goes and one leaving it 3 cm behind; and where no
     /// shoulder is compared, nothing tells them apart.
@@ -998,8 +997,8 @@ mod tests {
             .expect("evidence");
         assert!(rows[0].mean < 1e-7, "{rows:?}");
         // Each frame: wrist 0, shoulder 3 cm (any warp costs more than the
-        // diagonal), so √(3 · 0.03²) / √2.
-        let expected = (3.0 * 0.03_f64.powi(2)).sqrt() / 2f64.sqrt();
+        // diagonal), so √(3 · 0.03²).
+        let expected = (3.0 * 0.03_f64.powi(2)).sqrt();
         assert!((rows[1].mean - expected).abs() < 1e-12, "{rows:?}");
         let wrist_alone = Window {
             points: Vec::new(),
