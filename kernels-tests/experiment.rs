@@ -731,11 +731,18 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
     let good_truth = std::fs::read_to_string(&truth).expect("truth");
     let rows: Vec<&str> = good_truth.lines().collect();
     let fit_out = dir.join("fit");
+    let last = rows[rows.len() - 1];
+    let stranger = format!("zz{}", &last[last.find(',').expect("a column")..]);
+    let with_stranger = format!("{}\n{stranger}\n", rows[..rows.len() - 1].join("\n"));
     for (text, says) in [
-        (format!("{}\n", rows[0]), "no subjects"),
+        (format!("{}\n", rows[0]), "no subjects".to_string()),
         (
             format!("{}\n{}\n", good_truth.trim_end(), rows[1]),
-            "listed twice",
+            "listed twice".to_string(),
+        ),
+        (
+            with_stranger,
+            format!("line {} names subject zz, who has no answers", rows.len()),
         ),
     ] {
         std::fs::write(&truth, text).expect("truth");
@@ -751,7 +758,7 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
                 "--out",
                 s(&fit_out),
             ],
-            says,
+            &says,
         );
     }
     std::fs::write(&truth, &good_truth).expect("truth");

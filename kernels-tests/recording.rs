@@ -134,6 +134,18 @@ fn compact_file_errors_name_the_line() {
         ),
         other => panic!("expected a located CSV error, got {other:?}"),
     }
+    // A row cut short: its own line, once.
+    let mut cut: Vec<String> = text.lines().map(str::to_string).collect();
+    cut[5] = cut[5].split(',').take(5).collect::<Vec<_>>().join(",");
+    std::fs::write(&path, cut.join("\n")).expect("write");
+    let columns = text.lines().next().expect("header").split(',').count();
+    match Recording::load(&path, None) {
+        Err(Error::Csv { line, message, .. }) => assert!(
+            line == 6 && message == format!("the row has 5 columns, the header {columns}"),
+            "{line}: {message}"
+        ),
+        other => panic!("expected a located CSV error, got {other:?}"),
+    }
     // A header with a misspelt joint, one column short, one too many: the
     // error names the column.
     let header = text.lines().next().expect("header").to_string();

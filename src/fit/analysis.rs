@@ -405,11 +405,13 @@ fn recover(
         Family::LinH | Family::ParamH => p.beta * (stimuli.grid(f)[p.grid] + 1) as f64,
         _ => p.beta,
     };
-    for t in truth {
+    for (i, t) in truth.iter().enumerate() {
         let fits: Vec<&SubjectFit> = subjects.iter().filter(|s| s.subject == t.name).collect();
         if fits.is_empty() {
+            // `read_truth` keeps the file's order, a subject a row after the header.
             return Err(Error::Invalid(format!(
-                "the truth names subject {}, who has no answers",
+                "the truth's line {} names subject {}, who has no answers",
+                i + 2,
                 t.name
             )));
         }

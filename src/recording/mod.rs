@@ -404,7 +404,16 @@ impl Recording {
         let mut frames = Vec::new();
         for (k, rec) in rdr.records().enumerate() {
             let line = k as u64 + 2;
-            let rec = rec.map_err(|e| err(line, e.to_string()))?;
+            let rec = rec.map_err(|e| match e.kind() {
+                // The csv crate's own message names its count of lines too.
+                csv::ErrorKind::UnequalLengths {
+                    expected_len, len, ..
+                } => err(
+                    line,
+                    format!("the row has {len} columns, the header {expected_len}"),
+                ),
+                _ => err(line, e.to_string()),
+            })?;
             let num = |i: usize| -> Result<Option<f64>, Error> {
                 let s = rec.get(i).unwrap_or("").trim();
                 if s.is_empty() {
