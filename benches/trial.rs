@@ -4,7 +4,9 @@
 //! window up to the last stop (80 %) planned to all 18 targets × 2 runs with
 //! the default settings (K = 64, H = 15, the shipped value ensemble), DTW and
 //! the evidence table; the same with each window warm-started from the one
-//! before (`bodygen_warm_start`, one call per window); beside them, the same pairs planned for the whole
+//! before (`bodygen_warm_start`, one call per window); with the shoulder and
+//! body centre compared beside the wrist (`bodygen_body_points`); beside
+//! them, the same pairs planned for the whole
 //! window (what the evidence cost before a pair stopped once its plan held
 //! what the evidence reads).
 
@@ -12,7 +14,8 @@ use std::hint::black_box;
 
 use bodygen::gpu::context::{AdapterRequest, GpuContext, describe};
 use bodygen::inference::{
-    BodyGenConfig, Window, control_dt, evidence, executed_for, window_pairs, window_starts,
+    BodyGenConfig, BodyPoint, BodyPoints, Window, control_dt, evidence, executed_for, window_pairs,
+    window_starts,
 };
 use bodygen::planner::{PlanConfig, Planner};
 use bodygen::scene::{Scene, TABLE_HEIGHT};
@@ -56,12 +59,24 @@ fn trial(c: &mut Criterion) {
             evidence(&ctx, &planner, &fit, &goals, &[black_box(last)], &warm).expect("evidence")
         })
     });
+    // The shoulder and body centre beside the wrist: the states kept on the
+    // device and read back, and each pose's markers on the CPU.
+    let body = BodyGenConfig {
+        body_points: vec![BodyPoint::Shoulder, BodyPoint::BodyCentre],
+        ..config.clone()
+    };
+    c.bench_function("bodygen_evidence_one_trial_18_goals_body_points", |b| {
+        b.iter(|| {
+            evidence(&ctx, &planner, &fit, &goals, &[black_box(last)], &body).expect("evidence")
+        })
+    });
     // The same pairs planned for the whole window, as before pairs stopped
     // once their plan held what the evidence reads (`plan_pairs_until`).
     let q = config.q[0];
+    let wrist_alone = BodyPoints::new(&scene.model, &[]).expect("no body points");
     let windows: Vec<Window> = window_starts(q, last)
         .into_iter()
-        .map(|t| Window::of_fit(&fit, t, q, q))
+        .map(|t| Window::of_fit(&fit, t, q, q, &wrist_alone))
         .collect();
     let (states, targets) = window_pairs(
         &windows.iter().collect::<Vec<_>>(),

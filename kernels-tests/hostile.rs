@@ -347,6 +347,18 @@ fn experiments_refuse_settings_that_mean_nothing() {
             base("0.2, 0.5", actors, "bodygen_weights = [5, 0.1, nan, 0]"),
             "NaN is not a weight",
         ),
+        (
+            base("0.2, 0.5", actors, "bodygen_body_points = [\"knee\"]"),
+            "unknown variant `knee`",
+        ),
+        (
+            base(
+                "0.2, 0.5",
+                actors,
+                "bodygen_body_points = [\"nose\", \"nose\"]",
+            ),
+            "bodygen_body_points: \"nose\" is listed twice",
+        ),
     ] {
         refused(
             &text,

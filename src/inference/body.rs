@@ -38,16 +38,7 @@ pub enum BodyPoint {
 }
 
 impl BodyPoint {
-    /// Every point, in the order of their names.
-    pub const ALL: [BodyPoint; 5] = [
-        BodyPoint::Elbow,
-        BodyPoint::Shoulder,
-        BodyPoint::Neck,
-        BodyPoint::Nose,
-        BodyPoint::BodyCentre,
-    ];
-
-    /// Its name in settings and flags.
+    /// Its name in settings (`elbow`, …, `body-centre`).
     pub fn name(self) -> &'static str {
         match self {
             BodyPoint::Elbow => "elbow",
@@ -56,20 +47,6 @@ impl BodyPoint {
             BodyPoint::Nose => "nose",
             BodyPoint::BodyCentre => "body-centre",
         }
-    }
-
-    /// The point named `name`.
-    pub fn named(name: &str) -> Result<BodyPoint, Error> {
-        Self::ALL
-            .into_iter()
-            .find(|p| p.name() == name.trim())
-            .ok_or_else(|| {
-                Error::Usage(format!(
-                    "unknown body point \"{}\": BodyGen compares {}",
-                    name.trim(),
-                    Self::ALL.map(BodyPoint::name).join(", ")
-                ))
-            })
     }
 
     /// Its Panoptic keypoint, the active wrist being IK's `wrist` (0 left,
@@ -156,21 +133,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn names_go_both_ways_and_an_unknown_one_says_what_there_is() {
-        for p in BodyPoint::ALL {
-            assert_eq!(BodyPoint::named(p.name()).ok(), Some(p));
+    fn settings_name_each_point_as_it_names_itself() {
+        #[derive(serde::Deserialize)]
+        struct One {
+            p: BodyPoint,
+        }
+        for p in [
+            BodyPoint::Elbow,
+            BodyPoint::Shoulder,
+            BodyPoint::Neck,
+            BodyPoint::Nose,
+            BodyPoint::BodyCentre,
+        ] {
             let toml = format!("p = \"{}\"", p.name());
-            #[derive(serde::Deserialize)]
-            struct One {
-                p: BodyPoint,
-            }
             assert_eq!(toml::from_str::<One>(&toml).map(|o| o.p).ok(), Some(p));
         }
-        let e = BodyPoint::named("knee").unwrap_err().to_string();
-        assert!(
-            e.contains("\"knee\"") && e.contains("elbow, shoulder"),
-            "{e}"
-        );
+        let e = toml::from_str::<One>("p = \"knee\"").map(|o| o.p);
+        assert!(e.is_err_and(|e| e.to_string().contains("body-centre")));
     }
 
     #[test]

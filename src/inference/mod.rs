@@ -25,6 +25,8 @@
 //! (the one farthest from its first-frame position by the window's end,
 //! [`crate::heuristics::active_wrist`]), planned and observed alike. Goals
 //! are the targets' reach points ([`crate::scene::Scene::reach_point`]).
+//! Other body points can be compared beside the wrist ([`body`],
+//! [`BodyGenConfig::body_points`]); the paper's wrist alone is the default.
 //! Under matched timing ([`Timing`]) a pair stops being planned at the
 //! control where its wrist has gone as far as the observed one
 //! ([`plan_windows`]): nothing after it is read.
