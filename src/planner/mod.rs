@@ -173,13 +173,7 @@ impl Planner {
         config: &PlanConfig,
     ) -> Result<(Plan, ExecutedStates), Error> {
         let (per_pair, pair_goals) = self.pairs_of(starts, goals)?;
-        self.check_pairs(&per_pair, &pair_goals, config)?;
-        let q = config.executed as usize;
-        let backend =
-            DeviceBackend::new(ctx, self, &per_pair, None, &pair_goals, config, q, "plan")?
-                .keeping_states()?;
-        let (plan, states) = mppi_loop::plan(backend, &pair_goals, config, self.sizes(), None)?;
-        Ok((plan, states.expect("the backend keeps the states")))
+        self.plan_pairs_with_states(ctx, &per_pair, None, &pair_goals, config, None)
     }
 
     /// Degrees of freedom and actuators.
@@ -314,11 +308,8 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<(Plan, ExecutedStates), Error> {
-        self.check_pairs_from(starts, nominals, goals, config)?;
-        let q = config.executed as usize;
-        let backend = DeviceBackend::new(ctx, self, starts, nominals, goals, config, q, "plan")?
-            .keeping_states()?;
-        let (plan, states) = mppi_loop::plan(backend, goals, config, self.sizes(), finished)?;
+        let (plan, states) =
+            self.run_pairs_keeping(ctx, starts, nominals, goals, config, finished, true)?;
         Ok((plan, states.expect("the backend keeps the states")))
     }
 
@@ -331,10 +322,32 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<Plan, Error> {
+        Ok(self
+            .run_pairs_keeping(ctx, starts, nominals, goals, config, finished, false)?
+            .0)
+    }
+
+    /// Every pair planned on the device; with `keep_states`, the state
+    /// after each executed control beside the plan.
+    #[allow(clippy::too_many_arguments)]
+    fn run_pairs_keeping(
+        &self,
+        ctx: &GpuContext,
+        starts: &[f32],
+        nominals: Option<&[f32]>,
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+        finished: Option<&mut Finished<'_>>,
+        keep_states: bool,
+    ) -> Result<(Plan, Option<ExecutedStates>), Error> {
         self.check_pairs_from(starts, nominals, goals, config)?;
         let q = config.executed as usize;
-        let backend = DeviceBackend::new(ctx, self, starts, nominals, goals, config, q, "plan")?;
-        Ok(mppi_loop::plan(backend, goals, config, self.sizes(), finished)?.0)
+        let mut backend =
+            DeviceBackend::new(ctx, self, starts, nominals, goals, config, q, "plan")?;
+        if keep_states {
+            backend = backend.keeping_states()?;
+        }
+        mppi_loop::plan(backend, goals, config, self.sizes(), finished)
     }
 
     /// MPPI-improved costs: for pair `i`, from state `starts[i]` toward
