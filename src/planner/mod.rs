@@ -256,7 +256,8 @@ impl Planner {
         goals: &[[f32; 4]],
         config: &PlanConfig,
     ) -> Result<Plan, Error> {
-        self.run_pairs(ctx, starts, None, goals, config, None)
+        self.run_pairs(ctx, starts, None, goals, config, None, false)
+            .map(|(plan, _)| plan)
     }
 
     /// [`Planner::plan_pairs`], where pair `i` stops being planned as soon as
@@ -275,7 +276,8 @@ impl Planner {
         config: &PlanConfig,
         finished: &mut Finished<'_>,
     ) -> Result<Plan, Error> {
-        self.run_pairs(ctx, starts, None, goals, config, Some(finished))
+        self.run_pairs(ctx, starts, None, goals, config, Some(finished), false)
+            .map(|(plan, _)| plan)
     }
 
     /// [`Planner::plan_pairs`] (or, with `finished`,
@@ -292,7 +294,8 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<Plan, Error> {
-        self.run_pairs(ctx, starts, Some(nominals), goals, config, finished)
+        self.run_pairs(ctx, starts, Some(nominals), goals, config, finished, false)
+            .map(|(plan, _)| plan)
     }
 
     /// [`Planner::plan_pairs_from`] (from zero controls where `nominals` is
@@ -309,28 +312,14 @@ impl Planner {
         finished: Option<&mut Finished<'_>>,
     ) -> Result<(Plan, ExecutedStates), Error> {
         let (plan, states) =
-            self.run_pairs_keeping(ctx, starts, nominals, goals, config, finished, true)?;
+            self.run_pairs(ctx, starts, nominals, goals, config, finished, true)?;
         Ok((plan, states.expect("the backend keeps the states")))
-    }
-
-    fn run_pairs(
-        &self,
-        ctx: &GpuContext,
-        starts: &[f32],
-        nominals: Option<&[f32]>,
-        goals: &[[f32; 4]],
-        config: &PlanConfig,
-        finished: Option<&mut Finished<'_>>,
-    ) -> Result<Plan, Error> {
-        Ok(self
-            .run_pairs_keeping(ctx, starts, nominals, goals, config, finished, false)?
-            .0)
     }
 
     /// Every pair planned on the device; with `keep_states`, the state
     /// after each executed control beside the plan.
     #[allow(clippy::too_many_arguments)]
-    fn run_pairs_keeping(
+    fn run_pairs(
         &self,
         ctx: &GpuContext,
         starts: &[f32],
