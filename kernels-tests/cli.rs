@@ -6,7 +6,7 @@ use std::path::Path;
 use std::process::Output;
 
 mod support;
-use support::{bodygen, bodygen_ok, fit_data, gpu_tests_skipped, root, s, temp_dir};
+use support::{bodygen, bodygen_ok, fit_data, gpu_tests_skipped, one_condition, root, s, temp_dir};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -620,6 +620,32 @@ fn observers_fit_and_report_from_the_command_line() {
     ]);
     let page = std::fs::read_to_string(report.join("index.html")).expect("index.html");
     assert!(page.contains("<svg") && page.contains("Cross-validated") && page.contains("<table>"));
+    // The same run made a condition at a time: the same answers, the same fit.
+    let settings = bodygen::experiment::run::read_settings(&results).expect("run.json");
+    let parts: Vec<String> = ["standing", "obstacle"]
+        .map(|e| s(&one_condition(&results, &settings, e, &dir.join(e))).to_string())
+        .into();
+    let apart = dir.join("apart.csv");
+    let mut args = vec!["observers", "--experiment", s(&experiment), "--results"];
+    args.extend(parts.iter().map(String::as_str));
+    args.extend(["--subjects", "8", "--out", s(&apart)]);
+    bodygen_ok(&args);
+    let read = |p: &Path| std::fs::read_to_string(p).expect("answers");
+    assert_eq!(read(&apart), read(&answers));
+    let mut args = vec!["fit", "--results"];
+    args.extend(parts.iter().map(String::as_str));
+    let fit_apart = dir.join("fit-apart");
+    let truth = dir.join("apart.truth.csv");
+    args.extend(["--responses", s(&apart), "--truth", s(&truth)]);
+    args.extend(["--bootstrap", "100", "--out", s(&fit_apart)]);
+    bodygen_ok(&args);
+    for table in ["subjects.csv", "recovery.csv"] {
+        assert_eq!(
+            read(&fit_apart.join(table)),
+            read(&fit.join(table)),
+            "{table}"
+        );
+    }
     // Another experiment's name is refused.
     let out = bodygen(&[
         "observers",

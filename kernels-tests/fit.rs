@@ -14,7 +14,7 @@ use bodygen::fit::responses;
 use bodygen::fit::stimuli::{Family, Stimuli};
 
 mod support;
-use support::{fit_data, temp_dir};
+use support::{fit_data, one_condition, temp_dir};
 
 fn rows(name: &str) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(fit_data(name)).expect("reference file");
@@ -220,6 +220,41 @@ s2,fit-fixture,standing,male,3,0.5
         .expect_err("bad header")
         .to_string();
     assert!(err.contains(":1:") && err.contains("header"), "{err}");
+}
+
+/// The fixture's run split in two, a condition a folder as runs made apart
+/// would be, reads as the one run: the same stimuli in the same order, so
+/// the same fit. A trial given twice, or a folder of other settings, is
+/// refused and named.
+#[test]
+fn runs_of_one_experiment_made_apart_read_as_one() {
+    let whole = fit_data("results");
+    let settings = read_settings(&whole).expect("run.json");
+    let dir = temp_dir("fit-apart");
+    let part =
+        |environment: &str| one_condition(&whole, &settings, environment, &dir.join(environment));
+    let (standing, obstacle) = (part("standing"), part("obstacle"));
+    let apart = Stimuli::load_all(&[&standing, &obstacle]).expect("two folders");
+    assert_eq!(apart.stimuli.len(), 36);
+    assert_eq!(format!("{:?}", apart), format!("{:?}", fixture()));
+
+    let twice = Stimuli::load_all(&[&standing, &standing]).expect_err("one folder twice");
+    assert!(
+        twice
+            .to_string()
+            .contains("trial standing-male-t01 is in both"),
+        "{twice}"
+    );
+    let mut reseeded = settings.clone();
+    reseeded.experiment.models.bodygen_seed += 1;
+    let other = one_condition(&whole, &reseeded, "obstacle", &dir.join("other"));
+    let err = Stimuli::load_all(&[&standing, &other])
+        .expect_err("another seed")
+        .to_string();
+    assert!(
+        err.contains("other settings") && err.contains("bodygen_seed"),
+        "{err}"
+    );
 }
 
 /// Small-scale model recovery: 80 subjects of all four models answering the

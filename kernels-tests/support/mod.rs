@@ -41,6 +41,29 @@ pub fn fit_data(name: &str) -> PathBuf {
     root().join("kernels-tests/data/fit").join(name)
 }
 
+/// A results folder at `folder` holding `whole`'s trials of one condition,
+/// its `run.json` that of a run of `settings` over `environment` alone: what
+/// a run made a condition at a time leaves.
+pub fn one_condition(
+    whole: &Path,
+    settings: &bodygen::experiment::run::RunSettings,
+    environment: &str,
+    folder: &Path,
+) -> PathBuf {
+    std::fs::create_dir_all(folder.join("trials")).expect("trials folder");
+    let mut own = settings.clone();
+    own.experiment
+        .conditions
+        .retain(|c| c.environment == environment);
+    let json = serde_json::to_string_pretty(&own).expect("json");
+    std::fs::write(folder.join("run.json"), json).expect("run.json");
+    for t in own.experiment.trials() {
+        let file = format!("trials/{}.json", t.name);
+        std::fs::copy(whole.join(&file), folder.join(&file)).expect("trial");
+    }
+    folder.to_path_buf()
+}
+
 /// `p` as a command-line argument.
 pub fn s(p: &Path) -> &str {
     p.to_str().expect("utf8 path")

@@ -1033,7 +1033,7 @@ fn fit<'py>(
     let job = move || -> Result<_, Error> {
         let options = FitOptions { bootstrap, seed };
         let (stimuli, answers, report) =
-            analyse_files(&results, &responses, truth.as_deref(), &options)?;
+            analyse_files(&[&results], &responses, truth.as_deref(), &options)?;
         bodygen::report::fit::write_fit(&out, &stimuli, &answers, &report)?;
         let draws = pointwise::draws(&stimuli, &answers, &report, draws, seed)?;
         Ok((answers.subjects, answers.observations.len(), draws))

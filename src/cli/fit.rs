@@ -21,9 +21,10 @@ pub struct ObserversArgs {
     /// Experiment name or file (checked against the results' experiment).
     #[arg(long)]
     experiment: String,
-    /// Results folder of `bodygen run`.
-    #[arg(long)]
-    results: PathBuf,
+    /// Results folder of `bodygen run`; several, of runs of one experiment
+    /// made apart (one condition each, say), are read as one.
+    #[arg(long, num_args = 1.., required = true)]
+    results: Vec<PathBuf>,
     /// How many subjects.
     #[arg(long, default_value_t = 30)]
     subjects: usize,
@@ -47,19 +48,22 @@ impl ObserversArgs {
     /// answers to `--out`, their models and parameters to `--truth`.
     pub fn run(self) -> Result<(), Error> {
         let experiment = Experiment::load(&self.experiment)?;
-        let settings = read_settings(&self.results)?;
-        if settings.experiment.name != experiment.name {
-            return Err(Error::Usage(format!(
-                "{} holds results of experiment {}, not {}",
-                self.results.display(),
-                settings.experiment.name,
-                experiment.name
-            )));
+        for results in &self.results {
+            let settings = read_settings(results)?;
+            if settings.experiment.name != experiment.name {
+                return Err(Error::Usage(format!(
+                    "{} holds results of experiment {}, not {}",
+                    results.display(),
+                    settings.experiment.name,
+                    experiment.name
+                )));
+            }
         }
         let (subjects, out) = (self.subjects, self.out.as_path());
         let truth_path = self.truth.clone().unwrap_or_else(|| default_truth(out));
-        crate::io::refuse_inside("--out", out, [self.results.as_path()])?;
-        crate::io::refuse_inside("--truth", &truth_path, [self.results.as_path()])?;
+        let inputs = || self.results.iter().map(PathBuf::as_path);
+        crate::io::refuse_inside("--out", out, inputs())?;
+        crate::io::refuse_inside("--truth", &truth_path, inputs())?;
         if truth_path == out {
             return Err(Error::Usage(format!(
                 "--truth and --out are both {}: the answers and the subjects' models need a file each",
@@ -70,7 +74,7 @@ impl ObserversArgs {
             return Err(Error::Usage("--subjects must be at least 1".into()));
         }
         let mix = Mix::parse(&self.mix)?;
-        let stimuli = Stimuli::load(&self.results)?;
+        let stimuli = Stimuli::load_all(&self.results)?;
         let (people, answers) = simulate(&stimuli, subjects, &mix, self.seed)?;
         responses::write(out, &answers)?;
         write_truth(&truth_path, &stimuli, &people)?;
@@ -99,9 +103,10 @@ fn default_truth(responses: &Path) -> PathBuf {
 /// `bodygen fit`'s flags.
 #[derive(Args, Debug)]
 pub struct FitArgs {
-    /// Results folder of `bodygen run`.
-    #[arg(long)]
-    results: PathBuf,
+    /// Results folder of `bodygen run`; several, of runs of one experiment
+    /// made apart (one condition each, say), are read as one.
+    #[arg(long, num_args = 1.., required = true)]
+    results: Vec<PathBuf>,
     /// Answers CSV (subject,experiment,condition,actor,target,stop,response).
     #[arg(long)]
     responses: PathBuf,
@@ -133,7 +138,7 @@ impl FitArgs {
     /// to `--out`, the main figures on stderr.
     pub fn run(self) -> Result<(), Error> {
         let out = self.out.as_path();
-        crate::io::refuse_inside("--out", out, [self.results.as_path()])?;
+        crate::io::refuse_inside("--out", out, self.results.iter().map(PathBuf::as_path))?;
         let t0 = std::time::Instant::now();
         let (stimuli, answers, report) = analyse_files(
             &self.results,

@@ -293,7 +293,7 @@ pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
 /// Where two settings first differ, as `field: a, not b` (the field's path
 /// in `run.json`), for an error that says what is other; empty if they do
 /// not.
-pub(super) fn first_difference(a: &RunSettings, b: &RunSettings) -> String {
+pub(crate) fn first_difference(a: &RunSettings, b: &RunSettings) -> String {
     fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value) -> Option<String> {
         use serde_json::Value;
         match (a, b) {

@@ -203,16 +203,17 @@ pub fn is_training(stimuli: &Stimuli, o: &Observation) -> bool {
 }
 
 /// A fit as `bodygen fit` (and the Python package's `fit`) makes it from
-/// files: the stimuli of a results folder, the answers checked against
-/// them, and with `truth` (from `bodygen observers`) the subjects' true
-/// models for recovery; then [`analyse`].
-pub fn analyse_files(
-    results: &std::path::Path,
+/// files: the stimuli of the results folders (one run, or runs of one
+/// experiment made apart, [`Stimuli::load_all`]), the answers checked
+/// against them, and with `truth` (from `bodygen observers`) the subjects'
+/// true models for recovery; then [`analyse`].
+pub fn analyse_files<P: AsRef<std::path::Path>>(
+    results: &[P],
     responses: &std::path::Path,
     truth: Option<&std::path::Path>,
     options: &FitOptions,
 ) -> Result<(Stimuli, Observations, FitReport), Error> {
-    let stimuli = Stimuli::load(results)?;
+    let stimuli = Stimuli::load_all(results)?;
     let answers = super::responses::read(responses, &stimuli)?;
     let truth = truth
         .map(|t| super::observers::read_truth(t, &stimuli))

@@ -1,4 +1,5 @@
-//! The fitting's view of a results folder: per stimulus (a trial shown to
+//! The fitting's view of a results folder (or of several runs of one
+//! experiment, [`Stimuli::load_all`]): per stimulus (a trial shown to
 //! observers), stop and model, the **costs** `D` of the shown targets, for
 //! every value of the model's discrete parameter, such that the model's
 //! posterior is `softmax(−β · D)`:
@@ -16,7 +17,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::error::Error;
-use crate::experiment::run::{RunSettings, TrialResult, read_settings, read_trials};
+use crate::experiment::run::{
+    RunSettings, TrialResult, first_difference, read_settings, read_trials,
+};
 use crate::heuristics::{Heuristic, summed_distances};
 use crate::inference::sums_at;
 
@@ -125,13 +128,58 @@ pub struct Stimuli {
 impl Stimuli {
     /// Reads a results folder (`run.json` and `trials/`).
     pub fn load(results: &Path) -> Result<Stimuli, Error> {
-        let settings = read_settings(results)?;
-        let trials = read_trials(results, &settings)?;
-        if trials.is_empty() {
-            return Err(Error::Invalid(format!(
-                "{}: no finished trials here yet (bodygen run, or run --resume, finishes them)",
-                results.display()
-            )));
+        Stimuli::load_all(&[results])
+    }
+
+    /// Reads several results folders of one experiment as one: runs made
+    /// apart (one condition each, say, or pooled a condition at a time)
+    /// whose settings differ only in the conditions they ran. Their stimuli
+    /// follow in the folders' order. Refused: other settings (the first
+    /// difference named), a trial in two folders, a folder with no finished
+    /// trial.
+    pub fn load_all<P: AsRef<Path>>(folders: &[P]) -> Result<Stimuli, Error> {
+        let Some(first) = folders.first().map(AsRef::as_ref) else {
+            return Err(Error::Usage("no results folder given".into()));
+        };
+        let settings = read_settings(first)?;
+        // What the folders must share: everything but which trials they ran.
+        let shared = |s: &RunSettings| {
+            let mut s = s.clone();
+            s.experiment.conditions.clear();
+            s.shard = None;
+            s
+        };
+        let mut trials = Vec::new();
+        let mut seen: BTreeMap<String, &Path> = BTreeMap::new();
+        for folder in folders.iter().map(AsRef::as_ref) {
+            let own = read_settings(folder)?;
+            if shared(&own) != shared(&settings) {
+                return Err(Error::Invalid(format!(
+                    "{} was run with other settings than {} ({}); only runs of one experiment \
+                     that differ in their conditions are read together",
+                    folder.display(),
+                    first.display(),
+                    first_difference(&shared(&own), &shared(&settings))
+                )));
+            }
+            let finished = read_trials(folder, &own)?;
+            if finished.is_empty() {
+                return Err(Error::Invalid(format!(
+                    "{}: no finished trials here yet (bodygen run, or run --resume, finishes them)",
+                    folder.display()
+                )));
+            }
+            for t in &finished {
+                if let Some(other) = seen.insert(t.trial.clone(), folder) {
+                    return Err(Error::Invalid(format!(
+                        "trial {} is in both {} and {}: give each trial's results once",
+                        t.trial,
+                        other.display(),
+                        folder.display()
+                    )));
+                }
+            }
+            trials.extend(finished);
         }
         Stimuli::new(&settings, &trials)
     }
