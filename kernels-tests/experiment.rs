@@ -165,6 +165,11 @@ fn bad_experiment_files_are_named_with_their_line() {
             0,
         ),
         (
+            "name = \"../a,b\"\nstops = [0.2]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
+            "name = \"../a,b\": use letters, digits",
+            0,
+        ),
+        (
             "name = \"x\"\nstops = [0.2]\n[targets]\nlayout = \"fixed\"\nseed = 3\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
             "unknown field",
             0,

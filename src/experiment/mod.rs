@@ -493,6 +493,19 @@ impl Experiment {
                 "name = \"\": an experiment needs a name (its trial files carry it)".into(),
             ));
         }
+        // The name goes unquoted into the answers' CSV and the tables, and
+        // may one day name a folder: no separators of either.
+        if !self
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+        {
+            return Err(bad(format!(
+                "name = {:?}: use letters, digits, '-', '_' and '.' (the name goes into \
+                 answer files and tables)",
+                self.name
+            )));
+        }
         if let Some(s) = self.stops.iter().find(|s| !(0.0..=1.0).contains(*s)) {
             return Err(bad(format!(
                 "stop {s} is not a fraction of a recording (0 to 1)"
