@@ -613,13 +613,11 @@ proptest! {
     #[test]
     fn mutated_compact_recordings_never_panic(ops in prop::collection::vec((any::<u8>(), any::<usize>()), 1..8)) {
         let text = mutate(compact_text(), &ops);
-        let dir = std::env::temp_dir().join(format!("bodygen-hostile-fuzz-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("dir");
+        let dir = temp_dir("hostile-fuzz");
         let path = dir.join(format!("{:x}.csv", ops.iter().fold(0u64, |h, &(b, at)| h.wrapping_mul(31).wrapping_add(u64::from(b) ^ at as u64))));
         std::fs::write(&path, &text).expect("write");
         let started = Instant::now();
         let result = std::panic::catch_unwind(|| Recording::load(&path, None));
-        let _ = std::fs::remove_file(&path);
         prop_assert!(started.elapsed() < Duration::from_secs(2), "took {:?}", started.elapsed());
         match result {
             Err(_) => prop_assert!(false, "the loader panicked on:\n{text}"),

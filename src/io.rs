@@ -150,16 +150,18 @@ fn resolved(path: &Path) -> PathBuf {
 mod tests {
     use super::*;
 
-    fn dir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("bodygen-io-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).expect("dir");
-        d
+    /// A fresh folder, removed when the guard goes.
+    fn dir(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("bodygen-io-{name}-"))
+            .tempdir()
+            .expect("dir")
     }
 
     #[test]
     fn an_output_inside_a_results_folder_is_refused_even_before_it_exists() {
-        let d = dir("inside");
+        let tmp = dir("inside");
+        let d = tmp.path();
         let results = d.join("results");
         std::fs::create_dir_all(results.join("trials")).expect("dir");
         let inside = |p: &Path| refuse_inside("--out", p, [results.as_path()]).is_err();
@@ -169,12 +171,12 @@ mod tests {
         assert!(inside(&d.join("elsewhere/../results/x.csv")));
         assert!(!inside(&d.join("results/../beside.csv")));
         assert!(!inside(&d.join("results-2/x.csv")));
-        let _ = std::fs::remove_dir_all(&d);
     }
 
     #[test]
     fn a_regular_file_is_replaced_and_no_partial_is_left() {
-        let d = dir("regular");
+        let tmp = dir("regular");
+        let d = tmp.path();
         let p = d.join("out.csv");
         write_file(&p, b"one").expect("write");
         write_file(&p, b"two").expect("write");
@@ -185,7 +187,8 @@ mod tests {
     #[cfg(unix)]
     #[test]
     fn a_link_stays_a_link_and_its_target_is_written() {
-        let d = dir("link");
+        let tmp = dir("link");
+        let d = tmp.path();
         let target = d.join("target.csv");
         std::fs::write(&target, b"old").expect("write");
         let link = d.join("link.csv");
@@ -214,7 +217,8 @@ mod tests {
     #[test]
     fn a_pipe_is_written_through_and_a_folder_refused() {
         use std::os::unix::fs::FileTypeExt;
-        let d = dir("pipe");
+        let tmp = dir("pipe");
+        let d = tmp.path();
         let fifo = d.join("pipe");
         // A FIFO stands for any device: renaming over it would leave a regular file.
         let made = std::process::Command::new("mkfifo").arg(&fifo).status();

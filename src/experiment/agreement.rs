@@ -165,10 +165,12 @@ mod tests {
 
     /// A results folder with BodyGen seed `seed` whose trials give `model`
     /// the posteriors `posteriors` (one per trial, at the one stop).
-    fn folder(name: &str, seed: u32, posteriors: &[Vec<f64>]) -> std::path::PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("bodygen-agreement-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
+    fn folder(name: &str, seed: u32, posteriors: &[Vec<f64>]) -> tempfile::TempDir {
+        let tmp = tempfile::Builder::new()
+            .prefix(&format!("bodygen-agreement-{name}-"))
+            .tempdir()
+            .expect("dir");
+        let dir = tmp.path();
         let text = "name = \"t\"\nstops = [0.5]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\ntargets = [1, 2]\n";
         let mut experiment = Experiment::parse(text, "t.toml").expect("parses");
         experiment.models.bodygen_seed = seed;
@@ -202,14 +204,15 @@ mod tests {
             let path = dir.join("trials").join(format!("{}.json", t.name));
             crate::io::write_file(&path, json.as_bytes()).expect("trial");
         }
-        dir
+        tmp
     }
 
     #[test]
     fn two_seeds_compared_by_hand() {
         let a = folder("a", 1, &[vec![0.7, 0.2, 0.1], vec![0.1, 0.5, 0.4]]);
         let b = folder("b", 2, &[vec![0.6, 0.3, 0.1], vec![0.1, 0.4, 0.5]]);
-        let (rows, unmatched) = agreement(&a, &b).expect("compares");
+        let (a, b) = (a.path(), b.path());
+        let (rows, unmatched) = agreement(a, b).expect("compares");
         assert_eq!((rows.len(), unmatched), (1, 0));
         let r = &rows[0];
         assert_eq!((r.trials, r.model.as_str()), (2, "bodygen-q10"));
@@ -227,7 +230,7 @@ mod tests {
             .collect();
         assert_eq!(r.log_posterior_r, pearson(&la, &lb));
         // A run against itself agrees perfectly.
-        let (same, _) = agreement(&a, &a).expect("compares");
+        let (same, _) = agreement(a, a).expect("compares");
         assert_eq!(
             (same[0].same_argmax, same[0].mean_total_variation),
             (1.0, 0.0)
@@ -239,11 +242,12 @@ mod tests {
     fn runs_of_other_settings_are_refused() {
         let a = folder("c", 1, &[vec![0.5, 0.5, 0.0]]);
         let b = folder("d", 2, &[vec![0.5, 0.5, 0.0]]);
-        let mut settings = read_settings(&b).expect("settings");
+        let (a, b) = (a.path(), b.path());
+        let mut settings = read_settings(b).expect("settings");
         settings.experiment.models.bodygen_runs += 1;
         let json = serde_json::to_string_pretty(&settings).expect("json");
         crate::io::write_file(&b.join("run.json"), json.as_bytes()).expect("run.json");
-        let e = agreement(&a, &b).expect_err("other settings");
+        let e = agreement(a, b).expect_err("other settings");
         let runs = settings.experiment.models.bodygen_runs;
         let says = format!("experiment.models.bodygen_runs: {}, not {runs}", runs - 1);
         assert!(
