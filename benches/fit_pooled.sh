@@ -15,7 +15,10 @@
 # ("1 2 3 4"), BOOTSTRAP (1000), BODYGEN (the binary; target/release/bodygen
 # by default, not built here). Writes OUT/fit-pooled.csv, one row per level,
 # evidence read and observers' seed, and prints the means. Each fit of
-# Experiment 1's 108 stimuli takes 20-50 s on 2 cores.
+# Experiment 1's 108 stimuli takes 10-50 s on 2 cores. LEVELS lists the
+# comparisons, `runs_a_side answered_from other_side` separated by `;`
+# (default: R 2 twice, seeds 1 against 2 and 3 against 4; R 4, the pools of
+# seeds 1-2 and 3-4; R 8).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 if [ $# -lt 2 ]; then
@@ -42,8 +45,9 @@ side() {
   done
 }
 csv="$out/fit-pooled.csv"
-echo "runs_a_side,reads,observer_seed,recovered_by_test,bodygen_recovered,bodygen_observers,beta3_r,log_beta3_r,q_exact" >"$csv"
-for level in "2 seed1 seed2" "8 pool-1-4 pool-5-8"; do
+echo "runs_a_side,answered_from,reads,observer_seed,recovered_by_test,bodygen_recovered,bodygen_observers,beta3_r,log_beta3_r,q_exact" >"$csv"
+IFS=';' read -r -a levels <<<"${LEVELS:-2 seed1 seed2; 2 seed3 seed4; 4 pool-1-2 pool-3-4; 8 pool-1-4 pool-5-8}"
+for level in "${levels[@]}"; do
   read -r runs a b <<<"$level"
   mapfile -t answered < <(side "$a")
   mapfile -t other < <(side "$b")
@@ -53,20 +57,22 @@ for level in "2 seed1 seed2" "8 pool-1-4 pool-5-8"; do
       --mix "$mix" --seed "$s" --out "$responses" 2>/dev/null
     for reads in own other; do
       if [ "$reads" = own ]; then fitted=("${answered[@]}"); else fitted=("${other[@]}"); fi
-      fit="$out/fit-r$runs-$reads-s$s"
+      fit="$out/fit-$a-$reads-s$s"
       "$bodygen" fit --results "${fitted[@]}" --responses "$responses" \
         --truth "${responses%.csv}.truth.csv" --bootstrap "${BOOTSTRAP:-1000}" --out "$fit" 2>/dev/null
       recovered=$(sed -n 2p "$fit/recovery-rates.csv" | cut -d, -f2)
       read -r found observers < <(awk -F, 'NR > 1 && $2 == "bodygen" { n++; if ($3 == "bodygen") k++ }
         END { print k + 0, n + 0 }' "$fit/recovery.csv")
       params=$(awk -F, '$1 == "bodygen" { print $4 "," $5 "," $8 }' "$fit/parameters.csv")
-      echo "$runs,$reads,$s,$recovered,$found,$observers,$params" >>"$csv"
+      echo "$runs,$a,$reads,$s,$recovered,$found,$observers,$params" >>"$csv"
     done
   done
 done
 column -s, -t "$csv"
 echo
 echo "means over the observers' seeds:"
-awk -F, 'NR > 1 { k = $1 " " $2; n[k]++; rec[k] += $4; found[k] += $5; obs[k] += $6; r[k] += $7 }
-  END { for (k in n) printf "R %s, the fit reads %s evidence: recovered %.3f, BodyGen observers %d of %d, r(beta3) %.2f\n",
-          substr(k, 1, index(k, " ") - 1), substr(k, index(k, " ") + 1), rec[k] / n[k], found[k], obs[k], r[k] / n[k] }' "$csv" | sort
+awk -F, 'NR > 1 { k = $1 " " $2 " " $3; n[k]++; rec[k] += $5; found[k] += $6; obs[k] += $7; r[k] += $8
+    if (!(k in lo) || $8 < lo[k]) lo[k] = $8; if (!(k in hi) || $8 > hi[k]) hi[k] = $8 }
+  END { for (k in n) { split(k, f, " ")
+          printf "R %s (observers answer from %s), the fit reads the %s evidence: recovered %.3f, BodyGen observers %d of %d, r(beta3) %.2f (%.2f-%.2f)\n",
+            f[1], f[2], f[3], rec[k] / n[k], found[k], obs[k], r[k] / n[k], lo[k], hi[k] } }' "$csv" | sort
