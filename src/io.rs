@@ -181,7 +181,7 @@ mod tests {
         write_file(&p, b"one").expect("write");
         write_file(&p, b"two").expect("write");
         assert_eq!(std::fs::read(&p).expect("read"), b"two");
-        assert_eq!(std::fs::read_dir(&d).expect("list").count(), 1);
+        assert_eq!(std::fs::read_dir(d).expect("list").count(), 1);
     }
 
     #[cfg(unix)]
@@ -232,7 +232,7 @@ mod tests {
             let kind = std::fs::symlink_metadata(&fifo).expect("meta").file_type();
             assert!(kind.is_fifo(), "the pipe is still a pipe");
         }
-        let e = write_file(&d, b"x").expect_err("a folder");
+        let e = write_file(d, b"x").expect_err("a folder");
         assert!(e.to_string().contains("is a folder"), "{e}");
     }
 }
