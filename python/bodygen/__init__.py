@@ -408,7 +408,7 @@ class FitResult:
 
 
 def fit(
-    results: PathLike,
+    results: Union[PathLike, Sequence[PathLike]],
     responses: Union[pd.DataFrame, PathLike],
     truth: Optional[PathLike] = None,
     out: Optional[PathLike] = None,
@@ -418,7 +418,9 @@ def fit(
 ) -> FitResult:
     """Fits every model of a results folder to observers' answers (a CSV or
     a DataFrame with the columns subject, experiment, condition, actor,
-    target, stop, response), as ``bodygen fit``; its tables go to ``out``
+    target, stop, response), as ``bodygen fit``. ``results`` may be a list
+    of folders where one experiment was run a part at a time (a condition
+    each, say): they are read as one run. Its tables go to ``out``
     (default: a new temporary folder). ``truth`` (from ``bodygen
     observers``) adds model and parameter recovery. ``draws``: bootstrap
     refits per subject and model for the log-likelihood ArviZ takes."""
@@ -429,8 +431,9 @@ def fit(
             path = folder / "responses.csv"
             _answers_table(responses).to_csv(path, index=False)
             responses = path
+        folders = [results] if isinstance(results, (str, os.PathLike)) else list(results)
         raw = _bodygen.fit(
-            os.fspath(results),
+            [os.fspath(r) for r in folders],
             os.fspath(responses),
             None if truth is None else os.fspath(truth),
             os.fspath(folder),

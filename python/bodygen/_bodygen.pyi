@@ -149,7 +149,7 @@ def run(
 ) -> Dict[str, Any]: ...
 def results_tables(dir: str) -> List[Tuple[str, str]]: ...
 def fit(
-    results: str,
+    results: List[str],
     responses: str,
     truth: Optional[str],
     out: str,

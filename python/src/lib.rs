@@ -1011,7 +1011,8 @@ fn results_tables(py: Python<'_>, dir: PathBuf) -> PyResult<Vec<(String, PathBuf
     .map_err(py_err)
 }
 
-/// Fits every model to the answers in `responses` (a CSV), writes the
+/// Fits every model of the results folders `results` (one run, or runs of
+/// one experiment made apart) to the answers in `responses` (a CSV), writes the
 /// fit's tables (`pointwise.csv` among them) to `out`, and returns the
 /// bootstrap draws for model comparison: per model, β and ε (draws ×
 /// subjects) and each answer's log-likelihood (draws × answers).
@@ -1020,7 +1021,7 @@ fn results_tables(py: Python<'_>, dir: PathBuf) -> PyResult<Vec<(String, PathBuf
 #[allow(clippy::too_many_arguments)]
 fn fit<'py>(
     py: Python<'py>,
-    results: PathBuf,
+    results: Vec<PathBuf>,
     responses: PathBuf,
     truth: Option<PathBuf>,
     out: PathBuf,
@@ -1033,7 +1034,7 @@ fn fit<'py>(
     let job = move || -> Result<_, Error> {
         let options = FitOptions { bootstrap, seed };
         let (stimuli, answers, report) =
-            analyse_files(&[&results], &responses, truth.as_deref(), &options)?;
+            analyse_files(&results, &responses, truth.as_deref(), &options)?;
         bodygen::report::fit::write_fit(&out, &stimuli, &answers, &report)?;
         let draws = pointwise::draws(&stimuli, &answers, &report, draws, seed)?;
         Ok((answers.subjects, answers.observations.len(), draws))

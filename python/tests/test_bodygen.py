@@ -522,6 +522,26 @@ def test_an_answers_table_is_read_by_column_name(observed, tmp_path):
         a.to_arviz("nope")
 
 
+def test_runs_made_a_condition_at_a_time_fit_as_one(observed, tmp_path):
+    answers, _ = observed
+    settings = json.loads((FIT_RESULTS / "run.json").read_text())
+    parts = []
+    for condition in settings["experiment"]["conditions"]:
+        folder = tmp_path / condition["environment"]
+        (folder / "trials").mkdir(parents=True)
+        own = json.loads(json.dumps(settings))
+        own["experiment"]["conditions"] = [condition]
+        (folder / "run.json").write_text(json.dumps(own))
+        for trial in (FIT_RESULTS / "trials").glob(condition["environment"] + "-*.json"):
+            (folder / "trials" / trial.name).write_bytes(trial.read_bytes())
+        parts.append(folder)
+    whole = bodygen.fit(FIT_RESULTS, answers, bootstrap=10, draws=2)
+    apart = bodygen.fit(parts, answers, bootstrap=10, draws=2)
+    pd.testing.assert_frame_equal(whole.tables["subjects"], apart.tables["subjects"])
+    with pytest.raises((ValueError, bodygen.BodygenError), match="is in both"):
+        bodygen.fit([parts[0], parts[0]], answers, bootstrap=10, draws=2)
+
+
 def test_fit_errors_name_the_file(tmp_path):
     bad = tmp_path / "answers.csv"
     bad.write_text("subject,experiment,condition,actor,target,stop,response\ns1,fit-fixture,standing,male,3,0.5,99\n")
