@@ -33,15 +33,18 @@ subjects="${SUBJECTS:-40}"
 mix="${MIX:-bodygen:0.25,paramh:0.25,linh:0.25,distance:0.25}"
 observer_seeds="${OBSERVER_SEEDS:-1 2 3 4}"
 mkdir -p "$out"
-# A side's folders, one per condition.
+# A side's folders, one per condition, into the array named $1 (in this
+# shell, so that a missing folder stops the script).
 side() {
-  local name="$1" l
+  local -n into="$1"
+  local name="$2" l
+  into=()
   for l in "${ladders[@]}"; do
     if [ ! -f "$l/$name/run.json" ]; then
       echo "$l/$name: missing (benches/convergence.sh makes the runs and the pools)" >&2
       exit 2
     fi
-    printf '%s\n' "$l/$name"
+    into+=("$l/$name")
   done
 }
 csv="$out/fit-pooled.csv"
@@ -49,8 +52,8 @@ echo "runs_a_side,answered_from,reads,observer_seed,recovered_by_test,bodygen_re
 IFS=';' read -r -a levels <<<"${LEVELS:-2 seed1 seed2; 2 seed3 seed4; 4 pool-1-2 pool-3-4; 8 pool-1-4 pool-5-8}"
 for level in "${levels[@]}"; do
   read -r runs a b <<<"$level"
-  mapfile -t answered < <(side "$a")
-  mapfile -t other < <(side "$b")
+  side answered "$a"
+  side other "$b"
   for s in $observer_seeds; do
     responses="$out/obs-$a-s$s.csv"
     "$bodygen" observers --experiment exp1 --results "${answered[@]}" --subjects "$subjects" \

@@ -48,16 +48,17 @@ impl ObserversArgs {
     /// answers to `--out`, their models and parameters to `--truth`.
     pub fn run(self) -> Result<(), Error> {
         let experiment = Experiment::load(&self.experiment)?;
-        for results in &self.results {
-            let settings = read_settings(results)?;
-            if settings.experiment.name != experiment.name {
-                return Err(Error::Usage(format!(
-                    "{} holds results of experiment {}, not {}",
-                    results.display(),
-                    settings.experiment.name,
-                    experiment.name
-                )));
-            }
+        // The first folder's name stands for all: `Stimuli::load_all`
+        // refuses folders of another experiment than the first's.
+        let first = &self.results[0];
+        let settings = read_settings(first)?;
+        if settings.experiment.name != experiment.name {
+            return Err(Error::Usage(format!(
+                "{} holds results of experiment {}, not {}",
+                first.display(),
+                settings.experiment.name,
+                experiment.name
+            )));
         }
         let (subjects, out) = (self.subjects, self.out.as_path());
         let truth_path = self.truth.clone().unwrap_or_else(|| default_truth(out));

@@ -149,17 +149,19 @@ impl Stimuli {
             s.shard = None;
             s
         };
+        let want = shared(&settings);
         let mut trials = Vec::new();
         let mut seen: BTreeMap<String, &Path> = BTreeMap::new();
         for folder in folders.iter().map(AsRef::as_ref) {
             let own = read_settings(folder)?;
-            if shared(&own) != shared(&settings) {
+            let have = shared(&own);
+            if have != want {
                 return Err(Error::Invalid(format!(
                     "{} was run with other settings than {} ({}); only runs of one experiment \
                      that differ in their conditions are read together",
                     folder.display(),
                     first.display(),
-                    first_difference(&shared(&own), &shared(&settings))
+                    first_difference(&have, &want)
                 )));
             }
             let finished = read_trials(folder, &own)?;
