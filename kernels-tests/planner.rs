@@ -340,6 +340,20 @@ fn an_unusable_configuration_is_refused() {
             speed_weight: -1.0,
             ..config.clone()
         },
+        PlanConfig {
+            tempo: Some(bodygen::planner::Tempo {
+                scale: f32::NAN,
+                lead: 0.2,
+            }),
+            ..config.clone()
+        },
+        PlanConfig {
+            tempo: Some(bodygen::planner::Tempo {
+                scale: 1.0,
+                lead: -0.1,
+            }),
+            ..config.clone()
+        },
     ];
     for c in bad {
         let error = planner
@@ -736,5 +750,68 @@ fn improved_costs_match_the_mirror() {
             g.is_finite() && (g - c).abs() <= 1e-3 * c.abs().max(1.0),
             "pair {i}: gpu {g} vs mirror {c}"
         );
+    }
+}
+
+/// With a tempo the goals move along their references between executed
+/// controls ([`PlanConfig::tempo`]): the device takes each step's goals
+/// where the mirror does (they are written between the steps' recorded
+/// kernels), and the wrist, pulled toward a goal that starts where it is,
+/// goes a fraction of the way the unpaced plan goes in its first 0.3 s.
+#[test]
+fn a_paced_plan_follows_its_moving_goals_on_the_device_as_on_the_mirror() {
+    let Some(ctx) = device() else { return };
+    let (config, planner, start, goals) = small_standing(&ctx, 1, &[1, 9]);
+    let paced = PlanConfig {
+        tempo: Some(bodygen::planner::Tempo::default()),
+        ..config.clone()
+    };
+    let gpu = planner
+        .plan(&ctx, &start, &goals, &paced)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let cpu = planner.plan_mirror(&start, &goals, &paced).expect("mirror");
+    for (i, (g, c)) in gpu.wrists.iter().zip(&cpu.wrists).enumerate() {
+        assert!(
+            g.is_finite() && (g - c).abs() < 1e-3,
+            "wrist value {i}: gpu {g} vs mirror {c}"
+        );
+    }
+    let unpaced = planner
+        .plan(&ctx, &start, &goals, &config)
+        .expect("unpaced");
+    assert_ne!(gpu.wrists, unpaced.wrists, "the tempo changes the plan");
+    // 0.3 s: 15 controls of 20 ms, K 32, the default cost's race otherwise.
+    let long = |tempo| PlanConfig {
+        samples: 32,
+        horizon: 15,
+        control_skip: 10,
+        executed: 15,
+        relative_lambda: Some(0.3),
+        tempo,
+        ..config.clone()
+    };
+    // How much nearer the goal the nearer wrist came, m.
+    let progress = |c: &PlanConfig| {
+        let p = planner.plan(&ctx, &start, &goals, c).expect("plan");
+        let q = p.executed;
+        (0..p.pairs)
+            .map(|pair| {
+                let goal = glam::Vec3::from_slice(&goals[pair][..3]);
+                let nearer = |k: usize| {
+                    let v = &p.wrists[(pair * q + k) * 6..][..6];
+                    let [r, l] = [&v[..3], &v[3..]].map(glam::Vec3::from_slice);
+                    r.distance(goal).min(l.distance(goal))
+                };
+                nearer(0) - nearer(q - 1)
+            })
+            .collect::<Vec<f32>>()
+    };
+    let (slow, fast) = (
+        progress(&long(Some(bodygen::planner::Tempo::default()))),
+        progress(&long(None)),
+    );
+    eprintln!("nearer the goal after 0.3 s: paced {slow:?} m, unpaced {fast:?} m");
+    for (s, f) in slow.iter().zip(&fast) {
+        assert!(*s < 0.6 * f, "paced {s} m against unpaced {f} m");
     }
 }

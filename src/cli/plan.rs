@@ -13,7 +13,7 @@ use crate::dynamics::Data;
 use crate::error::Error;
 use crate::io::write_file;
 use crate::planner::{
-    Plan, PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts, closest_approach,
+    Plan, PlanConfig, Planner, Tempo, ValueChoice, Wrist, best_of_restarts, closest_approach,
 };
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::Scene;
@@ -79,6 +79,17 @@ pub struct PlanArgs {
     /// Cost p5 per physics step of each wrist's squared speed, per (m/s)².
     #[arg(long, default_value_t = PlanConfig::default().speed_weight)]
     speed_weight: f32,
+    /// Reach at people's pace: each goal moves from the wrist to its target
+    /// on a minimum-jerk profile over SCALE × (0.8 s + 0.7 s/m × the
+    /// distance) (1.3 brings the neutral-start reaches to the synthetic
+    /// actor's pace; measured with `--value none --noise 0.2`). Without it
+    /// the goal stands at the target and the planner races there.
+    #[arg(long, value_name = "SCALE")]
+    tempo: Option<f32>,
+    /// With --tempo: how far ahead of each executed control the goal is
+    /// taken on its way, s.
+    #[arg(long, default_value_t = Tempo::default().lead, requires = "tempo")]
+    tempo_lead: f32,
     /// Runs per target, each with its own noise: the one whose executed
     /// reach cost least is kept (MPPI is local; which route it commits to
     /// moves with the noise).
@@ -133,6 +144,10 @@ impl TryFrom<&PlanArgs> for PlanConfig {
             iterations: args.iterations,
             control_skip: args.control_skip,
             seed: args.seed,
+            tempo: args.tempo.map(|scale| Tempo {
+                scale,
+                lead: args.tempo_lead,
+            }),
             ..Default::default()
         })
     }

@@ -33,9 +33,9 @@ pub(super) trait MppiBackend {
     fn current_states(&mut self) -> Result<Vec<f32>, Error>;
     /// Per pair: its nominal controls (horizon × nu, pair-major).
     fn nominals(&mut self) -> Result<Vec<f32>, Error>;
-    /// Replaces the goals with `goals`, where w ≠ 0 marks a finished pair
-    /// (its rollouts leave every output as it was).
-    fn mark_finished(&mut self, goals: &[[f32; 4]]) -> Result<(), Error>;
+    /// Replaces the goals with `goals` from the next iteration on, where w ≠
+    /// 0 marks a finished pair (its rollouts leave every output as it was).
+    fn set_goals(&mut self, goals: &[[f32; 4]]) -> Result<(), Error>;
     /// Per pair: the noise-free cost of its nominal over the whole horizon,
     /// the value at its end included (nothing is executed).
     fn nominal_costs(&mut self) -> Result<Vec<f32>, Error>;

@@ -3,6 +3,7 @@
 //! share noise streams. Every caller of [`super::Planner`] builds one; the
 //! loop ([`super::mppi_loop`]) and its backends read it.
 
+use super::tempo::Tempo;
 use crate::error::Error;
 use crate::model::Model;
 
@@ -73,6 +74,13 @@ pub struct PlanConfig {
     /// actors) make MPPI's step at a soft temperature short and jagged;
     /// knots give a smooth perturbation with fewer numbers to average.
     pub noise_knots: u32,
+    /// Where set, each pair's goal moves from its wrist to the target at
+    /// people's pace ([`Tempo`]), instead of standing at the target: the
+    /// planner then reaches as slowly as people do without a price on
+    /// moving. The value at the horizon's end, trained for a goal that
+    /// stands still, pulls toward the moving goal as if it did; the pace was
+    /// measured without it (`--value none`).
+    pub tempo: Option<Tempo>,
 }
 
 impl Default for PlanConfig {
@@ -97,6 +105,7 @@ impl Default for PlanConfig {
             noise_share: 1,
             antithetic: false,
             noise_knots: 1,
+            tempo: None,
         }
     }
 }
@@ -176,6 +185,15 @@ impl PlanConfig {
             (
                 !(self.speed_weight >= 0.0 && self.speed_weight.is_finite()),
                 format!("speed weight {} (finite, at least 0)", self.speed_weight),
+            ),
+            (
+                self.tempo.is_some_and(|t| {
+                    !(t.scale > 0.0 && t.scale.is_finite() && t.lead >= 0.0 && t.lead.is_finite())
+                }),
+                format!(
+                    "tempo {:?} (a finite scale above 0, a finite lead of at least 0 s)",
+                    self.tempo
+                ),
             ),
             (
                 !(self.noise >= 0.0 && self.noise.is_finite()),

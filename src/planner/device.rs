@@ -297,7 +297,10 @@ impl MppiBackend for DeviceBackend<'_> {
         read(self.ctx, &self.buffers.nominal, n)
     }
 
-    fn mark_finished(&mut self, goals: &[[f32; 4]]) -> Result<(), Error> {
+    fn set_goals(&mut self, goals: &[[f32; 4]]) -> Result<(), Error> {
+        // A queue's writes land before its next submission: what is recorded
+        // but not yet submitted must go first, or it would see these goals.
+        self.flush()?;
         self.ctx
             .queue
             .write_buffer(&self.buffers.goals, 0, bytemuck::cast_slice(goals));

@@ -175,7 +175,7 @@ impl MppiBackend for MirrorBackend<'_> {
         Ok(self.nominal.clone())
     }
 
-    fn mark_finished(&mut self, goals: &[[f32; 4]]) -> Result<(), Error> {
+    fn set_goals(&mut self, goals: &[[f32; 4]]) -> Result<(), Error> {
         self.goals.copy_from_slice(goals);
         Ok(())
     }

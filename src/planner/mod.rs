@@ -18,12 +18,15 @@ mod for_scene;
 mod mirror;
 pub mod mppi_loop;
 pub mod plan;
+pub mod tempo;
 
 pub use config::PlanConfig;
 pub use for_scene::ValueChoice;
 pub use mppi_loop::Finished;
 pub use plan::{ExecutedStates, Plan, Reach, Wrist, best_of_restarts, closest_approach};
+pub use tempo::Tempo;
 
+use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::gpu::mppi::{MppiKernel, pack_actuators};
@@ -33,6 +36,7 @@ use crate::value::ValueEnsemble;
 
 use device::DeviceBackend;
 use mirror::MirrorBackend;
+use tempo::References;
 
 /// A model ready to plan on a device.
 pub struct Planner {
@@ -179,6 +183,40 @@ impl Planner {
     /// Degrees of freedom and actuators.
     fn sizes(&self) -> (usize, usize) {
         (self.setup.sizes.nv, self.setup.sizes.nu)
+    }
+
+    /// Where `config.tempo` asks for it, the reference each pair's goal
+    /// moves along, from its wrists at its start state (`starts`, one per pair).
+    fn references(
+        &self,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+    ) -> Result<Option<References>, Error> {
+        let Some(tempo) = config.tempo else {
+            return Ok(None);
+        };
+        let model = &self.model;
+        let site = |name: &str| {
+            model
+                .site_id(name)
+                .ok_or_else(|| Error::Model(format!("model {} has no site \"{name}\"", model.name)))
+        };
+        let (right, left) = (site("wrist_r")?, site("wrist_l")?);
+        let nv = self.setup.sizes.nv;
+        let mut d = Data::new(model);
+        let wrists: Vec<[glam::Vec3; 2]> = starts
+            .chunks(2 * nv)
+            .map(|state| {
+                for (q, &x) in d.qpos.iter_mut().zip(&state[..nv]) {
+                    *q = x as f64;
+                }
+                kinematics(model, &mut d);
+                [d.site_xpos[right].as_vec3(), d.site_xpos[left].as_vec3()]
+            })
+            .collect();
+        let control_dt = config.control_skip.max(1) as f32 * model.options.timestep as f32;
+        Ok(Some(References::new(tempo, &wrists, goals, control_dt)))
     }
 
     /// Refuses nominal controls that are not `pairs` × horizon × nu finite numbers.
@@ -336,7 +374,15 @@ impl Planner {
         if keep_states {
             backend = backend.keeping_states()?;
         }
-        mppi_loop::plan(backend, goals, config, self.sizes(), finished)
+        let references = self.references(starts, goals, config)?;
+        mppi_loop::plan(
+            backend,
+            goals,
+            references.as_ref(),
+            config,
+            self.sizes(),
+            finished,
+        )
     }
 
     /// MPPI-improved costs: for pair `i`, from state `starts[i]` toward
@@ -419,7 +465,16 @@ impl Planner {
         self.check_pairs_from(starts, Some(nominals), goals, config)?;
         let q = config.executed as usize;
         let backend = MirrorBackend::new(self, starts, Some(nominals), goals, config, q);
-        Ok(mppi_loop::plan(backend, goals, config, self.sizes(), finished)?.0)
+        let references = self.references(starts, goals, config)?;
+        Ok(mppi_loop::plan(
+            backend,
+            goals,
+            references.as_ref(),
+            config,
+            self.sizes(),
+            finished,
+        )?
+        .0)
     }
 
     /// Every start × goal planned on the mirrors; with `keep_states`, the
@@ -439,6 +494,14 @@ impl Planner {
         if keep_states {
             backend = backend.keeping_states();
         }
-        mppi_loop::plan(backend, &pair_goals, config, self.sizes(), finished)
+        let references = self.references(&per_pair, &pair_goals, config)?;
+        mppi_loop::plan(
+            backend,
+            &pair_goals,
+            references.as_ref(),
+            config,
+            self.sizes(),
+            finished,
+        )
     }
 }

@@ -14,6 +14,7 @@ use crate::gpu::mirror::math::hash32;
 use super::backend::{Executed, MppiBackend};
 use super::config::PlanConfig;
 use super::plan::{ExecutedStates, Plan};
+use super::tempo::References;
 
 /// Whether pair `i` (the first argument) has been planned far enough, given
 /// its executed wrists so far ([`super::Planner::plan_pairs_until`]).
@@ -25,7 +26,8 @@ fn seed_for(seed: u32, step: u32, iteration: u32) -> u32 {
 }
 
 /// Plans `goals.len()` pairs (the backend's, whose goals are `goals`) for
-/// `config.executed` controls; with `finished`, each pair stops being
+/// `config.executed` controls, the goals moving along `references` where
+/// given ([`PlanConfig::tempo`]); with `finished`, each pair stops being
 /// planned once it says so, after an executed control (the executed wrists
 /// are read back after each, the states only where some pair finishes). A
 /// finished pair's later wrists and costs are NaN and its final state is the
@@ -36,6 +38,7 @@ fn seed_for(seed: u32, step: u32, iteration: u32) -> u32 {
 pub(super) fn plan<B: MppiBackend>(
     mut backend: B,
     goals: &[[f32; 4]],
+    references: Option<&References>,
     config: &PlanConfig,
     (nv, nu): (usize, usize),
     mut finished: Option<&mut Finished<'_>>,
@@ -50,6 +53,9 @@ pub(super) fn plan<B: MppiBackend>(
     let mut marked = goals.to_vec();
     for step in 0..config.executed {
         crate::interrupt::check()?;
+        if let Some(references) = references {
+            backend.set_goals(&references.goals_for(step, &marked))?;
+        }
         for it in 0..config.iterations {
             backend.iterate(seed_for(config.seed, step, it))?;
         }
@@ -79,7 +85,9 @@ pub(super) fn plan<B: MppiBackend>(
         if finals.iter().all(Option::is_some) {
             break;
         }
-        backend.mark_finished(&marked)?;
+        if references.is_none() {
+            backend.set_goals(&marked)?;
+        }
     }
     // A finished pair's rollouts leave its costs as they were, but the
     // update and the shift still run over it: its nominal is the one read

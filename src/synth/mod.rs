@@ -59,6 +59,7 @@ use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::ik::{Clearance, IkOptions, Markers, Moving, solve_frame_moving};
 use crate::model::{JointKind, Model};
+use crate::planner::tempo::{min_jerk, reach_duration};
 use crate::recording::{Frame, Keypoint, PANOPTIC_FPS, Recording, joint};
 use crate::scene::Scene;
 
@@ -120,11 +121,6 @@ pub struct SynthTrial {
 /// (`bodygen synth --experiment exp1 --seed`).
 pub fn trial_seed(seed: u64, target: usize) -> u64 {
     seed.wrapping_mul(1000).wrapping_add(target as u64)
-}
-
-fn min_jerk(tau: f64) -> f64 {
-    let t = tau.clamp(0.0, 1.0);
-    t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
 }
 
 /// How far people's reaches end from where they aim, in the table's plane:
@@ -618,7 +614,7 @@ pub fn synthesize(
         0.0
     };
     let arm_start = walk_time * 0.5;
-    let arm_time = (0.8 + 0.7 * reach) * scale;
+    let arm_time = reach_duration(reach) * scale;
     let total = arm_start + arm_time;
     let (hold_start, hold_end) = (0.3, 0.2);
     let dt = 1.0 / PANOPTIC_FPS;

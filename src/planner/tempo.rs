@@ -1,0 +1,180 @@
+//! A reach at people's pace: the goal the planner's cost pulls the wrist
+//! toward moves from where the wrist starts to the target on a minimum-jerk
+//! profile, instead of standing at the target from the first control.
+//!
+//! Why: the cost pays the wrist's distance to the goal at every physics
+//! step, seen 0.3 s ahead, which makes a reach a race at any strength or
+//! effort weight; the planner reached three times faster than people and
+//! peaked three to four times higher (docs/results.md, human speed). A cost
+//! on speed slowed it but stalled it short of the targets: it charges the
+//! exploration noise's own motion, so the samples that move least win
+//! (docs/results.md, a cost on speed; a hinge above 0.5–0.9 m/s stalls the
+//! same way). A goal that moves as a person's hand does (Flash & Hogan
+//! 1985: a straight line on `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`; the equilibrium
+//! trajectory of Flash 1987) is tracked without a price on moving, so the
+//! planner keeps its reach and takes the time people take.
+//!
+//! The duration is the speed–distance law the synthetic actor's arm follows
+//! ([`reach_duration`]: 0.8 s + 0.7 s/m × the distance, 1.1–1.5 s for a
+//! 40–100 cm reach, as people take; `crate::synth`), times
+//! [`Tempo::scale`]. The goal at each executed control is the reference
+//! [`Tempo::lead`] seconds after that control ends, so the rollouts'
+//! horizon sees where the hand is going next.
+
+use glam::Vec3;
+
+/// The reference a plan's goals move along ([`super::PlanConfig::tempo`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tempo {
+    /// × [`reach_duration`] of the wrist's distance to its goal at the start.
+    pub scale: f32,
+    /// How far ahead of the end of each executed control the goal is taken
+    /// on the reference, s.
+    pub lead: f32,
+}
+
+impl Default for Tempo {
+    /// The setting that brings the planner's neutral-start reaches to the
+    /// synthetic actor's pace in every scene (docs/results.md, a goal that
+    /// moves at people's pace): the actor's walk and arm take longer than
+    /// its arm's law alone where it steps, hence a scale above 1.
+    fn default() -> Self {
+        Tempo {
+            scale: 1.3,
+            lead: 0.2,
+        }
+    }
+}
+
+/// How long people take to reach `distance` m with the hand, s: 0.8 s +
+/// 0.7 s per m (0.8–1.5 s for 40–60 cm reaches, Flash & Hogan 1985; the
+/// synthetic actor's arm, `crate::synth`).
+pub fn reach_duration(distance: f64) -> f64 {
+    0.8 + 0.7 * distance
+}
+
+/// The minimum-jerk profile `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`, τ clamped to 0…1.
+pub fn min_jerk(tau: f64) -> f64 {
+    let t = tau.clamp(0.0, 1.0);
+    t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+}
+
+/// Per pair of a plan: the reference its goal moves along.
+#[derive(Clone, Debug, PartialEq)]
+pub struct References {
+    /// Where each pair's reference starts: the wrist nearer its goal at the
+    /// start state, m.
+    from: Vec<Vec3>,
+    /// Each pair's goal, m.
+    to: Vec<Vec3>,
+    /// Each pair's reference duration, s.
+    duration: Vec<f32>,
+    lead: f32,
+    /// Seconds an executed control lasts.
+    control_dt: f32,
+}
+
+impl References {
+    /// For pairs starting with their wrists at `wrists[i]` (right, left)
+    /// toward `goals[i]`, each executed control lasting `control_dt` s.
+    pub fn new(
+        tempo: Tempo,
+        wrists: &[[Vec3; 2]],
+        goals: &[[f32; 4]],
+        control_dt: f32,
+    ) -> References {
+        let mut from = Vec::with_capacity(goals.len());
+        let mut to = Vec::with_capacity(goals.len());
+        let mut duration = Vec::with_capacity(goals.len());
+        for ([right, left], goal) in wrists.iter().zip(goals) {
+            let goal = Vec3::new(goal[0], goal[1], goal[2]);
+            let start = if right.distance(goal) <= left.distance(goal) {
+                *right
+            } else {
+                *left
+            };
+            from.push(start);
+            to.push(goal);
+            duration.push(tempo.scale * reach_duration(start.distance(goal) as f64) as f32);
+        }
+        References {
+            from,
+            to,
+            duration,
+            lead: tempo.lead,
+            control_dt,
+        }
+    }
+
+    /// The goals while executed control `step` (0-based) is planned: each
+    /// pair's reference `lead` s after that control ends; w (a finished
+    /// pair's mark) is kept from `goals`.
+    pub fn goals_for(&self, step: u32, goals: &[[f32; 4]]) -> Vec<[f32; 4]> {
+        self.goals_at((step + 1) as f32 * self.control_dt, goals)
+    }
+
+    /// [`References::goals_for`] the control that ends `elapsed` s after the start.
+    fn goals_at(&self, elapsed: f32, goals: &[[f32; 4]]) -> Vec<[f32; 4]> {
+        goals
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let s = min_jerk(((elapsed + self.lead) / self.duration[i]) as f64) as f32;
+                let p = self.from[i] + (self.to[i] - self.from[i]) * s;
+                [p.x, p.y, p.z, g[3]]
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_profile_is_minimum_jerk() {
+        assert_eq!(min_jerk(-1.0), 0.0);
+        assert_eq!(min_jerk(0.0), 0.0);
+        assert!((min_jerk(0.5) - 0.5).abs() < 1e-15);
+        // 10/8 − 15/16 + 6/32 at τ = 1/2; at τ = 1/4: (10 − 15/4 + 6/16) / 64.
+        assert!((min_jerk(0.25) - 6.625 / 64.0).abs() < 1e-15);
+        assert_eq!(min_jerk(1.0), 1.0);
+        assert_eq!(min_jerk(2.0), 1.0);
+        assert!((reach_duration(0.5) - 1.15).abs() < 1e-12);
+    }
+
+    /// By hand: the right wrist at the origin, the left 1 m away; a goal
+    /// 0.5 m along x, so the right wrist leads, over 1.3 × 1.15 s.
+    #[test]
+    fn goals_move_from_the_nearer_wrist_on_the_profile() {
+        let tempo = Tempo {
+            scale: 1.3,
+            lead: 0.1,
+        };
+        let wrists = [[Vec3::ZERO, Vec3::new(-1.0, 0.0, 0.0)]];
+        let refs = References::new(tempo, &wrists, &[[0.5, 0.0, 0.0, 0.0]], 0.02);
+        let t = 1.3 * 1.15_f32;
+        // Half way (elapsed + lead = T / 2): half the distance.
+        let half = refs.goals_at(t / 2.0 - 0.1, &[[0.5, 0.0, 0.0, 0.0]]);
+        assert!((half[0][0] - 0.25).abs() < 1e-6, "{half:?}");
+        assert_eq!(&half[0][1..], &[0.0, 0.0, 0.0]);
+        // A quarter of the way in time: 0.5 m × 6.625 / 64.
+        let quarter = refs.goals_at(t / 4.0 - 0.1, &[[0.5, 0.0, 0.0, 1.0]]);
+        assert!((quarter[0][0] - 0.5 * 6.625 / 64.0).abs() < 1e-6);
+        assert_eq!(quarter[0][3], 1.0, "a finished pair stays marked");
+        // After the reference's end: the goal itself.
+        assert_eq!(refs.goals_at(5.0, &[[0.5, 0.0, 0.0, 0.0]])[0][0], 0.5);
+        // Nearer the left wrist, the reference starts there.
+        let left = References::new(tempo, &wrists, &[[-1.5, 0.0, 0.0, 0.0]], 0.02);
+        assert_eq!(left.goals_at(-0.1, &[[-1.5, 0.0, 0.0, 0.0]])[0][0], -1.0);
+        // Control k ends (k + 1) × 20 ms in.
+        let (tenth, at) = (
+            refs.goals_for(9, &[[0.5, 0.0, 0.0, 0.0]]),
+            refs.goals_at(0.2, &[[0.5, 0.0, 0.0, 0.0]]),
+        );
+        assert!(
+            (tenth[0][0] - at[0][0]).abs() < 1e-6,
+            "{tenth:?} against {at:?}"
+        );
+    }
+}
