@@ -513,6 +513,79 @@ fn the_planner_makes_a_positive_control() {
     assert!(dir.join("standing-male-paths.svg").is_file());
 }
 
+/// `--tempo` makes the positive control's reaches at people's pace: the
+/// same two targets, planned with the goal moving from the wrist on a
+/// minimum-jerk profile (and σ 0.2, no value, as that pace was measured),
+/// take at least twice as long to cover half the way to their reach points
+/// as the planner's defaults, which race to a goal standing at the target.
+#[test]
+fn a_positive_control_at_peoples_pace_takes_longer() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let scene = Scene::load("standing", "male").expect("scene");
+    // Per trial: seconds from the reach's start (after 0.3 s still) until
+    // the reaching wrist has covered half its way to the reach point.
+    let halfway = |extra: &[&str], name: &str| {
+        let dir = temp_dir(name);
+        let mut args = vec![
+            "synth",
+            "--experiment",
+            "exp1",
+            "--source",
+            "planner",
+            "--trials",
+            "standing-male-t03,standing-male-t05",
+            "--samples",
+            "64",
+            "--restarts",
+            "1",
+            "--iterations",
+            "1",
+            "--executed",
+            "100",
+            "--noise",
+            "0",
+            "--out",
+            s(&dir),
+        ];
+        args.extend(extra);
+        bodygen_ok(&args);
+        let (_, rows) = manifest(&dir);
+        rows.iter()
+            .map(|row| {
+                let name = &row["name"];
+                let r = Recording::load(&dir.join(format!("{name}.csv")), None).expect("csv");
+                let j = if row["hand"] == "right" {
+                    joint::R_WRIST
+                } else {
+                    joint::L_WRIST
+                };
+                let wrist = |f: &bodygen::recording::Frame| f.joints[j].expect("wrist").position;
+                let goal = scene.reach_point_of(row["target"].parse().expect("target"));
+                let start = wrist(&r.frames[0]);
+                let half = r
+                    .frames
+                    .iter()
+                    .find(|f| (wrist(f) - start).length() >= 0.5 * (goal - start).length())
+                    .unwrap_or_else(|| panic!("{name}: never half way"));
+                half.time - 0.3
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (racing, paced) = (
+        halfway(&[], "planned-racing"),
+        halfway(
+            &["--tempo", "1.3", "--plan-noise", "0.2", "--value", "none"],
+            "planned-paced",
+        ),
+    );
+    eprintln!("half way to the reach point after: racing {racing:?} s, paced {paced:?} s");
+    for (r, p) in racing.iter().zip(&paced) {
+        assert!(*p > 2.0 * r, "paced {p} s against racing {r} s");
+    }
+}
+
 /// The end-point scatter grows with the reach, is wider along it than
 /// across, and grows again for a target hidden behind an opaque box: by
 /// hand on Obstacle, whose glass panel hides nothing until it is made opaque.

@@ -13,6 +13,7 @@ use super::table::write_csv;
 use crate::dynamics::Data;
 use crate::error::Error;
 use crate::io::write_file;
+use crate::planner::Tempo;
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::{ACTORS, Scene, TARGET_COUNT};
 use crate::synth::planned::{PlannerSource, plan_reaches, record_planned};
@@ -69,6 +70,19 @@ pub struct SynthArgs {
     /// --source planner: MPPI's samples in antithetic pairs.
     #[arg(long)]
     antithetic: bool,
+    /// --source planner: control noise σ on the torso's and arms' motors [default: 0.5].
+    #[arg(long)]
+    plan_noise: Option<f64>,
+    /// --source planner: reach at people's pace, the goal moving on a
+    /// minimum-jerk profile over SCALE × (0.8 s + 0.7 s/m × the distance)
+    /// (`bodygen plan --tempo`; 1.3 with `--plan-noise 0.2 --value none`
+    /// is the synthetic actor's pace).
+    #[arg(long, value_name = "SCALE")]
+    tempo: Option<f32>,
+    /// --source planner: the value ensemble at the horizon's end, "builtin"
+    /// (the scene's shipped one) or "none".
+    #[arg(long, default_value = "builtin", value_parser = ["builtin", "none"])]
+    value: String,
     /// --source planner: executed controls of 20 ms [default: 100; 160 sitting].
     #[arg(long)]
     executed: Option<u32>,
@@ -310,7 +324,13 @@ impl StimulusSet {
         config.samples = args.samples.unwrap_or(config.samples);
         config.relative_lambda = args.relative_lambda.or(config.relative_lambda);
         config.antithetic = args.antithetic;
+        config.noise = args.plan_noise.unwrap_or(config.noise);
+        config.tempo = args.tempo.map(|scale| Tempo {
+            scale,
+            ..Tempo::default()
+        });
         config.seed = planner_seed(args.seed);
+        source.value = args.value == "builtin";
         source.restarts = args.restarts.unwrap_or(source.restarts);
         source.executed = args.executed;
         if source.restarts == 0 {

@@ -43,6 +43,9 @@ pub struct PlannerSource {
     pub restarts: u32,
     /// Executed controls per reach; `None`: [`executed_controls`].
     pub executed: Option<u32>,
+    /// The scene's shipped value ensemble at the horizon's end (false: none,
+    /// as the planner at people's pace, [`PlanConfig::tempo`], was measured).
+    pub value: bool,
 }
 
 impl Default for PlannerSource {
@@ -57,6 +60,7 @@ impl Default for PlannerSource {
             },
             restarts: 5,
             executed: None,
+            value: true,
         }
     }
 }
@@ -129,7 +133,7 @@ pub fn arrival(distances: &[f64]) -> usize {
 /// The planner's reaches from `scene`'s neutral start (standing still) to the
 /// reach points of `targets` (ids 1–18), every target and restart in one
 /// planner call on `ctx`, the shipped value ensemble of the scene at the
-/// horizon's end.
+/// horizon's end unless `source` says none.
 pub fn plan_reaches(
     ctx: &GpuContext,
     scene: &Scene,
@@ -157,7 +161,11 @@ pub fn plan_reaches(
             .unwrap_or_else(|| executed_controls(&scene.environment)),
         ..source.config.clone()
     };
-    let planner = Planner::with_shipped_value(ctx, scene, &config)?;
+    let planner = if source.value {
+        Planner::with_shipped_value(ctx, scene, &config)?
+    } else {
+        Planner::for_scene(ctx, scene, &config, None)?
+    };
     let mut d = Data::new(model);
     kinematics(model, &mut d);
     let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
