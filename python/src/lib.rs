@@ -22,7 +22,9 @@ use bodygen::inference::{
 };
 use bodygen::interrupt::Interrupt;
 use bodygen::model::Model;
-use bodygen::planner::{PlanConfig, Planner, ValueChoice, best_of_restarts, closest_approach};
+use bodygen::planner::{
+    PlanConfig, Planner, Tempo, ValueChoice, best_of_restarts, closest_approach,
+};
 use bodygen::recording::{JOINTS, Recording};
 use bodygen::scene::Scene;
 use glam::DVec3;
@@ -565,6 +567,7 @@ fn rollout<'py>(
 /// names; `lambda_` for `lambda`).
 fn plan_config(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PlanConfig> {
     let mut c = PlanConfig::default();
+    let (mut tempo, mut tempo_lead): (Option<f32>, Option<f32>) = (None, None);
     if let Some(o) = overrides {
         for (key, value) in o.iter() {
             let key: String = key.extract()?;
@@ -584,16 +587,30 @@ fn plan_config(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PlanConfig> {
                 "weights" => c.weights = value.extract()?,
                 "speed_weight" => c.speed_weight = value.extract()?,
                 "value_weight" => c.value_weight = value.extract()?,
+                "tempo" => tempo = value.extract()?,
+                "tempo_lead" => tempo_lead = value.extract()?,
                 other => {
                     return Err(PyValueError::new_err(format!(
                         "plan: no setting \"{other}\"; the settings are samples, horizon, iterations, \
                          control_skip, executed, seed, noise, platform_noise, lambda_, relative_lambda, \
-                         antithetic, noise_knots, weights, speed_weight, value_weight"
+                         antithetic, noise_knots, weights, speed_weight, value_weight, tempo, tempo_lead"
                     )));
                 }
             }
         }
     }
+    c.tempo = match (tempo, tempo_lead) {
+        (Some(scale), lead) => Some(Tempo {
+            scale,
+            lead: lead.unwrap_or(Tempo::default().lead),
+        }),
+        (None, Some(_)) => {
+            return Err(PyValueError::new_err(
+                "plan: tempo_lead without tempo (the scale of the reach's duration)",
+            ));
+        }
+        (None, None) => None,
+    };
     c.check().map_err(py_err)?;
     Ok(c)
 }
@@ -623,6 +640,8 @@ fn plan_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("weights", c.weights.map(decimal).to_vec())?;
     d.set_item("speed_weight", decimal(c.speed_weight))?;
     d.set_item("value_weight", decimal(c.value_weight))?;
+    d.set_item("tempo", c.tempo.map(|t| decimal(t.scale)))?;
+    d.set_item("tempo_lead", decimal(Tempo::default().lead))?;
     Ok(d)
 }
 

@@ -262,8 +262,14 @@ def test_plan_gives_wrist_paths_and_refuses_unknown_settings(scene):
         bodygen.plan(scene, targets=[0])
     with pytest.raises(ValueError, match="target 19 does not exist: targets are 1 to 18"):
         bodygen.plan(scene, targets=[19])
+    # A goal at people's pace: 0.3 s in, the wrist is still far from where the race has taken it.
+    fast = bodygen.plan(scene, targets=[5], samples=32, iterations=1, executed=15)
+    slow = bodygen.plan(scene, targets=[5], samples=32, iterations=1, executed=15, tempo=1.3)
+    assert slow.attrs["closest"].closest[0] > fast.attrs["closest"].closest[0] + 0.1
+    with pytest.raises(ValueError, match="tempo_lead without tempo"):
+        bodygen.plan(scene, targets=[5], tempo_lead=0.1)
     defaults = bodygen.plan_defaults()
-    assert defaults["samples"] > 0
+    assert defaults["samples"] > 0 and defaults["tempo"] is None and defaults["tempo_lead"] == 0.2
     # f32 settings as the decimals they were written as.
     assert defaults["weights"] == [5.0, 0.1, 0.001, 0.0005] and defaults["lambda_"] == 0.05
 
