@@ -385,21 +385,12 @@ fn the_actor_source_is_unchanged() {
     );
 }
 
-/// The positive control on a small case (the standing male's targets 3 and
-/// 5, one run of K = 64, 40 controls, no keypoint noise): both recordings
-/// read back as the manifest says (frames, duration); they stand still for
-/// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 5 cm of
-/// the reach point (or 2 cm of the closest approach the manifest gives), and
-/// it ends within 10 cm of it; the reaching hand is the wrist that came
-/// nearer.
-#[test]
-fn the_planner_makes_a_positive_control() {
-    if gpu_tests_skipped() {
-        return;
-    }
-    let dir = temp_dir("planned-set");
-    let executed = 40;
-    bodygen_ok(&[
+/// `bodygen synth --source planner` of the standing male's targets 3 and 5
+/// into `dir`: one run of K = 64, one MPPI iteration, `executed` controls,
+/// no keypoint noise, and `extra` flags.
+fn planned_set(dir: &Path, executed: u32, extra: &[&str]) {
+    let executed = executed.to_string();
+    let mut args = vec![
         "synth",
         "--experiment",
         "exp1",
@@ -414,12 +405,31 @@ fn the_planner_makes_a_positive_control() {
         "--iterations",
         "1",
         "--executed",
-        &executed.to_string(),
+        &executed,
         "--noise",
         "0",
         "--out",
-        s(&dir),
-    ]);
+        s(dir),
+    ];
+    args.extend(extra);
+    bodygen_ok(&args);
+}
+
+/// The positive control on a small case (the standing male's targets 3 and
+/// 5, one run of K = 64, 40 controls, no keypoint noise): both recordings
+/// read back as the manifest says (frames, duration); they stand still for
+/// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 5 cm of
+/// the reach point (or 2 cm of the closest approach the manifest gives), and
+/// it ends within 10 cm of it; the reaching hand is the wrist that came
+/// nearer.
+#[test]
+fn the_planner_makes_a_positive_control() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("planned-set");
+    let executed = 40;
+    planned_set(&dir, executed, &[]);
     let (header, rows) = manifest(&dir);
     assert_eq!(
         header,
@@ -528,29 +538,7 @@ fn a_positive_control_at_peoples_pace_takes_longer() {
     // the reaching wrist has covered half its way to the reach point.
     let halfway = |extra: &[&str], name: &str| {
         let dir = temp_dir(name);
-        let mut args = vec![
-            "synth",
-            "--experiment",
-            "exp1",
-            "--source",
-            "planner",
-            "--trials",
-            "standing-male-t03,standing-male-t05",
-            "--samples",
-            "64",
-            "--restarts",
-            "1",
-            "--iterations",
-            "1",
-            "--executed",
-            "100",
-            "--noise",
-            "0",
-            "--out",
-            s(&dir),
-        ];
-        args.extend(extra);
-        bodygen_ok(&args);
+        planned_set(&dir, 100, extra);
         let (_, rows) = manifest(&dir);
         rows.iter()
             .map(|row| {

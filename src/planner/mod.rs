@@ -219,6 +219,27 @@ impl Planner {
         Ok(Some(References::new(tempo, &wrists, goals, control_dt)))
     }
 
+    /// The MPPI loop on `backend`, whose pairs start from `starts` (one per
+    /// pair) toward `goals`, the goals moving where `config.tempo` asks.
+    fn run_loop<B: backend::MppiBackend>(
+        &self,
+        backend: B,
+        starts: &[f32],
+        goals: &[[f32; 4]],
+        config: &PlanConfig,
+        finished: Option<&mut Finished<'_>>,
+    ) -> Result<(Plan, Option<ExecutedStates>), Error> {
+        let references = self.references(starts, goals, config)?;
+        mppi_loop::plan(
+            backend,
+            goals,
+            references.as_ref(),
+            config,
+            self.sizes(),
+            finished,
+        )
+    }
+
     /// Refuses nominal controls that are not `pairs` × horizon × nu finite numbers.
     fn check_nominals(
         &self,
@@ -374,15 +395,7 @@ impl Planner {
         if keep_states {
             backend = backend.keeping_states()?;
         }
-        let references = self.references(starts, goals, config)?;
-        mppi_loop::plan(
-            backend,
-            goals,
-            references.as_ref(),
-            config,
-            self.sizes(),
-            finished,
-        )
+        self.run_loop(backend, starts, goals, config, finished)
     }
 
     /// MPPI-improved costs: for pair `i`, from state `starts[i]` toward
@@ -465,16 +478,7 @@ impl Planner {
         self.check_pairs_from(starts, Some(nominals), goals, config)?;
         let q = config.executed as usize;
         let backend = MirrorBackend::new(self, starts, Some(nominals), goals, config, q);
-        let references = self.references(starts, goals, config)?;
-        Ok(mppi_loop::plan(
-            backend,
-            goals,
-            references.as_ref(),
-            config,
-            self.sizes(),
-            finished,
-        )?
-        .0)
+        Ok(self.run_loop(backend, starts, goals, config, finished)?.0)
     }
 
     /// Every start × goal planned on the mirrors; with `keep_states`, the
@@ -494,14 +498,6 @@ impl Planner {
         if keep_states {
             backend = backend.keeping_states();
         }
-        let references = self.references(&per_pair, &pair_goals, config)?;
-        mppi_loop::plan(
-            backend,
-            &pair_goals,
-            references.as_ref(),
-            config,
-            self.sizes(),
-            finished,
-        )
+        self.run_loop(backend, &per_pair, &pair_goals, config, finished)
     }
 }
