@@ -514,6 +514,21 @@ fn command_line_counts_and_waits_are_bounded() {
             "speed weight -1",
         ),
         (
+            vec!["plan", "--tempo", "nan", "--out", &answers],
+            "tempo scale NaN",
+        ),
+        (
+            vec![
+                "plan",
+                "--tempo",
+                "1.3",
+                "--tempo-lead=-1",
+                "--out",
+                &answers,
+            ],
+            "lead -1 s",
+        ),
+        (
             vec![
                 "train-value",
                 "--samples",

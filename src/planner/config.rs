@@ -190,10 +190,12 @@ impl PlanConfig {
                 self.tempo.is_some_and(|t| {
                     !(t.scale > 0.0 && t.scale.is_finite() && t.lead >= 0.0 && t.lead.is_finite())
                 }),
-                format!(
-                    "tempo {:?} (a finite scale above 0, a finite lead of at least 0 s)",
-                    self.tempo
-                ),
+                self.tempo.map_or(String::new(), |t| {
+                    format!(
+                        "tempo scale {} and lead {} s (a finite scale above 0, a finite lead of at least 0 s)",
+                        t.scale, t.lead
+                    )
+                }),
             ),
             (
                 !(self.noise >= 0.0 && self.noise.is_finite()),
