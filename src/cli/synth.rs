@@ -13,7 +13,7 @@ use super::table::write_csv;
 use crate::dynamics::Data;
 use crate::error::Error;
 use crate::io::write_file;
-use crate::planner::Tempo;
+use crate::planner::{Tempo, ValueChoice};
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::{ACTORS, Scene, TARGET_COUNT};
 use crate::synth::planned::{PlannerSource, plan_reaches, record_planned};
@@ -79,9 +79,10 @@ pub struct SynthArgs {
     /// is the synthetic actor's pace).
     #[arg(long, value_name = "SCALE")]
     tempo: Option<f32>,
-    /// --source planner: the value ensemble at the horizon's end, "builtin"
-    /// (the scene's shipped one) or "none".
-    #[arg(long, default_value = "builtin", value_parser = ["builtin", "none"])]
+    /// --source planner: the value ensemble at the horizon's end, as `bodygen
+    /// plan --value` takes it: "builtin" (the scene's shipped one), "none", a
+    /// safetensors file, or a folder of <actor>-<environment>.safetensors.
+    #[arg(long, default_value = "builtin")]
     value: String,
     /// --source planner: executed controls of 20 ms [default: 100; 160 sitting].
     #[arg(long)]
@@ -330,7 +331,7 @@ impl StimulusSet {
             ..Tempo::default()
         });
         config.seed = planner_seed(args.seed);
-        source.value = args.value == "builtin";
+        source.value = ValueChoice::parse(&args.value);
         source.restarts = args.restarts.unwrap_or(source.restarts);
         source.executed = args.executed;
         if source.restarts == 0 {
@@ -343,7 +344,10 @@ impl StimulusSet {
         for (env, actor, targets) in &self.groups {
             let scene = Scene::load(env, actor)?;
             let started = std::time::Instant::now();
-            let reaches = plan_reaches(&ctx, &scene, targets, &source)?;
+            let (reaches, notes) = plan_reaches(&ctx, &scene, targets, &source)?;
+            for note in notes {
+                eprintln!("{env}/{actor}: {note}");
+            }
             let mut paths = Vec::new();
             for reach in &reaches {
                 let t = reach.target;

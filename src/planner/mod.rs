@@ -192,17 +192,15 @@ impl Planner {
         starts: &[f32],
         goals: &[[f32; 4]],
         config: &PlanConfig,
-    ) -> Result<Option<References>, Error> {
-        let Some(tempo) = config.tempo else {
-            return Ok(None);
-        };
+    ) -> Option<References> {
+        let tempo = config.tempo?;
         let model = &self.model;
-        let site = |name: &str| {
-            model
-                .site_id(name)
-                .ok_or_else(|| Error::Model(format!("model {} has no site \"{name}\"", model.name)))
+        // The wrists where the kernel's cost takes them: a site's body frame and offset.
+        let base = &self.setup.base;
+        let site = |d: &Data, body: u32, pos: [f32; 4]| {
+            let b = body as usize;
+            (d.xpos[b] + d.xmat[b] * glam::Vec3::from_slice(&pos[..3]).as_dvec3()).as_vec3()
         };
-        let (right, left) = (site("wrist_r")?, site("wrist_l")?);
         let nv = self.setup.sizes.nv;
         let mut d = Data::new(model);
         let wrists: Vec<[glam::Vec3; 2]> = starts
@@ -212,11 +210,14 @@ impl Planner {
                     *q = x as f64;
                 }
                 kinematics(model, &mut d);
-                [d.site_xpos[right].as_vec3(), d.site_xpos[left].as_vec3()]
+                [
+                    site(&d, base.wrist_r_body, base.wrist_r_pos),
+                    site(&d, base.wrist_l_body, base.wrist_l_pos),
+                ]
             })
             .collect();
         let control_dt = config.control_skip.max(1) as f32 * model.options.timestep as f32;
-        Ok(Some(References::new(tempo, &wrists, goals, control_dt)))
+        Some(References::new(tempo, &wrists, goals, control_dt))
     }
 
     /// The MPPI loop on `backend`, whose pairs start from `starts` (one per
@@ -229,7 +230,7 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<(Plan, Option<ExecutedStates>), Error> {
-        let references = self.references(starts, goals, config)?;
+        let references = self.references(starts, goals, config);
         mppi_loop::plan(
             backend,
             goals,

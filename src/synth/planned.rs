@@ -28,7 +28,7 @@ use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::ik::Markers;
-use crate::planner::{PlanConfig, Planner, Wrist, best_of_restarts};
+use crate::planner::{PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts};
 use crate::recording::{PANOPTIC_FPS, Recording};
 use crate::scene::Scene;
 
@@ -43,9 +43,10 @@ pub struct PlannerSource {
     pub restarts: u32,
     /// Executed controls per reach; `None`: [`executed_controls`].
     pub executed: Option<u32>,
-    /// The scene's shipped value ensemble at the horizon's end (false: none,
-    /// as the planner at people's pace, [`PlanConfig::tempo`], was measured).
-    pub value: bool,
+    /// The value ensemble at the horizon's end: the scene's shipped one by
+    /// default (none, as the planner at people's pace, [`PlanConfig::tempo`],
+    /// was measured).
+    pub value: ValueChoice,
 }
 
 impl Default for PlannerSource {
@@ -60,7 +61,7 @@ impl Default for PlannerSource {
             },
             restarts: 5,
             executed: None,
-            value: true,
+            value: ValueChoice::Builtin,
         }
     }
 }
@@ -132,14 +133,15 @@ pub fn arrival(distances: &[f64]) -> usize {
 
 /// The planner's reaches from `scene`'s neutral start (standing still) to the
 /// reach points of `targets` (ids 1–18), every target and restart in one
-/// planner call on `ctx`, the shipped value ensemble of the scene at the
-/// horizon's end unless `source` says none.
+/// planner call on `ctx`, `source`'s value ensemble at the horizon's end;
+/// beside them, what choosing it noted (none ships for the scene; it was
+/// trained for another).
 pub fn plan_reaches(
     ctx: &GpuContext,
     scene: &Scene,
     targets: &[usize],
     source: &PlannerSource,
-) -> Result<Vec<PlannedReach>, Error> {
+) -> Result<(Vec<PlannedReach>, Vec<String>), Error> {
     let model = &scene.model;
     if let Some(&t) = targets
         .iter()
@@ -161,11 +163,8 @@ pub fn plan_reaches(
             .unwrap_or_else(|| executed_controls(&scene.environment)),
         ..source.config.clone()
     };
-    let planner = if source.value {
-        Planner::with_shipped_value(ctx, scene, &config)?
-    } else {
-        Planner::for_scene(ctx, scene, &config, None)?
-    };
+    let (value, notes) = source.value.resolve(scene)?;
+    let planner = Planner::for_scene(ctx, scene, &config, value.as_ref())?;
     let mut d = Data::new(model);
     kinematics(model, &mut d);
     let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
@@ -179,7 +178,7 @@ pub fn plan_reaches(
     let control_time = model.options.timestep * f64::from(config.control_skip.max(1));
     let markers = Markers::new(model)?;
     let start_wrists = markers.wrists(&d);
-    Ok(kept
+    let reaches = kept
         .into_iter()
         .zip(targets)
         .map(|(pair, &target)| {
@@ -215,7 +214,8 @@ pub fn plan_reaches(
                 run: pair / targets.len(),
             }
         })
-        .collect())
+        .collect();
+    Ok((reaches, notes))
 }
 
 /// Joint positions `t` s into `reach` (0: its start), interpolated linearly
