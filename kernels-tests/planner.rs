@@ -815,3 +815,133 @@ fn a_paced_plan_follows_its_moving_goals_on_the_device_as_on_the_mirror() {
         assert!(*s < 0.6 * f, "paced {s} m against unpaced {f} m");
     }
 }
+
+/// A plan of a reach already under way ([`Pairs::onsets`]) follows the
+/// reference of the reach begun at its onset. One whose reference has ended
+/// plans as the unpaced plan does, bit for bit, on the device and on the
+/// mirror. From the state of a synthetic reach part way along, the paced
+/// plan to its target goes on where a reference begun from rest there (no
+/// onset) brakes the moving wrist; and unusable onsets are refused.
+#[test]
+fn a_reach_under_way_goes_on_from_its_onset() {
+    use bodygen::inference::{BodyPoints, Timing, Window};
+    use bodygen::planner::{Onset, Pairs, Tempo};
+    let Some(ctx) = device() else { return };
+    let (config, planner, start, goals) = small_standing(&ctx, 1, &[1, 9]);
+    let paced = PlanConfig {
+        tempo: Some(Tempo::default()),
+        ..config.clone()
+    };
+    let starts = start.repeat(goals.len());
+    let onsets = |elapsed: f32| -> Vec<Onset> {
+        goals
+            .iter()
+            .map(|_| Onset {
+                from: glam::Vec3::ZERO,
+                elapsed,
+            })
+            .collect()
+    };
+    let ended = onsets(100.0);
+    let pairs = Pairs {
+        onsets: Some(&ended),
+        ..Pairs::new(&starts, &goals)
+    };
+    let unpaced = planner
+        .plan_pairs(&ctx, &starts, &goals, &config)
+        .expect("unpaced");
+    let (gpu, _) = planner
+        .plan_pairs_of(&ctx, pairs, &paced, None, false)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(gpu.wrists, unpaced.wrists, "device");
+    let (cpu, _) = planner
+        .plan_mirror_pairs_of(pairs, &paced, None, false)
+        .expect("mirror");
+    let unpaced_cpu = planner
+        .plan_mirror(&start, &goals, &config)
+        .expect("mirror");
+    assert_eq!(cpu.wrists, unpaced_cpu.wrists, "mirror");
+    for (bad, says) in [
+        (onsets(f32::NAN), "reach began"),
+        (onsets(-1.0), "reach began"),
+        (onsets(0.0)[..1].to_vec(), "1 reach onsets for 2 pairs"),
+    ] {
+        let pairs = Pairs {
+            onsets: Some(&bad),
+            ..Pairs::new(&starts, &goals)
+        };
+        let error = planner
+            .plan_pairs_of(&ctx, pairs, &paced, None, false)
+            .expect_err("refused")
+            .to_string();
+        assert!(error.contains(says), "{error}");
+    }
+
+    // Standing male's reach to target 5, noise-free, planned from the frame
+    // where its wrist has gone 40 % of the way, for the 0.2 s of a window.
+    let (scene, trial) = support::trial("standing", "male", 5, 0.0, 3);
+    let fit = bodygen::ik::fit(
+        &scene.model,
+        &trial.recording,
+        &bodygen::ik::IkOptions::default(),
+    )
+    .expect("ik");
+    // IK numbers the wrists (left, right).
+    let wrist = bodygen::heuristics::active_wrist(&fit.wrists);
+    let path: Vec<glam::DVec3> = fit.wrists.iter().map(|w| w[wrist]).collect();
+    let total = (path[path.len() - 1] - path[0]).length();
+    let from = path
+        .iter()
+        .position(|p| (*p - path[0]).length() >= 0.4 * total)
+        .expect("part way");
+    let window = Window::of_fit(
+        &fit,
+        from + 1,
+        6,
+        6,
+        &BodyPoints::new(&scene.model, &[]).expect("points"),
+    );
+    let config = PlanConfig {
+        samples: 32,
+        horizon: 15,
+        control_skip: 10,
+        executed: 10,
+        relative_lambda: Some(0.3),
+        noise: 0.2,
+        tempo: Some(Tempo::default()),
+        ..PlanConfig::default()
+    };
+    let planner = Planner::new(&ctx, &scene.model, &config, bodygen::scene::TABLE_HEIGHT)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let goal = [(5, scene.reach_point_of(5))];
+    let pace = Timing::Matched.into();
+    let (states, targets) = window.pairs(&goal, 1, pace);
+    let begun = window.onsets(&goal, 1, Tempo::default(), pace);
+    assert!(window.onset.moving_for.is_some(), "the reach has begun");
+    let travel = |onsets: Option<&[Onset]>| {
+        let pairs = Pairs {
+            onsets,
+            ..Pairs::new(&states, &targets)
+        };
+        let (plan, _) = planner
+            .plan_pairs_of(&ctx, pairs, &config, None, false)
+            .expect("plan");
+        let side = if wrist == 1 { 0 } else { 3 };
+        let end = &plan.wrists[(plan.executed - 1) * 6 + side..][..3];
+        (glam::DVec3::new(end[0].into(), end[1].into(), end[2].into()) - window.from).length()
+    };
+    let (going_on, from_rest) = (travel(Some(&begun)), travel(None));
+    let observed = (glam::DVec3::from_array(window.observed[5]) - window.from).length();
+    // 2026-12-23: observed 0.176 m, from the onset 0.139 m, from rest 0.024 m.
+    eprintln!(
+        "over 0.2 s from 40 % along: observed {observed:.3} m, from the onset {going_on:.3} m, from rest {from_rest:.3} m"
+    );
+    assert!(
+        going_on > 3.0 * from_rest,
+        "{going_on} m against {from_rest} m"
+    );
+    assert!(
+        going_on > 0.5 * observed,
+        "{going_on} m against {observed} m observed"
+    );
+}

@@ -11,7 +11,7 @@ use bodygen::gpu::context::GpuContext;
 use bodygen::heuristics::{Heuristic, active_wrist, posterior};
 use bodygen::ik::{IkOptions, fit};
 use bodygen::inference::{BodyGenConfig, BodyPoint, Evidence, evidence, window_starts};
-use bodygen::planner::{PlanConfig, Planner};
+use bodygen::planner::{PlanConfig, Planner, Tempo};
 use bodygen::scene::{Scene, TABLE_HEIGHT};
 use bodygen::stream::live::{Source, run};
 use bodygen::stream::{Stream, StreamOptions, frame_line, parse_frame};
@@ -118,7 +118,7 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
         &ctx,
         &BodyGenConfig {
             body_points: vec![BodyPoint::Shoulder, BodyPoint::BodyCentre],
-            ..config
+            ..config.clone()
         },
     );
     let keys = |rows: &[Evidence]| -> Vec<(usize, usize, usize)> {
@@ -131,6 +131,21 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
             .all(|(b, c)| b.mean.is_finite() && b.mean != c.mean),
         "the body points change every row"
     );
+    // Paced, the stream finds each wrist's reach onset frame by frame, as
+    // the offline table does over the whole fit; the frames it needs are
+    // long gone from the stream's recent ones by the later windows.
+    let paced = stream_equals_offline(
+        &ctx,
+        &BodyGenConfig {
+            plan: PlanConfig {
+                tempo: Some(Tempo::default()),
+                ..config.plan.clone()
+            },
+            ..config.clone()
+        },
+    );
+    assert_eq!(keys(&paced), keys(&cold));
+    assert_ne!(paced, cold, "the tempo changes the evidence");
 }
 
 /// Streams reach 5 with BodyGen's `config`, checks its posterior after every

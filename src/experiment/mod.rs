@@ -245,6 +245,14 @@ pub struct Models {
     /// Body points BodyGen compares beside the active wrist
     /// ([`crate::inference::BodyGenConfig::body_points`]; none by default).
     pub bodygen_body_points: Vec<crate::inference::BodyPoint>,
+    /// BodyGen's planner paces its goals: they move at people's pace, their
+    /// duration this times the reach's ([`crate::planner::Tempo`], each
+    /// window's reference from the observed reach's onset,
+    /// [`crate::inference::onset`]); absent: the goals stand at the targets.
+    pub bodygen_tempo: Option<f32>,
+    /// With `bodygen_tempo`: how far ahead of each executed control the goal
+    /// is taken on the reference, s.
+    pub bodygen_tempo_lead: f32,
 }
 
 impl Default for Models {
@@ -278,6 +286,8 @@ impl Default for Models {
             bodygen_antithetic: b.plan.antithetic,
             bodygen_warm_start: b.warm_start,
             bodygen_body_points: b.body_points,
+            bodygen_tempo: b.plan.tempo.map(|t| t.scale),
+            bodygen_tempo_lead: b.plan.tempo.unwrap_or_default().lead,
         }
     }
 }
@@ -366,6 +376,16 @@ impl Models {
                 "bodygen_weights: {w} is not a weight (finite, ≥ 0)"
             ));
         }
+        if let Some(scale) = self.bodygen_tempo {
+            positive("bodygen_tempo", f64::from(scale), 10.0)?;
+        }
+        let lead = self.bodygen_tempo_lead;
+        if !(lead.is_finite() && (0.0..=2.0).contains(&lead)) {
+            return Err(format!(
+                "bodygen_tempo_lead = {}: needs 0 to 2 s",
+                crate::error::readable(f64::from(lead))
+            ));
+        }
         let p5 = self.bodygen_speed_weight;
         if !(p5.is_finite() && p5 >= 0.0) {
             return Err(format!(
@@ -420,6 +440,10 @@ impl Models {
                 weights: self.bodygen_weights,
                 speed_weight: self.bodygen_speed_weight,
                 antithetic: self.bodygen_antithetic,
+                tempo: self.bodygen_tempo.map(|scale| crate::planner::Tempo {
+                    scale,
+                    lead: self.bodygen_tempo_lead,
+                }),
                 ..b.plan
             },
         }

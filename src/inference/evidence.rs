@@ -5,11 +5,12 @@
 use glam::DVec3;
 
 use super::body::{BodyPoint, BodyPoints, by_point};
+use super::onset::{ObservedOnset, OnsetDetector};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
 use crate::ik::IkFit;
-use crate::planner::{Plan, PlanConfig, Planner, Wrist};
+use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, Wrist};
 
 /// How a planned path is laid against an observed window's frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -298,6 +299,8 @@ pub struct Window {
     pub wrist: usize,
     /// The active wrist at frame `start − 1`, m.
     pub from: DVec3,
+    /// Where and when the active wrist's reach began, by frame `start − 1`.
+    pub onset: ObservedOnset,
     /// The active wrist at the window's frames so far, m.
     pub observed: Vec<[f64; 3]>,
     /// The frames' times after frame `start − 1`, s.
@@ -331,6 +334,10 @@ impl Window {
                 .collect(),
             wrist,
             from: fit.wrists[start - 1][wrist],
+            onset: OnsetDetector::over(
+                (0..start + frames).map(|f| (fit.times[f], fit.wrists[f][wrist])),
+            )
+            .at(fit.times[start - 1]),
             observed: (start..start + frames)
                 .map(|f| fit.wrists[f][wrist].to_array())
                 .collect(),
@@ -379,6 +386,22 @@ impl Window {
             }
         }
         (states, targets)
+    }
+
+    /// Where each of [`Window::pairs`]' reaches began, for plans paced by
+    /// `tempo` ([`ObservedOnset::for_goal`]), in the same order.
+    pub fn onsets(
+        &self,
+        goals: &[(usize, DVec3)],
+        runs: usize,
+        tempo: Tempo,
+        pace: Pace,
+    ) -> Vec<Onset> {
+        let per_run: Vec<Onset> = goals
+            .iter()
+            .map(|&(_, goal)| self.onset.for_goal(self.from, goal, tempo, pace))
+            .collect();
+        per_run.repeat(runs)
     }
 
     /// Whether a plan's executed wrists so far (per control: right xyz, left
@@ -782,26 +805,27 @@ fn plan_window_pairs(
 ) -> Result<Planned, Error> {
     let per_window = goals.len() * runs;
     let (states, targets) = window_pairs(windows, goals, runs, pace);
+    let onsets: Option<Vec<Onset>> = config.tempo.map(|tempo| {
+        windows
+            .iter()
+            .flat_map(|w| w.onsets(goals, runs, tempo, pace))
+            .collect()
+    });
+    let pairs = Pairs {
+        starts: &states,
+        goals: &targets,
+        nominals,
+        onsets: onsets.as_deref(),
+    };
     let mut enough = |pair: usize, wrists: &[f32]| {
         windows[pair / per_window].planned_enough(wrists, pace.timing)
     };
-    if windows.iter().all(|w| w.points.is_empty()) {
-        let plan = match nominals {
-            Some(n) => {
-                planner.plan_pairs_from(ctx, &states, n, &targets, config, Some(&mut enough))?
-            }
-            None => planner.plan_pairs_until(ctx, &states, &targets, config, &mut enough)?,
-        };
+    let keep_states = windows.iter().any(|w| !w.points.is_empty());
+    let (plan, executed) =
+        planner.plan_pairs_of(ctx, pairs, config, Some(&mut enough), keep_states)?;
+    let Some(executed) = executed else {
         return Ok(Planned::wrists_only(plan));
-    }
-    let (plan, executed) = planner.plan_pairs_with_states(
-        ctx,
-        &states,
-        nominals,
-        &targets,
-        config,
-        Some(&mut enough),
-    )?;
+    };
     let mut body = Vec::with_capacity(plan.pairs);
     let mut points = BodyPoints::new(planner.model(), &windows[0].points)?;
     for pair in 0..plan.pairs {
@@ -841,6 +865,14 @@ pub fn posterior_of_sums(sums: &[f64], beta3: f64) -> Vec<f64> {
 mod tests {
     use super::*;
     use crate::planner::Plan;
+
+    /// A hand-built window's onset: resting at the origin, not yet moving.
+    fn at_rest() -> ObservedOnset {
+        ObservedOnset {
+            rest: DVec3::ZERO,
+            moving_for: None,
+        }
+    }
 
     #[test]
     fn windows_tile_the_frames_after_the_first() {
@@ -887,6 +919,7 @@ mod tests {
             state: Vec::new(),
             wrist: 1,
             from: DVec3::ZERO,
+            onset: at_rest(),
             observed: vec![[0.01, 0.0, 0.0], [0.02, 0.0, 0.0], [0.03, 0.0, 0.0]],
             at: vec![1.0 / 30.0, 2.0 / 30.0, 3.0 / 30.0],
             points: Vec::new(),
@@ -972,6 +1005,7 @@ mod tests {
             state: Vec::new(),
             wrist: 1,
             from: DVec3::ZERO,
+            onset: at_rest(),
             observed: observed.clone(),
             at: (1..=3).map(|k| k as f64 / 30.0).collect(),
             points: vec![BodyPoint::Shoulder],
@@ -1069,6 +1103,7 @@ mod tests {
             state: Vec::new(),
             wrist: 1,
             from: DVec3::ZERO,
+            onset: at_rest(),
             observed: observed[..frames].to_vec(),
             at: (1..=frames).map(|k| k as f64 / 30.0).collect(),
             points: Vec::new(),
@@ -1111,6 +1146,7 @@ mod tests {
             state: vec![0.1, 0.2, 3.0, -6.0],
             wrist: 1,
             from: DVec3::ZERO,
+            onset: at_rest(),
             observed: (1..=3).map(|k| [0.01 * k as f64, 0.0, 0.0]).collect(),
             at: (1..=3).map(|k| k as f64 / 30.0).collect(),
             points: Vec::new(),

@@ -41,6 +41,7 @@
 pub mod body;
 pub mod evidence;
 pub mod observer;
+pub mod onset;
 
 pub use body::{BodyPoint, BodyPoints};
 pub use evidence::{
@@ -51,6 +52,7 @@ pub use evidence::{
 pub use observer::{
     AtStops, BodyGen, Observation, Observer, StopPosterior, check_stops, reaching_path, stop_frame,
 };
+pub use onset::{ONSET_DISTANCE, ObservedOnset, OnsetDetector};
 
 /// The heuristics named in `models` (`distance`, `linh`, `paramh`, with
 /// their default parameters), and whether `bodygen` is among them.

@@ -24,7 +24,7 @@ pub use config::PlanConfig;
 pub use for_scene::ValueChoice;
 pub use mppi_loop::Finished;
 pub use plan::{ExecutedStates, Plan, Reach, Wrist, best_of_restarts, closest_approach};
-pub use tempo::Tempo;
+pub use tempo::{Onset, Tempo};
 
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
@@ -37,6 +37,36 @@ use crate::value::ValueEnsemble;
 use device::DeviceBackend;
 use mirror::MirrorBackend;
 use tempo::References;
+
+/// The pairs of one plan: pair `i` from `starts[i]` (positions then
+/// velocities, one state per pair) toward `goals[i]`.
+#[derive(Clone, Copy, Debug)]
+pub struct Pairs<'a> {
+    /// One start state per pair.
+    pub starts: &'a [f32],
+    /// One goal per pair: reach point xyz, m, and 0.
+    pub goals: &'a [[f32; 4]],
+    /// The nominal controls each pair starts from (horizon × nu each,
+    /// pair-major): the warm start of a plan that goes on from an earlier
+    /// one ([`Plan::nominals`]); zero controls where `None`.
+    pub nominals: Option<&'a [f32]>,
+    /// Where each pair's reach began, for plans that start with it under
+    /// way ([`Onset`]; read only with [`PlanConfig::tempo`]); where `None`,
+    /// each reach begins at its start state.
+    pub onsets: Option<&'a [Onset]>,
+}
+
+impl<'a> Pairs<'a> {
+    /// Pairs from zero controls, each reach beginning at its start state.
+    pub fn new(starts: &'a [f32], goals: &'a [[f32; 4]]) -> Pairs<'a> {
+        Pairs {
+            starts,
+            goals,
+            nominals: None,
+            onsets: None,
+        }
+    }
+}
 
 /// A model ready to plan on a device.
 pub struct Planner {
@@ -186,15 +216,21 @@ impl Planner {
     }
 
     /// Where `config.tempo` asks for it, the reference each pair's goal
-    /// moves along, from its wrists at its start state (`starts`, one per pair).
+    /// moves along: from its reach's onset where `onsets` gives it, else
+    /// from its wrists at its start state (`starts`, one per pair).
     fn references(
         &self,
         starts: &[f32],
         goals: &[[f32; 4]],
+        onsets: Option<&[Onset]>,
         config: &PlanConfig,
     ) -> Option<References> {
         let tempo = config.tempo?;
         let model = &self.model;
+        let control_dt = config.control_skip.max(1) as f32 * model.options.timestep as f32;
+        if let Some(onsets) = onsets {
+            return Some(References::under_way(tempo, onsets, goals, control_dt));
+        }
         // The wrists where the kernel's cost takes them: a site's body frame and offset.
         let base = &self.setup.base;
         let site = |d: &Data, body: u32, pos: [f32; 4]| {
@@ -216,24 +252,22 @@ impl Planner {
                 ]
             })
             .collect();
-        let control_dt = config.control_skip.max(1) as f32 * model.options.timestep as f32;
         Some(References::new(tempo, &wrists, goals, control_dt))
     }
 
-    /// The MPPI loop on `backend`, whose pairs start from `starts` (one per
-    /// pair) toward `goals`, the goals moving where `config.tempo` asks.
+    /// The MPPI loop on `backend`, whose pairs are `pairs`, the goals
+    /// moving where `config.tempo` asks.
     fn run_loop<B: backend::MppiBackend>(
         &self,
         backend: B,
-        starts: &[f32],
-        goals: &[[f32; 4]],
+        pairs: Pairs<'_>,
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<(Plan, Option<ExecutedStates>), Error> {
-        let references = self.references(starts, goals, config);
+        let references = self.references(pairs.starts, pairs.goals, pairs.onsets, config);
         mppi_loop::plan(
             backend,
-            goals,
+            pairs.goals,
             references.as_ref(),
             config,
             self.sizes(),
@@ -267,21 +301,35 @@ impl Planner {
         Ok(())
     }
 
-    /// [`Planner::check_pairs`], and the nominal controls the pairs start
-    /// from where there are any ([`Planner::check_nominals`]): what the
-    /// device's plan and its mirror both refuse.
-    fn check_pairs_from(
-        &self,
-        starts: &[f32],
-        nominals: Option<&[f32]>,
-        goals: &[[f32; 4]],
-        config: &PlanConfig,
-    ) -> Result<usize, Error> {
-        let pairs = self.check_pairs(starts, goals, config)?;
-        if let Some(n) = nominals {
-            self.check_nominals(n, pairs, config)?;
+    /// [`Planner::check_pairs`], the nominal controls the pairs start from
+    /// where there are any ([`Planner::check_nominals`]) and their reaches'
+    /// onsets where given: what the device's plan and its mirror both refuse.
+    fn check_pairs_from(&self, pairs: Pairs<'_>, config: &PlanConfig) -> Result<usize, Error> {
+        let n = self.check_pairs(pairs.starts, pairs.goals, config)?;
+        if let Some(nominals) = pairs.nominals {
+            self.check_nominals(nominals, n, config)?;
         }
-        Ok(pairs)
+        if let Some(onsets) = pairs.onsets {
+            if onsets.len() != n {
+                return Err(Error::Invalid(format!(
+                    "plan: {} reach onsets for {n} pairs",
+                    onsets.len()
+                )));
+            }
+            if let Some((i, o)) = onsets
+                .iter()
+                .enumerate()
+                .find(|(_, o)| !(o.from.is_finite() && o.elapsed >= 0.0 && o.elapsed.is_finite()))
+            {
+                return Err(Error::Invalid(format!(
+                    "plan: pair {i}'s reach began at {:?} m, {} s before its start \
+                     (a finite place, a finite time of at least 0 s)",
+                    o.from.to_array(),
+                    o.elapsed
+                )));
+            }
+        }
+        Ok(n)
     }
 
     /// Every (start, goal) pair's start state and goal, start-major.
@@ -316,7 +364,7 @@ impl Planner {
         goals: &[[f32; 4]],
         config: &PlanConfig,
     ) -> Result<Plan, Error> {
-        self.run_pairs(ctx, starts, None, goals, config, None, false)
+        self.plan_pairs_of(ctx, Pairs::new(starts, goals), config, None, false)
             .map(|(plan, _)| plan)
     }
 
@@ -336,8 +384,14 @@ impl Planner {
         config: &PlanConfig,
         finished: &mut Finished<'_>,
     ) -> Result<Plan, Error> {
-        self.run_pairs(ctx, starts, None, goals, config, Some(finished), false)
-            .map(|(plan, _)| plan)
+        self.plan_pairs_of(
+            ctx,
+            Pairs::new(starts, goals),
+            config,
+            Some(finished),
+            false,
+        )
+        .map(|(plan, _)| plan)
     }
 
     /// [`Planner::plan_pairs`] (or, with `finished`,
@@ -354,7 +408,11 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<Plan, Error> {
-        self.run_pairs(ctx, starts, Some(nominals), goals, config, finished, false)
+        let pairs = Pairs {
+            nominals: Some(nominals),
+            ..Pairs::new(starts, goals)
+        };
+        self.plan_pairs_of(ctx, pairs, config, finished, false)
             .map(|(plan, _)| plan)
     }
 
@@ -371,32 +429,43 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<(Plan, ExecutedStates), Error> {
-        let (plan, states) =
-            self.run_pairs(ctx, starts, nominals, goals, config, finished, true)?;
+        let pairs = Pairs {
+            nominals,
+            ..Pairs::new(starts, goals)
+        };
+        let (plan, states) = self.plan_pairs_of(ctx, pairs, config, finished, true)?;
         Ok((plan, states.expect("the backend keeps the states")))
     }
 
-    /// Every pair planned on the device; with `keep_states`, the state
-    /// after each executed control beside the plan.
-    #[allow(clippy::too_many_arguments)]
-    fn run_pairs(
+    /// Every pair of `pairs` planned on the device (each pair stopping
+    /// where `finished` says, as in [`Planner::plan_pairs_until`]); with
+    /// `keep_states`, the state after each executed control beside the plan.
+    /// The one entry that takes everything a plan of pairs can start from:
+    /// nominal controls and reaches already under way ([`Pairs`]).
+    pub fn plan_pairs_of(
         &self,
         ctx: &GpuContext,
-        starts: &[f32],
-        nominals: Option<&[f32]>,
-        goals: &[[f32; 4]],
+        pairs: Pairs<'_>,
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
         keep_states: bool,
     ) -> Result<(Plan, Option<ExecutedStates>), Error> {
-        self.check_pairs_from(starts, nominals, goals, config)?;
+        self.check_pairs_from(pairs, config)?;
         let q = config.executed as usize;
-        let mut backend =
-            DeviceBackend::new(ctx, self, starts, nominals, goals, config, q, "plan")?;
+        let mut backend = DeviceBackend::new(
+            ctx,
+            self,
+            pairs.starts,
+            pairs.nominals,
+            pairs.goals,
+            config,
+            q,
+            "plan",
+        )?;
         if keep_states {
             backend = backend.keeping_states()?;
         }
-        self.run_loop(backend, starts, goals, config, finished)
+        self.run_loop(backend, pairs, config, finished)
     }
 
     /// MPPI-improved costs: for pair `i`, from state `starts[i]` toward
@@ -476,10 +545,29 @@ impl Planner {
         config: &PlanConfig,
         finished: Option<&mut Finished<'_>>,
     ) -> Result<Plan, Error> {
-        self.check_pairs_from(starts, Some(nominals), goals, config)?;
+        let pairs = Pairs {
+            nominals: Some(nominals),
+            ..Pairs::new(starts, goals)
+        };
+        Ok(self.plan_mirror_pairs_of(pairs, config, finished, false)?.0)
+    }
+
+    /// [`Planner::plan_pairs_of`] on the CPU mirrors of the kernels.
+    pub fn plan_mirror_pairs_of(
+        &self,
+        pairs: Pairs<'_>,
+        config: &PlanConfig,
+        finished: Option<&mut Finished<'_>>,
+        keep_states: bool,
+    ) -> Result<(Plan, Option<ExecutedStates>), Error> {
+        self.check_pairs_from(pairs, config)?;
         let q = config.executed as usize;
-        let backend = MirrorBackend::new(self, starts, Some(nominals), goals, config, q);
-        Ok(self.run_loop(backend, starts, goals, config, finished)?.0)
+        let mut backend =
+            MirrorBackend::new(self, pairs.starts, pairs.nominals, pairs.goals, config, q);
+        if keep_states {
+            backend = backend.keeping_states();
+        }
+        self.run_loop(backend, pairs, config, finished)
     }
 
     /// Every start × goal planned on the mirrors; with `keep_states`, the
@@ -494,11 +582,7 @@ impl Planner {
     ) -> Result<(Plan, Option<ExecutedStates>), Error> {
         self.check(starts, goals, config)?;
         let (per_pair, pair_goals) = self.pairs_of(starts, goals)?;
-        let q = config.executed as usize;
-        let mut backend = MirrorBackend::new(self, &per_pair, None, &pair_goals, config, q);
-        if keep_states {
-            backend = backend.keeping_states();
-        }
-        self.run_loop(backend, &per_pair, &pair_goals, config, finished)
+        let pairs = Pairs::new(&per_pair, &pair_goals);
+        self.plan_mirror_pairs_of(pairs, config, finished, keep_states)
     }
 }

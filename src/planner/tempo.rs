@@ -46,6 +46,13 @@ impl Default for Tempo {
     }
 }
 
+impl Tempo {
+    /// The reference's duration for a reach of `distance` m, s.
+    pub fn duration(self, distance: f64) -> f64 {
+        f64::from(self.scale) * reach_duration(distance)
+    }
+}
+
 /// How long people take to reach `distance` m with the hand, s: 0.8 s +
 /// 0.7 s per m (0.8–1.5 s for 40–60 cm reaches, Flash & Hogan 1985; the
 /// synthetic actor's arm, `crate::synth`).
@@ -59,48 +66,102 @@ pub fn min_jerk(tau: f64) -> f64 {
     t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
 }
 
+/// The phase τ (0…1) at which the profile has covered `share` of the
+/// reach: [`min_jerk`]'s inverse (by bisection; it rises monotonically).
+pub fn min_jerk_phase(share: f64) -> f64 {
+    if share <= 0.0 {
+        return 0.0;
+    }
+    if share >= 1.0 {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (0.0_f64, 1.0_f64);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if min_jerk(mid) < share {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Where a pair's reach began, for a plan that starts with the reach under
+/// way (inference plans each window from the observed state mid-reach): its
+/// reference starts where the wrist was then and is `elapsed` s along at the
+/// plan's start, so the goal goes on where a reach begun then would be, not
+/// from rest at the plan's start (which would brake a moving wrist).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Onset {
+    /// Where the reach began: the wrist then, m.
+    pub from: Vec3,
+    /// Seconds of the reference gone by at the plan's start (at least 0).
+    pub elapsed: f32,
+}
+
 /// Per pair of a plan: the reference its goal moves along.
 #[derive(Clone, Debug, PartialEq)]
 pub struct References {
-    /// Where each pair's reference starts: the wrist nearer its goal at the
-    /// start state, m.
+    /// Where each pair's reference starts, m.
     from: Vec<Vec3>,
     /// Each pair's goal, m.
     to: Vec<Vec3>,
     /// Each pair's reference duration, s.
     duration: Vec<f32>,
+    /// Each pair's reference time at the plan's start, s.
+    elapsed: Vec<f32>,
     lead: f32,
     /// Seconds an executed control lasts.
     control_dt: f32,
 }
 
 impl References {
-    /// For pairs starting with their wrists at `wrists[i]` (right, left)
-    /// toward `goals[i]`, each executed control lasting `control_dt` s.
+    /// For pairs starting at rest with their wrists at `wrists[i]` (right,
+    /// left) toward `goals[i]`, each executed control lasting `control_dt`
+    /// s: each reach begins at the plan's start from the wrist nearer its goal.
     pub fn new(
         tempo: Tempo,
         wrists: &[[Vec3; 2]],
         goals: &[[f32; 4]],
         control_dt: f32,
     ) -> References {
-        let mut from = Vec::with_capacity(goals.len());
-        let mut to = Vec::with_capacity(goals.len());
-        let mut duration = Vec::with_capacity(goals.len());
-        for ([right, left], goal) in wrists.iter().zip(goals) {
-            let goal = Vec3::new(goal[0], goal[1], goal[2]);
-            let start = if right.distance(goal) <= left.distance(goal) {
-                *right
-            } else {
-                *left
-            };
-            from.push(start);
-            to.push(goal);
-            duration.push(tempo.scale * reach_duration(start.distance(goal) as f64) as f32);
-        }
+        let onsets: Vec<Onset> = wrists
+            .iter()
+            .zip(goals)
+            .map(|([right, left], goal)| {
+                let goal = Vec3::new(goal[0], goal[1], goal[2]);
+                let nearer = if right.distance(goal) <= left.distance(goal) {
+                    *right
+                } else {
+                    *left
+                };
+                Onset {
+                    from: nearer,
+                    elapsed: 0.0,
+                }
+            })
+            .collect();
+        References::under_way(tempo, &onsets, goals, control_dt)
+    }
+
+    /// For pairs whose reaches began at `onsets[i]` toward `goals[i]`.
+    pub fn under_way(
+        tempo: Tempo,
+        onsets: &[Onset],
+        goals: &[[f32; 4]],
+        control_dt: f32,
+    ) -> References {
+        let to: Vec<Vec3> = goals.iter().map(|g| Vec3::new(g[0], g[1], g[2])).collect();
         References {
-            from,
+            from: onsets.iter().map(|o| o.from).collect(),
+            duration: onsets
+                .iter()
+                .zip(&to)
+                .map(|(o, goal)| tempo.duration(o.from.distance(*goal) as f64) as f32)
+                .collect(),
+            elapsed: onsets.iter().map(|o| o.elapsed).collect(),
             to,
-            duration,
             lead: tempo.lead,
             control_dt,
         }
@@ -119,7 +180,8 @@ impl References {
             .iter()
             .enumerate()
             .map(|(i, g)| {
-                let s = min_jerk(((elapsed + self.lead) / self.duration[i]) as f64) as f32;
+                let t = self.elapsed[i] + elapsed + self.lead;
+                let s = min_jerk((t / self.duration[i]) as f64) as f32;
                 let p = self.from[i] + (self.to[i] - self.from[i]) * s;
                 [p.x, p.y, p.z, g[3]]
             })
@@ -176,5 +238,43 @@ mod tests {
             (tenth[0][0] - at[0][0]).abs() < 1e-6,
             "{tenth:?} against {at:?}"
         );
+    }
+
+    #[test]
+    fn the_phase_inverts_the_profile() {
+        // The profile is flat at both ends, so there only its value is exact.
+        for tau in [0.0, 0.05, 0.1, 0.3, 0.5, 0.77, 1.0] {
+            let share = min_jerk(tau);
+            assert!((min_jerk(min_jerk_phase(share)) - share).abs() < 1e-12);
+            assert!((min_jerk_phase(share) - tau).abs() < 1e-4, "τ {tau}");
+        }
+        assert_eq!(min_jerk_phase(-0.5), 0.0);
+        assert_eq!(min_jerk_phase(2.0), 1.0);
+    }
+
+    /// A reach under way is as far along as its onset's `elapsed` says: the
+    /// reference of a reach begun 0.5 s before the plan, 0.1 s after the
+    /// plan's start, is the fresh reference 0.6 s in.
+    #[test]
+    fn a_reach_under_way_goes_on_along_its_reference() {
+        let tempo = Tempo {
+            scale: 1.3,
+            lead: 0.1,
+        };
+        let goal = [[0.5, 0.0, 0.0, 0.0]];
+        let onset = |elapsed| Onset {
+            from: Vec3::ZERO,
+            elapsed,
+        };
+        let fresh = References::under_way(tempo, &[onset(0.0)], &goal, 0.02);
+        let begun = References::under_way(tempo, &[onset(0.5)], &goal, 0.02);
+        assert_eq!(begun.goals_at(0.1, &goal), fresh.goals_at(0.6, &goal));
+        assert!(begun.goals_at(0.1, &goal)[0][0] > fresh.goals_at(0.1, &goal)[0][0]);
+        // Begun long enough ago, the goal stands at the target.
+        let ended = References::under_way(tempo, &[onset(10.0)], &goal, 0.02);
+        assert_eq!(ended.goals_for(0, &goal), goal.to_vec());
+        // From rest, a reach begins at the nearer wrist, now.
+        let at_rest = References::new(tempo, &[[Vec3::ZERO, Vec3::X]], &goal, 0.02);
+        assert_eq!(at_rest, fresh);
     }
 }

@@ -34,7 +34,9 @@ use crate::error::Error;
 use crate::heuristics::{Heuristic, active_wrist};
 use crate::ik::{FITTED, IkOptions, IkTracker, smoothed_velocity};
 use crate::inference::body::by_point;
-use crate::inference::{BodyGenConfig, BodyPoints, Evidence, Observer, Window, posterior_of_sums};
+use crate::inference::{
+    BodyGenConfig, BodyPoints, Evidence, Observer, OnsetDetector, Window, posterior_of_sums,
+};
 use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint, keypoint_fault};
 use crate::scene::Scene;
 
@@ -209,6 +211,10 @@ pub struct Stream<'m> {
     /// The wrists in the first frame: the active wrist is the one that has
     /// gone farther from there ([`active_wrist`]).
     first_wrists: Option<[DVec3; 2]>,
+    /// Each wrist's reach onset (left, right, as IK numbers them), for
+    /// BodyGen's paced plans: the frames it needs are long gone by the
+    /// windows that read it.
+    onsets: [OnsetDetector; 2],
     /// Per window length: each goal's summed mean DTW, and windows folded in.
     sums: BTreeMap<usize, (Vec<f64>, usize)>,
     /// Per window length: windows handed out.
@@ -247,6 +253,7 @@ impl<'m> Stream<'m> {
             capacity,
             frames: 0,
             first_wrists: None,
+            onsets: Default::default(),
             sums,
             handed: BTreeMap::new(),
         })
@@ -280,6 +287,9 @@ impl<'m> Stream<'m> {
         }
         let solved = self.tracker.push(&frame.joints);
         self.first_wrists.get_or_insert(solved.wrists);
+        for (detector, &wrist) in self.onsets.iter_mut().zip(&solved.wrists) {
+            detector.push(frame.time, wrist);
+        }
         self.recent.push_back(Recent {
             time: frame.time,
             qpos: solved.qpos,
@@ -339,6 +349,7 @@ impl<'m> Stream<'m> {
                 .collect(),
             wrist,
             from: self.kept(from).wrists[wrist],
+            onset: self.onsets[wrist].at(t0),
             observed: (start..start + q)
                 .map(|f| self.kept(f).wrists[wrist].to_array())
                 .collect(),
