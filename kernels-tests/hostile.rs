@@ -344,6 +344,14 @@ fn experiments_refuse_settings_that_mean_nothing() {
             "bodygen_clock_scale = 0",
         ),
         (
+            base("0.2, 0.5", actors, "bodygen_tempo = nan"),
+            "bodygen_tempo = NaN",
+        ),
+        (
+            base("0.2, 0.5", actors, "bodygen_tempo_lead = -0.1"),
+            "bodygen_tempo_lead = -0.1",
+        ),
+        (
             base("0.2, 0.5", actors, "bodygen_weights = [5, 0.1, nan, 0]"),
             "NaN is not a weight",
         ),

@@ -376,15 +376,18 @@ impl Models {
                 "bodygen_weights: {w} is not a weight (finite, ≥ 0)"
             ));
         }
-        if let Some(scale) = self.bodygen_tempo {
-            positive("bodygen_tempo", f64::from(scale), 10.0)?;
+        // f32 settings print as written (1.3, not 1.2999999523162842).
+        if let Some(scale) = self
+            .bodygen_tempo
+            .filter(|s| !(s.is_finite() && *s > 0.0 && *s <= 10.0))
+        {
+            return Err(format!(
+                "bodygen_tempo = {scale}: needs a number > 0 and ≤ 10"
+            ));
         }
         let lead = self.bodygen_tempo_lead;
         if !(lead.is_finite() && (0.0..=2.0).contains(&lead)) {
-            return Err(format!(
-                "bodygen_tempo_lead = {}: needs 0 to 2 s",
-                crate::error::readable(f64::from(lead))
-            ));
+            return Err(format!("bodygen_tempo_lead = {lead}: needs 0 to 2 s"));
         }
         let p5 = self.bodygen_speed_weight;
         if !(p5.is_finite() && p5 >= 0.0) {

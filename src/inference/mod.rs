@@ -30,6 +30,9 @@
 //! Under matched timing ([`Timing`]) a pair stops being planned at the
 //! control where its wrist has gone as far as the observed one
 //! ([`plan_windows`]): nothing after it is read.
+//! With a tempo ([`crate::planner::PlanConfig::tempo`]) the plans' goals
+//! move at people's pace along the reference of a reach begun at the
+//! observed reach's onset ([`onset`]), not from rest at each window's start.
 //!
 //! Run `r` of a window plans to every goal with the same noise (common
 //! random numbers, [`BodyGenConfig::common_noise`]): the posterior compares
