@@ -17,7 +17,7 @@ use crate::planner::{Onset, Tempo};
 
 /// How far the active wrist must lie from where it rested before its reach
 /// counts as begun, m: beyond what the keypoints' noise moves it (1 cm per
-/// axis, `crate::synth`, about 1.7 cm between a frame and the rest), and
+/// axis, `crate::synth`: about 2 cm between a frame and the rest), and
 /// under a tenth of a 50 cm reach.
 pub const ONSET_DISTANCE: f64 = 0.05;
 
