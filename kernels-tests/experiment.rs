@@ -282,12 +282,14 @@ bodygen_q = [8]
 bodygen_value = false
 "#;
 
-const TABLES: [&str; 6] = [
+const TABLES: [&str; 8] = [
     "evidence.csv",
     "posteriors.csv",
     "summary.csv",
     "steps.csv",
     "targets.csv",
+    "calibrated.csv",
+    "calibrated-versus.csv",
     "summary.svg",
 ];
 
@@ -635,7 +637,12 @@ fn results_of_other_runs_are_refused_before_anything_is_written() {
     let whole = dir.join("whole");
     let o = run("tiny", &whole, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for t in ["posteriors.csv", "summary.csv", "steps.csv"] {
+    for t in [
+        "posteriors.csv",
+        "summary.csv",
+        "steps.csv",
+        "calibrated.csv",
+    ] {
         assert_eq!(
             std::fs::read(merged.join(t)).expect("merged"),
             std::fs::read(whole.join(t)).expect("whole"),

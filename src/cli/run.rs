@@ -11,7 +11,8 @@ use crate::error::Error;
 use crate::experiment::Experiment;
 use crate::experiment::pool::pool;
 use crate::experiment::run::{RunOptions, RunSettings, Shard, merge, run};
-use crate::report::{results::write_tables, trend::describe};
+use crate::report::results::{Tables, write_tables};
+use crate::report::trend::describe;
 
 /// `bodygen run`'s flags.
 #[derive(Args, Debug)]
@@ -65,7 +66,7 @@ impl RunArgs {
         let options = RunOptions::try_from(&self)?;
         let report = run(&exp, &options)?;
         let settings = RunSettings::new(&exp, &options.models);
-        let steps = write_tables(&self.out, &settings)?;
+        let tables = write_tables(&self.out, &settings)?;
         eprintln!(
             "{}: {} trial(s) computed, {} already done{} in {:.1} s; tables and figures in {}",
             exp.name,
@@ -83,7 +84,7 @@ impl RunArgs {
             report.seconds,
             self.out.display()
         );
-        eprintln!("{}", describe(&exp, &steps));
+        say(&exp, &tables);
         Ok(())
     }
 }
@@ -103,14 +104,13 @@ impl MergeArgs {
     /// Joins the shards into `--out` and writes the tables and figures.
     pub fn run(self) -> Result<(), Error> {
         let (n, settings) = merge(&self.out, &self.shards)?;
-        let steps = write_tables(&self.out, &settings)?;
-        let trend = describe(&settings.experiment, &steps);
+        let tables = write_tables(&self.out, &settings)?;
         eprintln!(
             "merged {n} trial(s) from {} shard(s) into {}",
             self.shards.len(),
             self.out.display()
         );
-        eprintln!("{trend}");
+        say(&settings.experiment, &tables);
         Ok(())
     }
 }
@@ -131,7 +131,7 @@ impl PoolArgs {
     /// Pools the runs into `--out` and writes the tables and figures.
     pub fn run(self) -> Result<(), Error> {
         let (n, settings) = pool(&self.out, &self.runs)?;
-        let steps = write_tables(&self.out, &settings)?;
+        let tables = write_tables(&self.out, &settings)?;
         let seeds: Vec<String> = settings
             .pooled
             .iter()
@@ -143,7 +143,16 @@ impl PoolArgs {
             self.out.display(),
             settings.experiment.models.bodygen_runs
         );
-        eprintln!("{}", describe(&settings.experiment, &steps));
+        say(&settings.experiment, &tables);
         Ok(())
+    }
+}
+
+/// What the tables say: the steps between stops, then the models at their
+/// cross-validated temperatures ([`crate::report::calibration`]).
+fn say(experiment: &Experiment, tables: &Tables) {
+    eprintln!("{}", describe(experiment, &tables.steps));
+    if let Some(c) = &tables.calibration {
+        eprint!("{}", crate::report::calibration::describe(c));
     }
 }

@@ -22,6 +22,7 @@
 //!   a trial whose target it drops is dropped).
 
 pub mod agreement;
+pub mod calibration;
 pub mod pool;
 pub mod run;
 pub mod scores;

@@ -9,7 +9,9 @@
 //!   then a rename), so a killed run loses at most the trial in flight and
 //!   `--resume` skips the trials already there.
 //! - `evidence.csv`, `posteriors.csv`, `summary.csv`, `steps.csv`, `targets.csv`,
-//!   `summary.svg`, `targets-<model>.svg`: tables and figures over every trial
+//!   `summary.svg`, `targets-<model>.svg`, and with two trials or more
+//!   `calibrated.csv` and `calibrated-versus.csv`
+//!   ([`super::calibration`]): tables and figures over every trial
 //!   file in the folder, in the experiment's trial order, so that a merged
 //!   set of shards writes exactly what one unsharded run writes.
 //!

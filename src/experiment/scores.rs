@@ -245,13 +245,19 @@ impl Margin {
     /// `ahead` (the interval wholly above zero), `behind` (wholly below) or
     /// `within-noise`.
     pub fn verdict(&self) -> &'static str {
-        if self.p_correct.low > 0.0 {
-            "ahead"
-        } else if self.p_correct.high < 0.0 {
-            "behind"
-        } else {
-            "within-noise"
-        }
+        margin_verdict(&self.p_correct)
+    }
+}
+
+/// How a margin's interval reads: `ahead` (wholly above zero), `behind`
+/// (wholly below) or `within-noise`.
+pub fn margin_verdict(c: &Change) -> &'static str {
+    if c.low > 0.0 {
+        "ahead"
+    } else if c.high < 0.0 {
+        "behind"
+    } else {
+        "within-noise"
     }
 }
 

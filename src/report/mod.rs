@@ -4,6 +4,7 @@
 //! figures through [`chart`] (the `svg` crate, one look per model).
 
 pub mod agreement;
+pub mod calibration;
 pub mod chart;
 pub mod fit;
 pub mod html;

@@ -1,7 +1,9 @@
 //! The tables and figures of a results folder (`bodygen run`, `merge`):
 //! `evidence.csv` and `posteriors.csv` over every finished trial, in the
 //! experiment's trial order (so a merged set of shards writes what one
-//! unsharded run writes), then the summaries ([`super::summary`]).
+//! unsharded run writes), then the summaries ([`super::summary`]) and, with
+//! two trials or more, the models at their cross-validated temperatures
+//! ([`super::calibration`]).
 
 use std::path::Path;
 
@@ -9,8 +11,11 @@ use serde::Serialize;
 
 use super::table::{shortest, write_csv};
 use crate::error::Error;
-use crate::experiment::run::{RunSettings, read_trials};
+use crate::experiment::Experiment;
+use crate::experiment::calibration::{Calibration, calibrate};
+use crate::experiment::run::{RunSettings, TrialResult, read_trials};
 use crate::experiment::scores::Step;
+use crate::io::write_file;
 
 /// A row of `evidence.csv`: one (trial, window, goal) of BodyGen's evidence.
 #[derive(Default, Serialize)]
@@ -102,9 +107,17 @@ pub fn check_tables_current(out: &Path, settings: &RunSettings) -> Result<(), Er
     )))
 }
 
-/// Writes the tables and figures of every finished trial in `out`; returns
-/// the steps between stops ([`crate::experiment::scores::steps`]).
-pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<Vec<Step>, Error> {
+/// What [`write_tables`] found, for the command to say.
+pub struct Tables {
+    /// The steps between stops ([`crate::experiment::scores::steps`]).
+    pub steps: Vec<Step>,
+    /// The models at their cross-validated temperatures (none with fewer
+    /// than two trials).
+    pub calibration: Option<Calibration>,
+}
+
+/// Writes the tables and figures of every finished trial in `out`.
+pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<Tables, Error> {
     let results = read_trials(out, settings)?;
     let mut evidence = Vec::new();
     let mut posteriors = Vec::new();
@@ -146,5 +159,29 @@ pub fn write_tables(out: &Path, settings: &RunSettings) -> Result<Vec<Step>, Err
     }
     write_csv(&out.join("evidence.csv"), &evidence)?;
     write_csv(&out.join("posteriors.csv"), &posteriors)?;
-    super::summary::write(out, &settings.experiment, &results)
+    let steps = super::summary::write(out, &settings.experiment, &results)?;
+    let calibration = write_calibration(out, &settings.experiment, &results)?;
+    Ok(Tables { steps, calibration })
+}
+
+/// `calibrated.csv` and `calibrated-versus.csv` ([`super::calibration`]),
+/// when there are two trials or more to fit and score on.
+fn write_calibration(
+    out: &Path,
+    experiment: &Experiment,
+    results: &[TrialResult],
+) -> Result<Option<Calibration>, Error> {
+    if results.len() < 2 {
+        return Ok(None);
+    }
+    let c = calibrate(experiment, results)?;
+    write_file(
+        &out.join("calibrated.csv"),
+        super::calibration::scores_csv(&c)?.as_bytes(),
+    )?;
+    write_file(
+        &out.join("calibrated-versus.csv"),
+        super::calibration::versus_csv(&c)?.as_bytes(),
+    )?;
+    Ok(Some(c))
 }
