@@ -18,7 +18,7 @@ use bodygen::inference::{
     window_starts,
 };
 use bodygen::planner::{PlanConfig, Planner};
-use bodygen::scene::{Scene, TABLE_HEIGHT};
+use bodygen::scene::Scene;
 use bodygen::synth::{SynthOptions, synthesize};
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -37,10 +37,7 @@ fn trial(c: &mut Criterion) {
     .expect("synth");
     let fit = bodygen::ik::fit(&scene.model, &reach.recording, &Default::default()).expect("ik");
     let config = BodyGenConfig::default();
-    let value = bodygen::value::ValueEnsemble::builtin("male", "standing")
-        .expect("shipped")
-        .expect("loads");
-    let planner = Planner::with_value(&ctx, &scene.model, &config.plan, TABLE_HEIGHT, Some(&value))
+    let planner = Planner::with_value_choice(&ctx, &scene, &config.plan, &config.value)
         .unwrap_or_else(|e| panic!("{e}"));
     let goals: Vec<_> = (1..=18).map(|id| (id, scene.reach_point_of(id))).collect();
     let last = ((fit.times.len() - 1) as f64 * 0.8).round() as usize;

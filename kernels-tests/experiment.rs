@@ -85,7 +85,11 @@ fn a_value_folder_gives_each_scene_its_file_and_a_missing_one_is_refused_before_
     let value_of = |line: &str| {
         Experiment::parse(&format!("{text}{line}\n"), "v.toml").map(|e| e.models.bodygen_value)
     };
-    assert_eq!(value_of("").expect("default"), ValueSetting::Shipped(true));
+    assert_eq!(value_of("").expect("default"), ValueSetting::Shipped(false));
+    assert_eq!(
+        value_of("bodygen_value = true").expect("true"),
+        ValueSetting::Shipped(true)
+    );
     assert_eq!(
         value_of("bodygen_value = false").expect("false"),
         ValueSetting::Shipped(false)
@@ -95,6 +99,18 @@ fn a_value_folder_gives_each_scene_its_file_and_a_missing_one_is_refused_before_
         ValueSetting::Folder("vals".into())
     );
     assert!(value_of("bodygen_value = 3").is_err());
+    let tempo_of = |line: &str| {
+        Experiment::parse(&format!("{text}{line}\n"), "v.toml").map(|e| e.models.bodygen_tempo)
+    };
+    assert_eq!(tempo_of("").expect("default"), Some(1.3));
+    assert_eq!(tempo_of("bodygen_tempo = false").expect("off"), None);
+    assert_eq!(tempo_of("bodygen_tempo = 1.1").expect("a scale"), Some(1.1));
+    let err = tempo_of("bodygen_tempo = true").expect_err("true names no scale");
+    assert!(err.to_string().contains("or false"), "{err}");
+    // A run.json from before the tempo existed planned unpaced.
+    let old = bodygen::experiment::run::read_settings(Path::new("kernels-tests/data/fit/results"))
+        .expect("the fit fixture's settings");
+    assert_eq!(old.experiment.models.bodygen_tempo, None);
 
     // A folder laid out as scenes/values gives the very ensemble shipped.
     let dir = temp_dir("value-folder");

@@ -3,7 +3,7 @@
 //! determinism. Skipped only with `BODYGEN_SKIP_GPU_TESTS=1`.
 
 use bodygen::dynamics::Data;
-use bodygen::planner::{PlanConfig, Planner};
+use bodygen::planner::{PlanConfig, Planner, ValueChoice};
 use bodygen::scene::Scene;
 
 mod support;
@@ -728,8 +728,8 @@ fn improved_costs_match_the_mirror() {
         noise: 0.3,
         ..PlanConfig::default()
     };
-    let planner =
-        Planner::with_shipped_value(&ctx, &scene, &config).unwrap_or_else(|e| panic!("{e}"));
+    let planner = Planner::with_value_choice(&ctx, &scene, &config, &ValueChoice::Builtin)
+        .unwrap_or_else(|e| panic!("{e}"));
     assert!(planner.setup.base.value_members > 0, "a value ships");
     let d = Data::new(&scene.model);
     let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();

@@ -11,12 +11,11 @@ use bodygen::gpu::context::GpuContext;
 use bodygen::heuristics::{Heuristic, active_wrist, posterior};
 use bodygen::ik::{IkOptions, fit};
 use bodygen::inference::{BodyGenConfig, BodyPoint, Evidence, evidence, window_starts};
-use bodygen::planner::{PlanConfig, Planner, Tempo};
-use bodygen::scene::{Scene, TABLE_HEIGHT};
+use bodygen::planner::{PlanConfig, Planner, Tempo, ValueChoice};
+use bodygen::scene::Scene;
 use bodygen::stream::live::{Source, run};
 use bodygen::stream::{Stream, StreamOptions, frame_line, parse_frame};
 use bodygen::synth::{SynthOptions, synthesize};
-use bodygen::value::ValueEnsemble;
 use glam::DVec3;
 
 mod support;
@@ -91,6 +90,8 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
             samples: 16,
             ..PlanConfig::default()
         },
+        // The shipped value at the horizon's end, as the stream builds it.
+        value: ValueChoice::Builtin,
         ..BodyGenConfig::default()
     };
     let cold = stream_equals_offline(&ctx, &config);
@@ -146,6 +147,20 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
     );
     assert_eq!(keys(&paced), keys(&cold));
     assert_ne!(paced, cold, "the tempo changes the evidence");
+    // BodyGen's defaults (paced, σ 0.2, no value) but for K and q.
+    let defaults = BodyGenConfig::default();
+    let at_defaults = stream_equals_offline(
+        &ctx,
+        &BodyGenConfig {
+            q: vec![6],
+            plan: PlanConfig {
+                samples: 16,
+                ..defaults.plan.clone()
+            },
+            ..defaults
+        },
+    );
+    assert_eq!(keys(&at_defaults), keys(&cold));
 }
 
 /// Streams reach 5 with BodyGen's `config`, checks its posterior after every
@@ -153,17 +168,9 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
 fn stream_equals_offline(ctx: &GpuContext, config: &BodyGenConfig) -> Vec<Evidence> {
     let (scene, rec) = reach(5);
     let offline = fit(&scene.model, &rec, &IkOptions::default()).expect("ik");
-    let value = ValueEnsemble::builtin("male", "standing")
-        .transpose()
-        .expect("value");
-    let planner = Planner::with_value(
-        ctx,
-        &scene.model,
-        &config.plan,
-        TABLE_HEIGHT,
-        value.as_ref(),
-    )
-    .expect("planner");
+    // The value the stream's planner adds, as `bodygen stream` builds it.
+    let planner =
+        Planner::with_value_choice(ctx, &scene, &config.plan, &config.value).expect("planner");
     let goals: Vec<(usize, DVec3)> = (1..=18).map(|id| (id, scene.reach_point_of(id))).collect();
     // The stream counts the windows it has completed, so the offline table
     // is asked for at the last frame a window ends on (none left open).

@@ -921,7 +921,12 @@ fn infer<'py>(
         let config = BodyGenConfig::default();
         let ctx = if with_bodygen { Some(device()?) } else { None };
         let planner = match &ctx {
-            Some(ctx) => Some(Planner::with_shipped_value(ctx, &s, &config.plan)?),
+            Some(ctx) => Some(Planner::with_value_choice(
+                ctx,
+                &s,
+                &config.plan,
+                &config.value,
+            )?),
             None => None,
         };
         let bodygen = ctx
@@ -989,8 +994,8 @@ fn run<'py>(
         };
         let report = run(&exp, &options)?;
         let settings = RunSettings::new(&exp, &options.models);
-        let steps = bodygen::report::results::write_tables(&out, &settings)?;
-        let trend = bodygen::report::trend::describe(&exp, &steps);
+        let tables = bodygen::report::results::write_tables(&out, &settings)?;
+        let trend = bodygen::report::trend::describe(&exp, &tables.steps);
         Ok((report, trend))
     };
     let (report, trend) = interruptible(py, job)?;

@@ -60,7 +60,8 @@ impl PyStream {
                 let planning = if with_bodygen {
                     let config = BodyGenConfig::default();
                     let ctx = device()?;
-                    let planner = Planner::with_shipped_value(&ctx, &scene, &config.plan)?;
+                    let planner =
+                        Planner::with_value_choice(&ctx, &scene, &config.plan, &config.value)?;
                     Some((ctx, planner, config))
                 } else {
                     None

@@ -81,7 +81,7 @@ impl InferArgs {
         let config = BodyGenConfig::default();
         let device = if with_bodygen {
             let ctx = super::adapters::open(None)?;
-            let planner = Planner::with_shipped_value(&ctx, &scene, &config.plan)?;
+            let planner = Planner::with_value_choice(&ctx, &scene, &config.plan, &config.value)?;
             Some((ctx, planner))
         } else {
             None

@@ -178,6 +178,24 @@ impl ValueSetting {
     }
 }
 
+/// `bodygen_tempo`: a scale, or `false` (TOML, which has no null) or null
+/// (`run.json`) for none.
+fn scale_or_off<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<f32>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Given {
+        Off(bool),
+        Scale(f32),
+    }
+    match Option::<Given>::deserialize(d) {
+        Ok(None | Some(Given::Off(false))) => Ok(None),
+        Ok(Some(Given::Scale(scale))) => Ok(Some(scale)),
+        Ok(Some(Given::Off(true))) | Err(_) => Err(serde::de::Error::custom(
+            "bodygen_tempo takes a scale of people's reach duration (1.3 is their pace) or false (the goals stand at the targets)",
+        )),
+    }
+}
+
 /// Settings of the four models.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -249,7 +267,9 @@ pub struct Models {
     /// BodyGen's planner paces its goals: they move at people's pace, their
     /// duration this times the reach's ([`crate::planner::Tempo`], each
     /// window's reference from the observed reach's onset,
-    /// [`crate::inference::onset`]); absent: the goals stand at the targets.
+    /// [`crate::inference::onset`]); 1.3 by default; `false` (none): the
+    /// goals stand at the targets.
+    #[serde(deserialize_with = "scale_or_off")]
     pub bodygen_tempo: Option<f32>,
     /// With `bodygen_tempo`: how far ahead of each executed control the goal
     /// is taken on the reference, s.
@@ -280,7 +300,8 @@ impl Default for Models {
             bodygen_relative_lambda: b.plan.relative_lambda.unwrap_or(0.0),
             bodygen_weights: b.plan.weights,
             bodygen_speed_weight: b.plan.speed_weight,
-            bodygen_value: ValueSetting::Shipped(true),
+            // BodyGenConfig's `ValueChoice::None` (a test holds them equal).
+            bodygen_value: ValueSetting::Shipped(false),
             bodygen_timing: b.timing,
             bodygen_clock_scale: b.clock_scale,
             bodygen_common_noise: b.common_noise,
@@ -431,6 +452,7 @@ impl Models {
             common_noise: self.bodygen_common_noise,
             warm_start: self.bodygen_warm_start,
             body_points: self.bodygen_body_points.clone(),
+            value: self.bodygen_value.choice(),
             plan: crate::planner::PlanConfig {
                 samples: self.bodygen_samples,
                 horizon: self.bodygen_horizon,
@@ -713,4 +735,19 @@ pub fn fixed_targets(scene: &Scene) -> Shown {
         .enumerate()
         .map(|(i, &p)| (i + 1, p))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An experiment that sets nothing runs BodyGen as `bodygen infer` and
+    /// `bodygen stream` do.
+    #[test]
+    fn the_models_defaults_are_bodygens() {
+        assert_eq!(
+            Models::default().bodygen(),
+            crate::inference::BodyGenConfig::default()
+        );
+    }
 }

@@ -266,12 +266,24 @@ pub(super) fn trial_path(out: &Path, name: &str) -> PathBuf {
 pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
     let path = dir.join("run.json");
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let settings: RunSettings = serde_json::from_str(&text).map_err(|e| {
+    let not_ours = |e: serde_json::Error| {
         Error::Invalid(format!(
             "{}: not a bodygen run.json of this version ({e})",
             path.display()
         ))
-    })?;
+    };
+    let mut json: serde_json::Value = serde_json::from_str(&text).map_err(not_ours)?;
+    // A run.json written before BodyGen's planner could pace its goals has
+    // no `bodygen_tempo`: its runs planned unpaced, whatever the default is now.
+    if let Some(models) = json
+        .pointer_mut("/experiment/models")
+        .and_then(serde_json::Value::as_object_mut)
+    {
+        models
+            .entry("bodygen_tempo")
+            .or_insert(serde_json::Value::Null);
+    }
+    let settings: RunSettings = serde_json::from_value(json).map_err(not_ours)?;
     // What an experiment file must hold, a run.json must too: it is read as
     // the settings its trials were made with.
     if settings.format != FORMAT {
@@ -413,14 +425,11 @@ impl Cache<'_> {
         if self.planners.contains_key(&key) {
             return Ok(());
         }
-        let models = &self.experiment.models;
-        let config = models.bodygen().plan;
-        let choice = models.bodygen_value.choice();
+        let config = self.experiment.models.bodygen();
         let scene = self.scene(env, actor)?.clone();
         // Where none ships, BodyGen plans without one (as `bodygen plan` says on stderr).
-        let (value, _notes) = choice.resolve(&scene)?;
         let ctx = self.ctx()?;
-        let planner = Planner::for_scene(ctx, &scene, &config, value.as_ref())?;
+        let planner = Planner::with_value_choice(ctx, &scene, &config.plan, &config.value)?;
         self.planners.insert(key, planner);
         Ok(())
     }

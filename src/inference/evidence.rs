@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
 use crate::ik::IkFit;
-use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, Wrist};
+use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, ValueChoice, Wrist};
 
 /// How a planned path is laid against an observed window's frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -83,8 +83,19 @@ pub struct BodyGenConfig {
     pub q: Vec<usize>,
     /// Planner runs per (window, goal).
     pub runs: u32,
-    /// The planner (its `executed` is set per window).
+    /// The planner (its `executed` is set per window). By default the
+    /// planner whose reaches are validated against the synthetic actor's
+    /// (`benches/human_speed.sh`): σ 0.2, its goals paced at 1.3 × people's
+    /// reach duration ([`Tempo`], each window's reference from the observed
+    /// onset), no value. On the positive control and on Experiment 1 it
+    /// gives the true target more probability than the racing planner, and
+    /// two seeds agree far more (docs/results.md, the positive control and
+    /// human speed).
     pub plan: PlanConfig,
+    /// The value ensemble the planner adds at the horizon's end (none by
+    /// default: the shipped ensembles were trained for the racing planner,
+    /// and the paced planner was validated without one).
+    pub value: ValueChoice,
     /// β3 of the posterior, per m of mean DTW distance.
     pub beta3: f64,
     /// How planned paths meet the observed frames.
@@ -161,8 +172,11 @@ impl Default for BodyGenConfig {
                 iterations: 2,
                 relative_lambda: Some(0.3),
                 antithetic: true,
+                noise: 0.2,
+                tempo: Some(Tempo::default()),
                 ..PlanConfig::default()
             },
+            value: ValueChoice::None,
             beta3: 20.0,
             timing: Timing::Matched,
             clock_scale: 1.0,

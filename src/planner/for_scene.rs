@@ -95,14 +95,15 @@ impl Planner {
         Planner::with_value(ctx, &scene.model, config, TABLE_HEIGHT, value)
     }
 
-    /// [`Planner::for_scene`] with the value ensemble shipped for the scene
-    /// (none where none ships).
-    pub fn with_shipped_value(
+    /// [`Planner::for_scene`] with the value ensemble `choice` names for the
+    /// scene ([`ValueChoice::resolve`]; none where none ships, without a note).
+    pub fn with_value_choice(
         ctx: &GpuContext,
         scene: &Scene,
         config: &PlanConfig,
+        choice: &ValueChoice,
     ) -> Result<Planner, Error> {
-        let value = ValueEnsemble::builtin(&scene.actor, &scene.environment).transpose()?;
+        let (value, _notes) = choice.resolve(scene)?;
         Planner::for_scene(ctx, scene, config, value.as_ref())
     }
 }

@@ -421,7 +421,7 @@ fn spawn_planner(
                 backends: None,
             })?;
             crate::gpu::context::announce(&ctx.info);
-            let planner = Planner::with_shipped_value(&ctx, &scene, &config.plan)?;
+            let planner = Planner::with_value_choice(&ctx, &scene, &config.plan, &config.value)?;
             Ok((ctx, planner))
         };
         let (ctx, planner) = match setup() {
