@@ -367,23 +367,13 @@ mod tests {
                     model: model.into(),
                     probabilities: vec![p, 1.0 - p],
                 };
-                TrialResult {
-                    trial: format!("standing-male-t{i:02}"),
-                    experiment: "t".into(),
-                    environment: "standing".into(),
-                    actor: "male".into(),
-                    target: 1,
-                    shown: vec![(1, [0.0; 3]), (2, [0.1, 0.0, 0.0])],
-                    frames: 0,
-                    ik_rms: 0.0,
-                    stops: Vec::new(),
-                    evidence: Vec::new(),
-                    heuristic_evidence: Vec::new(),
-                    posteriors: vec![
+                super::super::run::two_target_trial(
+                    &format!("standing-male-t{i:02}"),
+                    vec![
                         posterior("linh", if within_fold < 2 { 0.01 } else { 0.99 }),
                         posterior("bodygen-q10", if within_fold == 2 { 0.2 } else { 0.8 }),
                     ],
-                }
+                )
             })
             .collect();
         let shipped = super::super::scores::margins(&experiment, &results);

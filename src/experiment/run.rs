@@ -1043,3 +1043,23 @@ pub fn read_trials(out: &Path, settings: &RunSettings) -> Result<Vec<TrialResult
     }
     Ok(results)
 }
+
+/// A standing trial of the male actor for tests: target 1 of two shown,
+/// 10 cm apart, with `posteriors` and nothing else.
+#[cfg(test)]
+pub(crate) fn two_target_trial(name: &str, posteriors: Vec<Posterior>) -> TrialResult {
+    TrialResult {
+        trial: name.into(),
+        experiment: "t".into(),
+        environment: "standing".into(),
+        actor: "male".into(),
+        target: 1,
+        shown: vec![(1, [0.0; 3]), (2, [0.1, 0.0, 0.0])],
+        frames: 0,
+        ik_rms: 0.0,
+        stops: Vec::new(),
+        evidence: Vec::new(),
+        heuristic_evidence: Vec::new(),
+        posteriors,
+    }
+}

@@ -338,25 +338,15 @@ mod tests {
                     model: model.into(),
                     probabilities: vec![p, 1.0 - p],
                 };
-                TrialResult {
-                    trial: format!("standing-male-t{i:02}"),
-                    experiment: "t".into(),
-                    environment: "standing".into(),
-                    actor: "male".into(),
-                    target: 1,
-                    shown: vec![(1, [0.0; 3]), (2, [0.1, 0.0, 0.0])],
-                    frames: 0,
-                    ik_rms: 0.0,
-                    stops: Vec::new(),
-                    evidence: Vec::new(),
-                    heuristic_evidence: Vec::new(),
-                    posteriors: vec![
+                super::super::run::two_target_trial(
+                    &format!("standing-male-t{i:02}"),
+                    vec![
                         posterior("distance", 0.4),
                         posterior("bodygen-q10", 0.6),
                         posterior("linh", if i == 3 { 0.9 } else { 0.6 }),
                         posterior("paramh", 0.8),
                     ],
-                }
+                )
             })
             .collect();
         let margins = margins(&experiment, &results);

@@ -96,7 +96,7 @@ pub fn describe(experiment: &Experiment, steps: &[Step]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::run::{Posterior, TrialResult};
+    use crate::experiment::run::{Posterior, TrialResult, two_target_trial};
     use crate::experiment::scores::steps;
 
     /// A trial whose true target (1 of 2 shown) has probability `p[k]` at
@@ -111,20 +111,7 @@ mod tests {
                 probabilities: vec![p, 1.0 - p],
             })
             .collect();
-        TrialResult {
-            trial: name.into(),
-            experiment: "t".into(),
-            environment: "standing".into(),
-            actor: "male".into(),
-            target: 1,
-            shown: vec![(1, [0.0; 3]), (2, [0.1, 0.0, 0.0])],
-            frames: 0,
-            ik_rms: 0.0,
-            stops: Vec::new(),
-            evidence: Vec::new(),
-            heuristic_evidence: Vec::new(),
-            posteriors,
-        }
+        two_target_trial(name, posteriors)
     }
 
     fn experiment(stops: &[f64]) -> Experiment {
