@@ -25,7 +25,7 @@ use rand::SeedableRng;
 use super::Experiment;
 use super::agreement::LEAST_PROBABILITY;
 use super::run::TrialResult;
-use super::scores::{Change, RESAMPLES, SEED, margin_verdict, models};
+use super::scores::{Change, Margin, RESAMPLES, SEED, margin_verdict, models};
 use crate::error::Error;
 use crate::stats::{mean, paired_bootstrap};
 
@@ -62,31 +62,18 @@ pub struct CalibratedScore {
     pub mean_log_p_correct: f64,
 }
 
-/// BodyGen against one heuristic, both at their cross-validated temperatures.
+/// BodyGen against one heuristic, both at their cross-validated
+/// temperatures: by P(true target) as `versus.csv` compares them, and by
+/// ln P(true target).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CalibratedMargin {
-    /// Environment.
-    pub environment: String,
-    /// The stop.
-    pub stop: f64,
-    /// The BodyGen model.
-    pub model: String,
-    /// The heuristic.
-    pub against: String,
-    /// Trials with both posteriors at the stop.
-    pub trials: usize,
-    /// P(true target) of `model` less that of `against`.
-    pub p_correct: Change,
-    /// ln P(true target) of `model` less that of `against`.
+    /// The condition, stop, models and trials, and the margin by P(true target).
+    pub margin: Margin,
+    /// ln P(true target) of the BodyGen model less that of the heuristic.
     pub log_p_correct: Change,
 }
 
 impl CalibratedMargin {
-    /// `ahead`, `behind` or `within-noise` by P(true target).
-    pub fn p_verdict(&self) -> &'static str {
-        margin_verdict(&self.p_correct)
-    }
-
     /// `ahead`, `behind` or `within-noise` by ln P(true target).
     pub fn log_p_verdict(&self) -> &'static str {
         margin_verdict(&self.log_p_correct)
@@ -284,12 +271,14 @@ pub fn calibrate(experiment: &Experiment, results: &[TrialResult]) -> Result<Cal
                     let mut rng = rand::rngs::StdRng::seed_from_u64(SEED);
                     let log_p_correct = paired_bootstrap(&dl, RESAMPLES, &mut rng);
                     margins.push(CalibratedMargin {
-                        environment: c.environment.clone(),
-                        stop,
-                        model: model_names[b].clone(),
-                        against: model_names[h].clone(),
-                        trials: dp.len(),
-                        p_correct,
+                        margin: Margin {
+                            environment: c.environment.clone(),
+                            stop,
+                            model: model_names[b].clone(),
+                            against: model_names[h].clone(),
+                            trials: dp.len(),
+                            p_correct,
+                        },
                         log_p_correct,
                     });
                 }
@@ -391,12 +380,17 @@ mod tests {
         let log_p = 0.75 * 0.75_f64.ln() + 0.25 * 0.25_f64.ln();
         assert!(close(score("linh").mean_log_p_correct, log_p));
         assert_eq!(c.margins.len(), 1);
-        let m = &c.margins[0];
+        let m = &c.margins[0].margin;
         assert!(close(m.p_correct.mean, 0.15625));
         assert_eq!(
-            (m.against.as_str(), m.p_verdict(), m.trials),
+            (m.against.as_str(), m.verdict(), m.trials),
             ("linh", "ahead", 40)
         );
+        // By ln P: per fold 5 both right, 2 only BodyGen right, 1 only LinH.
+        let (right, wrong) = ((0.875_f64 / 0.75).ln(), (0.125_f64 / 0.75).ln());
+        let only_bodygen = (0.875_f64 / 0.25).ln();
+        let by_log = (5.0 * right + 2.0 * only_bodygen + wrong) / 8.0;
+        assert!(close(c.margins[0].log_p_correct.mean, by_log));
         // One trial cannot be both fitted on and scored.
         assert!(calibrate(&experiment, &results[..1]).is_err());
     }

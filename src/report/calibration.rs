@@ -84,7 +84,8 @@ pub fn versus_csv(c: &Calibration) -> Result<String, Error> {
     let lines: Vec<VersusLine> = c
         .margins
         .iter()
-        .map(|m| VersusLine {
+        .map(|c| (&c.margin, c))
+        .map(|(m, c)| VersusLine {
             environment: &m.environment,
             stop: m.stop,
             model: &m.model,
@@ -93,11 +94,11 @@ pub fn versus_csv(c: &Calibration) -> Result<String, Error> {
             mean_p_difference: m.p_correct.mean,
             p_low: m.p_correct.low,
             p_high: m.p_correct.high,
-            p_verdict: m.p_verdict(),
-            mean_log_p_difference: m.log_p_correct.mean,
-            log_p_low: m.log_p_correct.low,
-            log_p_high: m.log_p_correct.high,
-            log_p_verdict: m.log_p_verdict(),
+            p_verdict: m.verdict(),
+            mean_log_p_difference: c.log_p_correct.mean,
+            log_p_low: c.log_p_correct.low,
+            log_p_high: c.log_p_correct.high,
+            log_p_verdict: c.log_p_verdict(),
         })
         .collect();
     to_csv(&lines)
@@ -114,7 +115,7 @@ pub fn describe(c: &Calibration) -> String {
         .collect();
     let _ = writeln!(out, "temperatures: {}", temperatures.join(", "));
     let mut keys: Vec<(&str, &str)> = Vec::new();
-    for m in &c.margins {
+    for m in c.margins.iter().map(|m| &m.margin) {
         if !keys.contains(&(m.environment.as_str(), m.model.as_str())) {
             keys.push((&m.environment, &m.model));
         }
@@ -123,12 +124,12 @@ pub fn describe(c: &Calibration) -> String {
         let here: Vec<_> = c
             .margins
             .iter()
-            .filter(|m| m.environment == env && m.model == model)
+            .filter(|m| m.margin.environment == env && m.margin.model == model)
             .collect();
         let mut stops: Vec<f64> = Vec::new();
         for m in &here {
-            if !stops.contains(&m.stop) {
-                stops.push(m.stop);
+            if !stops.contains(&m.margin.stop) {
+                stops.push(m.margin.stop);
             }
         }
         let leads =
@@ -137,7 +138,7 @@ pub fn describe(c: &Calibration) -> String {
                     .iter()
                     .filter(|&&s| {
                         here.iter()
-                            .filter(|m| m.stop == s)
+                            .filter(|m| m.margin.stop == s)
                             .all(|m| verdict(m) == "ahead")
                     })
                     .map(|s| format!("{:.0}%", s * 100.0))
@@ -151,7 +152,7 @@ pub fn describe(c: &Calibration) -> String {
         let _ = writeln!(
             out,
             "{env} {model} ahead of every heuristic at: {} by P(true), {} by ln P(true)",
-            leads(|m| m.p_verdict()),
+            leads(|m| m.margin.verdict()),
             leads(|m| m.log_p_verdict()),
         );
     }
