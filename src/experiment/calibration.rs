@@ -343,11 +343,7 @@ mod tests {
     #[test]
     fn an_overconfident_heuristic_loses_its_lead_at_fitted_temperatures() {
         use super::super::run::Posterior;
-        let experiment = Experiment::parse(
-            "name = \"t\"\nstops = [0.5]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
-            "t.toml",
-        )
-        .expect("parses");
+        let experiment = super::super::run::standing_experiment(&[0.5]);
         let results: Vec<TrialResult> = (0..40)
             .map(|i| {
                 let within_fold = i / 5;

@@ -1044,6 +1044,16 @@ pub fn read_trials(out: &Path, settings: &RunSettings) -> Result<Vec<TrialResult
     Ok(results)
 }
 
+/// The experiment of [`two_target_trial`]s for tests: standing, the male
+/// actor, at `stops`.
+#[cfg(test)]
+pub(crate) fn standing_experiment(stops: &[f64]) -> Experiment {
+    let text = format!(
+        "name = \"t\"\nstops = {stops:?}\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n"
+    );
+    Experiment::parse(&text, "t.toml").expect("parses")
+}
+
 /// A standing trial of the male actor for tests: target 1 of two shown,
 /// 10 cm apart, with `posteriors` and nothing else.
 #[cfg(test)]

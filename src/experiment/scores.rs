@@ -326,11 +326,7 @@ mod tests {
     #[test]
     fn margins_say_where_bodygen_leads_and_trails() {
         use super::super::run::Posterior;
-        let experiment = Experiment::parse(
-            "name = \"t\"\nstops = [0.5]\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n",
-            "t.toml",
-        )
-        .expect("parses");
+        let experiment = super::super::run::standing_experiment(&[0.5]);
         let results: Vec<TrialResult> = (0..10)
             .map(|i| {
                 let posterior = |model: &str, p: f64| Posterior {

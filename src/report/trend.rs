@@ -115,10 +115,7 @@ mod tests {
     }
 
     fn experiment(stops: &[f64]) -> Experiment {
-        let text = format!(
-            "name = \"t\"\nstops = {stops:?}\n[[conditions]]\nenvironment = \"standing\"\nactors = [\"male\"]\n"
-        );
-        Experiment::parse(&text, "t.toml").expect("parses")
+        crate::experiment::run::standing_experiment(stops)
     }
 
     #[test]
