@@ -1059,3 +1059,98 @@ fn pooled_runs_of_distinct_seeds_are_one_run_of_all_their_runs() {
         "{said}"
     );
 }
+
+/// `bodygen join` of runs with distinct window lengths is the run of them
+/// all, byte for byte: each q is planned in its own call, keyed by the seed
+/// and the pair's place in it. The same q in two runs, another seed, other
+/// settings, a shard, a trial missing from one and an --out among the
+/// inputs are refused before anything is written.
+#[test]
+fn joined_runs_of_distinct_window_lengths_are_one_run_of_them_all() {
+    if gpu_tests_skipped() {
+        return;
+    }
+    let dir = temp_dir("join");
+    let rec = dir.join("recordings");
+    std::fs::create_dir_all(&rec).expect("dir");
+    recordings(&rec, &[2, 9]);
+    let tiny = TINY.replace("[2, 5, 9, 14, 17]", "[2, 9]");
+    let run = |name: &str, models: &str| {
+        let exp = dir.join(format!("{name}.toml"));
+        std::fs::write(&exp, tiny.replace("bodygen_q = [8]", models)).expect("toml");
+        let out = dir.join(name);
+        let o = run_experiment(&exp, &rec, &out, &[]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let eight = run("eight", "bodygen_q = [8]");
+    let twelve = run("twelve", "bodygen_q = [12]");
+    let both = run("both", "bodygen_q = [8, 12]");
+    let joined = dir.join("joined");
+    // In either order.
+    let o = bodygen(&["join", "--out", s(&joined), s(&twelve), s(&eight)]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{said}");
+    assert!(
+        said.contains("joined 2 trial(s) from 2 run(s)") && said.contains("windows of q 8, 12"),
+        "{said}"
+    );
+    for t in ["standing-male-t02.json", "standing-male-t09.json"] {
+        let read = |d: &Path| std::fs::read(d.join("trials").join(t)).expect("trial");
+        assert!(read(&joined) == read(&both), "{t} joined is not the run's");
+    }
+    assert!(
+        tables(&joined) == tables(&both),
+        "the joined tables are not the run's"
+    );
+    let settings = |d: &Path| bodygen::experiment::run::read_settings(d).expect("run.json");
+    assert_eq!(settings(&joined), settings(&both));
+
+    // Refused, writing nothing.
+    let refused = |args: &[&str], says: &str| {
+        let out = dir.join("refused");
+        let mut all = vec!["join", "--out", s(&out)];
+        all.extend(args);
+        let o = bodygen(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
+        assert!(!out.join("run.json").exists(), "{args:?} wrote run.json");
+    };
+    refused(&[s(&eight), s(&both)], "both hold BodyGen's windows of q 8");
+    let reseeded = run("reseeded", "bodygen_q = [12]\nbodygen_seed = 9");
+    refused(&[s(&eight), s(&reseeded)], "different settings");
+    let noisier = run("noisier", "bodygen_q = [12]\nbodygen_noise = 0.3");
+    refused(&[s(&eight), s(&noisier)], "different settings");
+    let half = dir.join("half");
+    std::fs::create_dir_all(half.join("trials")).expect("dir");
+    std::fs::copy(twelve.join("run.json"), half.join("run.json")).expect("copy");
+    std::fs::copy(
+        twelve.join("trials/standing-male-t02.json"),
+        half.join("trials/standing-male-t02.json"),
+    )
+    .expect("copy");
+    refused(
+        &[s(&eight), s(&half)],
+        "trial standing-male-t09 is finished in",
+    );
+    let mut shard = settings(&half);
+    shard.shard = Some([1, 2]);
+    let text = serde_json::to_string_pretty(&shard).expect("json");
+    std::fs::write(half.join("run.json"), text).expect("run.json");
+    refused(&[s(&eight), s(&half)], "is shard 1 of 2");
+    refused(&[s(&eight)], "join two or more runs");
+    let o = bodygen(&["join", "--out", s(&eight), s(&eight), s(&twelve)]);
+    assert!(
+        !o.status.success()
+            && String::from_utf8_lossy(&o.stderr).contains("one of the command's inputs"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Joining again into the same folder writes nothing new.
+    let o = bodygen(&["join", "--out", s(&joined), s(&eight), s(&twelve)]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && said.contains("joined 0 trial(s)"),
+        "{said}"
+    );
+}

@@ -60,6 +60,9 @@ enum Command {
     /// Pools BodyGen's evidence of whole runs that differ only in its seed
     /// (and runs) into one results folder, as one run of all their planner runs.
     Pool(run::PoolArgs),
+    /// Joins BodyGen's evidence of whole runs that differ only in its window
+    /// lengths (`bodygen_q`) into one results folder, as one run of them all.
+    Join(run::JoinArgs),
     /// How two runs that differ only in BodyGen's seed agree: per condition ×
     /// stop × model, the same most probable target, r of the log-posteriors,
     /// the mean total-variation distance.
@@ -92,6 +95,7 @@ impl Command {
             Command::Run(args) => args.run(),
             Command::Merge(args) => args.run(),
             Command::Pool(args) => args.run(),
+            Command::Join(args) => args.run(),
             Command::Agreement(args) => args.run(),
             Command::Observers(args) => args.run(),
             Command::Fit(args) => args.run(),

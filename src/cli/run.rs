@@ -1,6 +1,7 @@
-//! `bodygen run`, `bodygen merge` and `bodygen pool`: an experiment over a
-//! folder of recordings (whole, or one shard of it), the shards' results
-//! joined, and the BodyGen evidence of runs with distinct seeds pooled, each
+//! `bodygen run`, `bodygen merge`, `bodygen pool` and `bodygen join`: an
+//! experiment over a folder of recordings (whole, or one shard of it), the
+//! shards' results merged, the BodyGen evidence of runs with distinct seeds
+//! pooled, and that of runs with distinct window lengths joined, each
 //! followed by the run's tables and figures.
 
 use std::path::PathBuf;
@@ -9,6 +10,7 @@ use clap::Args;
 
 use crate::error::Error;
 use crate::experiment::Experiment;
+use crate::experiment::join::join;
 use crate::experiment::pool::pool;
 use crate::experiment::run::{RunOptions, RunSettings, Shard, merge, run};
 use crate::report::results::{Tables, write_tables};
@@ -142,6 +144,41 @@ impl PoolArgs {
             seeds.join(", "),
             self.out.display(),
             settings.experiment.models.bodygen_runs
+        );
+        say(&settings.experiment, &tables);
+        Ok(())
+    }
+}
+
+/// `bodygen join`'s flags.
+#[derive(Args, Debug)]
+pub struct JoinArgs {
+    /// The joined results folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// The runs' results folders (whole runs of one experiment, seed and
+    /// settings, each with its own `bodygen_q`).
+    #[arg(required = true)]
+    runs: Vec<PathBuf>,
+}
+
+impl JoinArgs {
+    /// Joins the runs into `--out` and writes the tables and figures.
+    pub fn run(self) -> Result<(), Error> {
+        let (n, settings) = join(&self.out, &self.runs)?;
+        let tables = write_tables(&self.out, &settings)?;
+        let q: Vec<String> = settings
+            .experiment
+            .models
+            .bodygen_q
+            .iter()
+            .map(usize::to_string)
+            .collect();
+        eprintln!(
+            "joined {n} trial(s) from {} run(s) into {}: BodyGen's windows of q {}",
+            self.runs.len(),
+            self.out.display(),
+            q.join(", ")
         );
         say(&settings.experiment, &tables);
         Ok(())

@@ -23,6 +23,7 @@
 
 pub mod agreement;
 pub mod calibration;
+pub mod join;
 pub mod pool;
 pub mod run;
 pub mod scores;

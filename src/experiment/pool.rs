@@ -70,7 +70,7 @@ fn poolable(settings: &RunSettings) -> RunSettings {
 }
 
 /// A trial less what BodyGen drew: what must agree between the folders.
-fn undrawn(t: &TrialResult) -> TrialResult {
+pub(super) fn undrawn(t: &TrialResult) -> TrialResult {
     let mut t = t.clone();
     t.evidence.clear();
     t.posteriors.retain(|p| !p.model.starts_with("bodygen"));
@@ -241,16 +241,36 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
         .map(|d| read_settings(d))
         .collect::<Result<_, _>>()?;
     let settings = pooled_settings(folders, &all)?;
+    let results = finished_alike(folders, &all, "pool")?;
+    let draws: Vec<Vec<Draw>> = all.iter().map(RunSettings::draws).collect();
+    let mut pooled = Vec::with_capacity(results[0].len());
+    for i in 0..results[0].len() {
+        let these: Vec<&TrialResult> = results.iter().map(|r| &r[i]).collect();
+        let name = &these[0].trial;
+        pooled.push(pool_trial(name, folders, &these, &draws, &settings)?);
+    }
+    let files = write_combined(out, &settings, &pooled, "pool")?;
+    Ok((files, settings))
+}
+
+/// The finished trials of each of `folders` (run with `all`), in the same
+/// order in each: refused unless every folder has finished the same trials,
+/// and at least one. `verb` says what is being made of them.
+pub(super) fn finished_alike(
+    folders: &[PathBuf],
+    all: &[RunSettings],
+    verb: &str,
+) -> Result<Vec<Vec<TrialResult>>, Error> {
     let results: Vec<Vec<TrialResult>> = folders
         .iter()
-        .zip(&all)
+        .zip(all)
         .map(|(d, s)| read_trials(d, s))
         .collect::<Result<_, _>>()?;
     let names = |r: &[TrialResult]| -> Vec<String> { r.iter().map(|t| t.trial.clone()).collect() };
     let first = names(&results[0]);
     if first.is_empty() {
         return Err(Error::Invalid(format!(
-            "{} has no finished trial to pool",
+            "{} has no finished trial to {verb}",
             folders[0].display()
         )));
     }
@@ -272,40 +292,51 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
                 (None, None) => "their trials differ".to_string(),
             };
             return Err(Error::Invalid(format!(
-                "pool: {why}; finish both runs (bodygen run --resume) before pooling them"
+                "{verb}: {why}; finish both runs (bodygen run --resume) before you {verb} them"
             )));
         }
     }
-    let draws: Vec<Vec<Draw>> = all.iter().map(RunSettings::draws).collect();
-    let mut pooled = Vec::with_capacity(first.len());
-    for (i, name) in first.iter().enumerate() {
-        let these: Vec<&TrialResult> = results.iter().map(|r| &r[i]).collect();
-        let trial = pool_trial(name, folders, &these, &draws, &settings)?;
-        if let Some(why) = super::run::damage(&trial, &settings) {
+    Ok(results)
+}
+
+/// Writes `trials`, made of other folders' by `verb`, into `out` under
+/// `settings`; returns how many trial files were written. Each is checked
+/// first; what `out` already holds must belong to the same settings and
+/// agree byte for byte, and nothing is written before all of it does.
+pub(super) fn write_combined(
+    out: &Path,
+    settings: &RunSettings,
+    trials: &[TrialResult],
+    verb: &str,
+) -> Result<usize, Error> {
+    let mut made = Vec::with_capacity(trials.len());
+    for trial in trials {
+        let name = &trial.trial;
+        if let Some(why) = super::run::damage(trial, settings) {
             return Err(Error::Invalid(format!(
-                "pool: trial {name} pooled is not a trial result ({why}): check its folders' evidence"
+                "{verb}: trial {name} made is not a trial result ({why}): check its folders' evidence"
             )));
         }
-        let text = serde_json::to_string(&trial).map_err(|e| {
+        let text = serde_json::to_string(trial).map_err(|e| {
             Error::Invalid(format!(
-                "trial {name}: its pooled result cannot be written as JSON ({e})"
+                "trial {name}: the {verb}'s result cannot be written as JSON ({e})"
             ))
         })?;
-        pooled.push((trial_path(out, name), text.into_bytes()));
+        made.push((trial_path(out, name), text.into_bytes()));
     }
     // An --out of other settings is refused before its trials are compared;
     // run.json is written only after they have been, where there is none.
     let claimed = out.join("run.json").exists();
     if claimed {
-        claim(out, &settings, true)?;
+        claim(out, settings, true)?;
     }
     let mut writes = Vec::new();
-    for (path, bytes) in pooled {
+    for (path, bytes) in made {
         if path.exists() {
             let there = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
             if there != bytes {
                 return Err(Error::Invalid(format!(
-                    "{} differs from the pool of these runs: pool into another --out",
+                    "{} differs from the {verb} of these runs: {verb} into another --out",
                     path.display()
                 )));
             }
@@ -316,13 +347,13 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
     if !claimed {
         std::fs::create_dir_all(out.join("trials"))
             .map_err(|e| Error::io(out.join("trials"), e))?;
-        claim(out, &settings, true)?;
+        claim(out, settings, true)?;
     }
     let files = writes.len();
     for (path, bytes) in writes {
         write_file(&path, &bytes)?;
     }
-    Ok((files, settings))
+    Ok(files)
 }
 
 #[cfg(test)]

@@ -1,0 +1,163 @@
+//! `bodygen join`: the BodyGen evidence of runs that differ only in their
+//! window lengths (`bodygen_q`), joined into one results folder, as if one
+//! run had planned every window length.
+//!
+//! Why: the fit chooses q over a grid ([fitting.md](../../docs/fitting.md)),
+//! and a run plans every q it is given, one after another, so a grid of
+//! three costs about three runs. Joined, the runs of a grid can be made a q
+//! at a time (a day, a machine or a shard at a time), and the run at the
+//! inference defaults' q is one of them.
+//!
+//! Each q is planned in its own call whose noise is keyed by the seed and
+//! each pair's place in that call, not by the other q a run holds, so the
+//! rows of a run of q 8 alone are the q 8 rows of a run of q 8 and 12: a
+//! joined trial is the trial that run writes, byte for byte. Everything that
+//! draws nothing (the fit, the stops, the shown targets, the heuristics'
+//! distances and posteriors) must be the same in every folder, and the
+//! draws themselves (seed, runs, pooled seeds) too.
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use super::agreement::comparable;
+use super::pool::{finished_alike, undrawn, write_combined};
+use super::run::{RunSettings, TrialResult, read_settings};
+use crate::error::Error;
+
+/// What runs of one experiment must share to be joined: everything but
+/// BodyGen's window lengths and the description (words for people). The
+/// seed stays: each q's rows are drawn from it, and a joined trial is one
+/// run's only when every q is drawn from the same seeds.
+fn joinable(settings: &RunSettings) -> RunSettings {
+    let mut s = comparable(settings);
+    s.experiment.models.bodygen_seed = settings.experiment.models.bodygen_seed;
+    s.pooled = settings.pooled.clone();
+    s.experiment.models.bodygen_q.clear();
+    s
+}
+
+/// The settings of the join of `folders` (their settings, checked): the
+/// first's, with every folder's window lengths in increasing order.
+fn joined_settings(folders: &[PathBuf], all: &[RunSettings]) -> Result<RunSettings, Error> {
+    let first = &all[0];
+    if !first.models.iter().any(|m| m == "bodygen") {
+        return Err(Error::Invalid(format!(
+            "{} holds no BodyGen run (models {}): only BodyGen has window lengths to join",
+            folders[0].display(),
+            first.models.join(",")
+        )));
+    }
+    let mut q = BTreeSet::new();
+    let mut owner: Vec<(usize, &Path)> = Vec::new();
+    for (dir, s) in folders.iter().zip(all) {
+        if let Some([i, n]) = s.shard {
+            return Err(Error::Invalid(format!(
+                "{} is shard {i} of {n}: bodygen merge the shards of a run first, then join whole runs",
+                dir.display()
+            )));
+        }
+        if joinable(s) != joinable(first) {
+            return Err(Error::Invalid(format!(
+                "{} and {} hold runs of different settings (beyond BodyGen's window lengths; {}): only runs of one experiment, models, seed and settings join",
+                folders[0].display(),
+                dir.display(),
+                super::run::first_difference(&joinable(first), &joinable(s))
+            )));
+        }
+        for &length in &s.experiment.models.bodygen_q {
+            if let Some((_, other)) = owner.iter().find(|(l, _)| *l == length) {
+                return Err(Error::Invalid(format!(
+                    "{} and {} both hold BodyGen's windows of q {length}: join runs of distinct window lengths",
+                    other.display(),
+                    dir.display()
+                )));
+            }
+            owner.push((length, dir));
+            q.insert(length);
+        }
+    }
+    let mut settings = first.clone();
+    settings.experiment.models.bodygen_q = q.into_iter().collect();
+    Ok(settings)
+}
+
+/// The window length of a BodyGen posterior's model name (`bodygen-q<q>`).
+fn window_length(name: &str, model: &str) -> Result<usize, Error> {
+    model
+        .strip_prefix("bodygen-q")
+        .and_then(|q| q.parse().ok())
+        .ok_or_else(|| Error::Invalid(format!("trial {name}: no window length in model {model}")))
+}
+
+/// Trial `name`'s results in every folder, joined: the evidence rows and
+/// BodyGen's posteriors of every q in increasing q, each q's in its own
+/// folder's order, after the heuristics' posteriors (as a run writes them).
+fn join_trial(
+    name: &str,
+    folders: &[PathBuf],
+    results: &[&TrialResult],
+) -> Result<TrialResult, Error> {
+    let first = results[0];
+    let plain = undrawn(first);
+    for (dir, r) in folders.iter().zip(results).skip(1) {
+        if undrawn(r) != plain {
+            return Err(Error::Invalid(format!(
+                "trial {name}: its fit, targets or heuristics differ between {} and {} (runs of other recordings or another build?); only BodyGen's windows may differ",
+                folders[0].display(),
+                dir.display()
+            )));
+        }
+    }
+    let mut evidence: Vec<_> = results.iter().flat_map(|r| r.evidence.clone()).collect();
+    evidence.sort_by_key(|e| e.q);
+    let (heuristics, bodygen): (Vec<_>, Vec<_>) = results
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| r.posteriors.iter().map(move |p| (i, p)))
+        .partition(|(_, p)| !p.model.starts_with("bodygen"));
+    let mut bodygen = bodygen
+        .into_iter()
+        .map(|(_, p)| Ok((window_length(name, &p.model)?, p.clone())))
+        .collect::<Result<Vec<_>, Error>>()?;
+    bodygen.sort_by_key(|(q, _)| *q);
+    let mut out = first.clone();
+    out.posteriors = heuristics
+        .into_iter()
+        .filter(|(i, _)| *i == 0)
+        .map(|(_, p)| p.clone())
+        .chain(bodygen.into_iter().map(|(_, p)| p))
+        .collect();
+    out.evidence = evidence;
+    Ok(out)
+}
+
+/// Joins the BodyGen evidence of the whole runs in `folders` into `out`;
+/// returns how many trial files were written, and the join's settings.
+/// Everything is checked before anything is written: the folders' settings
+/// agree but for the window lengths, no q is in two of them, each holds the
+/// same finished trials, and those trials agree in all that BodyGen did not
+/// plan; what `out` already holds belongs to the same join and agrees byte
+/// for byte.
+pub fn join(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Error> {
+    if folders.len() < 2 {
+        return Err(Error::Usage(format!(
+            "join: {} results folder(s) given; join two or more runs",
+            folders.len()
+        )));
+    }
+    crate::io::refuse_inputs("--out", out, folders.iter().map(PathBuf::as_path))?;
+    crate::io::refuse_inside("--out", out, folders.iter().map(PathBuf::as_path))?;
+    let all: Vec<RunSettings> = folders
+        .iter()
+        .map(|d| read_settings(d))
+        .collect::<Result<_, _>>()?;
+    let settings = joined_settings(folders, &all)?;
+    let results = finished_alike(folders, &all, "join")?;
+    let mut joined = Vec::with_capacity(results[0].len());
+    for i in 0..results[0].len() {
+        let these: Vec<&TrialResult> = results.iter().map(|r| &r[i]).collect();
+        joined.push(join_trial(&these[0].trial, folders, &these)?);
+    }
+    let files = write_combined(out, &settings, &joined, "join")?;
+    Ok((files, settings))
+}
