@@ -387,7 +387,8 @@ fn the_actor_source_is_unchanged() {
 
 /// `bodygen synth --source planner` of the standing male's targets 3 and 5
 /// into `dir`: one run of K = 64, one MPPI iteration, `executed` controls,
-/// no keypoint noise, and `extra` flags.
+/// no keypoint noise, and `extra` flags (otherwise the planner of BodyGen's
+/// inference: at people's pace).
 fn planned_set(dir: &Path, executed: u32, extra: &[&str]) {
     let executed = executed.to_string();
     let mut args = vec![
@@ -416,7 +417,8 @@ fn planned_set(dir: &Path, executed: u32, extra: &[&str]) {
 }
 
 /// The positive control on a small case (the standing male's targets 3 and
-/// 5, one run of K = 64, 40 controls, no keypoint noise): both recordings
+/// 5, one run of K = 64 of `bodygen plan`'s racing planner, 40 controls, no
+/// keypoint noise): both recordings
 /// read back as the manifest says (frames, duration); they stand still for
 /// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 5 cm of
 /// the reach point (or 2 cm of the closest approach the manifest gives), and
@@ -429,7 +431,7 @@ fn the_planner_makes_a_positive_control() {
     }
     let dir = temp_dir("planned-set");
     let executed = 40;
-    planned_set(&dir, executed, &[]);
+    planned_set(&dir, executed, &["--planner", "plan"]);
     let (header, rows) = manifest(&dir);
     assert_eq!(
         header,
@@ -523,11 +525,11 @@ fn the_planner_makes_a_positive_control() {
     assert!(dir.join("standing-male-paths.svg").is_file());
 }
 
-/// `--tempo` makes the positive control's reaches at people's pace: the
-/// same two targets, planned with the goal moving from the wrist on a
-/// minimum-jerk profile (and σ 0.2, no value, as that pace was measured),
-/// take at least twice as long to cover half the way to their reach points
-/// as the planner's defaults, which race to a goal standing at the target.
+/// The positive control's reaches are at people's pace by default, as
+/// BodyGen's inference plans: the same two targets, planned with the goal
+/// moving from the wrist on a minimum-jerk profile (σ 0.2, no value), take
+/// at least twice as long to cover half the way to their reach points as
+/// with `--planner plan`, which races to a goal standing at the target.
 #[test]
 fn a_positive_control_at_peoples_pace_takes_longer() {
     if gpu_tests_skipped() {
@@ -562,11 +564,8 @@ fn a_positive_control_at_peoples_pace_takes_longer() {
             .collect::<Vec<f64>>()
     };
     let (racing, paced) = (
-        halfway(&[], "planned-racing"),
-        halfway(
-            &["--tempo", "1.3", "--plan-noise", "0.2", "--value", "none"],
-            "planned-paced",
-        ),
+        halfway(&["--planner", "plan"], "planned-racing"),
+        halfway(&[], "planned-paced"),
     );
     eprintln!("half way to the reach point after: racing {racing:?} s, paced {paced:?} s");
     for (r, p) in racing.iter().zip(&paced) {

@@ -1,7 +1,7 @@
 //! `bodygen synth`: synthetic recordings of human-like reaches, one or a
 //! whole stimulus set, each written as a Panoptic folder and a compact CSV;
 //! with `--source planner`, the stimulus set made by BodyGen's own planner
-//! (the positive control).
+//! (the positive control), by default the one its inference plans with.
 
 use std::path::{Path, PathBuf};
 
@@ -54,36 +54,47 @@ pub struct SynthArgs {
     /// comma-separated); default all.
     #[arg(long, value_delimiter = ',', requires = "experiment")]
     trials: Vec<String>,
-    /// --source planner: runs per target, the cheapest kept [default: 5].
+    /// --source planner: whose defaults the planner starts from: BodyGen's
+    /// inference's (K 64 in antithetic pairs, λ 0.3 relative, σ 0.2, at
+    /// people's pace, no value, one run per target) or `bodygen plan`'s (K
+    /// 256, λ 0.05 in cost units, σ 0.5, racing, the shipped value, five
+    /// runs per target); the flags below change them [default: inference].
+    #[arg(long, value_enum)]
+    planner: Option<PlannerDefaults>,
+    /// --source planner: runs per target, the cheapest kept [default: 1; 5 like plan].
     #[arg(long)]
     restarts: Option<u32>,
     /// --source planner: MPPI iterations per control [default: 2].
     #[arg(long)]
     iterations: Option<u32>,
-    /// --source planner: noisy rollouts per target and iteration [default: 256].
+    /// --source planner: noisy rollouts per target and iteration [default: 64; 256 like plan].
     #[arg(long)]
     samples: Option<u32>,
     /// --source planner: MPPI's temperature relative to each target's spread
-    /// of rollout costs, as BodyGen's evidence plans [default: λ 0.05 in cost units].
+    /// of rollout costs, as BodyGen's evidence plans [default: 0.3; like
+    /// plan, λ 0.05 in cost units].
     #[arg(long)]
     relative_lambda: Option<f32>,
-    /// --source planner: MPPI's samples in antithetic pairs.
-    #[arg(long)]
-    antithetic: bool,
-    /// --source planner: control noise σ on the torso's and arms' motors [default: 0.5].
+    /// --source planner: MPPI's samples in antithetic pairs (`--antithetic
+    /// false`: independent samples) [default: true; false like plan].
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    antithetic: Option<bool>,
+    /// --source planner: control noise σ on the torso's and arms' motors
+    /// [default: 0.2; 0.5 like plan].
     #[arg(long)]
     plan_noise: Option<f64>,
     /// --source planner: reach at people's pace, the goal moving on a
     /// minimum-jerk profile over SCALE × (0.8 s + 0.7 s/m × the distance)
-    /// (`bodygen plan --tempo`; 1.3 with `--plan-noise 0.2 --value none`
-    /// is the synthetic actor's pace).
+    /// (`bodygen plan --tempo`) [default: 1.3, the synthetic actor's pace;
+    /// like plan, none: the goal stands at the target].
     #[arg(long, value_name = "SCALE")]
     tempo: Option<f32>,
     /// --source planner: the value ensemble at the horizon's end, as `bodygen
     /// plan --value` takes it: "builtin" (the scene's shipped one), "none", a
-    /// safetensors file, or a folder of <actor>-<environment>.safetensors.
-    #[arg(long, default_value = "builtin")]
-    value: String,
+    /// safetensors file, or a folder of <actor>-<environment>.safetensors
+    /// [default: none; builtin like plan].
+    #[arg(long)]
+    value: Option<String>,
     /// --source planner: executed controls of 20 ms [default: 100; 160 sitting].
     #[arg(long)]
     executed: Option<u32>,
@@ -103,8 +114,17 @@ pub struct SynthArgs {
 enum Source {
     /// The synthetic actor (minimum-jerk reaches, independent of the planner).
     Actor,
-    /// BodyGen's forward planner, as `bodygen plan` runs it.
+    /// BodyGen's forward planner (`--planner`).
     Planner,
+}
+
+/// `--planner`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum PlannerDefaults {
+    /// The planner BodyGen's inference plans with.
+    Inference,
+    /// `bodygen plan`'s planner, as `benches/reaches.sh` validated it.
+    Plan,
 }
 
 /// `--hand`.
@@ -177,11 +197,15 @@ impl SynthArgs {
         let out = self.out.as_path();
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
         let planner_flags = [
+            ("--planner", self.planner.is_some()),
             ("--restarts", self.restarts.is_some()),
             ("--iterations", self.iterations.is_some()),
             ("--samples", self.samples.is_some()),
             ("--relative-lambda", self.relative_lambda.is_some()),
-            ("--antithetic", self.antithetic),
+            ("--antithetic", self.antithetic.is_some()),
+            ("--plan-noise", self.plan_noise.is_some()),
+            ("--tempo", self.tempo.is_some()),
+            ("--value", self.value.is_some()),
             ("--executed", self.executed.is_some()),
             ("--adapter", self.adapter.is_some()),
         ];
@@ -319,19 +343,26 @@ impl StimulusSet {
     /// with keypoint noise as [`StimulusSet::synthesize`]'s; the manifest adds
     /// each reach's closest approach and whether it came within 5 cm.
     fn plan(&self, args: &SynthArgs, out: &Path) -> Result<(), Error> {
-        let mut source = PlannerSource::default();
+        let mut source = match args.planner.unwrap_or(PlannerDefaults::Inference) {
+            PlannerDefaults::Inference => PlannerSource::default(),
+            PlannerDefaults::Plan => PlannerSource::like_plan(),
+        };
         let config = &mut source.config;
         config.iterations = args.iterations.unwrap_or(config.iterations);
         config.samples = args.samples.unwrap_or(config.samples);
         config.relative_lambda = args.relative_lambda.or(config.relative_lambda);
-        config.antithetic = args.antithetic;
+        config.antithetic = args.antithetic.unwrap_or(config.antithetic);
         config.noise = args.plan_noise.unwrap_or(config.noise);
-        config.tempo = args.tempo.map(|scale| Tempo {
-            scale,
-            ..Tempo::default()
-        });
+        if let Some(scale) = args.tempo {
+            config.tempo = Some(Tempo {
+                scale,
+                ..Tempo::default()
+            });
+        }
         config.seed = planner_seed(args.seed);
-        source.value = ValueChoice::parse(&args.value);
+        if let Some(value) = &args.value {
+            source.value = ValueChoice::parse(value);
+        }
         source.restarts = args.restarts.unwrap_or(source.restarts);
         source.executed = args.executed;
         if source.restarts == 0 {

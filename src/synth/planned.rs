@@ -4,11 +4,13 @@
 //! should beat every heuristic; where it does not, the fault is in
 //! inference, not in how human-like the stimuli are.
 //!
-//! Each reach is the planner as `bodygen plan` runs it from the scene's
-//! neutral start, standing still ([`PlannerSource::default`]: K = 256,
-//! H = 15, two MPPI iterations per control, the shipped value ensemble, five
-//! restarts per target, the cheapest kept), executed noise-free for
-//! [`executed_controls`] controls of 20 ms. Every target of a scene and
+//! Each reach is the planner as BodyGen's inference runs it, from the
+//! scene's neutral start, standing still ([`PlannerSource::default`]: K =
+//! 64 in antithetic pairs, H = 15, two MPPI iterations per control, σ 0.2,
+//! the goal moving at people's pace, no value, one run per target; or as
+//! `bodygen plan` runs it, [`PlannerSource::like_plan`]: K = 256, the
+//! shipped value, racing, five restarts per target, the cheapest kept),
+//! executed noise-free for [`executed_controls`] controls of 20 ms. Every target of a scene and
 //! actor is planned in one planner call, and the pose after every executed
 //! control comes back from the device ([`Planner::plan_with_states`]).
 //!
@@ -28,6 +30,7 @@ use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::ik::Markers;
+use crate::inference::BodyGenConfig;
 use crate::planner::{PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts};
 use crate::recording::{PANOPTIC_FPS, Recording};
 use crate::scene::Scene;
@@ -43,17 +46,35 @@ pub struct PlannerSource {
     pub restarts: u32,
     /// Executed controls per reach; `None`: [`executed_controls`].
     pub executed: Option<u32>,
-    /// The value ensemble at the horizon's end: the scene's shipped one by
-    /// default (none, as the planner at people's pace, [`PlanConfig::tempo`],
-    /// was measured).
+    /// The value ensemble at the horizon's end: none by default (as the
+    /// planner at people's pace, [`PlanConfig::tempo`], was measured); the
+    /// scene's shipped one as `bodygen plan` plans.
     pub value: ValueChoice,
 }
 
 impl Default for PlannerSource {
+    /// The planner BodyGen's inference plans with ([`BodyGenConfig`]'s
+    /// defaults: K = 64 in antithetic pairs, H = 15, two MPPI iterations, λ
+    /// 0.3 of each goal's spread of costs, σ 0.2, at people's pace, no
+    /// value), one run per target: the positive control is then made by the
+    /// very planner that infers it.
+    fn default() -> Self {
+        let bodygen = BodyGenConfig::default();
+        PlannerSource {
+            config: bodygen.plan,
+            restarts: 1,
+            executed: None,
+            value: bodygen.value,
+        }
+    }
+}
+
+impl PlannerSource {
     /// `bodygen plan`'s defaults, as `benches/reaches.sh` validated them (all
     /// 108 neutral-start reaches within 5 cm): K = 256, H = 15, two MPPI
-    /// iterations, five restarts, seed 1.
-    fn default() -> Self {
+    /// iterations, the shipped value, racing to a goal standing at the
+    /// target, five restarts, seed 1.
+    pub fn like_plan() -> Self {
         PlannerSource {
             config: PlanConfig {
                 iterations: 2,
