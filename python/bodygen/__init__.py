@@ -320,7 +320,11 @@ def run(
     """Runs ``experiment`` (exp1, exp2, exp3 or a TOML file) over a folder of
     recordings into the results folder ``out``, as ``bodygen run``;
     ``shard``: ``(i, n)`` or ``"i/n"`` for part i of n. Returns what was
-    computed; ``read_results(out)`` has the tables. Ctrl-C stops it within
+    computed (``computed``, ``skipped``, ``dropped``, ``seconds``), the
+    steps between stops (``trend``) and, with two trials or more, each
+    model's cross-validated temperature (``temperatures``: model → τ) and
+    where BodyGen leads every heuristic at them (``calibration``, the lines
+    ``bodygen run`` prints); ``read_results(out)`` has the tables. Ctrl-C stops it within
     seconds, keeping the trials it finished (``resume=True`` goes on)."""
     if shard is None:
         shard = "1/1"
@@ -338,7 +342,7 @@ def run(
 
 def read_results(results: PathLike) -> Dict[str, pd.DataFrame]:
     """The tables of a results folder (posteriors, summary, steps, targets,
-    versus, evidence: those present), checked against its run.json and
+    versus, calibrated, calibrated-versus, evidence: those present), checked against its run.json and
     its trial files (tables written before a trial file was deleted are
     refused)."""
     return {name: pd.read_csv(path) for name, path in _bodygen.results_tables(os.fspath(results))}

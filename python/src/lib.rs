@@ -996,15 +996,30 @@ fn run<'py>(
         let settings = RunSettings::new(&exp, &options.models);
         let tables = bodygen::report::results::write_tables(&out, &settings)?;
         let trend = bodygen::report::trend::describe(&exp, &tables.steps);
-        Ok((report, trend))
+        Ok((report, trend, tables.calibration))
     };
-    let (report, trend) = interruptible(py, job)?;
+    let (report, trend, calibration) = interruptible(py, job)?;
     let d = PyDict::new(py);
     d.set_item("computed", report.computed)?;
     d.set_item("skipped", report.skipped)?;
     d.set_item("dropped", report.dropped)?;
     d.set_item("seconds", report.seconds)?;
     d.set_item("trend", trend)?;
+    // Each model's temperature and where BodyGen leads at them (two trials or more).
+    match &calibration {
+        Some(c) => {
+            let temperatures = PyDict::new(py);
+            for t in &c.temperatures {
+                temperatures.set_item(&t.model, t.all)?;
+            }
+            d.set_item("temperatures", temperatures)?;
+            d.set_item("calibration", bodygen::report::calibration::describe(c))?;
+        }
+        None => {
+            d.set_item("temperatures", py.None())?;
+            d.set_item("calibration", py.None())?;
+        }
+    }
     Ok(d)
 }
 
@@ -1023,6 +1038,8 @@ fn results_tables(py: Python<'_>, dir: PathBuf) -> PyResult<Vec<(String, PathBuf
             "steps",
             "targets",
             "versus",
+            "calibrated",
+            "calibrated-versus",
             "evidence",
         ] {
             let path = dir.join(format!("{name}.csv"));

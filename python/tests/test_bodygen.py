@@ -395,8 +395,12 @@ def test_run_and_read_results(tmp_path):
     out = tmp_path / "results"
     report = bodygen.run(str(experiment), recordings, out, models=["distance", "linh"], progress=False)
     assert report["computed"] == 3
+    assert set(report["temperatures"]) == {"distance", "linh"}
+    assert all(t > 0 for t in report["temperatures"].values())
+    assert report["calibration"].startswith("temperatures: distance ×")
     tables = bodygen.read_results(out)
-    assert {"posteriors", "summary", "steps"} <= set(tables)
+    assert {"posteriors", "summary", "steps", "calibrated"} <= set(tables)
+    assert set(tables["calibrated"].model) == {"distance", "linh"}
     post = tables["posteriors"]
     assert set(post.model) == {"distance", "linh"}
     again = bodygen.run(str(experiment), recordings, out, models=["distance", "linh"], progress=False, resume=True)
