@@ -20,8 +20,8 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use super::agreement::comparable;
-use super::pool::{finished_alike, undrawn, write_combined};
-use super::run::{RunSettings, TrialResult, read_settings};
+use super::pool::{check_undrawn, combined_inputs, finished_alike, write_combined};
+use super::run::{RunSettings, TrialResult};
 use crate::error::Error;
 
 /// What runs of one experiment must share to be joined: everything but
@@ -98,16 +98,7 @@ fn join_trial(
     results: &[&TrialResult],
 ) -> Result<TrialResult, Error> {
     let first = results[0];
-    let plain = undrawn(first);
-    for (dir, r) in folders.iter().zip(results).skip(1) {
-        if undrawn(r) != plain {
-            return Err(Error::Invalid(format!(
-                "trial {name}: its fit, targets or heuristics differ between {} and {} (runs of other recordings or another build?); only BodyGen's windows may differ",
-                folders[0].display(),
-                dir.display()
-            )));
-        }
-    }
+    check_undrawn(name, folders, results, "BodyGen's windows")?;
     let mut evidence: Vec<_> = results.iter().flat_map(|r| r.evidence.clone()).collect();
     evidence.sort_by_key(|e| e.q);
     let (heuristics, bodygen): (Vec<_>, Vec<_>) = results
@@ -139,18 +130,7 @@ fn join_trial(
 /// plan; what `out` already holds belongs to the same join and agrees byte
 /// for byte.
 pub fn join(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Error> {
-    if folders.len() < 2 {
-        return Err(Error::Usage(format!(
-            "join: {} results folder(s) given; join two or more runs",
-            folders.len()
-        )));
-    }
-    crate::io::refuse_inputs("--out", out, folders.iter().map(PathBuf::as_path))?;
-    crate::io::refuse_inside("--out", out, folders.iter().map(PathBuf::as_path))?;
-    let all: Vec<RunSettings> = folders
-        .iter()
-        .map(|d| read_settings(d))
-        .collect::<Result<_, _>>()?;
+    let all = combined_inputs(out, folders, "join")?;
     let settings = joined_settings(folders, &all)?;
     let results = finished_alike(folders, &all, "join")?;
     let mut joined = Vec::with_capacity(results[0].len());

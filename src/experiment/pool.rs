@@ -70,7 +70,7 @@ fn poolable(settings: &RunSettings) -> RunSettings {
 }
 
 /// A trial less what BodyGen drew: what must agree between the folders.
-pub(super) fn undrawn(t: &TrialResult) -> TrialResult {
+fn undrawn(t: &TrialResult) -> TrialResult {
     let mut t = t.clone();
     t.evidence.clear();
     t.posteriors.retain(|p| !p.model.starts_with("bodygen"));
@@ -134,15 +134,8 @@ fn pool_trial(
     settings: &RunSettings,
 ) -> Result<TrialResult, Error> {
     let first = results[0];
-    let plain = undrawn(first);
+    check_undrawn(name, folders, results, "BodyGen's evidence")?;
     for (dir, r) in folders.iter().zip(results).skip(1) {
-        if undrawn(r) != plain {
-            return Err(Error::Invalid(format!(
-                "trial {name}: its fit, targets or heuristics differ between {} and {} (runs of other recordings or another build?); only BodyGen's evidence may differ",
-                folders[0].display(),
-                dir.display()
-            )));
-        }
         if r.evidence.len() != first.evidence.len() {
             return Err(Error::Invalid(format!(
                 "trial {name}: {} evidence rows in {} and {} in {}",
@@ -228,18 +221,7 @@ fn pool_trial(
 /// nothing; what `out` already holds belongs to the same pool and agrees byte
 /// for byte.
 pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Error> {
-    if folders.len() < 2 {
-        return Err(Error::Usage(format!(
-            "pool: {} results folder(s) given; pool two or more runs",
-            folders.len()
-        )));
-    }
-    crate::io::refuse_inputs("--out", out, folders.iter().map(PathBuf::as_path))?;
-    crate::io::refuse_inside("--out", out, folders.iter().map(PathBuf::as_path))?;
-    let all: Vec<RunSettings> = folders
-        .iter()
-        .map(|d| read_settings(d))
-        .collect::<Result<_, _>>()?;
+    let all = combined_inputs(out, folders, "pool")?;
     let settings = pooled_settings(folders, &all)?;
     let results = finished_alike(folders, &all, "pool")?;
     let draws: Vec<Vec<Draw>> = all.iter().map(RunSettings::draws).collect();
@@ -251,6 +233,47 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
     }
     let files = write_combined(out, &settings, &pooled, "pool")?;
     Ok((files, settings))
+}
+
+/// The settings of each of `folders`, to be combined into `out` by `verb`:
+/// refused unless there are two folders or more and `out` is none of them
+/// and inside none of them.
+pub(super) fn combined_inputs(
+    out: &Path,
+    folders: &[PathBuf],
+    verb: &str,
+) -> Result<Vec<RunSettings>, Error> {
+    if folders.len() < 2 {
+        return Err(Error::Usage(format!(
+            "{verb}: {} results folder(s) given; {verb} two or more runs",
+            folders.len()
+        )));
+    }
+    crate::io::refuse_inputs("--out", out, folders.iter().map(PathBuf::as_path))?;
+    crate::io::refuse_inside("--out", out, folders.iter().map(PathBuf::as_path))?;
+    folders.iter().map(|d| read_settings(d)).collect()
+}
+
+/// Refuses trial `name`'s `results` (one per folder) unless they agree in
+/// everything BodyGen drew nothing for: its fit, stops, targets and
+/// heuristics; `what` may differ, says the error.
+pub(super) fn check_undrawn(
+    name: &str,
+    folders: &[PathBuf],
+    results: &[&TrialResult],
+    what: &str,
+) -> Result<(), Error> {
+    let plain = undrawn(results[0]);
+    for (dir, r) in folders.iter().zip(results).skip(1) {
+        if undrawn(r) != plain {
+            return Err(Error::Invalid(format!(
+                "trial {name}: its fit, targets or heuristics differ between {} and {} (runs of other recordings or another build?); only {what} may differ",
+                folders[0].display(),
+                dir.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The finished trials of each of `folders` (run with `all`), in the same
