@@ -1024,15 +1024,7 @@ fn pooled_runs_of_distinct_seeds_are_one_run_of_all_their_runs() {
     );
 
     // Refused, writing nothing.
-    let refused = |args: &[&str], says: &str| {
-        let out = dir.join("refused");
-        let mut all = vec!["pool", "--out", s(&out)];
-        all.extend(args);
-        let o = bodygen(&all);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
-        assert!(!out.join("run.json").exists(), "{args:?} wrote run.json");
-    };
+    let refused = |args: &[&str], says: &str| refused_combining(&dir, "pool", args, says);
     refused(&[s(&a), s(&pooled)], "both hold BodyGen seed 3");
     refused(&[s(&b), s(&d)], "both hold BodyGen seed 4");
     let wide = copy(&b, "wide", &|s| {
@@ -1044,18 +1036,35 @@ fn pooled_runs_of_distinct_seeds_are_one_run_of_all_their_runs() {
     std::fs::remove_file(half.join("trials/standing-male-t09.json")).expect("remove");
     refused(&[s(&a), s(&half)], "trial standing-male-t09 is finished in");
     refused(&[s(&a)], "pool two or more runs");
-    let o = bodygen(&["pool", "--out", s(&a), s(&a), s(&b)]);
+    combining_again(&pooled, "pool", &a, &b);
+}
+
+/// `bodygen COMMAND --out DIR/refused ARGS…` fails saying `says`, and
+/// writes no `run.json`.
+fn refused_combining(dir: &Path, command: &str, args: &[&str], says: &str) {
+    let out = dir.join("refused");
+    let mut all = vec![command, "--out", s(&out)];
+    all.extend(args);
+    let o = bodygen(&all);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
+    assert!(!out.join("run.json").exists(), "{args:?} wrote run.json");
+}
+
+/// `bodygen COMMAND` (pool or join) of `a` and `b` refuses `a` as its
+/// --out, and into `made`, which it made of them, writes nothing new.
+fn combining_again(made: &Path, command: &str, a: &Path, b: &Path) {
+    let o = bodygen(&[command, "--out", s(a), s(a), s(b)]);
     assert!(
         !o.status.success()
             && String::from_utf8_lossy(&o.stderr).contains("one of the command's inputs"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // Pooling again into the same folder writes nothing new.
-    let o = bodygen(&["pool", "--out", s(&pooled), s(&a), s(&b)]);
+    let o = bodygen(&[command, "--out", s(made), s(a), s(b)]);
     let said = String::from_utf8_lossy(&o.stderr);
     assert!(
-        o.status.success() && said.contains("pooled 0 trial(s)"),
+        o.status.success() && said.contains(&format!("{command}ed 0 trial(s)")),
         "{said}"
     );
 }
@@ -1107,15 +1116,7 @@ fn joined_runs_of_distinct_window_lengths_are_one_run_of_them_all() {
     assert_eq!(settings(&joined), settings(&both));
 
     // Refused, writing nothing.
-    let refused = |args: &[&str], says: &str| {
-        let out = dir.join("refused");
-        let mut all = vec!["join", "--out", s(&out)];
-        all.extend(args);
-        let o = bodygen(&all);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
-        assert!(!out.join("run.json").exists(), "{args:?} wrote run.json");
-    };
+    let refused = |args: &[&str], says: &str| refused_combining(&dir, "join", args, says);
     refused(&[s(&eight), s(&both)], "both hold BodyGen's windows of q 8");
     let reseeded = run("reseeded", "bodygen_q = [12]\nbodygen_seed = 9");
     refused(&[s(&eight), s(&reseeded)], "different settings");
@@ -1139,18 +1140,5 @@ fn joined_runs_of_distinct_window_lengths_are_one_run_of_them_all() {
     std::fs::write(half.join("run.json"), text).expect("run.json");
     refused(&[s(&eight), s(&half)], "is shard 1 of 2");
     refused(&[s(&eight)], "join two or more runs");
-    let o = bodygen(&["join", "--out", s(&eight), s(&eight), s(&twelve)]);
-    assert!(
-        !o.status.success()
-            && String::from_utf8_lossy(&o.stderr).contains("one of the command's inputs"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    // Joining again into the same folder writes nothing new.
-    let o = bodygen(&["join", "--out", s(&joined), s(&eight), s(&twelve)]);
-    let said = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        o.status.success() && said.contains("joined 0 trial(s)"),
-        "{said}"
-    );
+    combining_again(&joined, "join", &eight, &twelve);
 }
