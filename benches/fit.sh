@@ -19,9 +19,9 @@
 #                             seed and q, WORK/s<seed> their join; finished
 #                             trials are reused (`--resume`), so the runs
 #                             can be made over several sittings. On 2
-#                             cores (lavapipe) a run takes about 30 minutes
-#                             at q 10 (more at q 8, less at 12): about 3
-#                             hours for both seeds' grids.
+#                             cores (lavapipe) one q of one seed takes 47–53
+#                             minutes beside the other seed's: 2.5 hours
+#                             for both seeds' grids.
 # Environment: SUBJECTS (30), SEED (the observers', 1), MIX (the observers'
 # default), REPLAN (1), Q (the grid, "8 10 12"), BODYGEN (the binary to run,
 # not built: a copy keeps a long run safe from rebuilds).
