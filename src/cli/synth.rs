@@ -12,6 +12,7 @@ use serde::Serialize;
 use super::table::write_csv;
 use crate::dynamics::Data;
 use crate::error::Error;
+use crate::inference::BodyGenConfig;
 use crate::io::write_file;
 use crate::planner::{Tempo, ValueChoice};
 use crate::report::scene_view::scene_svg_with_paths;
@@ -344,7 +345,10 @@ impl StimulusSet {
     /// each reach's closest approach and whether it came within 5 cm.
     fn plan(&self, args: &SynthArgs, out: &Path) -> Result<(), Error> {
         let mut source = match args.planner.unwrap_or(PlannerDefaults::Inference) {
-            PlannerDefaults::Inference => PlannerSource::default(),
+            PlannerDefaults::Inference => {
+                let bodygen = BodyGenConfig::default();
+                PlannerSource::of(bodygen.plan, bodygen.value)
+            }
             PlannerDefaults::Plan => PlannerSource::like_plan(),
         };
         let config = &mut source.config;

@@ -5,12 +5,13 @@
 //! inference, not in how human-like the stimuli are.
 //!
 //! Each reach is the planner as BodyGen's inference runs it, from the
-//! scene's neutral start, standing still ([`PlannerSource::default`]: K =
-//! 64 in antithetic pairs, H = 15, two MPPI iterations per control, σ 0.2,
-//! the goal moving at people's pace, no value, one run per target; or as
-//! `bodygen plan` runs it, [`PlannerSource::like_plan`]: K = 256, the
-//! shipped value, racing, five restarts per target, the cheapest kept),
-//! executed noise-free for [`executed_controls`] controls of 20 ms. Every target of a scene and
+//! scene's neutral start, standing still ([`PlannerSource::of`] its
+//! settings, as `bodygen synth` makes it: K = 64 in antithetic pairs, H =
+//! 15, two MPPI iterations per control, σ 0.2, the goal moving at people's
+//! pace, no value, one run per target; or as `bodygen plan` runs it,
+//! [`PlannerSource::like_plan`]: K = 256, the shipped value, racing, five
+//! restarts per target, the cheapest kept), executed noise-free for
+//! [`executed_controls`] controls of 20 ms. Every target of a scene and
 //! actor is planned in one planner call, and the pose after every executed
 //! control comes back from the device ([`Planner::plan_with_states`]).
 //!
@@ -30,7 +31,6 @@ use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::ik::Markers;
-use crate::inference::BodyGenConfig;
 use crate::planner::{PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts};
 use crate::recording::{PANOPTIC_FPS, Recording};
 use crate::scene::Scene;
@@ -52,24 +52,20 @@ pub struct PlannerSource {
     pub value: ValueChoice,
 }
 
-impl Default for PlannerSource {
-    /// The planner BodyGen's inference plans with ([`BodyGenConfig`]'s
-    /// defaults: K = 64 in antithetic pairs, H = 15, two MPPI iterations, λ
-    /// 0.3 of each goal's spread of costs, σ 0.2, at people's pace, no
-    /// value), one run per target: the positive control is then made by the
-    /// very planner that infers it.
-    fn default() -> Self {
-        let bodygen = BodyGenConfig::default();
+impl PlannerSource {
+    /// One run per target of the planner `config` with `value`: with
+    /// BodyGen's inference settings (`inference::BodyGenConfig`'s plan and
+    /// value, as `bodygen synth --source planner` makes it), the positive
+    /// control is made by the very planner that infers it.
+    pub fn of(config: PlanConfig, value: ValueChoice) -> Self {
         PlannerSource {
-            config: bodygen.plan,
+            config,
             restarts: 1,
             executed: None,
-            value: bodygen.value,
+            value,
         }
     }
-}
 
-impl PlannerSource {
     /// `bodygen plan`'s defaults, as `benches/reaches.sh` validated them (all
     /// 108 neutral-start reaches within 5 cm): K = 256, H = 15, two MPPI
     /// iterations, the shipped value, racing to a goal standing at the
