@@ -24,6 +24,7 @@ fn every_target_is_reached_in_every_scene() {
             let scene = Scene::load(env, actor).expect("scene");
             let px = scene.model.joint_id("platform_x").expect("slide");
             let py = scene.model.joint_id("platform_y").expect("slide");
+            let yaw = scene.model.joint_id("platform_yaw").expect("turn");
             let markers = Markers::new(&scene.model).expect("markers");
             let mut d = Data::new(&scene.model);
             let mut idle_worst = 0.0_f64;
@@ -32,13 +33,17 @@ fn every_target_is_reached_in_every_scene() {
             for target in 1..=18 {
                 let t = noise_free(&scene, target);
                 let w = usize::from(t.hand == Hand::Right);
-                // Where each wrist would be, carried (translated) by the walk alone.
+                // Where each wrist would be, carried by the walk alone:
+                // translated, and turned on a walk round the table.
                 let carried: Vec<[DVec3; 2]> = t
                     .qpos
                     .iter()
                     .map(|q| {
                         let mut walked = t.qpos[0].clone();
                         (walked[px], walked[py]) = (q[px], q[py]);
+                        if t.round_walk.is_some() {
+                            walked[yaw] = q[yaw];
+                        }
                         d.qpos.copy_from_slice(&walked);
                         kinematics(&scene.model, &mut d);
                         markers.wrists(&d)
@@ -121,8 +126,9 @@ fn every_target_is_reached_in_every_scene() {
 /// table's edge flung the arm up 50 cm in 0.1 s), so the synthetic actor
 /// keeps every sphere and capsule off the boxes it does not start on, in
 /// every frame of every Experiment 1 stimulus (`synth --experiment exp1`'s
-/// seeds). Where the model cannot reach a target clear, the reach goes
-/// through, and this names those trials.
+/// seeds), walking round the table where a target is reached clear only
+/// from another side of it. Where the model could not reach a target
+/// clear, the reach would go through, and this names those trials: none.
 #[test]
 fn synthetic_bodies_keep_off_the_table_and_the_panel() {
     // (environment, actor): the targets that may be reached only through a
@@ -131,12 +137,11 @@ fn synthetic_bodies_keep_off_the_table_and_the_panel() {
     let expected: [(&str, &str, &[usize], f64); 6] = [
         ("standing", "male", &[], 0.001),
         ("standing", "female", &[], 0.001),
-        // The far left corner from the chair: seated, the chest meets the
-        // table's edge before the wrist is there, wherever it was sent; it
-        // is at the edge of what the seated body reaches clear, so whether a
-        // trial goes through moves with the contact query's rounding.
-        ("sitting", "male", &[13], 0.004),
-        ("sitting", "female", &[13], 0.004),
+        // The far left corner from the chair, where the seated chest met the
+        // table's near edge before the wrist was there, is reached from the
+        // table's left end, walking round its corner.
+        ("sitting", "male", &[], 0.004),
+        ("sitting", "female", &[], 0.004),
         ("obstacle", "male", &[], 0.001),
         ("obstacle", "female", &[], 0.002),
     ];
@@ -233,6 +238,66 @@ fn reaching_hands_head_for_their_goal_and_the_walk_steps_towards_it() {
         }
     }
     assert!(wrong.is_empty(), "{wrong:#?}");
+}
+
+/// Seated at the table's right end, the chest meets the table's near edge
+/// before the wrist reaches the far left corner (target 13), wherever its
+/// end point was drawn; the body walks round the table's corners and turns
+/// to face another side of it, from where the corner is a short reach, as a
+/// person gets up and walks round. Every frame keeps the body off the boxes
+/// and the wrist ends where it was sent, with the Experiment 1 stimuli's
+/// seed (which must walk round) and others (which may find an end point
+/// reached from the near side).
+#[test]
+fn seated_bodies_walk_round_the_table_to_its_far_left_corner() {
+    // The built-in table's footprint: 1.4 × 0.7 m about the origin.
+    let off_the_table = |p: &glam::DVec2| p.x.abs() > 0.7 || p.y.abs() > 0.35;
+    for (actor, _) in ACTORS {
+        for stimuli in [1, 2, 7] {
+            let seed = trial_seed(stimuli, 13);
+            let (scene, t) = trial("sitting", actor, 13, 0.0, seed);
+            let model = &scene.model;
+            let yaw = model.joint_id("platform_yaw").expect("turn");
+            match &t.round_walk {
+                Some(path) => {
+                    let walked: f64 = path.windows(2).map(|s| (s[1] - s[0]).length()).sum();
+                    // The far way round is 1.6 m longer than the near one.
+                    assert!(
+                        path.iter().all(off_the_table) && walked < 3.0,
+                        "{actor}, seed {seed}: walked {path:.2?} ({walked:.2} m)"
+                    );
+                    let turned =
+                        (t.qpos.last().expect("frames")[yaw] - t.qpos[0][yaw]).to_degrees();
+                    let off_square = (turned / 90.0 - (turned / 90.0).round()).abs() * 90.0;
+                    assert!(
+                        turned.abs() > 45.0 && off_square < 1.0,
+                        "{actor}, seed {seed}: turned {turned:.1}°, not to face a side of the table"
+                    );
+                }
+                None => assert!(stimuli != 1, "{actor}, seed {seed}: the walk goes straight"),
+            }
+            let mut d = Data::new(model);
+            kinematics(model, &mut d);
+            let clearance = Clearance::from_start(model, &d, 0.0);
+            let mut worst = 0.0_f64;
+            for q in &t.qpos {
+                d.qpos.copy_from_slice(q);
+                kinematics(model, &mut d);
+                worst = worst.max(clearance.lacking(model, &d));
+            }
+            assert!(
+                worst < 0.004,
+                "{actor}, seed {seed}: the body overlaps a box by {:.1} mm",
+                worst * 1000.0
+            );
+            let w = usize::from(t.hand == Hand::Right);
+            let miss = (t.wrists.last().expect("frames")[w] - t.goal).length();
+            assert!(
+                miss < 0.03,
+                "{actor}, seed {seed}: the wrist ends {miss:.3} m from its goal"
+            );
+        }
+    }
 }
 
 #[test]

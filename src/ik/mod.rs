@@ -118,9 +118,24 @@ impl Clearance {
     /// The most clearance any pair lacks in the pose in `d` (kinematics
     /// computed), m; 0 when every pair keeps its least.
     pub fn lacking(&self, model: &Model, d: &Data) -> f64 {
+        self.most_lacking(model, d, |_| true)
+    }
+
+    /// The most clearance any of the [`Model::contact_pairs`] marked in
+    /// `pairs` lacks in the pose in `d` (kinematics computed), m.
+    pub fn lacking_of(&self, model: &Model, d: &Data, pairs: &[bool]) -> f64 {
+        self.most_lacking(model, d, |i| pairs[i])
+    }
+
+    /// The most clearance lacked by a pair `counted` takes (by pair index), m.
+    fn most_lacking(&self, model: &Model, d: &Data, counted: impl Fn(usize) -> bool) -> f64 {
         let mut r = vec![0.0; self.least.len()];
         self.residuals(model, d, &mut r);
-        r.iter().fold(0.0_f64, |a, &b| a.max(b)) / CLEARANCE_WEIGHT
+        r.iter()
+            .enumerate()
+            .filter(|&(i, _)| counted(i))
+            .fold(0.0_f64, |a, (_, &b)| a.max(b))
+            / CLEARANCE_WEIGHT
     }
 
     /// Weighted clearance lacking per pair, m, into `out` (kinematics computed).

@@ -37,10 +37,12 @@
 //!   over (the seated hands hang beside the chair's seat, below its top).
 //!   Kept clear, each frame starts from the last and places the wrists before
 //!   the body is pushed clear ([`place_wrists`]). Where the model cannot
-//!   reach a target clear, the reach goes through (the seated chest into the
-//!   table for the far left corner, the female's legs under the table behind
-//!   the panel; [`pose_reaching`]); a trial whose frames kept clear would
-//!   leave a wrist far from where it should be is posed without clearance.
+//!   reach a target clear by a straight walk ([`pose_reaching`]), it walks
+//!   round the box the target lies on and reaches from another side of it
+//!   ([`walk`]: seated, the chest met the table's near edge before the wrist
+//!   reached the far left corner); where that fails too, the reach goes
+//!   through. A trial whose frames kept clear would leave a wrist far from
+//!   where it should be is posed without clearance.
 //!
 //! Keypoints come from the model ([`crate::ik::markers`]) at 29.97 fps with
 //! 1 cm Gaussian noise per axis, as a multi-camera rig reconstructs them,
@@ -50,8 +52,9 @@
 //! control.
 
 pub mod planned;
+mod walk;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
@@ -59,9 +62,10 @@ use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::ik::{Clearance, IkOptions, Markers, Moving, solve_frame_moving};
 use crate::model::{JointKind, Model};
-use crate::planner::tempo::{min_jerk, reach_duration};
+use crate::planner::tempo::{min_jerk, min_jerk_phase, reach_duration};
 use crate::recording::{Frame, Keypoint, PANOPTIC_FPS, Recording, joint};
 use crate::scene::Scene;
+use walk::{EndPose, Platform};
 
 /// Which hand reaches.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -115,6 +119,11 @@ pub struct SynthTrial {
     pub qpos: Vec<Vec<f64>>,
     /// True wrists (left, right) per frame, m.
     pub wrists: Vec<[DVec3; 2]>,
+    /// Where the walk went round a box to reach from another side of it:
+    /// the path of the platform's turning point (world x, y, m, from start
+    /// to end), which turns the body to face that side; none for a
+    /// straight walk.
+    pub round_walk: Option<Vec<DVec2>>,
 }
 
 /// The seed of target `target`'s trial in a stimulus set made with `seed`
@@ -214,27 +223,9 @@ fn pose_reaching(
     wrist: usize,
     goal: DVec3,
     clearance: &Clearance,
-) -> (Vec<f64>, f64, bool) {
-    let mut d = Data::new(model);
-    d.qpos.copy_from_slice(from);
-    kinematics(model, &mut d);
-    let [left, right] = markers.wrists(&d);
-    let (start, other) = if wrist == 0 {
-        (left, right)
-    } else {
-        (right, left)
-    };
-    let (jw, jo) = if wrist == 0 {
-        (joint::L_WRIST, joint::R_WRIST)
-    } else {
-        (joint::R_WRIST, joint::L_WRIST)
-    };
-    let observed = [(jw, goal, 1.0), (jo, other, 0.05)];
-    let options = IkOptions {
-        max_iterations: 400,
-        tolerance: 1e-10,
-        smoothness: 2e-4,
-    };
+) -> Solved {
+    let mut reacher = Reacher::new(model, markers, from, wrist, goal, clearance);
+    let start = reacher.start;
     let every = vec![true; model.nv()];
     let walk = |name: &str| {
         model
@@ -242,31 +233,18 @@ fn pose_reaching(
             .filter(|&j| model.joints[j].kind == JointKind::Slide)
     };
     let slides = [walk("platform_x"), walk("platform_y")];
-    let mut solve = |start: &[f64], joints: &[bool], passes: &[Option<&Clearance>]| {
-        let mut q = start.to_vec();
-        for &keep in passes {
-            let moving = Moving {
-                joints,
-                clearance: keep,
-            };
-            solve_frame_moving(model, markers, &mut d, &mut q, &observed, &options, moving);
-        }
-        let miss = (markers.wrists(&d)[wrist] - goal).length();
-        let clear = clearance.lacking(model, &d) <= CLEAR_ENOUGH;
-        (q, miss, clear)
-    };
     // The least-moving pose, the walk free: kept clear from `from`, or
     // solved freely and pushed clear, or else through the box.
     let free = {
-        let kept = solve(from, &every, &[Some(clearance)]);
+        let kept = reacher.solve(from, &every, &[Some(clearance)]);
         if kept.1 <= REACHED {
             kept
         } else {
-            let pushed = solve(from, &every, &[None, Some(clearance)]);
+            let pushed = reacher.solve(from, &every, &[None, Some(clearance)]);
             if pushed.1 <= REACHED && pushed.2 {
                 pushed
             } else {
-                solve(from, &every, &[None])
+                reacher.solve(from, &every, &[None])
             }
         }
     };
@@ -315,12 +293,99 @@ fn pose_reaching(
         let mut stepped_from = from.to_vec();
         stepped_from[px] += step.dot(axes[0]);
         stepped_from[py] += step.dot(axes[1]);
-        let stepped = solve(&stepped_from, &fixed, &[Some(clearance)]);
+        let stepped = reacher.solve(&stepped_from, &fixed, &[Some(clearance)]);
         if stepped.1 <= free.1.max(STEPPED_CLOSE) && stepped.2 && walk_clear(&stepped_from) {
             return stepped;
         }
     }
     free
+}
+
+/// Inverse kinematics for a pose with one wrist at a goal and the other
+/// where it starts, keeping a body's clearance.
+struct Reacher<'a> {
+    model: &'a Model,
+    markers: &'a Markers,
+    clearance: &'a Clearance,
+    /// The reaching wrist: 0 left, 1 right.
+    wrist: usize,
+    /// Where it goes (world, m).
+    goal: DVec3,
+    /// Where it starts (world, m).
+    start: DVec3,
+    observed: [(usize, DVec3, f64); 2],
+    options: IkOptions,
+    d: Data,
+}
+
+impl<'a> Reacher<'a> {
+    /// `wrist` (0 left, 1 right) to `goal` from the pose `from`, keeping
+    /// `clearance`.
+    fn new(
+        model: &'a Model,
+        markers: &'a Markers,
+        from: &[f64],
+        wrist: usize,
+        goal: DVec3,
+        clearance: &'a Clearance,
+    ) -> Reacher<'a> {
+        let mut d = Data::new(model);
+        d.qpos.copy_from_slice(from);
+        kinematics(model, &mut d);
+        let [left, right] = markers.wrists(&d);
+        let (start, other) = if wrist == 0 {
+            (left, right)
+        } else {
+            (right, left)
+        };
+        let (jw, jo) = if wrist == 0 {
+            (joint::L_WRIST, joint::R_WRIST)
+        } else {
+            (joint::R_WRIST, joint::L_WRIST)
+        };
+        Reacher {
+            model,
+            markers,
+            clearance,
+            wrist,
+            goal,
+            start,
+            observed: [(jw, goal, 1.0), (jo, other, 0.05)],
+            options: IkOptions {
+                max_iterations: 400,
+                tolerance: 1e-10,
+                smoothness: 2e-4,
+            },
+            d,
+        }
+    }
+
+    /// The pose solved from `start`, moving the joints `joints` marks and
+    /// keeping the clearances `passes` gives, in turn: the pose, how far the
+    /// wrist misses its goal (m), and whether the pose keeps the body's
+    /// clearance.
+    fn solve(&mut self, start: &[f64], joints: &[bool], passes: &[Option<&Clearance>]) -> Solved {
+        let (model, markers) = (self.model, self.markers);
+        let mut q = start.to_vec();
+        for &keep in passes {
+            let moving = Moving {
+                joints,
+                clearance: keep,
+            };
+            solve_frame_moving(
+                model,
+                markers,
+                &mut self.d,
+                &mut q,
+                &self.observed,
+                &self.options,
+                moving,
+            );
+        }
+        let miss = (markers.wrists(&self.d)[self.wrist] - self.goal).length();
+        let clear = self.clearance.lacking(model, &self.d) <= CLEAR_ENOUGH;
+        (q, miss, clear)
+    }
 }
 
 /// Where the wrists rest at a moment of the walk: the start pose translated
@@ -409,6 +474,10 @@ const END_DRAWS: usize = 8;
 const KEPT_CLEAR_REACHING: f64 = 0.08;
 /// The same for the idle wrist, m.
 const KEPT_CLEAR_IDLE: f64 = 0.06;
+/// A pose solved for a reach: the joint positions, how far the wrist misses
+/// its goal (m), and whether the pose keeps the body's clearance.
+type Solved = (Vec<f64>, f64, bool);
+
 /// Overlap with a box still counted as clear, m.
 const CLEAR_ENOUGH: f64 = 0.002;
 /// How far the wrist passes over a box it would otherwise go through or
@@ -570,16 +639,42 @@ pub fn synthesize(
         .map(|_| aim + forward * along.sample(&mut rng) + sideways * across.sample(&mut rng))
         .collect::<Vec<_>>();
     draws.push(aim);
-    let mut ends = draws.into_iter().map(|goal| {
+    // Where no draw is reached clear by a straight walk, the body walks
+    // round the box the goal lies on, to the first draw it reaches clear
+    // from another side of it.
+    let mut ends = draws.iter().map(|&goal| {
         let (q, miss, clear) = pose_reaching(model, &markers, &q0, wrist, goal, &clearance);
-        (goal, q, miss, clear)
+        let walk = None;
+        (
+            goal,
+            EndPose {
+                q,
+                miss,
+                clear,
+                walk,
+            },
+        )
     });
     let first = ends.next().expect("at least one draw");
-    let (goal, q1, miss, clear) = if first.2 <= REACHED && first.3 {
+    let reached = |e: &EndPose| e.miss <= REACHED && e.clear;
+    let (goal, end) = if reached(&first.1) {
         first
     } else {
-        ends.find(|e| e.2 <= REACHED && e.3).unwrap_or(first)
+        ends.find(|e| reached(&e.1))
+            .or_else(|| {
+                draws.iter().find_map(|&goal| {
+                    let mut reacher = Reacher::new(model, &markers, &q0, wrist, goal, &clearance);
+                    walk::round_the_box(&mut reacher, &q0).map(|end| (goal, end))
+                })
+            })
+            .unwrap_or(first)
     };
+    let EndPose {
+        q: q1,
+        miss,
+        clear,
+        walk: round,
+    } = end;
     if miss > REACHED {
         return Err(Error::Model(format!(
             "target {target} is out of reach for {} in {}: the {} wrist gets no closer than {:.0} cm",
@@ -594,18 +689,23 @@ pub fn synthesize(
         .iter()
         .map(|j| j.name.starts_with("platform_"))
         .collect();
+    // What carries the hands: the platform's slides, and its turn on a walk
+    // round a box, which turns the body to face another side of it.
     let walks: Vec<bool> = model
         .joints
         .iter()
         .zip(&is_platform)
-        .map(|(j, &p)| p && j.kind == JointKind::Slide)
+        .map(|(j, &p)| p && (j.kind == JointKind::Slide || round.is_some()))
         .collect();
     let body: Vec<bool> = is_platform.iter().map(|p| !p).collect();
-    let walk: f64 = (0..model.nv())
-        .filter(|&j| walks[j])
-        .map(|j| (q1[j] - q0[j]).powi(2))
-        .sum::<f64>()
-        .sqrt();
+    let walk: f64 = match &round {
+        Some(path) => walk::length(path),
+        None => (0..model.nv())
+            .filter(|&j| walks[j])
+            .map(|j| (q1[j] - q0[j]).powi(2))
+            .sum::<f64>()
+            .sqrt(),
+    };
     let scale = rng.random_range(0.85..1.15);
     let reach = (goal - start_wrist).length();
     let walk_time = if walk > WALKS {
@@ -613,17 +713,37 @@ pub fn synthesize(
     } else {
         0.0
     };
-    let arm_start = walk_time * 0.5;
+    // The arm starts halfway through the walk's last leg: round a box, once
+    // the body has turned the last corner.
+    let arm_start = match &round {
+        Some(path) => {
+            let last = walk::length(&path[path.len() - 2..]);
+            let turned = walk_time * min_jerk_phase(1.0 - last / walk);
+            (turned + walk_time) * 0.5
+        }
+        None => walk_time * 0.5,
+    };
     let arm_time = reach_duration(reach) * scale;
     let total = arm_start + arm_time;
     let (hold_start, hold_end) = (0.3, 0.2);
     let dt = 1.0 / PANOPTIC_FPS;
     let frames = ((hold_start + total + hold_end) / dt).ceil() as usize + 1;
     // Joint-space minimum jerk, the prior of each frame's pose: the platform
-    // walks first, the arm starts halfway.
+    // walks first (round a box, along the walk's path), the arm starts
+    // halfway through its last leg.
+    let platform = Platform::of(model);
     let interpolate = |t: f64| -> Vec<f64> {
+        let walked = match (&round, &platform) {
+            (Some(path), Some(platform)) if walk_time > 0.0 => {
+                Some(walk::at(platform, &q0, &q1, path, min_jerk(t / walk_time)))
+            }
+            _ => None,
+        };
         (0..model.nv())
             .map(|j| {
+                if let Some(walked) = walked.as_ref().filter(|_| is_platform[j]) {
+                    return walked[j];
+                }
                 let (t0, span) = if is_platform[j] && walk_time > 0.0 {
                     (0.0, walk_time)
                 } else {
@@ -680,6 +800,7 @@ pub fn synthesize(
         goal,
         qpos: Vec::with_capacity(frames),
         wrists: Vec::with_capacity(frames),
+        round_walk: round.clone(),
     };
     // Every frame's pose, kept clear of the boxes where the end pose is; a
     // trial where that takes a wrist more than a few centimetres from where

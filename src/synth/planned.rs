@@ -285,6 +285,7 @@ pub fn record_planned(
         goal: Scene::reach_point(scene.targets[reach.target - 1]),
         qpos: Vec::with_capacity(frames),
         wrists: Vec::with_capacity(frames),
+        round_walk: None,
     };
     observe(model, &markers, poses, noise, &mut rng, &mut trial)?;
     Ok(trial)
