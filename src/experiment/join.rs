@@ -19,8 +19,7 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use super::agreement::comparable;
-use super::pool::{check_undrawn, combined_inputs, finished_alike, write_combined};
+use super::pool::{check_undrawn, combined_inputs, finished_alike, window_length, write_combined};
 use super::run::{RunSettings, TrialResult};
 use crate::error::Error;
 
@@ -29,9 +28,8 @@ use crate::error::Error;
 /// seed stays: each q's rows are drawn from it, and a joined trial is one
 /// run's only when every q is drawn from the same seeds.
 fn joinable(settings: &RunSettings) -> RunSettings {
-    let mut s = comparable(settings);
-    s.experiment.models.bodygen_seed = settings.experiment.models.bodygen_seed;
-    s.pooled = settings.pooled.clone();
+    let mut s = settings.clone();
+    s.experiment.description.clear();
     s.experiment.models.bodygen_q.clear();
     s
 }
@@ -81,14 +79,6 @@ fn joined_settings(folders: &[PathBuf], all: &[RunSettings]) -> Result<RunSettin
     Ok(settings)
 }
 
-/// The window length of a BodyGen posterior's model name (`bodygen-q<q>`).
-fn window_length(name: &str, model: &str) -> Result<usize, Error> {
-    model
-        .strip_prefix("bodygen-q")
-        .and_then(|q| q.parse().ok())
-        .ok_or_else(|| Error::Invalid(format!("trial {name}: no window length in model {model}")))
-}
-
 /// Trial `name`'s results in every folder, joined: the evidence rows and
 /// BodyGen's posteriors of every q in increasing q, each q's in its own
 /// folder's order, after the heuristics' posteriors (as a run writes them).
@@ -97,27 +87,21 @@ fn join_trial(
     folders: &[PathBuf],
     results: &[&TrialResult],
 ) -> Result<TrialResult, Error> {
-    let first = results[0];
+    // The heuristics' posteriors are every folder's alike (checked): the
+    // first's are taken.
     check_undrawn(name, folders, results, "BodyGen's windows")?;
+    let is_bodygen = |model: &str| model.starts_with("bodygen");
     let mut evidence: Vec<_> = results.iter().flat_map(|r| r.evidence.clone()).collect();
     evidence.sort_by_key(|e| e.q);
-    let (heuristics, bodygen): (Vec<_>, Vec<_>) = results
+    let mut bodygen = results
         .iter()
-        .enumerate()
-        .flat_map(|(i, r)| r.posteriors.iter().map(move |p| (i, p)))
-        .partition(|(_, p)| !p.model.starts_with("bodygen"));
-    let mut bodygen = bodygen
-        .into_iter()
-        .map(|(_, p)| Ok((window_length(name, &p.model)?, p.clone())))
+        .flat_map(|r| r.posteriors.iter().filter(|p| is_bodygen(&p.model)))
+        .map(|p| Ok((window_length(name, &p.model)?, p.clone())))
         .collect::<Result<Vec<_>, Error>>()?;
     bodygen.sort_by_key(|(q, _)| *q);
-    let mut out = first.clone();
-    out.posteriors = heuristics
-        .into_iter()
-        .filter(|(i, _)| *i == 0)
-        .map(|(_, p)| p.clone())
-        .chain(bodygen.into_iter().map(|(_, p)| p))
-        .collect();
+    let mut out = results[0].clone();
+    out.posteriors.retain(|p| !is_bodygen(&p.model));
+    out.posteriors.extend(bodygen.into_iter().map(|(_, p)| p));
     out.evidence = evidence;
     Ok(out)
 }

@@ -61,6 +61,15 @@ pub fn pool_runs(parts: &[Runs]) -> Runs {
     Runs { n, mean, sd }
 }
 
+/// The window length of trial `name`'s BodyGen posterior of model `model`
+/// (`bodygen-q<q>`).
+pub(super) fn window_length(name: &str, model: &str) -> Result<usize, Error> {
+    model
+        .strip_prefix("bodygen-q")
+        .and_then(|q| q.parse().ok())
+        .ok_or_else(|| Error::Invalid(format!("trial {name}: no window length in model {model}")))
+}
+
 /// What runs of one experiment must share to be pooled: everything but
 /// BodyGen's seed and runs (and the description, words for people).
 fn poolable(settings: &RunSettings) -> RunSettings {
@@ -188,15 +197,10 @@ fn pool_trial(
     let ids: Vec<usize> = first.shown.iter().map(|(id, _)| *id).collect();
     let mut out = first.clone();
     for p in out.posteriors.iter_mut() {
-        let Some(q) = p.model.strip_prefix("bodygen-q") else {
+        if !p.model.starts_with("bodygen") {
             continue;
-        };
-        let q: usize = q.parse().map_err(|_| {
-            Error::Invalid(format!(
-                "trial {name}: no window length in model {}",
-                p.model
-            ))
-        })?;
+        }
+        let q = window_length(name, &p.model)?;
         let stop = first
             .stops
             .iter()
