@@ -126,9 +126,11 @@ fn every_target_is_reached_in_every_scene() {
 /// table's edge flung the arm up 50 cm in 0.1 s), so the synthetic actor
 /// keeps every sphere and capsule off the boxes it does not start on, in
 /// every frame of every Experiment 1 stimulus (`synth --experiment exp1`'s
-/// seeds), walking round the table where a target is reached clear only
-/// from another side of it. Where the model could not reach a target
-/// clear, the reach would go through, and this names those trials: none.
+/// seeds, and those of another stimulus set): an end point whose frames do
+/// not keep clear is drawn again, and the body walks round the table where
+/// a target is reached clear only from another side of it. Where the model
+/// could not reach a target clear, the reach would go through, and this
+/// names those trials: none.
 #[test]
 fn synthetic_bodies_keep_off_the_table_and_the_panel() {
     // (environment, actor): the targets that may be reached only through a
@@ -154,6 +156,7 @@ fn synthetic_bodies_keep_off_the_table_and_the_panel() {
         let clearance = Clearance::from_start(model, &d, 0.0);
         let mut found = Vec::new();
         let mut worst = 0.0_f64;
+        let mut elsewhere = Vec::new();
         for target in 1..=18 {
             let (_, t) = trial(env, actor, target, 0.0, trial_seed(1, target));
             let lacking = t.qpos.iter().fold(0.0_f64, |m, q| {
@@ -166,6 +169,22 @@ fn synthetic_bodies_keep_off_the_table_and_the_panel() {
             } else {
                 worst = worst.max(lacking);
             }
+            // Another stimulus set, whose first drawn end points took three
+            // seated bodies into the table or the chair's back.
+            let (_, t) = trial(env, actor, target, 0.0, trial_seed(4, target));
+            let lacking = t.qpos.iter().fold(0.0_f64, |m, q| {
+                d.qpos.copy_from_slice(q);
+                kinematics(model, &mut d);
+                m.max(clearance.lacking(model, &d))
+            });
+            if lacking > 0.005 {
+                elsewhere.push(target);
+            }
+        }
+        if !elsewhere.is_empty() {
+            wrong.push(format!(
+                "{env}/{actor}: stimulus set 4 goes through a box in targets {elsewhere:?}"
+            ));
         }
         eprintln!(
             "{env}/{actor}: through a box {found:?}; the others overlap one by at most {:.1} mm",

@@ -42,7 +42,9 @@
 //!   ([`walk`]: seated, the chest met the table's near edge before the wrist
 //!   reached the far left corner); where that fails too, the reach goes
 //!   through. A trial whose frames kept clear would leave a wrist far from
-//!   where it should be is posed without clearance.
+//!   where it should be is posed without clearance, and a trial with a
+//!   frame that still overlaps a box is made to the next end point that
+//!   keeps clear ([`FRAMES_CLEAR`]).
 //!
 //! Keypoints come from the model ([`crate::ik::markers`]) at 29.97 fps with
 //! 1 cm Gaussian noise per axis, as a multi-camera rig reconstructs them,
@@ -478,6 +480,10 @@ const KEPT_CLEAR_IDLE: f64 = 0.06;
 /// its goal (m), and whether the pose keeps the body's clearance.
 type Solved = (Vec<f64>, f64, bool);
 
+/// How far a frame's body may overlap a box before the reach is made to
+/// another end point, m: each frame's clearance is a penalty of its solve,
+/// not a constraint, and keeps within a millimetre where the pose can.
+const FRAMES_CLEAR: f64 = 0.005;
 /// Overlap with a box still counted as clear, m.
 const CLEAR_ENOUGH: f64 = 0.002;
 /// How far the wrist passes over a box it would otherwise go through or
@@ -634,7 +640,8 @@ pub fn synthesize(
     let clearance = Clearance::from_start(model, &d, BODY_CLEARANCE);
     // A person's reach ends where their body can be: an end point the body
     // can reach only through a box (past the table's far edge, behind the
-    // panel) is drawn again, and after a few draws the aim itself is taken.
+    // panel), or whose frames do not keep clear, is drawn again, and after
+    // a few draws the aim itself is taken.
     let mut draws = (0..END_DRAWS)
         .map(|_| aim + forward * along.sample(&mut rng) + sideways * across.sample(&mut rng))
         .collect::<Vec<_>>();
@@ -655,137 +662,58 @@ pub fn synthesize(
             },
         )
     });
-    let first = ends.next().expect("at least one draw");
-    let reached = |e: &EndPose| e.miss <= REACHED && e.clear;
-    let (goal, end) = if reached(&first.1) {
-        first
-    } else {
-        ends.find(|e| reached(&e.1))
-            .or_else(|| {
-                draws.iter().find_map(|&goal| {
-                    let mut reacher = Reacher::new(model, &markers, &q0, wrist, goal, &clearance);
-                    walk::round_the_box(&mut reacher, &q0).map(|end| (goal, end))
-                })
-            })
-            .unwrap_or(first)
-    };
-    let EndPose {
-        q: q1,
-        miss,
-        clear,
-        walk: round,
-    } = end;
-    if miss > REACHED {
-        return Err(Error::Model(format!(
-            "target {target} is out of reach for {} in {}: the {} wrist gets no closer than {:.0} cm",
-            scene.actor,
-            scene.environment,
-            if wrist == 1 { "right" } else { "left" },
-            miss * 100.0
-        )));
-    }
-    let is_platform: Vec<bool> = model
-        .joints
-        .iter()
-        .map(|j| j.name.starts_with("platform_"))
-        .collect();
-    // What carries the hands: the platform's slides, and its turn on a walk
-    // round a box, which turns the body to face another side of it.
-    let walks: Vec<bool> = model
-        .joints
-        .iter()
-        .zip(&is_platform)
-        .map(|(j, &p)| p && (j.kind == JointKind::Slide || round.is_some()))
-        .collect();
-    let body: Vec<bool> = is_platform.iter().map(|p| !p).collect();
-    let walk: f64 = match &round {
-        Some(path) => walk::length(path),
-        None => (0..model.nv())
-            .filter(|&j| walks[j])
-            .map(|j| (q1[j] - q0[j]).powi(2))
-            .sum::<f64>()
-            .sqrt(),
-    };
+    // A reach ends where the body can be: of the end points drawn, the
+    // first reached clear by a straight walk, else by a walk round the box
+    // the goal lies on; the first of those whose every frame keeps clear.
     let scale = rng.random_range(0.85..1.15);
-    let reach = (goal - start_wrist).length();
-    let walk_time = if walk > WALKS {
-        (0.6 + walk / 0.8) * scale
-    } else {
-        0.0
+    let reach = Reach {
+        model,
+        markers: &markers,
+        clearance: &clearance,
+        wrist,
+        start: start_wrist,
+        scale,
     };
-    // The arm starts halfway through the walk's last leg: round a box, once
-    // the body has turned the last corner.
-    let arm_start = match &round {
-        Some(path) => {
-            let last = walk::length(&path[path.len() - 2..]);
-            let turned = walk_time * min_jerk_phase(1.0 - last / walk);
-            (turned + walk_time) * 0.5
+    let reached = |e: &(DVec3, EndPose)| e.1.miss <= REACHED && e.1.clear;
+    let first = ends.next().expect("at least one draw");
+    let rounds = draws.iter().filter_map(|&goal| {
+        let mut reacher = Reacher::new(model, &markers, &q0, wrist, goal, &clearance);
+        walk::round_the_box(&mut reacher, &q0).map(|end| (goal, end))
+    });
+    let candidates = std::iter::once(first.clone())
+        .filter(reached)
+        .chain(ends.filter(reached))
+        .chain(rounds);
+    let mut earliest = None;
+    let mut chosen = None;
+    for (goal, end) in candidates {
+        let posed = reach.pose(goal, end);
+        if posed.clear {
+            chosen = Some(posed);
+            break;
         }
-        None => walk_time * 0.5,
-    };
-    let arm_time = reach_duration(reach) * scale;
-    let total = arm_start + arm_time;
-    let (hold_start, hold_end) = (0.3, 0.2);
-    let dt = 1.0 / PANOPTIC_FPS;
-    let frames = ((hold_start + total + hold_end) / dt).ceil() as usize + 1;
-    // Joint-space minimum jerk, the prior of each frame's pose: the platform
-    // walks first (round a box, along the walk's path), the arm starts
-    // halfway through its last leg.
-    let platform = Platform::of(model);
-    let interpolate = |t: f64| -> Vec<f64> {
-        let walked = match (&round, &platform) {
-            (Some(path), Some(platform)) if walk_time > 0.0 => {
-                Some(walk::at(platform, &q0, &q1, path, min_jerk(t / walk_time)))
+        earliest.get_or_insert(posed);
+    }
+    let posed = match chosen.or(earliest) {
+        Some(posed) => posed,
+        None => {
+            let miss = first.1.miss;
+            if miss > REACHED {
+                return Err(Error::Model(format!(
+                    "target {target} is out of reach for {} in {}: the {} wrist gets no closer than {:.0} cm",
+                    scene.actor,
+                    scene.environment,
+                    if wrist == 1 { "right" } else { "left" },
+                    miss * 100.0
+                )));
             }
-            _ => None,
-        };
-        (0..model.nv())
-            .map(|j| {
-                if let Some(walked) = walked.as_ref().filter(|_| is_platform[j]) {
-                    return walked[j];
-                }
-                let (t0, span) = if is_platform[j] && walk_time > 0.0 {
-                    (0.0, walk_time)
-                } else {
-                    (arm_start, arm_time)
-                };
-                q0[j] + (q1[j] - q0[j]) * min_jerk((t - t0) / span)
-            })
-            .collect()
+            reach.pose(first.0, first.1)
+        }
     };
-    // The reaching wrist goes straight, relative to the walk, from where the
-    // walk carries its start to the end point, on the arm's minimum-jerk
-    // profile, and is lifted where it would pass through, or too close
-    // above, a box of the scene. People's hand paths are nearly straight
-    // lines with a bell-shaped speed (Morasso 1981, Exp Brain Res 42;
-    // Flash & Hogan 1985, J Neurosci 5: minimum jerk of the hand, not of
-    // the joints); the wrist where joint-space interpolation puts it set
-    // off up to 35° from the line to its target and curved back.
-    let carried: Vec<[DVec3; 2]> = (0..frames)
-        .map(|i| {
-            let q = interpolate(i as f64 * dt - hold_start);
-            carried_wrists(model, &markers, &mut d, &q, &q0, &walks)
-        })
-        .collect();
-    let walked_end = carried.last().expect("at least one frame")[wrist];
-    let swept: Vec<DVec3> = carried
-        .iter()
-        .enumerate()
-        .map(|(i, carried)| {
-            let t = i as f64 * dt - hold_start;
-            carried[wrist] + (goal - walked_end) * min_jerk((t - arm_start) / arm_time)
-        })
-        .collect();
-    // Only the world's boxes are read from `d`: the pose it holds does not
-    // matter to either lift.
-    let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt, Passing::REACHING);
-    // The idle wrist where the walk carries it, lifted over what it would be
-    // carried into.
-    let carried: Vec<DVec3> = carried.iter().map(|w| w[1 - wrist]).collect();
-    d.qpos.copy_from_slice(&q0);
-    kinematics(model, &mut d);
-    let hanging = Passing::hanging(model, &markers, &d, 1 - wrist);
-    let idle_lift = lift_over_boxes(model, &d, carried[0], &carried, dt, hanging);
+    let Posed {
+        goal, round, poses, ..
+    } = posed;
+    let frames = poses.len();
     let mut trial = SynthTrial {
         recording: Recording {
             source: format!(
@@ -800,57 +728,215 @@ pub fn synthesize(
         goal,
         qpos: Vec::with_capacity(frames),
         wrists: Vec::with_capacity(frames),
-        round_walk: round.clone(),
-    };
-    // Every frame's pose, kept clear of the boxes where the end pose is; a
-    // trial where that takes a wrist more than a few centimetres from where
-    // it should be is posed again without clearance. Kept clear, a frame's
-    // torso and arms start from the last frame's, moved as the interpolation
-    // moves them: clearance makes the solve one of many local answers, and
-    // frames solved from the interpolation alone hopped between them (an arm
-    // pushed out under the table's edge in one frame, over it in the next).
-    let pose_frames = |keep: Option<&Clearance>, d: &mut Data| -> (Vec<Vec<f64>>, bool) {
-        let mut kept = true;
-        let mut last: Option<Vec<f64>> = None;
-        let poses = (0..frames)
-            .map(|i| {
-                let t = i as f64 * dt - hold_start;
-                let reaching = swept[i] + DVec3::Z * lift[i];
-                let rest = carried[i] + DVec3::Z * idle_lift[i];
-                let mut prior = interpolate(t);
-                if let (Some(last), Some(_)) = (&last, keep) {
-                    let before = interpolate(t - dt);
-                    for j in (0..prior.len()).filter(|&j| body[j]) {
-                        prior[j] = last[j] + prior[j] - before[j];
-                    }
-                }
-                let q = place_wrists(
-                    model,
-                    &markers,
-                    d,
-                    prior,
-                    wrist,
-                    [reaching, rest],
-                    Moving {
-                        joints: &body,
-                        clearance: keep,
-                    },
-                );
-                let w = markers.wrists(d);
-                kept &= (w[wrist] - reaching).length() <= KEPT_CLEAR_REACHING
-                    && (w[1 - wrist] - rest).length() <= KEPT_CLEAR_IDLE;
-                last = Some(q.clone());
-                q
-            })
-            .collect();
-        (poses, kept)
-    };
-    let poses = match pose_frames(clear.then_some(&clearance), &mut d) {
-        (poses, true) => poses,
-        _ => pose_frames(None, &mut d).0,
+        round_walk: round,
     };
     observe(model, &markers, poses, options.noise, &mut rng, &mut trial)?;
     Ok(trial)
+}
+
+/// What a reach is made with, beside its end: the actor, its clearance,
+/// the reaching wrist (0 left, 1 right) and where it starts (world, m), and
+/// the trial's pace (its durations' factor).
+#[derive(Clone, Copy)]
+struct Reach<'a> {
+    model: &'a Model,
+    markers: &'a Markers,
+    clearance: &'a Clearance,
+    wrist: usize,
+    start: DVec3,
+    scale: f64,
+}
+
+/// A reach's frames: where the wrist was sent, the walk round a box (if it
+/// went round), the joint positions per frame, and whether every frame
+/// keeps the body off the boxes (within [`FRAMES_CLEAR`]).
+struct Posed {
+    goal: DVec3,
+    round: Option<Vec<DVec2>>,
+    poses: Vec<Vec<f64>>,
+    clear: bool,
+}
+
+impl Reach<'_> {
+    /// The frames of the reach to `goal` by the end pose `end` (the walk
+    /// there, then the arm).
+    fn pose(&self, goal: DVec3, end: EndPose) -> Posed {
+        let Reach {
+            model,
+            markers,
+            clearance,
+            wrist,
+            start: start_wrist,
+            scale,
+        } = *self;
+        let q0 = model.qpos0();
+        let mut d = Data::new(model);
+        let EndPose {
+            q: q1,
+            clear,
+            walk: round,
+            ..
+        } = end;
+        let is_platform: Vec<bool> = model
+            .joints
+            .iter()
+            .map(|j| j.name.starts_with("platform_"))
+            .collect();
+        // What carries the hands: the platform's slides, and its turn on a walk
+        // round a box, which turns the body to face another side of it.
+        let walks: Vec<bool> = model
+            .joints
+            .iter()
+            .zip(&is_platform)
+            .map(|(j, &p)| p && (j.kind == JointKind::Slide || round.is_some()))
+            .collect();
+        let body: Vec<bool> = is_platform.iter().map(|p| !p).collect();
+        let walk: f64 = match &round {
+            Some(path) => walk::length(path),
+            None => (0..model.nv())
+                .filter(|&j| walks[j])
+                .map(|j| (q1[j] - q0[j]).powi(2))
+                .sum::<f64>()
+                .sqrt(),
+        };
+        let reach = (goal - start_wrist).length();
+        let walk_time = if walk > WALKS {
+            (0.6 + walk / 0.8) * scale
+        } else {
+            0.0
+        };
+        // The arm starts halfway through the walk's last leg: round a box, once
+        // the body has turned the last corner.
+        let arm_start = match &round {
+            Some(path) => {
+                let last = walk::length(&path[path.len() - 2..]);
+                let turned = walk_time * min_jerk_phase(1.0 - last / walk);
+                (turned + walk_time) * 0.5
+            }
+            None => walk_time * 0.5,
+        };
+        let arm_time = reach_duration(reach) * scale;
+        let total = arm_start + arm_time;
+        let (hold_start, hold_end) = (0.3, 0.2);
+        let dt = 1.0 / PANOPTIC_FPS;
+        let frames = ((hold_start + total + hold_end) / dt).ceil() as usize + 1;
+        // Joint-space minimum jerk, the prior of each frame's pose: the platform
+        // walks first (round a box, along the walk's path), the arm starts
+        // halfway through its last leg.
+        let platform = Platform::of(model);
+        let interpolate = |t: f64| -> Vec<f64> {
+            let walked = match (&round, &platform) {
+                (Some(path), Some(platform)) if walk_time > 0.0 => {
+                    Some(walk::at(platform, &q0, &q1, path, min_jerk(t / walk_time)))
+                }
+                _ => None,
+            };
+            (0..model.nv())
+                .map(|j| {
+                    if let Some(walked) = walked.as_ref().filter(|_| is_platform[j]) {
+                        return walked[j];
+                    }
+                    let (t0, span) = if is_platform[j] && walk_time > 0.0 {
+                        (0.0, walk_time)
+                    } else {
+                        (arm_start, arm_time)
+                    };
+                    q0[j] + (q1[j] - q0[j]) * min_jerk((t - t0) / span)
+                })
+                .collect()
+        };
+        // The reaching wrist goes straight, relative to the walk, from where the
+        // walk carries its start to the end point, on the arm's minimum-jerk
+        // profile, and is lifted where it would pass through, or too close
+        // above, a box of the scene. People's hand paths are nearly straight
+        // lines with a bell-shaped speed (Morasso 1981, Exp Brain Res 42;
+        // Flash & Hogan 1985, J Neurosci 5: minimum jerk of the hand, not of
+        // the joints); the wrist where joint-space interpolation puts it set
+        // off up to 35° from the line to its target and curved back.
+        let carried: Vec<[DVec3; 2]> = (0..frames)
+            .map(|i| {
+                let q = interpolate(i as f64 * dt - hold_start);
+                carried_wrists(model, markers, &mut d, &q, &q0, &walks)
+            })
+            .collect();
+        let walked_end = carried.last().expect("at least one frame")[wrist];
+        let swept: Vec<DVec3> = carried
+            .iter()
+            .enumerate()
+            .map(|(i, carried)| {
+                let t = i as f64 * dt - hold_start;
+                carried[wrist] + (goal - walked_end) * min_jerk((t - arm_start) / arm_time)
+            })
+            .collect();
+        // Only the world's boxes are read from `d`: the pose it holds does not
+        // matter to either lift.
+        let lift = lift_over_boxes(model, &d, start_wrist, &swept, dt, Passing::REACHING);
+        // The idle wrist where the walk carries it, lifted over what it would be
+        // carried into.
+        let carried: Vec<DVec3> = carried.iter().map(|w| w[1 - wrist]).collect();
+        d.qpos.copy_from_slice(&q0);
+        kinematics(model, &mut d);
+        let hanging = Passing::hanging(model, markers, &d, 1 - wrist);
+        let idle_lift = lift_over_boxes(model, &d, carried[0], &carried, dt, hanging);
+        // Every frame's pose, kept clear of the boxes where the end pose is; a
+        // trial where that takes a wrist more than a few centimetres from where
+        // it should be is posed again without clearance. Kept clear, a frame's
+        // torso and arms start from the last frame's, moved as the interpolation
+        // moves them: clearance makes the solve one of many local answers, and
+        // frames solved from the interpolation alone hopped between them (an arm
+        // pushed out under the table's edge in one frame, over it in the next).
+        let pose_frames = |keep: Option<&Clearance>, d: &mut Data| -> (Vec<Vec<f64>>, bool) {
+            let mut kept = true;
+            let mut last: Option<Vec<f64>> = None;
+            let poses = (0..frames)
+                .map(|i| {
+                    let t = i as f64 * dt - hold_start;
+                    let reaching = swept[i] + DVec3::Z * lift[i];
+                    let rest = carried[i] + DVec3::Z * idle_lift[i];
+                    let mut prior = interpolate(t);
+                    if let (Some(last), Some(_)) = (&last, keep) {
+                        let before = interpolate(t - dt);
+                        for j in (0..prior.len()).filter(|&j| body[j]) {
+                            prior[j] = last[j] + prior[j] - before[j];
+                        }
+                    }
+                    let q = place_wrists(
+                        model,
+                        markers,
+                        d,
+                        prior,
+                        wrist,
+                        [reaching, rest],
+                        Moving {
+                            joints: &body,
+                            clearance: keep,
+                        },
+                    );
+                    let w = markers.wrists(d);
+                    kept &= (w[wrist] - reaching).length() <= KEPT_CLEAR_REACHING
+                        && (w[1 - wrist] - rest).length() <= KEPT_CLEAR_IDLE;
+                    last = Some(q.clone());
+                    q
+                })
+                .collect();
+            (poses, kept)
+        };
+        let poses = match pose_frames(clear.then_some(clearance), &mut d) {
+            (poses, true) => poses,
+            _ => pose_frames(None, &mut d).0,
+        };
+        let clear = poses.iter().all(|q| {
+            d.qpos.copy_from_slice(q);
+            kinematics(model, &mut d);
+            clearance.lacking(model, &d) <= FRAMES_CLEAR
+        });
+        Posed {
+            goal,
+            round,
+            poses,
+            clear,
+        }
+    }
 }
 
 /// Appends to `trial` what a camera rig would record of `poses` (joint
