@@ -121,6 +121,20 @@ fn every_target_is_reached_in_every_scene() {
     }
 }
 
+/// The most any pose of `qpos` lacks of `clearance`, m (`d` is scratch).
+fn deepest_overlap(
+    clearance: &Clearance,
+    model: &bodygen::model::Model,
+    d: &mut Data,
+    qpos: &[Vec<f64>],
+) -> f64 {
+    qpos.iter().fold(0.0_f64, |m, q| {
+        d.qpos.copy_from_slice(q);
+        kinematics(model, d);
+        m.max(clearance.lacking(model, d))
+    })
+}
+
 /// The planner's physics starts from each observed pose: a body inside the
 /// table or the panel is thrown off by its contacts (a hand 4 cm into the
 /// table's edge flung the arm up 50 cm in 0.1 s), so the synthetic actor
@@ -157,13 +171,12 @@ fn synthetic_bodies_keep_off_the_table_and_the_panel() {
         let mut found = Vec::new();
         let mut worst = 0.0_f64;
         let mut elsewhere = Vec::new();
+        let mut overlap = |stimuli: u64, target: usize| {
+            let (_, t) = trial(env, actor, target, 0.0, trial_seed(stimuli, target));
+            deepest_overlap(&clearance, model, &mut d, &t.qpos)
+        };
         for target in 1..=18 {
-            let (_, t) = trial(env, actor, target, 0.0, trial_seed(1, target));
-            let lacking = t.qpos.iter().fold(0.0_f64, |m, q| {
-                d.qpos.copy_from_slice(q);
-                kinematics(model, &mut d);
-                m.max(clearance.lacking(model, &d))
-            });
+            let lacking = overlap(1, target);
             if lacking > 0.005 {
                 found.push(target);
             } else {
@@ -171,13 +184,7 @@ fn synthetic_bodies_keep_off_the_table_and_the_panel() {
             }
             // Another stimulus set, whose first drawn end points took three
             // seated bodies into the table or the chair's back.
-            let (_, t) = trial(env, actor, target, 0.0, trial_seed(4, target));
-            let lacking = t.qpos.iter().fold(0.0_f64, |m, q| {
-                d.qpos.copy_from_slice(q);
-                kinematics(model, &mut d);
-                m.max(clearance.lacking(model, &d))
-            });
-            if lacking > 0.005 {
+            if overlap(4, target) > 0.005 {
                 elsewhere.push(target);
             }
         }
@@ -298,12 +305,7 @@ fn seated_bodies_walk_round_the_table_to_its_far_left_corner() {
             let mut d = Data::new(model);
             kinematics(model, &mut d);
             let clearance = Clearance::from_start(model, &d, 0.0);
-            let mut worst = 0.0_f64;
-            for q in &t.qpos {
-                d.qpos.copy_from_slice(q);
-                kinematics(model, &mut d);
-                worst = worst.max(clearance.lacking(model, &d));
-            }
+            let worst = deepest_overlap(&clearance, model, &mut d, &t.qpos);
             assert!(
                 worst < 0.004,
                 "{actor}, seed {seed}: the body overlaps a box by {:.1} mm",
