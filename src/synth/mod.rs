@@ -303,6 +303,10 @@ fn pose_reaching(
     free
 }
 
+/// A pose solved for a reach: the joint positions, how far the wrist misses
+/// its goal (m), and whether the pose keeps the body's clearance.
+type Solved = (Vec<f64>, f64, bool);
+
 /// Inverse kinematics for a pose with one wrist at a goal and the other
 /// where it starts, keeping a body's clearance.
 struct Reacher<'a> {
@@ -476,10 +480,6 @@ const END_DRAWS: usize = 8;
 const KEPT_CLEAR_REACHING: f64 = 0.08;
 /// The same for the idle wrist, m.
 const KEPT_CLEAR_IDLE: f64 = 0.06;
-/// A pose solved for a reach: the joint positions, how far the wrist misses
-/// its goal (m), and whether the pose keeps the body's clearance.
-type Solved = (Vec<f64>, f64, bool);
-
 /// How far a frame's body may overlap a box before the reach is made to
 /// another end point, m: each frame's clearance is a penalty of its solve,
 /// not a constraint, and keeps within a millimetre where the pose can.
@@ -638,33 +638,19 @@ pub fn synthesize(
         normal("the end point's scatter across the reach", across)?,
     );
     let clearance = Clearance::from_start(model, &d, BODY_CLEARANCE);
-    // A person's reach ends where their body can be: an end point the body
-    // can reach only through a box (past the table's far edge, behind the
-    // panel), or whose frames do not keep clear, is drawn again, and after
-    // a few draws the aim itself is taken.
+    // A person's reach ends where their body can be. Of the end points
+    // drawn (and after a few draws the aim itself), the reach goes to the
+    // first the body reaches clear by a straight walk (not past the table's
+    // far edge, behind the panel), else by a walk round the box the goal
+    // lies on; and of those, to the first whose every frame keeps clear.
     let mut draws = (0..END_DRAWS)
         .map(|_| aim + forward * along.sample(&mut rng) + sideways * across.sample(&mut rng))
         .collect::<Vec<_>>();
     draws.push(aim);
-    // Where no draw is reached clear by a straight walk, the body walks
-    // round the box the goal lies on, to the first draw it reaches clear
-    // from another side of it.
     let mut ends = draws.iter().map(|&goal| {
-        let (q, miss, clear) = pose_reaching(model, &markers, &q0, wrist, goal, &clearance);
-        let walk = None;
-        (
-            goal,
-            EndPose {
-                q,
-                miss,
-                clear,
-                walk,
-            },
-        )
+        let straight = pose_reaching(model, &markers, &q0, wrist, goal, &clearance);
+        (goal, EndPose::straight(straight))
     });
-    // A reach ends where the body can be: of the end points drawn, the
-    // first reached clear by a straight walk, else by a walk round the box
-    // the goal lies on; the first of those whose every frame keeps clear.
     let scale = rng.random_range(0.85..1.15);
     let reach = Reach {
         model,
@@ -885,8 +871,10 @@ impl Reach<'_> {
         // moves them: clearance makes the solve one of many local answers, and
         // frames solved from the interpolation alone hopped between them (an arm
         // pushed out under the table's edge in one frame, over it in the next).
-        let pose_frames = |keep: Option<&Clearance>, d: &mut Data| -> (Vec<Vec<f64>>, bool) {
+        // Also the most any frame's body overlaps a box, m.
+        let pose_frames = |keep: Option<&Clearance>, d: &mut Data| -> (Vec<Vec<f64>>, bool, f64) {
             let mut kept = true;
+            let mut deepest = 0.0_f64;
             let mut last: Option<Vec<f64>> = None;
             let poses = (0..frames)
                 .map(|i| {
@@ -915,21 +903,21 @@ impl Reach<'_> {
                     let w = markers.wrists(d);
                     kept &= (w[wrist] - reaching).length() <= KEPT_CLEAR_REACHING
                         && (w[1 - wrist] - rest).length() <= KEPT_CLEAR_IDLE;
+                    deepest = deepest.max(clearance.lacking(model, d));
                     last = Some(q.clone());
                     q
                 })
                 .collect();
-            (poses, kept)
+            (poses, kept, deepest)
         };
-        let poses = match pose_frames(clear.then_some(clearance), &mut d) {
-            (poses, true) => poses,
-            _ => pose_frames(None, &mut d).0,
+        let (poses, deepest) = match pose_frames(clear.then_some(clearance), &mut d) {
+            (poses, true, deepest) => (poses, deepest),
+            _ => {
+                let (poses, _, deepest) = pose_frames(None, &mut d);
+                (poses, deepest)
+            }
         };
-        let clear = poses.iter().all(|q| {
-            d.qpos.copy_from_slice(q);
-            kinematics(model, &mut d);
-            clearance.lacking(model, &d) <= FRAMES_CLEAR
-        });
+        let clear = deepest <= FRAMES_CLEAR;
         Posed {
             goal,
             round,

@@ -37,6 +37,18 @@ pub(super) struct EndPose {
     pub walk: Option<Vec<DVec2>>,
 }
 
+impl EndPose {
+    /// The end pose of a straight walk, as [`super::pose_reaching`] solves it.
+    pub fn straight((q, miss, clear): super::Solved) -> EndPose {
+        EndPose {
+            q,
+            miss,
+            clear,
+            walk: None,
+        }
+    }
+}
+
 /// Points along a walk at which the body is checked clear, at most this far
 /// apart, m.
 const WALK_SPACING: f64 = 0.05;
