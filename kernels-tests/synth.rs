@@ -476,6 +476,11 @@ fn the_actor_source_is_unchanged() {
 /// no keypoint noise, and `extra` flags (otherwise the planner of BodyGen's
 /// inference: at people's pace).
 fn planned_set(dir: &Path, executed: u32, extra: &[&str]) {
+    planned_set_of(dir, "standing-male-t03,standing-male-t05", executed, extra);
+}
+
+/// [`planned_set`] of the trials `trials` (comma-separated names).
+fn planned_set_of(dir: &Path, trials: &str, executed: u32, extra: &[&str]) {
     let executed = executed.to_string();
     let mut args = vec![
         "synth",
@@ -484,7 +489,7 @@ fn planned_set(dir: &Path, executed: u32, extra: &[&str]) {
         "--source",
         "planner",
         "--trials",
-        "standing-male-t03,standing-male-t05",
+        trials,
         "--samples",
         "64",
         "--restarts",
@@ -509,7 +514,8 @@ fn planned_set(dir: &Path, executed: u32, extra: &[&str]) {
 /// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 5 cm of
 /// the reach point (or 2 cm of the closest approach the manifest gives), and
 /// it ends within 10 cm of it; the reaching hand is the wrist that came
-/// nearer.
+/// nearer. A trial asked for alone is the same, byte for byte, as beside
+/// another.
 #[test]
 fn the_planner_makes_a_positive_control() {
     if gpu_tests_skipped() {
@@ -518,6 +524,25 @@ fn the_planner_makes_a_positive_control() {
     let dir = temp_dir("planned-set");
     let executed = 40;
     planned_set(&dir, executed, &["--planner", "plan"]);
+    let alone = temp_dir("planned-alone");
+    planned_set_of(
+        &alone,
+        "standing-male-t05",
+        executed,
+        &["--planner", "plan"],
+    );
+    let trial_files = |d: &Path| -> Vec<_> {
+        files(d)
+            .into_iter()
+            .filter(|(name, _)| name.contains("-t05"))
+            .collect()
+    };
+    assert!(!trial_files(&alone).is_empty());
+    assert_eq!(
+        trial_files(&alone),
+        trial_files(&dir),
+        "target 5 planned alone and beside target 3"
+    );
     let (header, rows) = manifest(&dir);
     assert_eq!(
         header,

@@ -12,7 +12,8 @@
 //! [`PlannerSource::like_plan`]: K = 256, the shipped value, racing, five
 //! restarts per target, the cheapest kept), executed noise-free for
 //! [`executed_controls`] controls of 20 ms. Every target of a scene and
-//! actor is planned in one planner call, and the pose after every executed
+//! actor is planned in one planner call, however few are asked for (so a
+//! subset's reaches are the whole set's), and the pose after every executed
 //! control comes back from the device ([`Planner::plan_with_states`]).
 //!
 //! The recording ([`record_planned`]): 0.3 s of the start pose, then the
@@ -149,10 +150,15 @@ pub fn arrival(distances: &[f64]) -> usize {
 }
 
 /// The planner's reaches from `scene`'s neutral start (standing still) to the
-/// reach points of `targets` (ids 1–18), every target and restart in one
-/// planner call on `ctx`, `source`'s value ensemble at the horizon's end;
-/// beside them, what choosing it noted (none ships for the scene; it was
-/// trained for another).
+/// reach points of `targets` (ids 1–18), in their order, `source`'s value
+/// ensemble at the horizon's end; beside them, what choosing it noted (none
+/// ships for the scene; it was trained for another).
+///
+/// Every target of the scene and every restart is planned in one planner
+/// call on `ctx`, whichever `targets` asks for: a pair's noise follows its
+/// place in the call, so a reach planned beside a subset of the targets
+/// would differ from the same reach in the whole set (`bodygen synth
+/// --trials` then gave other stimuli than the set it picks from).
 pub fn plan_reaches(
     ctx: &GpuContext,
     scene: &Scene,
@@ -185,20 +191,21 @@ pub fn plan_reaches(
     let mut d = Data::new(model);
     kinematics(model, &mut d);
     let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
-    // Run-major: pair r · targets + g is run r to target g, as `bodygen plan`.
+    // Run-major: pair r · 18 + g − 1 is run r to target g, as `bodygen plan`.
+    let every: Vec<usize> = (1..=scene.targets.len()).collect();
     let goals: Vec<[f32; 4]> = (0..source.restarts)
-        .flat_map(|_| targets.iter())
+        .flat_map(|_| every.iter())
         .map(|&i| scene.reach_point_of(i).as_vec3().extend(0.0).to_array())
         .collect();
     let (plan, states) = planner.plan_with_states(ctx, &start, &goals, &config)?;
-    let kept = best_of_restarts(&plan, targets.len());
+    let kept = best_of_restarts(&plan, every.len());
     let control_time = model.options.timestep * f64::from(config.control_skip.max(1));
     let markers = Markers::new(model)?;
     let start_wrists = markers.wrists(&d);
-    let reaches = kept
-        .into_iter()
-        .zip(targets)
-        .map(|(pair, &target)| {
+    let reaches = targets
+        .iter()
+        .map(|&target| {
+            let pair = kept[target - 1];
             let goal = scene.reach_point_of(target);
             // Per wrist (left, right as the markers), its distances over the reach.
             let distances: [Vec<f64>; 2] =
@@ -228,7 +235,7 @@ pub fn plan_reaches(
                 control_time,
                 arrival: arrival(&distances),
                 distances,
-                run: pair / targets.len(),
+                run: pair / every.len(),
             }
         })
         .collect();
