@@ -191,7 +191,8 @@ pub fn plan_reaches(
     let mut d = Data::new(model);
     kinematics(model, &mut d);
     let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
-    // Run-major: pair r · 18 + g − 1 is run r to target g, as `bodygen plan`.
+    // Run-major: pair r · n + g − 1 is run r to target g of the scene's n,
+    // as `bodygen plan`.
     let every: Vec<usize> = (1..=scene.targets.len()).collect();
     let goals: Vec<[f32; 4]> = (0..source.restarts)
         .flat_map(|_| every.iter())
