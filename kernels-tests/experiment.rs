@@ -111,6 +111,17 @@ fn a_value_folder_gives_each_scene_its_file_and_a_missing_one_is_refused_before_
     let old = bodygen::experiment::run::read_settings(Path::new("kernels-tests/data/fit/results"))
         .expect("the fit fixture's settings");
     assert_eq!(old.experiment.models.bodygen_tempo, None);
+    // Nor did it smooth its windows.
+    assert_eq!(old.experiment.models.bodygen_smoothing, 0);
+    let smoothing_of = |line: &str| {
+        Experiment::parse(&format!("{text}{line}\n"), "v.toml").map(|e| e.models.bodygen_smoothing)
+    };
+    assert_eq!(
+        smoothing_of("").expect("default"),
+        bodygen::inference::SMOOTHING
+    );
+    assert_eq!(smoothing_of("bodygen_smoothing = 0").expect("none"), 0);
+    assert!(smoothing_of("bodygen_smoothing = -1").is_err());
 
     // A folder laid out as scenes/values gives the very ensemble shipped.
     let dir = temp_dir("value-folder");

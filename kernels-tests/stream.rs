@@ -147,6 +147,18 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
     );
     assert_eq!(keys(&paced), keys(&cold));
     assert_ne!(paced, cold, "the tempo changes the evidence");
+    // Unsmoothed, the stream reads the frames as IK fitted them, as the
+    // offline table does; smoothed (the defaults), it keeps the frames that
+    // smooth each window's start state.
+    let raw = stream_equals_offline(
+        &ctx,
+        &BodyGenConfig {
+            smoothing: 0,
+            ..config.clone()
+        },
+    );
+    assert_eq!(keys(&raw), keys(&cold));
+    assert_ne!(raw, cold, "smoothing changes the evidence");
     // BodyGen's defaults (paced, σ 0.2, no value) but for K and q.
     let defaults = BodyGenConfig::default();
     let at_defaults = stream_equals_offline(

@@ -265,6 +265,9 @@ pub struct Models {
     /// Body points BodyGen compares beside the active wrist
     /// ([`crate::inference::BodyGenConfig::body_points`]; none by default).
     pub bodygen_body_points: Vec<crate::inference::BodyPoint>,
+    /// Frames either side of each observed frame that BodyGen smooths it
+    /// with ([`crate::inference::BodyGenConfig::smoothing`]; 0: none).
+    pub bodygen_smoothing: usize,
     /// BodyGen's planner paces its goals: they move at people's pace, their
     /// duration this times the reach's ([`crate::planner::Tempo`], each
     /// window's reference from the observed reach's onset,
@@ -309,6 +312,7 @@ impl Default for Models {
             bodygen_antithetic: b.plan.antithetic,
             bodygen_warm_start: b.warm_start,
             bodygen_body_points: b.body_points,
+            bodygen_smoothing: b.smoothing,
             bodygen_tempo: b.plan.tempo.map(|t| t.scale),
             bodygen_tempo_lead: b.plan.tempo.unwrap_or_default().lead,
         }
@@ -345,6 +349,7 @@ impl Models {
         count("paramh_history", self.paramh_history, 3, MAX_FRAMES)?;
         count("linh_shifts", self.linh_shifts, 0, MAX_FRAMES)?;
         count("paramh_shifts", self.paramh_shifts, 0, MAX_FRAMES)?;
+        count("bodygen_smoothing", self.bodygen_smoothing, 0, MAX_FRAMES)?;
         if self.bodygen_q.is_empty() {
             return Err("bodygen_q = []: needs at least one window length".into());
         }
@@ -453,6 +458,7 @@ impl Models {
             common_noise: self.bodygen_common_noise,
             warm_start: self.bodygen_warm_start,
             body_points: self.bodygen_body_points.clone(),
+            smoothing: self.bodygen_smoothing,
             value: self.bodygen_value.choice(),
             plan: crate::planner::PlanConfig {
                 samples: self.bodygen_samples,

@@ -282,6 +282,10 @@ pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
         models
             .entry("bodygen_tempo")
             .or_insert(serde_json::Value::Null);
+        // Nor, before BodyGen smoothed its windows, `bodygen_smoothing`.
+        models
+            .entry("bodygen_smoothing")
+            .or_insert(serde_json::Value::from(0));
     }
     let settings: RunSettings = serde_json::from_value(json).map_err(not_ours)?;
     // What an experiment file must hold, a run.json must too: it is read as

@@ -7,6 +7,7 @@
 //! trajectories (start states for the planner) and wrist paths (for the
 //! heuristics and DTW).
 
+pub mod local_fit;
 pub mod markers;
 
 use glam::DVec3;

@@ -10,6 +10,7 @@ use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
 use crate::ik::IkFit;
+use crate::ik::local_fit::LocalFit;
 use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, ValueChoice, Wrist};
 
 /// How a planned path is laid against an observed window's frames.
@@ -126,6 +127,12 @@ pub struct BodyGenConfig {
     /// Euclidean one over the wrist's and these points' coordinates
     /// together: where the points go as observed, the wrist's distance.
     pub body_points: Vec<BodyPoint>,
+    /// Frames either side of each observed frame that a local quadratic
+    /// through them smooths it with ([`Window::smoothed`]; 0: none). The
+    /// heuristics fit lines and parabolas through several samples; DTW
+    /// compares every frame as it is, and each IK wrist carries keypoint
+    /// noise of about a centimetre against a few centimetres of early travel.
+    pub smoothing: usize,
 }
 
 impl BodyGenConfig {
@@ -183,7 +190,62 @@ impl Default for BodyGenConfig {
             common_noise: true,
             warm_start: false,
             body_points: Vec::new(),
+            smoothing: SMOOTHING,
         }
+    }
+}
+
+/// [`BodyGenConfig::smoothing`]'s default, frames: a quadratic through nine
+/// frames (0.3 s at 30 fps) halves frame-to-frame noise and bends a
+/// minimum-jerk reach of 50 cm in 1 s by under a millimetre.
+pub const SMOOTHING: usize = 4;
+
+/// Frames of a fitted reach by their numbers in the recording: all of an
+/// [`IkFit`]'s, or those a stream keeps.
+#[derive(Clone, Copy, Debug)]
+pub struct FitFrames<'a> {
+    /// The number of the first frame held.
+    pub first: usize,
+    /// Times, s.
+    pub times: &'a [f64],
+    /// Joint positions.
+    pub qpos: &'a [Vec<f64>],
+    /// Wrists (left, right), m.
+    pub wrists: &'a [[DVec3; 2]],
+}
+
+impl<'a> FitFrames<'a> {
+    /// Every frame of `fit`.
+    pub fn of_fit(fit: &'a IkFit) -> FitFrames<'a> {
+        FitFrames {
+            first: 0,
+            times: &fit.times,
+            qpos: &fit.qpos,
+            wrists: &fit.wrists,
+        }
+    }
+
+    /// The number of the last frame held.
+    fn last(&self) -> usize {
+        self.first + self.times.len() - 1
+    }
+
+    /// The local quadratic's weights for frame `at` through frames
+    /// `lo..=hi` (numbers in the recording; those not held are left out).
+    fn local_fit(&self, lo: usize, hi: usize, at: usize) -> LocalFit {
+        let (lo, hi) = (lo.max(self.first), hi.min(self.last()));
+        let mut fit = LocalFit::quadratic(
+            self.times,
+            lo - self.first,
+            hi - self.first,
+            at - self.first,
+        );
+        fit.lo += self.first;
+        fit
+    }
+
+    fn held(&self, f: usize) -> usize {
+        f - self.first
     }
 }
 
@@ -361,6 +423,42 @@ impl Window {
             points: body.points().to_vec(),
             body: by_point(&poses, body.points().len()),
         }
+    }
+
+    /// This window read through a local quadratic ([`LocalFit`]) of
+    /// `half_width` frames either side of each frame (unchanged where 0),
+    /// reading no frame after the window's last held one, as nothing else
+    /// of the window does:
+    /// - each observed wrist, from the frames within `half_width` of it up
+    ///   to that last frame (one-sided at the window's end);
+    /// - the start state and `from` at frame `start − 1`, from the frames
+    ///   `start − 1 − half_width ..= start + 1` (the two after it are what
+    ///   the unsmoothed start velocity reads too): positions and the wrist
+    ///   the quadratic's value, velocities its slope.
+    ///
+    /// Where a window open at a stop shares its plan with a longer part of
+    /// the same window, the start state is the same for both. The body
+    /// points beside the wrist are left as IK posed them.
+    pub fn smoothed(mut self, frames: &FitFrames, half_width: usize) -> Window {
+        if half_width == 0 {
+            return self;
+        }
+        let wrist = self.wrist;
+        let before = self.start - 1;
+        let at_start = frames.local_fit(before.saturating_sub(half_width), self.start + 1, before);
+        let (q, v) = at_start.state_of(|f| frames.qpos[frames.held(f)].clone());
+        self.state = q.iter().chain(&v).map(|&x| x as f32).collect();
+        self.from = at_start.value_of(|f| frames.wrists[frames.held(f)][wrist]);
+        let last = self.start + self.frames() - 1;
+        self.observed = (self.start..=last)
+            .map(|f| {
+                frames
+                    .local_fit(f.saturating_sub(half_width), (f + half_width).min(last), f)
+                    .value_of(|k| frames.wrists[frames.held(k)][wrist])
+                    .to_array()
+            })
+            .collect();
+        self
     }
 
     /// Frames it holds (`q` for a whole window).
@@ -624,6 +722,7 @@ pub fn evidence(
     let control_dt = control_dt(planner, &config.plan);
     let runs = config.runs as usize;
     let body = BodyPoints::new(planner.model(), &config.body_points)?;
+    let held = FitFrames::of_fit(fit);
     let mut rows = Vec::new();
     for &q in &config.q {
         let whole = window_starts(q, last_frame);
@@ -650,7 +749,9 @@ pub fn evidence(
         planned.sort_unstable();
         let windows: Vec<Window> = planned
             .iter()
-            .map(|&(t, frames)| Window::of_fit(fit, t, q, frames, &body))
+            .map(|&(t, frames)| {
+                Window::of_fit(fit, t, q, frames, &body).smoothed(&held, config.smoothing)
+            })
             .collect();
         let per_window = goals.len() * runs;
         let plan_config =
@@ -699,7 +800,7 @@ pub fn evidence(
                 rows.extend(w.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
             for &(_, m) in open.iter().filter(|&&(start, _)| start == t) {
-                let part = Window::of_fit(fit, t, q, m, &body);
+                let part = Window::of_fit(fit, t, q, m, &body).smoothed(&held, config.smoothing);
                 rows.extend(part.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
         }
@@ -886,6 +987,141 @@ mod tests {
             rest: DVec3::ZERO,
             moving_for: None,
         }
+    }
+
+    /// Window `start` of `frames` frames read from `held` with `half_width`.
+    fn smoothed_window(held: &FitFrames, start: usize, frames: usize, half_width: usize) -> Window {
+        Window {
+            q: 10,
+            start,
+            state: vec![0.0; 4],
+            wrist: 1,
+            from: DVec3::ZERO,
+            onset: at_rest(),
+            observed: vec![[0.0; 3]; frames],
+            at: (1..=frames).map(|k| k as f64 / 30.0).collect(),
+            points: Vec::new(),
+            body: Vec::new(),
+        }
+        .smoothed(held, half_width)
+    }
+
+    /// Smoothed, a window reads a quadratic path as it is, reads no frame
+    /// after its last one (its start state none after `start + 1`), reads
+    /// the same from the frames a stream keeps as from the whole fit, and
+    /// keeps less of frame-to-frame noise than it was given.
+    #[test]
+    fn a_smoothed_window_reads_no_frame_after_it_and_keeps_a_quadratic() {
+        let n = 60;
+        let times: Vec<f64> = (0..n).map(|f| f as f64 / 30.0).collect();
+        let path = |t: f64| DVec3::new(0.1 + 0.4 * t * t, -0.2 * t, 1.0 + 0.05 * t);
+        let exact: Vec<[DVec3; 2]> = times.iter().map(|&t| [DVec3::ZERO, path(t)]).collect();
+        let qpos: Vec<Vec<f64>> = times.iter().map(|&t| vec![t, 2.0 * t * t]).collect();
+        let held = |wrists| FitFrames {
+            first: 0,
+            times: &times,
+            qpos: &qpos,
+            wrists,
+        };
+        let w = smoothed_window(&held(&exact), 11, 10, 4);
+        for (k, o) in w.observed.iter().enumerate() {
+            let truth = path(times[11 + k]);
+            assert!(
+                (DVec3::from_array(*o) - truth).length() < 1e-12,
+                "frame {k}"
+            );
+        }
+        assert!((w.from - path(times[10])).length() < 1e-12);
+        let t = times[10];
+        let state = [t, 2.0 * t * t, 1.0, 4.0 * t];
+        for (got, want) in w.state.iter().zip(state) {
+            assert!((f64::from(*got) - want).abs() < 1e-6, "{:?}", w.state);
+        }
+        // A minimum-jerk reach of 50 cm in 1 s (faster than people's) bends
+        // from every window's quadratics by under a millimetre.
+        let jerk_free = |t: f64| {
+            let u = t.clamp(0.0, 1.0);
+            DVec3::X * 0.5 * (10.0 * u.powi(3) - 15.0 * u.powi(4) + 6.0 * u.powi(5))
+        };
+        let reach: Vec<[DVec3; 2]> = times.iter().map(|&t| [DVec3::ZERO, jerk_free(t)]).collect();
+        for start in (1..n - 10).step_by(3) {
+            let w = smoothed_window(&held(&reach), start, 10, 4);
+            for (k, o) in w.observed.iter().enumerate() {
+                let off = (DVec3::from_array(*o) - jerk_free(times[start + k])).length();
+                assert!(off < 1e-3, "window {start}, frame {k}: {off} m");
+            }
+            assert!((w.from - jerk_free(times[start - 1])).length() < 1e-3);
+        }
+        // 1 cm of noise a frame and axis (a fixed pseudo-random sequence).
+        let mut seed = 7_u64;
+        let mut noise = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.01 * 12f64.sqrt()
+        };
+        let noisy: Vec<[DVec3; 2]> = exact
+            .iter()
+            .map(|&[l, r]| [l, r + DVec3::new(noise(), noise(), noise())])
+            .collect();
+        let (start, frames) = (21, 8);
+        let w = smoothed_window(&held(&noisy), start, frames, 4);
+        // Frames after the window's last, beyond `start + 1`, are not read.
+        let mut later = noisy.clone();
+        for x in &mut later[start + frames..] {
+            x[1] += DVec3::splat(0.5);
+        }
+        let mut later_q = qpos.clone();
+        for x in &mut later_q[start + 2..] {
+            x[0] += 1.0;
+        }
+        let read_later = FitFrames {
+            qpos: &later_q,
+            ..held(&later)
+        };
+        assert_eq!(smoothed_window(&read_later, start, frames, 4), w);
+        // The start state reads frame `start + 1`.
+        let mut next_q = qpos.clone();
+        next_q[start + 1][0] += 1.0;
+        let read_next = FitFrames {
+            qpos: &next_q,
+            ..held(&noisy)
+        };
+        assert_ne!(smoothed_window(&read_next, start, frames, 4).state, w.state);
+        let mut last = noisy.clone();
+        last[start + frames - 1][1].x += 0.5;
+        assert_ne!(
+            smoothed_window(&held(&last), start, frames, 4).observed,
+            w.observed
+        );
+        // A stream's frames from number 9 on read as the whole fit's.
+        let kept = FitFrames {
+            first: 9,
+            times: &times[9..],
+            qpos: &qpos[9..],
+            wrists: &noisy[9..],
+        };
+        assert_eq!(smoothed_window(&kept, start, frames, 4), w);
+        // No smoothing: the window as it was built.
+        assert_eq!(
+            smoothed_window(&held(&noisy), start, frames, 0).observed,
+            vec![[0.0; 3]; frames]
+        );
+        // Over a long window, less noise than the frames had.
+        let w = smoothed_window(&held(&noisy), 11, 40, 4);
+        let error = |f: &dyn Fn(usize) -> DVec3| -> f64 {
+            ((0..40)
+                .map(|k| (f(k) - path(times[11 + k])).length_squared())
+                .sum::<f64>()
+                / 40.0)
+                .sqrt()
+        };
+        let raw = error(&|k| noisy[11 + k][1]);
+        let smoothed = error(&|k| DVec3::from_array(w.observed[k]));
+        assert!(
+            smoothed < 0.65 * raw,
+            "RMS error {smoothed} against {raw} m"
+        );
     }
 
     #[test]

@@ -18,7 +18,9 @@
 //!
 //! Window `t` covers frames `t … t+q−1` (t = 1, 1+q, 1+2q, … while the
 //! window fits before `last_frame`) and is planned from frame `t−1`'s state
-//! (IK positions and smoothed velocities). The planner runs in controls of
+//! (IK positions and smoothed velocities; by default each frame and the
+//! start state smoothed by a local quadratic that reads nothing after the
+//! window, [`Window::smoothed`]). The planner runs in controls of
 //! `timestep × control_skip` (20 ms by default), so it executes enough
 //! controls to cover the window and its path is interpolated linearly at the
 //! window's frame times before DTW. The wrist compared is the active one
@@ -48,9 +50,9 @@ pub mod onset;
 
 pub use body::{BodyPoint, BodyPoints};
 pub use evidence::{
-    BodyGenConfig, Evidence, Pace, Planned, Timing, WarmStarts, Window, control_dt, evidence,
-    executed_for, open_window, plan_window_from, plan_windows, posterior, posterior_of_sums,
-    sums_at, window_pairs, window_starts,
+    BodyGenConfig, Evidence, FitFrames, Pace, Planned, SMOOTHING, Timing, WarmStarts, Window,
+    control_dt, evidence, executed_for, open_window, plan_window_from, plan_windows, posterior,
+    posterior_of_sums, sums_at, window_pairs, window_starts,
 };
 pub use observer::{
     AtStops, BodyGen, Observation, Observer, StopPosterior, check_stops, reaching_path, stop_frame,

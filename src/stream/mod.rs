@@ -11,7 +11,8 @@
 //! # The same numbers as `bodygen infer`
 //! Every step is the offline one, on the same inputs: the IK is the same
 //! per-frame solve in the same order; a window's start state uses the same
-//! ±2-frame velocity (known two frames later, before the window ends); the
+//! ±2-frame velocity (known two frames later, before the window ends) and the
+//! same smoothing of its frames ([`Window::smoothed`]); the
 //! heuristics see the same samples (the windows they fit never reach further
 //! back than the frames kept); a window is planned alone with the noise its
 //! pairs draw in the whole trial's call (`PlanConfig::noise_offset`), and its
@@ -19,9 +20,10 @@
 //! the longest window, the same at a steady frame rate). Tested.
 //!
 //! # Bounded state
-//! The last `max(q + 3, h + α)` frames (positions, wrists, times), the IK's
-//! pose, where each wrist started, and per window length the sum of
-//! each goal's DTW — not the stream's history.
+//! The last `max(q + 1 + max(s, 2), h + α)` frames (positions, wrists,
+//! times; `s` BodyGen's smoothing), the IK's pose, where each wrist
+//! started, and per window length the sum of each goal's DTW — not the
+//! stream's history.
 
 pub mod live;
 
@@ -35,7 +37,8 @@ use crate::heuristics::{Heuristic, active_wrist};
 use crate::ik::{FITTED, IkOptions, IkTracker, smoothed_velocity};
 use crate::inference::body::by_point;
 use crate::inference::{
-    BodyGenConfig, BodyPoints, Evidence, Observer, OnsetDetector, Window, posterior_of_sums,
+    BodyGenConfig, BodyPoints, Evidence, FitFrames, Observer, OnsetDetector, Window,
+    posterior_of_sums,
 };
 use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint, keypoint_fault};
 use crate::scene::Scene;
@@ -236,7 +239,9 @@ impl<'m> Stream<'m> {
                 )));
             }
             for &q in &b.q {
-                capacity = capacity.max(q + 3);
+                // The window, the frame before it and what smooths that
+                // frame's state (two frames back for its velocity at least).
+                capacity = capacity.max(q + 1 + b.smoothing.max(2));
                 sums.insert(q, (vec![0.0; scene.targets.len()], 0));
             }
         }
@@ -337,7 +342,7 @@ impl<'m> Stream<'m> {
         let poses: Vec<Vec<f64>> = (from..start + q)
             .map(|f| self.body.of_pose(&self.kept(f).qpos, wrist))
             .collect();
-        Window {
+        let window = Window {
             q,
             start,
             state: self
@@ -356,7 +361,19 @@ impl<'m> Stream<'m> {
             at: (start..start + q).map(|f| self.kept(f).time - t0).collect(),
             points: self.body.points().to_vec(),
             body: by_point(&poses, self.body.points().len()),
-        }
+        };
+        let smoothing = self.options.bodygen.as_ref().map_or(0, |b| b.smoothing);
+        let first = self.frames - self.recent.len();
+        let times: Vec<f64> = self.recent.iter().map(|r| r.time).collect();
+        let qpos: Vec<Vec<f64>> = self.recent.iter().map(|r| r.qpos.clone()).collect();
+        let wrists: Vec<[DVec3; 2]> = self.recent.iter().map(|r| r.wrists).collect();
+        let held = FitFrames {
+            first,
+            times: &times,
+            qpos: &qpos,
+            wrists: &wrists,
+        };
+        window.smoothed(&held, smoothing)
     }
 
     /// Folds a planned window's evidence rows into the sums.
