@@ -77,9 +77,9 @@ impl LocalFit {
     }
 
     /// The fitted values and slopes of the joint coordinates `q` (by frame).
-    pub fn state_of(&self, q: impl Fn(usize) -> Vec<f64>) -> (Vec<f64>, Vec<f64>) {
-        let rows: Vec<Vec<f64>> = (0..self.value.len()).map(|k| q(self.lo + k)).collect();
-        let nq = rows.first().map_or(0, Vec::len);
+    pub fn state_of<'q>(&self, q: impl Fn(usize) -> &'q [f64]) -> (Vec<f64>, Vec<f64>) {
+        let rows: Vec<&[f64]> = (0..self.value.len()).map(|k| q(self.lo + k)).collect();
+        let nq = rows.first().map_or(0, |r| r.len());
         let weigh = |w: &[f64]| -> Vec<f64> {
             (0..nq)
                 .map(|j| w.iter().zip(&rows).map(|(w, r)| w * r[j]).sum())

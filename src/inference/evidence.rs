@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
 use crate::ik::IkFit;
-use crate::ik::local_fit::LocalFit;
+use crate::ik::local_fit::{LocalFit, smoothed_until};
 use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, ValueChoice, Wrist};
 
 /// How a planned path is laid against an observed window's frames.
@@ -446,18 +446,20 @@ impl Window {
         let wrist = self.wrist;
         let before = self.start - 1;
         let at_start = frames.local_fit(before.saturating_sub(half_width), self.start + 1, before);
-        let (q, v) = at_start.state_of(|f| frames.qpos[frames.held(f)].clone());
+        let (q, v) = at_start.state_of(|f| frames.qpos[frames.held(f)].as_slice());
         self.state = q.iter().chain(&v).map(|&x| x as f32).collect();
         self.from = at_start.value_of(|f| frames.wrists[frames.held(f)][wrist]);
         let last = self.start + self.frames() - 1;
-        self.observed = (self.start..=last)
-            .map(|f| {
-                frames
-                    .local_fit(f.saturating_sub(half_width), (f + half_width).min(last), f)
-                    .value_of(|k| frames.wrists[frames.held(k)][wrist])
-                    .to_array()
-            })
-            .collect();
+        self.observed = smoothed_until(
+            frames.times,
+            frames.held(self.start),
+            frames.held(last),
+            half_width,
+            |k| frames.wrists[k][wrist],
+        )
+        .iter()
+        .map(|p| p.to_array())
+        .collect();
         self
     }
 
