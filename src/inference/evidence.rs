@@ -115,10 +115,13 @@ pub struct BodyGenConfig {
     /// where its wrist has gone as far as the observed one went, which is
     /// where the observed reach stands at the next window's start, so its
     /// nominal is taken as it was then. The windows of one q are then
-    /// planned one after another, not in one call. Off by default: while
-    /// the planner reaches three times faster than people, what a cut pair
-    /// leaves is the rest of a fast reach, and on Obstacle trials it
-    /// lowered the true target's probability (docs/results.md, warm start).
+    /// planned one after another, not in one call. Off by default: the
+    /// nominal handed on is one draw's plan, so each window starts where
+    /// the last one's draw went and the seed's share of the evidence
+    /// carries over and grows along the reach instead of averaging out
+    /// over the windows; on Obstacle trials it lowered both the seeds'
+    /// agreement and the true target's probability, at the racing
+    /// planner's pace and at people's (docs/results.md, warm start).
     ///
     /// [`Plan::nominals`]: crate::planner::Plan::nominals
     pub warm_start: bool,
