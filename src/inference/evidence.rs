@@ -21,10 +21,14 @@ pub enum Timing {
     Clock,
     /// Over the stretch of the plan that takes the wrist as far from the
     /// window's start as the observed wrist went, scaled to the frames' times.
-    /// The planner here reaches about three times faster than people do, so
-    /// at clock times the DTW mostly measures speed, not direction; matched,
-    /// a still window (before the reach starts) says nothing, and a moving one
-    /// says which way the plan to each goal heads.
+    /// A still window (before the reach starts) then says nothing, and a
+    /// moving one says which way the plan to each goal heads, whatever the
+    /// plan's speed. It was chosen when the planner reached about three times
+    /// faster than people, where clock times made the DTW mostly measure
+    /// speed. With plans paced as people move ([`Tempo`]) it stays the
+    /// default: on 12 trials a condition of Experiment 1 the clock is level
+    /// with it, ahead late in Obstacle and behind seated and early
+    /// (docs/results.md, inference with the paced planner).
     #[default]
     Matched,
 }
@@ -32,14 +36,15 @@ pub enum Timing {
 /// How the observed reach's seconds meet the planner's: the timing, and
 /// under clock timing the planner's pace relative to the observed person's.
 ///
-/// The planner reaches about three times faster than people
-/// (docs/results.md, human speed), and slowing it costs its reaches. A
-/// clock scale κ < 1 reads the observed reach as the plan slowed down by
-/// 1/κ: the frame `t` seconds into a window meets the plan at `κ·t`, and
-/// the start state's velocities are the observed ones × 1/κ (what they are
-/// at the planner's pace). The speed, which matched timing throws away, then
-/// still counts, relative to the planner's own: what tells a near target
-/// from a far one on the same line.
+/// The unpaced planner reaches about three times faster than people
+/// (docs/results.md, human speed), and slowing it with a cost on speed
+/// costs its reaches; a [`Tempo`] brings it to people's pace, and a scale
+/// is the other way to meet it. A clock scale κ < 1 reads the observed
+/// reach as the plan slowed down by 1/κ: the frame `t` seconds into a
+/// window meets the plan at `κ·t`, and the start state's velocities are the
+/// observed ones × 1/κ (what they are at the planner's pace). The speed,
+/// which matched timing throws away, then still counts, relative to the
+/// planner's own: what tells a near target from a far one on the same line.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pace {
     /// Clock or matched.
