@@ -6,11 +6,13 @@
 #   SEEDS times at BodyGen's defaults (plus MODELS), bodygen_seed 1…SEEDS
 #   (a power of two, default 8), then `bodygen pool` of disjoint groups of
 #   seeds against each other: at R runs a side, SEEDS·R₀/(2R) pairs of
-#   independent pools (R₀ the defaults' runs, 2). Each level's agreement is
-#   the mean over its pairs (every pair's rows in ladder-pairs.csv). The
-#   levels cost nothing beyond the runs: fresh runs of R 2, 4 and 8 with two
-#   seeds each would plan 28 runs a window and goal, eight seeds at R 2 plan
-#   16, and give 4, 2 and 1 pairs.
+#   independent pools (R₀ the defaults' runs, 2); with SPLITS=all, every
+#   way to choose two disjoint groups of R/R₀ seeds (28, 210 and 35 pairs of
+#   eight seeds at R 2, 4 and 8). Each level's agreement is the mean over
+#   its pairs (every pair's rows in ladder-pairs.csv). The levels cost
+#   nothing beyond the runs: fresh runs of R 2, 4 and 8 with two seeds each
+#   would plan 28 runs a window and goal, eight seeds at R 2 plan 16, and
+#   give 4, 2 and 1 independent pairs.
 # - With SETTINGS (one setting per line, `label|[models] entries` separated
 #   by `;`), benches/seeds.sh runs each setting with seeds 1 and 2.
 #
@@ -19,7 +21,7 @@
 # R runs × MPPI iterations), and drawn.
 #
 #   benches/convergence.sh [CONDITION] [WORK]   (defaults: obstacle, target/convergence)
-# Environment: SEEDS, SETTINGS, MODELS, TARGETS and ADAPTER (as
+# Environment: SEEDS, SPLITS, SETTINGS, MODELS, TARGETS and ADAPTER (as
 # benches/seeds.sh takes them), BODYGEN (a binary to run instead of a build).
 # One run over a condition's 36 trials at the defaults takes 10-20 minutes
 # on 2 cores with lavapipe; a subset (TARGETS) is a quick probe. The seeds'
@@ -44,6 +46,10 @@ if [ -z "${SETTINGS:-}" ]; then
     echo "SEEDS=$seeds: give a power of two, at least 2" >&2
     exit 2
   fi
+  case "${SPLITS:-disjoint}" in
+    disjoint | all) ;;
+    *) echo "SPLITS=$SPLITS: give disjoint or all" >&2; exit 2 ;;
+  esac
   adapter=()
   if [ -n "${ADAPTER:-}" ]; then adapter=(--adapter "$ADAPTER"); fi
   "$bodygen" synth --experiment exp1 --out "$work/stimuli" >/dev/null
@@ -62,26 +68,55 @@ if [ -z "${SETTINGS:-}" ]; then
   iterations="$(get bodygen_iterations)"; iterations="${iterations:-2}"
   pairs="$work/ladder-pairs.csv"
   rm -f "$pairs"
+  declare -A pooled=()
+  # side SEED...: sets `folder` to the seed's folder, or to the pool of the
+  # seeds (pool-FIRST-LAST where they run on, else pool-S1_S2_…), made once a
+  # ladder. Not echoed: a subshell would forget which pools are made.
+  side() {
+    if [ "$#" -eq 1 ]; then folder="$work/seed$1"; return; fi
+    local name folders=() s
+    if [ $(( $# - 1 )) -eq $(( ${!#} - $1 )) ]; then name="pool-$1-${!#}"; else name="pool-$(IFS=_; echo "$*")"; fi
+    folder="$work/$name"
+    if [ -z "${pooled[$name]:-}" ]; then
+      for s in "$@"; do folders+=("$work/seed$s"); done
+      rm -rf "$folder"
+      "$bodygen" pool --out "$folder" "${folders[@]}" 2>/dev/null
+      pooled[$name]=1
+    fi
+  }
   group=1
   while [ "$group" -le $((seeds / 2)) ]; do
     runs=$((group * base))
     rollouts=$((samples * runs * iterations))
-    echo "== R $runs a side: $rollouts rollouts per window and goal, $((seeds / group / 2)) pair(s)"
-    side() { # side INDEX: the folder of seeds INDEX·group+1 … (INDEX+1)·group, pooled if more than one
-      local first=$(( $1 * group + 1 )) last=$(( ($1 + 1) * group ))
-      if [ "$group" -eq 1 ]; then echo "$work/seed$first"; return; fi
-      local dir="$work/pool-$first-$last" folders=()
-      for s in $(seq "$first" "$last"); do folders+=("$work/seed$s"); done
-      rm -rf "$dir"
-      "$bodygen" pool --out "$dir" "${folders[@]}" 2>/dev/null
-      echo "$dir"
-    }
-    for pair in $(seq 0 $((seeds / group / 2 - 1))); do
-      a="$(side $((2 * pair)))"
-      b="$(side $((2 * pair + 1)))"
+    # Disjoint groups of `group` seeds a side: by default consecutive ones
+    # (1…g against g+1…2g, and so on: independent pairs); with SPLITS=all
+    # every way to choose two disjoint groups, whose mean is the level's
+    # agreement with less of the luck of which seeds met.
+    mapfile -t splits < <(python3 - "$seeds" "$group" "${SPLITS:-disjoint}" <<'PY'
+import itertools, sys
+n, g, mode = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+if mode == "disjoint":
+    splits = [(range(2 * i * g + 1, (2 * i + 1) * g + 1), range((2 * i + 1) * g + 1, (2 * i + 2) * g + 1))
+              for i in range(n // g // 2)]
+else:  # all
+    groups = list(itertools.combinations(range(1, n + 1), g))
+    splits = [(a, b) for a, b in itertools.combinations(groups, 2) if not set(a) & set(b)]
+for a, b in splits:
+    print(" ".join(map(str, a)), "|", " ".join(map(str, b)))
+PY
+    )
+    if [ "${#splits[@]}" -eq 0 ]; then echo "no pairs of $group seeds a side" >&2; exit 1; fi
+    echo "== R $runs a side: $rollouts rollouts per window and goal, ${#splits[@]} pair(s)"
+    pair=0
+    for split in "${splits[@]}"; do
+      pair=$((pair + 1))
+      # shellcheck disable=SC2086 # the seeds are words
+      side ${split% |*}; a="$folder"
+      # shellcheck disable=SC2086
+      side ${split#*| }; b="$folder"
       "$bodygen" agreement "$a" "$b" --out "$work/agreement.csv" 2>/dev/null
       [ -f "$pairs" ] || echo "setting,rollouts_per_window_goal,pair,$(head -1 "$work/agreement.csv")" >"$pairs"
-      tail -n +2 "$work/agreement.csv" | grep bodygen | sed "s/^/R$runs,$rollouts,$((pair + 1)),/" >>"$pairs"
+      tail -n +2 "$work/agreement.csv" | grep bodygen | sed "s/^/R$runs,$rollouts,$pair,/" >>"$pairs"
     done
     group=$((group * 2))
   done
