@@ -9,10 +9,10 @@
 #   independent pools (R₀ the defaults' runs, 2); with SPLITS=all, every
 #   way to choose two disjoint groups of R/R₀ seeds (28, 210 and 35 pairs of
 #   eight seeds at R 2, 4 and 8). Each level's agreement is the mean over
-#   its pairs (every pair's rows in ladder-pairs.csv). The levels cost
-#   nothing beyond the runs: fresh runs of R 2, 4 and 8 with two seeds each
-#   would plan 28 runs a window and goal, eight seeds at R 2 plan 16, and
-#   give 4, 2 and 1 independent pairs.
+#   its pairs (every pair's rows in ladder-pairs.csv, named by their seeds:
+#   1+2 v 3+4). The levels cost nothing beyond the runs: fresh runs of R 2,
+#   4 and 8 with two seeds each would plan 28 runs a window and goal, eight
+#   seeds at R 2 plan 16, and give 4, 2 and 1 independent pairs.
 # - With SETTINGS (one setting per line, `label|[models] entries` separated
 #   by `;`), benches/seeds.sh runs each setting with seeds 1 and 2.
 #
@@ -107,9 +107,8 @@ PY
     )
     if [ "${#splits[@]}" -eq 0 ]; then echo "no pairs of $group seeds a side" >&2; exit 1; fi
     echo "== R $runs a side: $rollouts rollouts per window and goal, ${#splits[@]} pair(s)"
-    pair=0
     for split in "${splits[@]}"; do
-      pair=$((pair + 1))
+      pair="${split// /+}"; pair="${pair//+|+/ v }" # seeds 1 2 | 3 4 → 1+2 v 3+4
       # shellcheck disable=SC2086 # the seeds are words
       side ${split% |*}; a="$folder"
       # shellcheck disable=SC2086

@@ -1,0 +1,117 @@
+"""Seed agreement of BodyGen when each evidence row's planner runs are
+combined by another statistic than their mean (the paper's): is the draw
+that parts two seeds a few wild runs, which a robust statistic would set
+aside?
+
+From a benches/convergence.sh ladder of eight seeds at R 2, every group of
+G seeds is combined: per evidence row (trial, window, goal) its 2·G runs'
+DTW distances, recovered from each seed's mean and sd (two runs lie at
+mean ± sd/√2), give one value by STATISTIC. That value is written as the
+mean of two of the group's seeds' folders (sd 0), and `bodygen pool` of
+the two computes the posteriors from it as BodyGen does. Then every two
+disjoint groups are compared: the mean share of trials with the same most
+probable target and r(ln P), per condition and stop, as one CSV row each.
+STATISTIC `mean` gives the ladder's own figures (a check).
+
+    python3 benches/run_statistic.py LADDER STATISTIC G OUT [--bodygen BIN]
+        STATISTIC: mean, median, trimmed (without the largest and the
+        smallest run) or drop-largest; G: seeds a side (2-4)
+"""
+
+import argparse
+import copy
+import itertools
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from agreement_projection import agreement, log_posteriors  # noqa: E402
+
+SEEDS = range(1, 9)
+STATISTICS = {
+    "mean": np.mean,
+    "median": np.median,
+    "trimmed": lambda v: np.sort(v)[1:-1].mean(),
+    "drop-largest": lambda v: np.sort(v)[:-1].mean(),
+}
+
+
+def trials(ladder, seed):
+    folder = f"{ladder}/seed{seed}/trials"
+    if not os.path.isdir(folder):
+        sys.exit(f"{folder}: missing (benches/convergence.sh with SEEDS=8 makes it)")
+    return {f: json.load(open(f"{folder}/{f}")) for f in sorted(os.listdir(folder))}
+
+
+def runs_of(row):
+    """The two runs' distances of a seed's evidence row."""
+    half = row["sd"] / np.sqrt(2)
+    return [row["mean"] - half, row["mean"] + half]
+
+
+def combined(ladder, data, group, statistic, out, bodygen):
+    """The pooled folder of `group` with each row the statistic of its runs."""
+    name = f"{out}/{statistic}-" + "_".join(map(str, group))
+    if os.path.exists(f"{name}/posteriors.csv"):
+        return name
+    combine = STATISTICS[statistic]
+    halves = []
+    for k, seed in enumerate(group[:2]):
+        half = f"{name}.part{k}"
+        shutil.rmtree(half, ignore_errors=True)
+        os.makedirs(f"{half}/trials")
+        shutil.copy(f"{ladder}/seed{seed}/run.json", half)
+        for f, trial in data[seed].items():
+            trial = copy.deepcopy(trial)
+            for i, row in enumerate(trial["evidence"]):
+                runs = []
+                for g in group:
+                    other = data[g][f]["evidence"][i]
+                    if (other["q"], other["start"], other["frames"], other["goal"]) != (row["q"], row["start"], row["frames"], row["goal"]):
+                        sys.exit(f"{f}: evidence row {i + 1} differs between seeds {seed} and {g}")
+                    runs += runs_of(other)
+                row["mean"], row["sd"] = float(combine(np.array(runs))), 0.0
+            json.dump(trial, open(f"{half}/trials/{f}", "w"))
+        halves.append(half)
+    shutil.rmtree(name, ignore_errors=True)
+    subprocess.run([bodygen, "pool", "--out", name] + halves, check=True, capture_output=True)
+    for half in halves:
+        shutil.rmtree(half)
+    return name
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("ladder")
+    parser.add_argument("statistic", choices=sorted(STATISTICS))
+    parser.add_argument("seeds_a_side", type=int, choices=[2, 3, 4])
+    parser.add_argument("out")
+    parser.add_argument("--bodygen", help="the binary (default: LADDER/bodygen)")
+    parser.add_argument("--model", default="bodygen-q10")
+    args = parser.parse_args()
+    bodygen = args.bodygen or f"{args.ladder}/bodygen"
+    os.makedirs(args.out, exist_ok=True)
+    data = {s: trials(args.ladder, s) for s in SEEDS}
+    groups = list(itertools.combinations(SEEDS, args.seeds_a_side))
+    post = {g: log_posteriors(combined(args.ladder, data, g, args.statistic, args.out, bodygen), args.model) for g in groups}
+    splits = [(a, b) for a, b in itertools.combinations(groups, 2) if not set(a) & set(b)]
+    print("statistic,runs_a_side,environment,stop,pairs,same_argmax,same_argmax_min,same_argmax_max,log_posterior_r")
+    for key in sorted(post[groups[0]]):
+        cells = []
+        for a, b in splits:
+            names = sorted(post[a][key])
+            la = np.array([post[a][key][t] for t in names])
+            lb = np.array([post[b][key][t] for t in names])
+            cells.append(agreement(la, lb))
+        same = np.array([c[0] for c in cells])
+        r = np.array([c[1] for c in cells])
+        print(f"{args.statistic},{2 * args.seeds_a_side},{key[0]},{key[1]},{len(cells)},{same.mean():.4f},{same.min():.3f},{same.max():.3f},{r.mean():.4f}")
+
+
+if __name__ == "__main__":
+    main()
