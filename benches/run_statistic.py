@@ -3,8 +3,8 @@ combined by another statistic than their mean (the paper's): is the draw
 that parts two seeds a few wild runs, which a robust statistic would set
 aside?
 
-From a benches/convergence.sh ladder of eight seeds at R 2, every group of
-G seeds is combined: per evidence row (trial, window, goal) its 2·G runs'
+From a benches/convergence.sh ladder of seeds at R 2 (its folders
+seed1, seed2, …), every group of G seeds is combined: per evidence row (trial, window, goal) its 2·G runs'
 DTW distances, recovered from each seed's mean and sd (two runs lie at
 mean ± sd/√2), give one value by STATISTIC. That value is written as the
 mean of two of the group's seeds' folders (sd 0), and `bodygen pool` of
@@ -15,7 +15,8 @@ STATISTIC `mean` gives the ladder's own figures (a check).
 
     python3 benches/run_statistic.py LADDER STATISTIC G OUT [--bodygen BIN]
         STATISTIC: mean, median, trimmed (without the largest and the
-        smallest run) or drop-largest; G: seeds a side (2-4)
+        smallest run) or drop-largest; G: seeds a side, at most half the
+        ladder's (1 with `mean` only: the seeds' own folders)
 """
 
 import argparse
@@ -32,7 +33,6 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from agreement_projection import agreement, log_posteriors  # noqa: E402
 
-SEEDS = range(1, 9)
 STATISTICS = {
     "mean": np.mean,
     "median": np.median,
@@ -44,7 +44,7 @@ STATISTICS = {
 def trials(ladder, seed):
     folder = f"{ladder}/seed{seed}/trials"
     if not os.path.isdir(folder):
-        sys.exit(f"{folder}: missing (benches/convergence.sh with SEEDS=8 makes it)")
+        sys.exit(f"{folder}: missing (benches/convergence.sh makes it)")
     return {f: json.load(open(f"{folder}/{f}")) for f in sorted(os.listdir(folder))}
 
 
@@ -56,6 +56,8 @@ def runs_of(row):
 
 def combined(ladder, data, group, statistic, out, bodygen):
     """The pooled folder of `group` with each row the statistic of its runs."""
+    if len(group) == 1:
+        return f"{ladder}/seed{group[0]}"
     name = f"{out}/{statistic}-" + "_".join(map(str, group))
     if os.path.exists(f"{name}/posteriors.csv"):
         return name
@@ -89,15 +91,19 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("ladder")
     parser.add_argument("statistic", choices=sorted(STATISTICS))
-    parser.add_argument("seeds_a_side", type=int, choices=[2, 3, 4])
+    parser.add_argument("seeds_a_side", type=int)
     parser.add_argument("out")
     parser.add_argument("--bodygen", help="the binary (default: LADDER/bodygen)")
     parser.add_argument("--model", default="bodygen-q10")
     args = parser.parse_args()
     bodygen = args.bodygen or f"{args.ladder}/bodygen"
     os.makedirs(args.out, exist_ok=True)
-    data = {s: trials(args.ladder, s) for s in SEEDS}
-    groups = list(itertools.combinations(SEEDS, args.seeds_a_side))
+    seeds = sorted(int(d[4:]) for d in os.listdir(args.ladder) if d.startswith("seed") and d[4:].isdigit())
+    g = args.seeds_a_side
+    if not 1 <= g <= len(seeds) // 2 or (g == 1 and args.statistic != "mean"):
+        sys.exit(f"{g} seeds a side: give 1 (with mean) to {len(seeds) // 2}, half of the {len(seeds)} seeds in {args.ladder}")
+    data = {s: trials(args.ladder, s) for s in seeds}
+    groups = list(itertools.combinations(seeds, g))
     post = {g: log_posteriors(combined(args.ladder, data, g, args.statistic, args.out, bodygen), args.model) for g in groups}
     splits = [(a, b) for a, b in itertools.combinations(groups, 2) if not set(a) & set(b)]
     print("statistic,runs_a_side,environment,stop,pairs,same_argmax,same_argmax_min,same_argmax_max,log_posterior_r")
