@@ -3,10 +3,10 @@ combined by another statistic than their mean (the paper's): is the draw
 that parts two seeds a few wild runs, which a robust statistic would set
 aside?
 
-From a benches/convergence.sh ladder of seeds at R 2 (its folders
-seed1, seed2, …), every group of G seeds is combined: per evidence row (trial, window, goal) its 2·G runs'
-DTW distances, recovered from each seed's mean and sd (two runs lie at
-mean ± sd/√2), give one value by STATISTIC. That value is written as the
+From a benches/convergence.sh ladder of seeds at R 2 (its folders seed1,
+seed2, …), every group of G seeds is combined: per evidence row (trial,
+window, goal) its 2·G runs' DTW distances, recovered from each seed's mean
+and sd (two runs lie at mean ± sd/√2), give one value by STATISTIC. That value is written as the
 mean of two of the group's seeds' folders (sd 0), and `bodygen pool` of
 the two computes the posteriors from it as BodyGen does. Then every two
 disjoint groups are compared: the mean share of trials with the same most
