@@ -11,7 +11,11 @@ mean of two of the group's seeds' folders (sd 0), and `bodygen pool` of
 the two computes the posteriors from it as BodyGen does. Then every two
 disjoint groups are compared: the mean share of trials with the same most
 probable target and r(ln P), per condition and stop, as one CSV row each.
-STATISTIC `mean` gives the ladder's own figures (a check).
+STATISTIC `mean` gives the ladder's own figures (a check). Also written:
+OUT/flips-STATISTIC-G.csv, per condition, stop and trial that the pairs
+do not all agree on, the share of the pairs that name different targets,
+and the top two targets of all the seeds combined with their posterior
+probabilities (where two seeds part: a near tie, or one seed's draw).
 
     python3 benches/run_statistic.py LADDER STATISTIC G OUT [--bodygen BIN]
         STATISTIC: mean, median, trimmed (without the largest and the
@@ -21,6 +25,7 @@ STATISTIC `mean` gives the ladder's own figures (a check).
 
 import argparse
 import copy
+import csv
 import itertools
 import json
 import os
@@ -87,6 +92,17 @@ def combined(ladder, data, group, statistic, out, bodygen):
     return name
 
 
+def shown_targets(folder, model):
+    """(environment, stop, trial) -> its shown targets' ids in the order of
+    `log_posteriors`' arrays (ascending)."""
+    ids = {}
+    with open(f"{folder}/posteriors.csv") as f:
+        for r in csv.DictReader(f):
+            if r["model"] == model:
+                ids.setdefault((r["environment"], float(r["stop"]), r["trial"]), set()).add(int(r["shown_target"]))
+    return {k: sorted(v) for k, v in ids.items()}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("ladder")
@@ -106,17 +122,30 @@ def main():
     groups = list(itertools.combinations(seeds, g))
     post = {g: log_posteriors(combined(args.ladder, data, g, args.statistic, args.out, bodygen), args.model) for g in groups}
     splits = [(a, b) for a, b in itertools.combinations(groups, 2) if not set(a) & set(b)]
-    print("statistic,runs_a_side,environment,stop,pairs,same_argmax,same_argmax_min,same_argmax_max,log_posterior_r")
-    for key in sorted(post[groups[0]]):
-        cells = []
-        for a, b in splits:
-            names = sorted(post[a][key])
-            la = np.array([post[a][key][t] for t in names])
-            lb = np.array([post[b][key][t] for t in names])
-            cells.append(agreement(la, lb))
-        same = np.array([c[0] for c in cells])
-        r = np.array([c[1] for c in cells])
-        print(f"{args.statistic},{2 * args.seeds_a_side},{key[0]},{key[1]},{len(cells)},{same.mean():.4f},{same.min():.3f},{same.max():.3f},{r.mean():.4f}")
+    all_seeds = combined(args.ladder, data, tuple(seeds), args.statistic, args.out, bodygen)
+    everyone, ids = log_posteriors(all_seeds, args.model), shown_targets(all_seeds, args.model)
+    flips_csv = f"{args.out}/flips-{args.statistic}-{g}.csv"
+    with open(flips_csv, "w") as flips:
+        flips.write("environment,stop,trial,differ_share,first,second,p_first,p_second\n")
+        print("statistic,runs_a_side,environment,stop,pairs,same_argmax,same_argmax_min,same_argmax_max,log_posterior_r")
+        for key in sorted(post[groups[0]]):
+            names = sorted(post[groups[0]][key])
+            cells, differ = [], np.zeros(len(names))
+            for a, b in splits:
+                la = np.array([post[a][key][t] for t in names])
+                lb = np.array([post[b][key][t] for t in names])
+                cells.append(agreement(la, lb))
+                differ += la.argmax(axis=-1) != lb.argmax(axis=-1)
+            same = np.array([c[0] for c in cells])
+            r = np.array([c[1] for c in cells])
+            print(f"{args.statistic},{2 * g},{key[0]},{key[1]},{len(cells)},{same.mean():.4f},{same.min():.3f},{same.max():.3f},{r.mean():.4f}")
+            for t, n in zip(names, differ):
+                if n:
+                    p = np.exp(everyone[key][t])
+                    first, second = np.argsort(-p)[:2]
+                    target = ids[key + (t,)]
+                    flips.write(f"{key[0]},{key[1]},{t},{n / len(splits):.3f},{target[first]},{target[second]},{p[first]:.3f},{p[second]:.3f}\n")
+    print(f"trials the pairs part on: {flips_csv}", file=sys.stderr)
 
 
 if __name__ == "__main__":
