@@ -47,7 +47,10 @@ if [ -z "${SETTINGS:-}" ]; then
     exit 2
   fi
   case "${SPLITS:-disjoint}" in
-    disjoint | all) ;;
+    disjoint) ;;
+    all)
+      # Sixteen seeds would pool 12 870 groups of eight.
+      if [ "$seeds" -gt 8 ]; then echo "SPLITS=all: at most 8 seeds (SEEDS=$seeds)" >&2; exit 2; fi ;;
     *) echo "SPLITS=$SPLITS: give disjoint or all" >&2; exit 2 ;;
   esac
   adapter=()
