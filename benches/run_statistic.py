@@ -6,9 +6,10 @@ aside?
 From a benches/convergence.sh ladder of seeds at R 2 (its folders seed1,
 seed2, …), every group of G seeds is combined: per evidence row (trial,
 window, goal) its 2·G runs' DTW distances, recovered from each seed's mean
-and sd (two runs lie at mean ± sd/√2), give one value by STATISTIC. That value is written as the
-mean of two of the group's seeds' folders (sd 0), and `bodygen pool` of
-the two computes the posteriors from it as BodyGen does. Then every two
+and sd (two runs lie at mean ± sd/√2), give one value by STATISTIC. That
+value is written as the mean of two of the group's seeds' folders (sd 0),
+and `bodygen pool` of the two computes the posteriors from it as BodyGen
+does. Then every two
 disjoint groups are compared: the mean share of trials with the same most
 probable target and r(ln P), per condition and stop, as one CSV row each.
 STATISTIC `mean` gives the ladder's own figures (a check). Also written:
@@ -120,7 +121,7 @@ def main():
         sys.exit(f"{g} seeds a side: give 1 (with mean) to {len(seeds) // 2}, half of the {len(seeds)} seeds in {args.ladder}")
     data = {s: trials(args.ladder, s) for s in seeds}
     groups = list(itertools.combinations(seeds, g))
-    post = {g: log_posteriors(combined(args.ladder, data, g, args.statistic, args.out, bodygen), args.model) for g in groups}
+    post = {group: log_posteriors(combined(args.ladder, data, group, args.statistic, args.out, bodygen), args.model) for group in groups}
     splits = [(a, b) for a, b in itertools.combinations(groups, 2) if not set(a) & set(b)]
     all_seeds = combined(args.ladder, data, tuple(seeds), args.statistic, args.out, bodygen)
     everyone, ids = log_posteriors(all_seeds, args.model), shown_targets(all_seeds, args.model)
@@ -130,14 +131,14 @@ def main():
         print("statistic,runs_a_side,environment,stop,pairs,same_argmax,same_argmax_min,same_argmax_max,log_posterior_r")
         for key in sorted(post[groups[0]]):
             names = sorted(post[groups[0]][key])
-            cells, differ = [], np.zeros(len(names))
+            cells = []
             for a, b in splits:
                 la = np.array([post[a][key][t] for t in names])
                 lb = np.array([post[b][key][t] for t in names])
-                cells.append(agreement(la, lb))
-                differ += la.argmax(axis=-1) != lb.argmax(axis=-1)
+                cells.append((*agreement(la, lb), la.argmax(axis=-1) != lb.argmax(axis=-1)))
             same = np.array([c[0] for c in cells])
             r = np.array([c[1] for c in cells])
+            differ = np.sum([c[2] for c in cells], axis=0)
             print(f"{args.statistic},{2 * g},{key[0]},{key[1]},{len(cells)},{same.mean():.4f},{same.min():.3f},{same.max():.3f},{r.mean():.4f}")
             for t, n in zip(names, differ):
                 if n:
