@@ -1,6 +1,6 @@
 //! Local polynomial smoothing of IK's trajectories (Savitzky–Golay's least
 //! squares, on a window that may be cut short): a frame's value and slope
-//! from a quadratic through the frames around it. Keypoint noise is
+//! from a quadratic (or a line) through the frames around it. Keypoint noise is
 //! independent from frame to frame, so a quadratic through nine frames
 //! halves it, while a reach's wrist, whose acceleration changes slowly
 //! (minimum jerk), bends from it by under a millimetre.
@@ -29,9 +29,22 @@ impl LocalFit {
     /// fewer than 3 frames) through frames `lo..=hi` of `times` (s),
     /// evaluated at frame `at`, which need not be among them.
     pub fn quadratic(times: &[f64], lo: usize, hi: usize, at: usize) -> LocalFit {
+        Self::polynomial(times, lo, hi, at, 2)
+    }
+
+    /// The least-squares line through frames `lo..=hi` (a constant through
+    /// one frame), at frame `at`: its slope is Savitzky–Golay's first
+    /// derivative.
+    pub fn line(times: &[f64], lo: usize, hi: usize, at: usize) -> LocalFit {
+        Self::polynomial(times, lo, hi, at, 1)
+    }
+
+    /// The least-squares polynomial of degree `degree` or, where there are
+    /// no more frames than that, one degree under the frames.
+    fn polynomial(times: &[f64], lo: usize, hi: usize, at: usize, degree: usize) -> LocalFit {
         debug_assert!(lo <= hi && hi < times.len());
         let n = hi - lo + 1;
-        let degree = (n - 1).min(2);
+        let degree = (n - 1).min(degree);
         // Time about the frame estimated, in units of the window's span
         // (well conditioned whatever the frame rate).
         let span = (times[hi] - times[lo]).max(1e-9);

@@ -13,6 +13,7 @@ pub mod markers;
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
+use self::local_fit::LocalFit;
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::model::Model;
@@ -380,22 +381,8 @@ pub fn smoothed_velocities(times: &[f64], q: &[Vec<f64>]) -> Vec<Vec<f64>> {
 /// [`smoothed_velocities`]), from `times` and `q` of at least frames
 /// `i − 2 ..= min(i + 2, n − 1)`: a stream can compute it two frames later.
 pub fn smoothed_velocity(times: &[f64], q: &[Vec<f64>], i: usize, n: usize) -> Vec<f64> {
-    let nv = q.first().map_or(0, Vec::len);
-    let lo = i.saturating_sub(2);
-    let hi = (i + 2).min(n - 1);
-    if hi == lo {
-        return vec![0.0; nv];
-    }
-    let idx: Vec<usize> = (lo..=hi).collect();
-    let tm = idx.iter().map(|&k| times[k]).sum::<f64>() / idx.len() as f64;
-    let den: f64 = idx.iter().map(|&k| (times[k] - tm).powi(2)).sum();
-    (0..nv)
-        .map(|j| {
-            let qm = idx.iter().map(|&k| q[k][j]).sum::<f64>() / idx.len() as f64;
-            idx.iter()
-                .map(|&k| (times[k] - tm) * (q[k][j] - qm))
-                .sum::<f64>()
-                / den
-        })
-        .collect()
+    let (lo, hi) = (i.saturating_sub(2), (i + 2).min(n - 1));
+    LocalFit::line(times, lo, hi, i)
+        .state_of(|k| q[k].as_slice())
+        .1
 }
