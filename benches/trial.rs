@@ -73,7 +73,7 @@ fn trial(c: &mut Criterion) {
     let wrist_alone = BodyPoints::new(&scene.model, &[]).expect("no body points");
     let windows: Vec<Window> = window_starts(q, last)
         .into_iter()
-        .map(|t| Window::of_fit(&fit, t, q, q, &wrist_alone))
+        .map(|t| Window::of_fit(&fit, t, q, q, &wrist_alone, config.smoothing))
         .collect();
     let (states, targets) = window_pairs(
         &windows.iter().collect::<Vec<_>>(),

@@ -900,6 +900,7 @@ fn a_reach_under_way_goes_on_from_its_onset() {
         6,
         6,
         &BodyPoints::new(&scene.model, &[]).expect("points"),
+        0,
     );
     let config = PlanConfig {
         samples: 32,

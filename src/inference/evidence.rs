@@ -9,8 +9,8 @@ use super::onset::{ObservedOnset, OnsetDetector};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
-use crate::ik::IkFit;
 use crate::ik::local_fit::{LocalFit, smoothed_until};
+use crate::ik::{IkFit, smoothed_velocity};
 use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, ValueChoice, Wrist};
 
 /// How a planned path is laid against an observed window's frames.
@@ -136,7 +136,7 @@ pub struct BodyGenConfig {
     /// together: where the points go as observed, the wrist's distance.
     pub body_points: Vec<BodyPoint>,
     /// Frames either side of each observed frame that a local quadratic
-    /// through them smooths it with ([`Window::smoothed`]; 0: none). The
+    /// through them smooths it with ([`Window::read`]; 0: none). The
     /// heuristics fit lines and parabolas through several samples; DTW
     /// compares every frame as it is, and each IK wrist carries keypoint
     /// noise of about a centimetre against a few centimetres of early travel.
@@ -254,6 +254,48 @@ impl<'a> FitFrames<'a> {
 
     fn held(&self, f: usize) -> usize {
         f - self.first
+    }
+
+    /// The state at frame `f` (positions then velocities) and wrist `wrist`
+    /// there, m, reading no frame after `f + 2`. Where `half_width` is 0:
+    /// the frame's positions and wrist, with IK's ±2-frame velocities
+    /// ([`smoothed_velocity`]). Otherwise the local quadratic through frames
+    /// `f − half_width ..= f + 2`: positions and the wrist its value,
+    /// velocities its slope (the two frames after `f` are what the
+    /// unsmoothed velocity reads too).
+    fn state_at(&self, f: usize, wrist: usize, half_width: usize) -> (Vec<f32>, DVec3) {
+        let (q, v, at) = if half_width == 0 {
+            let k = self.held(f);
+            let v = smoothed_velocity(self.times, self.qpos, k, self.times.len());
+            (self.qpos[k].clone(), v, self.wrists[k][wrist])
+        } else {
+            let fit = self.local_fit(f.saturating_sub(half_width), f + 2, f);
+            let (q, v) = fit.state_of(|g| self.qpos[self.held(g)].as_slice());
+            (q, v, fit.value_of(|g| self.wrists[self.held(g)][wrist]))
+        };
+        (q.iter().chain(&v).map(|&x| x as f32).collect(), at)
+    }
+
+    /// Wrist `wrist` at frames `first..=last`, m, each through the local
+    /// quadratic of the frames within `half_width` of it up to `last` (as
+    /// held where `half_width` is 0).
+    fn wrist_path(
+        &self,
+        first: usize,
+        last: usize,
+        wrist: usize,
+        half_width: usize,
+    ) -> Vec<[f64; 3]> {
+        smoothed_until(
+            self.times,
+            self.held(first),
+            self.held(last),
+            half_width,
+            |k| self.wrists[k][wrist],
+        )
+        .iter()
+        .map(|p| p.to_array())
+        .collect()
     }
 }
 
@@ -398,77 +440,81 @@ pub struct Window {
 
 impl Window {
     /// Window `start` of length `q` of a fitted recording, with its first
-    /// `frames` (≤ `q`) frames: the active wrist is the one farthest from its
-    /// first-frame position by the last of them ([`active_wrist`]), and
-    /// nothing after it is read. `body` reads the body points compared
-    /// beside the wrist off IK's poses.
-    pub fn of_fit(fit: &IkFit, start: usize, q: usize, frames: usize, body: &BodyPoints) -> Window {
-        debug_assert!(frames >= 1 && frames <= q);
+    /// `frames` (≤ `q`) frames, read through the local quadratic of
+    /// `half_width` frames ([`Window::read`]): the active wrist is the one
+    /// farthest from its first-frame position by the last of them
+    /// ([`active_wrist`]), and nothing after it is read but the two frames
+    /// after `start − 1` that its start velocity reads.
+    pub fn of_fit(
+        fit: &IkFit,
+        start: usize,
+        q: usize,
+        frames: usize,
+        body: &BodyPoints,
+        half_width: usize,
+    ) -> Window {
         let wrist = active_wrist(&fit.wrists[..start + frames]);
-        let poses: Vec<Vec<f64>> = (start - 1..start + frames)
-            .map(|f| body.of_pose(&fit.qpos[f], wrist))
+        let onset =
+            OnsetDetector::over((0..start + frames).map(|f| (fit.times[f], fit.wrists[f][wrist])))
+                .at(fit.times[start - 1]);
+        Window::read(
+            &FitFrames::of_fit(fit),
+            start,
+            q,
+            frames,
+            wrist,
+            onset,
+            body,
+            half_width,
+        )
+    }
+
+    /// Window `start` of length `q` of the frames `held`, with its first
+    /// `frames` (≤ `q`) frames, of the active wrist `wrist` whose reach
+    /// stood at `onset` by frame `start − 1`; each frame read through a
+    /// local quadratic ([`LocalFit`]) of `half_width` frames either side of
+    /// it (as held where 0), reading no frame after the window's last:
+    /// - each observed wrist, from the frames within `half_width` of it up
+    ///   to that last frame (one-sided at the window's end);
+    /// - the start state and `from` at frame `start − 1`, from the frames
+    ///   `start − 1 − half_width ..= start + 1` ([`FitFrames`]' start state;
+    ///   the two after it are what the unsmoothed start velocity reads too).
+    ///
+    /// Where a window open at a stop shares its plan with a longer part of
+    /// the same window, the start state is the same for both. The body
+    /// points beside the wrist are read off IK's poses as they are.
+    #[allow(clippy::too_many_arguments)]
+    pub fn read(
+        held: &FitFrames,
+        start: usize,
+        q: usize,
+        frames: usize,
+        wrist: usize,
+        onset: ObservedOnset,
+        body: &BodyPoints,
+        half_width: usize,
+    ) -> Window {
+        debug_assert!(frames >= 1 && frames <= q);
+        let before = start - 1;
+        let (state, from) = held.state_at(before, wrist, half_width);
+        let poses: Vec<Vec<f64>> = (before..start + frames)
+            .map(|f| body.of_pose(&held.qpos[held.held(f)], wrist))
             .collect();
+        let t0 = held.times[held.held(before)];
         Window {
             q,
             start,
-            state: fit.qpos[start - 1]
-                .iter()
-                .chain(&fit.qvel[start - 1])
-                .map(|&x| x as f32)
-                .collect(),
+            state,
             wrist,
-            from: fit.wrists[start - 1][wrist],
-            onset: OnsetDetector::over(
-                (0..start + frames).map(|f| (fit.times[f], fit.wrists[f][wrist])),
-            )
-            .at(fit.times[start - 1]),
-            observed: (start..start + frames)
-                .map(|f| fit.wrists[f][wrist].to_array())
-                .collect(),
+            from,
+            onset,
+            observed: held.wrist_path(start, start + frames - 1, wrist, half_width),
             at: (start..start + frames)
-                .map(|f| fit.times[f] - fit.times[start - 1])
+                .map(|f| held.times[held.held(f)] - t0)
                 .collect(),
             points: body.points().to_vec(),
             body: by_point(&poses, body.points().len()),
         }
-    }
-
-    /// This window read through a local quadratic ([`LocalFit`]) of
-    /// `half_width` frames either side of each frame (unchanged where 0),
-    /// reading no frame after the window's last held one, as nothing else
-    /// of the window does:
-    /// - each observed wrist, from the frames within `half_width` of it up
-    ///   to that last frame (one-sided at the window's end);
-    /// - the start state and `from` at frame `start − 1`, from the frames
-    ///   `start − 1 − half_width ..= start + 1` (the two after it are what
-    ///   the unsmoothed start velocity reads too): positions and the wrist
-    ///   the quadratic's value, velocities its slope.
-    ///
-    /// Where a window open at a stop shares its plan with a longer part of
-    /// the same window, the start state is the same for both. The body
-    /// points beside the wrist are left as IK posed them.
-    pub fn smoothed(mut self, frames: &FitFrames, half_width: usize) -> Window {
-        if half_width == 0 {
-            return self;
-        }
-        let wrist = self.wrist;
-        let before = self.start - 1;
-        let at_start = frames.local_fit(before.saturating_sub(half_width), self.start + 1, before);
-        let (q, v) = at_start.state_of(|f| frames.qpos[frames.held(f)].as_slice());
-        self.state = q.iter().chain(&v).map(|&x| x as f32).collect();
-        self.from = at_start.value_of(|f| frames.wrists[frames.held(f)][wrist]);
-        let last = self.start + self.frames() - 1;
-        self.observed = smoothed_until(
-            frames.times,
-            frames.held(self.start),
-            frames.held(last),
-            half_width,
-            |k| frames.wrists[k][wrist],
-        )
-        .iter()
-        .map(|p| p.to_array())
-        .collect();
-        self
     }
 
     /// Frames it holds (`q` for a whole window).
@@ -732,7 +778,6 @@ pub fn evidence(
     let control_dt = control_dt(planner, &config.plan);
     let runs = config.runs as usize;
     let body = BodyPoints::new(planner.model(), &config.body_points)?;
-    let held = FitFrames::of_fit(fit);
     let mut rows = Vec::new();
     for &q in &config.q {
         let whole = window_starts(q, last_frame);
@@ -759,9 +804,7 @@ pub fn evidence(
         planned.sort_unstable();
         let windows: Vec<Window> = planned
             .iter()
-            .map(|&(t, frames)| {
-                Window::of_fit(fit, t, q, frames, &body).smoothed(&held, config.smoothing)
-            })
+            .map(|&(t, frames)| Window::of_fit(fit, t, q, frames, &body, config.smoothing))
             .collect();
         let per_window = goals.len() * runs;
         let plan_config =
@@ -810,7 +853,7 @@ pub fn evidence(
                 rows.extend(w.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
             for &(_, m) in open.iter().filter(|&&(start, _)| start == t) {
-                let part = Window::of_fit(fit, t, q, m, &body).smoothed(&held, config.smoothing);
+                let part = Window::of_fit(fit, t, q, m, &body, config.smoothing);
                 rows.extend(part.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
         }
@@ -999,21 +1042,23 @@ mod tests {
         }
     }
 
-    /// Window `start` of `frames` frames read from `held` with `half_width`.
-    fn smoothed_window(held: &FitFrames, start: usize, frames: usize, half_width: usize) -> Window {
-        Window {
-            q: 10,
-            start,
-            state: vec![0.0; 4],
-            wrist: 1,
-            from: DVec3::ZERO,
-            onset: at_rest(),
-            observed: vec![[0.0; 3]; frames],
-            at: (1..=frames).map(|k| k as f64 / 30.0).collect(),
-            points: Vec::new(),
-            body: Vec::new(),
+    /// What window `start` of `frames` frames reads from `held` with
+    /// `half_width` of the right wrist: its start state, the wrist there and
+    /// its observed path.
+    #[derive(Debug, PartialEq)]
+    struct Read {
+        state: Vec<f32>,
+        from: DVec3,
+        observed: Vec<[f64; 3]>,
+    }
+
+    fn read_window(held: &FitFrames, start: usize, frames: usize, half_width: usize) -> Read {
+        let (state, from) = held.state_at(start - 1, 1, half_width);
+        Read {
+            state,
+            from,
+            observed: held.wrist_path(start, start + frames - 1, 1, half_width),
         }
-        .smoothed(held, half_width)
     }
 
     /// Smoothed, a window reads a quadratic path as it is, reads no frame
@@ -1033,7 +1078,7 @@ mod tests {
             qpos: &qpos,
             wrists,
         };
-        let w = smoothed_window(&held(&exact), 11, 10, 4);
+        let w = read_window(&held(&exact), 11, 10, 4);
         for (k, o) in w.observed.iter().enumerate() {
             let truth = path(times[11 + k]);
             assert!(
@@ -1055,7 +1100,7 @@ mod tests {
         };
         let reach: Vec<[DVec3; 2]> = times.iter().map(|&t| [DVec3::ZERO, jerk_free(t)]).collect();
         for start in (1..n - 10).step_by(3) {
-            let w = smoothed_window(&held(&reach), start, 10, 4);
+            let w = read_window(&held(&reach), start, 10, 4);
             for (k, o) in w.observed.iter().enumerate() {
                 let off = (DVec3::from_array(*o) - jerk_free(times[start + k])).length();
                 assert!(off < 1e-3, "window {start}, frame {k}: {off} m");
@@ -1075,7 +1120,7 @@ mod tests {
             .map(|&[l, r]| [l, r + DVec3::new(noise(), noise(), noise())])
             .collect();
         let (start, frames) = (21, 8);
-        let w = smoothed_window(&held(&noisy), start, frames, 4);
+        let w = read_window(&held(&noisy), start, frames, 4);
         // Frames after the window's last, beyond `start + 1`, are not read.
         let mut later = noisy.clone();
         for x in &mut later[start + frames..] {
@@ -1089,7 +1134,7 @@ mod tests {
             qpos: &later_q,
             ..held(&later)
         };
-        assert_eq!(smoothed_window(&read_later, start, frames, 4), w);
+        assert_eq!(read_window(&read_later, start, frames, 4), w);
         // The start state reads frame `start + 1`.
         let mut next_q = qpos.clone();
         next_q[start + 1][0] += 1.0;
@@ -1097,11 +1142,11 @@ mod tests {
             qpos: &next_q,
             ..held(&noisy)
         };
-        assert_ne!(smoothed_window(&read_next, start, frames, 4).state, w.state);
+        assert_ne!(read_window(&read_next, start, frames, 4).state, w.state);
         let mut last = noisy.clone();
         last[start + frames - 1][1].x += 0.5;
         assert_ne!(
-            smoothed_window(&held(&last), start, frames, 4).observed,
+            read_window(&held(&last), start, frames, 4).observed,
             w.observed
         );
         // A stream's frames from number 9 on read as the whole fit's.
@@ -1111,14 +1156,24 @@ mod tests {
             qpos: &qpos[9..],
             wrists: &noisy[9..],
         };
-        assert_eq!(smoothed_window(&kept, start, frames, 4), w);
-        // No smoothing: the window as it was built.
-        assert_eq!(
-            smoothed_window(&held(&noisy), start, frames, 0).observed,
-            vec![[0.0; 3]; frames]
-        );
+        assert_eq!(read_window(&kept, start, frames, 4), w);
+        // No smoothing: the frames as held, and IK's ±2-frame velocity.
+        let raw = read_window(&held(&noisy), start, frames, 0);
+        let held_path: Vec<[f64; 3]> = noisy[start..start + frames]
+            .iter()
+            .map(|w| w[1].to_array())
+            .collect();
+        assert_eq!(raw.observed, held_path);
+        assert_eq!(raw.from, noisy[start - 1][1]);
+        let velocity = smoothed_velocity(&times, &qpos, start - 1, n);
+        let state: Vec<f32> = qpos[start - 1]
+            .iter()
+            .chain(&velocity)
+            .map(|&x| x as f32)
+            .collect();
+        assert_eq!(raw.state, state);
         // Over a long window, less noise than the frames had.
-        let w = smoothed_window(&held(&noisy), 11, 40, 4);
+        let w = read_window(&held(&noisy), 11, 40, 4);
         let error = |f: &dyn Fn(usize) -> DVec3| -> f64 {
             ((0..40)
                 .map(|k| (f(k) - path(times[11 + k])).length_squared())

@@ -20,7 +20,7 @@
 //! window fits before `last_frame`) and is planned from frame `t−1`'s state
 //! (IK positions and smoothed velocities; by default each frame and the
 //! start state smoothed by a local quadratic that reads nothing after the
-//! window, [`Window::smoothed`]). The planner runs in controls of
+//! window, [`Window::read`]). The planner runs in controls of
 //! `timestep × control_skip` (20 ms by default), so it executes enough
 //! controls to cover the window and its path is interpolated linearly at the
 //! window's frame times before DTW. The wrist compared is the active one

@@ -12,7 +12,7 @@
 //! Every step is the offline one, on the same inputs: the IK is the same
 //! per-frame solve in the same order; a window's start state uses the same
 //! ±2-frame velocity (known two frames later, before the window ends) and the
-//! same smoothing of its frames ([`Window::smoothed`]); the
+//! same smoothing of its frames ([`Window::read`]); the
 //! heuristics see the same samples (the windows they fit never reach further
 //! back than the frames kept); a window is planned alone with the noise its
 //! pairs draw in the whole trial's call (`PlanConfig::noise_offset`), and its
@@ -27,15 +27,14 @@
 
 pub mod live;
 
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::BTreeMap;
 
 use glam::DVec3;
 use serde::Deserialize;
 
 use crate::error::Error;
 use crate::heuristics::{Heuristic, active_wrist};
-use crate::ik::{FITTED, IkOptions, IkTracker, smoothed_velocity};
-use crate::inference::body::by_point;
+use crate::ik::{FITTED, IkOptions, IkTracker};
 use crate::inference::{
     BodyGenConfig, BodyPoints, Evidence, FitFrames, Observer, OnsetDetector, Window,
     posterior_of_sums,
@@ -183,12 +182,48 @@ pub struct WindowJob {
     pub window: Window,
 }
 
-/// A kept frame.
-#[derive(Clone, Debug)]
-struct Recent {
-    time: f64,
-    qpos: Vec<f64>,
-    wrists: [DVec3; 2],
+/// The frames a stream keeps, oldest first, field by field: what a window
+/// reads from them is what it reads from a whole fit's ([`FitFrames`]).
+#[derive(Clone, Debug, Default)]
+struct Kept {
+    /// The number of the first frame kept.
+    first: usize,
+    /// Times, s.
+    times: Vec<f64>,
+    /// IK's joint positions.
+    qpos: Vec<Vec<f64>>,
+    /// Wrists (left, right), m.
+    wrists: Vec<[DVec3; 2]>,
+}
+
+impl Kept {
+    /// Keeps a frame, and lets the oldest go past `capacity` (tens of
+    /// frames: moving them down costs nothing beside a frame's IK).
+    fn push(&mut self, time: f64, qpos: Vec<f64>, wrists: [DVec3; 2], capacity: usize) {
+        self.times.push(time);
+        self.qpos.push(qpos);
+        self.wrists.push(wrists);
+        if self.times.len() > capacity {
+            self.times.remove(0);
+            self.qpos.remove(0);
+            self.wrists.remove(0);
+            self.first += 1;
+        }
+    }
+
+    /// Frames taken so far.
+    fn taken(&self) -> usize {
+        self.first + self.times.len()
+    }
+
+    fn frames(&self) -> FitFrames<'_> {
+        FitFrames {
+            first: self.first,
+            times: &self.times,
+            qpos: &self.qpos,
+            wrists: &self.wrists,
+        }
+    }
 }
 
 /// One model's posterior after a frame.
@@ -208,9 +243,8 @@ pub struct Stream<'m> {
     options: StreamOptions,
     /// The heuristics' observer (BodyGen's plans on the planner's thread).
     observer: Observer<'m>,
-    recent: VecDeque<Recent>,
+    kept: Kept,
     capacity: usize,
-    frames: usize,
     /// The wrists in the first frame: the active wrist is the one that has
     /// gone farther from there ([`active_wrist`]).
     first_wrists: Option<[DVec3; 2]>,
@@ -254,9 +288,8 @@ impl<'m> Stream<'m> {
             body: BodyPoints::new(&scene.model, points)?,
             observer: Observer::of_scene(scene, options.heuristics.clone(), None)?,
             options,
-            recent: VecDeque::with_capacity(capacity + 1),
+            kept: Kept::default(),
             capacity,
-            frames: 0,
             first_wrists: None,
             onsets: Default::default(),
             sums,
@@ -266,12 +299,12 @@ impl<'m> Stream<'m> {
 
     /// Frames taken so far.
     pub fn frames(&self) -> usize {
-        self.frames
+        self.kept.taken()
     }
 
     /// The time of the last frame taken, s.
     pub fn time(&self) -> Option<f64> {
-        self.recent.back().map(|r| r.time)
+        self.kept.times.last().copied()
     }
 
     /// How many frames are kept (the bound on the stream's history).
@@ -295,16 +328,9 @@ impl<'m> Stream<'m> {
         for (detector, &wrist) in self.onsets.iter_mut().zip(&solved.wrists) {
             detector.push(frame.time, wrist);
         }
-        self.recent.push_back(Recent {
-            time: frame.time,
-            qpos: solved.qpos,
-            wrists: solved.wrists,
-        });
-        if self.recent.len() > self.capacity {
-            self.recent.pop_front();
-        }
-        let current = self.frames;
-        self.frames += 1;
+        self.kept
+            .push(frame.time, solved.qpos, solved.wrists, self.capacity);
+        let current = self.kept.taken() - 1;
         let mut jobs = Vec::new();
         if let Some(b) = &self.options.bodygen {
             for &q in &b.q {
@@ -322,58 +348,14 @@ impl<'m> Stream<'m> {
         Ok(jobs)
     }
 
-    /// Global frame `f` among the kept ones.
-    fn kept(&self, f: usize) -> &Recent {
-        let first = self.frames - self.recent.len();
-        &self.recent[f - first]
-    }
-
-    /// Window `start` of length `q`, which has just completed.
+    /// Window `start` of length `q`, which has just completed, read as
+    /// `bodygen infer` reads it ([`Window::read`]).
     fn window(&self, start: usize, q: usize) -> Window {
-        let from = start - 1;
-        // The velocity of frame `from`: frames from − 2 … from + 2 (all kept).
-        let lo = from.saturating_sub(2);
-        let hi = from + 2;
-        let times: Vec<f64> = (lo..=hi).map(|f| self.kept(f).time).collect();
-        let qs: Vec<Vec<f64>> = (lo..=hi).map(|f| self.kept(f).qpos.clone()).collect();
-        let qvel = smoothed_velocity(&times, &qs, from - lo, qs.len());
+        let held = self.kept.frames();
         let wrist = self.active_wrist();
-        let t0 = self.kept(from).time;
-        let poses: Vec<Vec<f64>> = (from..start + q)
-            .map(|f| self.body.of_pose(&self.kept(f).qpos, wrist))
-            .collect();
-        let window = Window {
-            q,
-            start,
-            state: self
-                .kept(from)
-                .qpos
-                .iter()
-                .chain(&qvel)
-                .map(|&x| x as f32)
-                .collect(),
-            wrist,
-            from: self.kept(from).wrists[wrist],
-            onset: self.onsets[wrist].at(t0),
-            observed: (start..start + q)
-                .map(|f| self.kept(f).wrists[wrist].to_array())
-                .collect(),
-            at: (start..start + q).map(|f| self.kept(f).time - t0).collect(),
-            points: self.body.points().to_vec(),
-            body: by_point(&poses, self.body.points().len()),
-        };
+        let onset = self.onsets[wrist].at(held.times[start - 1 - held.first]);
         let smoothing = self.options.bodygen.as_ref().map_or(0, |b| b.smoothing);
-        let first = self.frames - self.recent.len();
-        let times: Vec<f64> = self.recent.iter().map(|r| r.time).collect();
-        let qpos: Vec<Vec<f64>> = self.recent.iter().map(|r| r.qpos.clone()).collect();
-        let wrists: Vec<[DVec3; 2]> = self.recent.iter().map(|r| r.wrists).collect();
-        let held = FitFrames {
-            first,
-            times: &times,
-            qpos: &qpos,
-            wrists: &wrists,
-        };
-        window.smoothed(&held, smoothing)
+        Window::read(&held, start, q, q, wrist, onset, &self.body, smoothing)
     }
 
     /// Folds a planned window's evidence rows into the sums.
@@ -398,8 +380,8 @@ impl<'m> Stream<'m> {
     /// The active wrist after the last frame ([`active_wrist`] over the
     /// first frame and the last).
     fn active_wrist(&self) -> usize {
-        match (self.first_wrists, self.recent.back()) {
-            (Some(first), Some(last)) => active_wrist(&[first, last.wrists]),
+        match (self.first_wrists, self.kept.wrists.last()) {
+            (Some(first), Some(&last)) => active_wrist(&[first, last]),
             _ => 0,
         }
     }
@@ -408,15 +390,15 @@ impl<'m> Stream<'m> {
     pub fn posteriors(&self) -> Vec<ModelPosterior> {
         let mut out = Vec::new();
         let wrist = self.active_wrist();
-        let path: Vec<DVec3> = self.recent.iter().map(|r| r.wrists[wrist]).collect();
-        let times: Vec<f64> = self.recent.iter().map(|r| r.time).collect();
+        let path: Vec<DVec3> = self.kept.wrists.iter().map(|w| w[wrist]).collect();
+        let times = &self.kept.times;
         for h in self.observer.heuristics() {
             // None until the model's first window is in (it would say
             // nothing: every target alike).
             let probabilities = (path.len() >= h.samples_per_fit())
                 .then(|| {
                     self.observer
-                        .heuristic_posterior(h, &path, &times, path.len() - 1)
+                        .heuristic_posterior(h, &path, times, path.len() - 1)
                         .ok()
                 })
                 .flatten();
