@@ -32,7 +32,9 @@ use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::ik::Markers;
-use crate::planner::{PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts};
+use crate::planner::{
+    ExecutedStates, Plan, PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts,
+};
 use crate::recording::{PANOPTIC_FPS, Recording};
 use crate::scene::Scene;
 
@@ -207,32 +209,12 @@ pub fn plan_reaches(
         .iter()
         .map(|&target| {
             let pair = kept[target - 1];
-            let goal = scene.reach_point_of(target);
-            // Per wrist (left, right as the markers), its distances over the reach.
-            let distances: [Vec<f64>; 2] =
-                [(0, Wrist::Left), (1, Wrist::Right)].map(|(w, wrist)| {
-                    std::iter::once(start_wrists[w])
-                        .chain(plan.wrist_path(pair, wrist))
-                        .map(|p: DVec3| (p - goal).length())
-                        .collect()
-                });
-            let closest = |v: &Vec<f64>| v.iter().copied().fold(f64::INFINITY, f64::min);
-            let right = closest(&distances[1]) <= closest(&distances[0]);
-            let [left, right_distances] = distances;
-            let distances = if right { right_distances } else { left };
-            let poses = std::iter::once(d.qpos.clone())
-                .chain((0..plan.planned[pair]).map(|step| {
-                    states
-                        .positions(pair, step)
-                        .iter()
-                        .map(|&x| f64::from(x))
-                        .collect()
-                }))
-                .collect();
+            let (hand, distances) =
+                nearer_wrist(&plan, pair, start_wrists, scene.reach_point_of(target));
             PlannedReach {
                 target,
-                hand: if right { Hand::Right } else { Hand::Left },
-                poses,
+                hand,
+                poses: executed_poses(&d.qpos, &states, pair, plan.planned[pair]),
                 control_time,
                 arrival: arrival(&distances),
                 distances,
@@ -241,6 +223,49 @@ pub fn plan_reaches(
         })
         .collect();
     Ok((reaches, notes))
+}
+
+/// The wrist that comes nearer `goal` (m) over pair `pair`'s executed
+/// reach, and its distances to `goal` from the start on, m.
+fn nearer_wrist(
+    plan: &Plan,
+    pair: usize,
+    start_wrists: [DVec3; 2],
+    goal: DVec3,
+) -> (Hand, Vec<f64>) {
+    let distances = |start: DVec3, wrist: Wrist| -> Vec<f64> {
+        std::iter::once(start)
+            .chain(plan.wrist_path(pair, wrist))
+            .map(|p| (p - goal).length())
+            .collect()
+    };
+    let left = distances(start_wrists[0], Wrist::Left);
+    let right = distances(start_wrists[1], Wrist::Right);
+    let closest = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    if closest(&right) <= closest(&left) {
+        (Hand::Right, right)
+    } else {
+        (Hand::Left, left)
+    }
+}
+
+/// The start pose, then pair `pair`'s pose after each of its `planned`
+/// executed controls.
+fn executed_poses(
+    start: &[f64],
+    states: &ExecutedStates,
+    pair: usize,
+    planned: usize,
+) -> Vec<Vec<f64>> {
+    std::iter::once(start.to_vec())
+        .chain((0..planned).map(|step| {
+            states
+                .positions(pair, step)
+                .iter()
+                .map(|&x| f64::from(x))
+                .collect()
+        }))
+        .collect()
 }
 
 /// Joint positions `t` s into `reach` (0: its start), interpolated linearly
