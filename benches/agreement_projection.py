@@ -42,8 +42,10 @@ MULTIPLES = [1, 2, 4, 8, 16, 32]
 DRAWS = 200
 
 
-def log_posteriors(folders, model):
-    """(environment, stop) -> {trial: ln P over the targets in target order}."""
+def log_posteriors(folders, model, with_targets=False):
+    """(environment, stop) -> {trial: ln P over the targets in target order};
+    with `with_targets`, also (environment, stop) -> {trial: those target
+    ids, ascending}."""
     rows = defaultdict(lambda: defaultdict(dict))
     for folder in folders.split(","):
         with open(f"{folder}/posteriors.csv") as f:
@@ -53,12 +55,13 @@ def log_posteriors(folders, model):
                     rows[key][r["trial"]][int(r["shown_target"])] = float(r["probability"])
     if not rows:
         sys.exit(f"{folders}: no posterior rows of model {model}")
-    out = defaultdict(dict)
+    out, ids = defaultdict(dict), defaultdict(dict)
     for key, trials in rows.items():
         for trial, p in trials.items():
             targets = sorted(p)
             out[key][trial] = np.log(np.maximum([p[t] for t in targets], 1e-300))
-    return out
+            ids[key][trial] = targets
+    return (out, ids) if with_targets else out
 
 
 def centred(x):

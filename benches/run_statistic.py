@@ -26,7 +26,6 @@ probabilities (where two seeds part: a near tie, or one seed's draw).
 
 import argparse
 import copy
-import csv
 import itertools
 import json
 import os
@@ -93,17 +92,6 @@ def combined(ladder, data, group, statistic, out, bodygen):
     return name
 
 
-def shown_targets(folder, model):
-    """(environment, stop, trial) -> its shown targets' ids in the order of
-    `log_posteriors`' arrays (ascending)."""
-    ids = {}
-    with open(f"{folder}/posteriors.csv") as f:
-        for r in csv.DictReader(f):
-            if r["model"] == model:
-                ids.setdefault((r["environment"], float(r["stop"]), r["trial"]), set()).add(int(r["shown_target"]))
-    return {k: sorted(v) for k, v in ids.items()}
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("ladder")
@@ -124,7 +112,7 @@ def main():
     post = {group: log_posteriors(combined(args.ladder, data, group, args.statistic, args.out, bodygen), args.model) for group in groups}
     splits = [(a, b) for a, b in itertools.combinations(groups, 2) if not set(a) & set(b)]
     all_seeds = combined(args.ladder, data, tuple(seeds), args.statistic, args.out, bodygen)
-    everyone, ids = log_posteriors(all_seeds, args.model), shown_targets(all_seeds, args.model)
+    everyone, ids = log_posteriors(all_seeds, args.model, with_targets=True)
     flips_csv = f"{args.out}/flips-{args.statistic}-{g}.csv"
     with open(flips_csv, "w") as flips:
         flips.write("environment,stop,trial,differ_share,first,second,p_first,p_second\n")
@@ -144,7 +132,7 @@ def main():
                 if n:
                     p = np.exp(everyone[key][t])
                     first, second = np.argsort(-p)[:2]
-                    target = ids[key + (t,)]
+                    target = ids[key][t]
                     flips.write(f"{key[0]},{key[1]},{t},{n / len(splits):.3f},{target[first]},{target[second]},{p[first]:.3f},{p[second]:.3f}\n")
     print(f"trials the pairs part on: {flips_csv}", file=sys.stderr)
 
