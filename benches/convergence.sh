@@ -8,7 +8,9 @@
 #   seeds against each other: at R runs a side, SEEDS·R₀/(2R) pairs of
 #   independent pools (R₀ the defaults' runs, 2); with SPLITS=all, every
 #   way to choose two disjoint groups of R/R₀ seeds (28, 210 and 35 pairs of
-#   eight seeds at R 2, 4 and 8). Each level's agreement is the mean over
+#   eight seeds at R 2, 4 and 8); with SPLITS=draw:K, K of those ways drawn
+#   at random a level (any number of seeds; benches/seed_splits.py). Each
+#   level's agreement is the mean over
 #   its pairs (every pair's rows in ladder-pairs.csv, named by their seeds:
 #   1+2 v 3+4). The levels cost nothing beyond the runs: fresh runs of R 2,
 #   4 and 8 with two seeds each would plan 28 runs a window and goal, eight
@@ -49,9 +51,10 @@ if [ -z "${SETTINGS:-}" ]; then
   case "${SPLITS:-disjoint}" in
     disjoint) ;;
     all)
-      # Sixteen seeds would pool 12 870 groups of eight.
-      if [ "$seeds" -gt 8 ]; then echo "SPLITS=all: at most 8 seeds (SEEDS=$seeds)" >&2; exit 2; fi ;;
-    *) echo "SPLITS=$SPLITS: give disjoint or all" >&2; exit 2 ;;
+      # Sixteen seeds would pool 12 870 groups of eight: draw some (draw:K).
+      if [ "$seeds" -gt 8 ]; then echo "SPLITS=all: at most 8 seeds (SEEDS=$seeds); draw:K draws K splits a level" >&2; exit 2; fi ;;
+    draw:[1-9]*) ;;
+    *) echo "SPLITS=$SPLITS: give disjoint, all or draw:K" >&2; exit 2 ;;
   esac
   adapter=()
   if [ -n "${ADAPTER:-}" ]; then adapter=(--adapter "$ADAPTER"); fi
@@ -95,19 +98,7 @@ if [ -z "${SETTINGS:-}" ]; then
     # (1…g against g+1…2g, and so on: independent pairs); with SPLITS=all
     # every way to choose two disjoint groups, whose mean is the level's
     # agreement with less of the luck of which seeds met.
-    mapfile -t splits < <(python3 - "$seeds" "$group" "${SPLITS:-disjoint}" <<'PY'
-import itertools, sys
-n, g, mode = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
-if mode == "disjoint":
-    splits = [(range(2 * i * g + 1, (2 * i + 1) * g + 1), range((2 * i + 1) * g + 1, (2 * i + 2) * g + 1))
-              for i in range(n // g // 2)]
-else:  # all
-    groups = list(itertools.combinations(range(1, n + 1), g))
-    splits = [(a, b) for a, b in itertools.combinations(groups, 2) if not set(a) & set(b)]
-for a, b in splits:
-    print(" ".join(map(str, a)), "|", " ".join(map(str, b)))
-PY
-    )
+    mapfile -t splits < <(python3 "$root/benches/seed_splits.py" "$seeds" "$group" "${SPLITS:-disjoint}")
     if [ "${#splits[@]}" -eq 0 ]; then echo "no pairs of $group seeds a side" >&2; exit 1; fi
     echo "== R $runs a side: $rollouts rollouts per window and goal, ${#splits[@]} pair(s)"
     for split in "${splits[@]}"; do

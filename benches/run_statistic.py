@@ -4,13 +4,13 @@ that parts two seeds a few wild runs, which a robust statistic would set
 aside?
 
 From a benches/convergence.sh ladder of seeds at R 2 (its folders seed1,
-seed2, …), every group of G seeds is combined: per evidence row (trial,
+seed2, …), each group of G seeds that a split uses is combined: per evidence row (trial,
 window, goal) its 2·G runs' DTW distances, recovered from each seed's mean
 and sd (two runs lie at mean ± sd/√2), give one value by STATISTIC. That
 value is written as the mean of two of the group's seeds' folders (sd 0),
 and `bodygen pool` of the two computes the posteriors from it as BodyGen
-does. Then every two
-disjoint groups are compared: the mean share of trials with the same most
+does. Then the two groups of each split (by default every way to choose two
+disjoint groups; `--splits`, benches/seed_splits.py) are compared: the mean share of trials with the same most
 probable target and r(ln P), per condition and stop, as one CSV row each.
 STATISTIC `mean` gives the ladder's own figures (a check). Also written:
 OUT/flips-STATISTIC-G.csv, per condition, stop and trial that the pairs
@@ -18,7 +18,7 @@ do not all agree on, the share of the pairs that name different targets,
 and the top two targets of all the seeds combined with their posterior
 probabilities (where two seeds part: a near tie, or one seed's draw).
 
-    python3 benches/run_statistic.py LADDER STATISTIC G OUT [--bodygen BIN]
+    python3 benches/run_statistic.py LADDER STATISTIC G OUT [--bodygen BIN] [--splits MODE]
         STATISTIC: mean, median, trimmed (without the largest and the
         smallest run) or drop-largest; G: seeds a side, at most half the
         ladder's (1 with `mean` only: the seeds' own folders)
@@ -26,7 +26,6 @@ probabilities (where two seeds part: a near tie, or one seed's draw).
 
 import argparse
 import copy
-import itertools
 import json
 import os
 import shutil
@@ -37,6 +36,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from agreement_projection import agreement, log_posteriors  # noqa: E402
+from seed_splits import splits as seed_splits  # noqa: E402
 
 STATISTICS = {
     "mean": np.mean,
@@ -100,6 +100,7 @@ def main():
     parser.add_argument("out")
     parser.add_argument("--bodygen", help="the binary (default: LADDER/bodygen)")
     parser.add_argument("--model", default="bodygen-q10")
+    parser.add_argument("--splits", default="all", help="which splits of the seeds: all (default), disjoint or draw:K (benches/seed_splits.py)")
     args = parser.parse_args()
     bodygen = args.bodygen or f"{args.ladder}/bodygen"
     os.makedirs(args.out, exist_ok=True)
@@ -108,9 +109,12 @@ def main():
     if not 1 <= g <= len(seeds) // 2 or (g == 1 and args.statistic != "mean"):
         sys.exit(f"{g} seeds a side: give 1 (with mean) to {len(seeds) // 2}, half of the {len(seeds)} seeds in {args.ladder}")
     data = {s: trials(args.ladder, s) for s in seeds}
-    groups = list(itertools.combinations(seeds, g))
+    try:
+        splits = seed_splits(seeds, g, args.splits)
+    except ValueError as e:
+        sys.exit(str(e))
+    groups = sorted({group for split in splits for group in split})
     post = {group: log_posteriors(combined(args.ladder, data, group, args.statistic, args.out, bodygen), args.model) for group in groups}
-    splits = [(a, b) for a, b in itertools.combinations(groups, 2) if not set(a) & set(b)]
     all_seeds = combined(args.ladder, data, tuple(seeds), args.statistic, args.out, bodygen)
     everyone, ids = log_posteriors(all_seeds, args.model, with_targets=True)
     flips_csv = f"{args.out}/flips-{args.statistic}-{g}.csv"
