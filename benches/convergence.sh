@@ -10,9 +10,9 @@
 #   way to choose two disjoint groups of R/R₀ seeds (28, 210 and 35 pairs of
 #   eight seeds at R 2, 4 and 8); with SPLITS=draw:K, K of those ways drawn
 #   at random a level (any number of seeds; benches/seed_splits.py). Each
-#   level's agreement is the mean over
-#   its pairs (every pair's rows in ladder-pairs.csv, named by their seeds:
-#   1+2 v 3+4). The levels cost nothing beyond the runs: fresh runs of R 2,
+#   level's agreement is the mean over its pairs (every pair's rows in
+#   ladder-pairs.csv, named by their seeds: 1+2 v 3+4). The levels cost
+#   nothing beyond the runs: fresh runs of R 2,
 #   4 and 8 with two seeds each would plan 28 runs a window and goal, eight
 #   seeds at R 2 plan 16, and give 4, 2 and 1 independent pairs.
 # - With SETTINGS (one setting per line, `label|[models] entries` separated
@@ -97,7 +97,7 @@ if [ -z "${SETTINGS:-}" ]; then
     # Disjoint groups of `group` seeds a side: by default consecutive ones
     # (1…g against g+1…2g, and so on: independent pairs); with SPLITS=all
     # every way to choose two disjoint groups, whose mean is the level's
-    # agreement with less of the luck of which seeds met.
+    # agreement with less of the luck of which seeds met (draw:K, K of them).
     mapfile -t splits < <(python3 "$root/benches/seed_splits.py" "$seeds" "$group" "${SPLITS:-disjoint}")
     if [ "${#splits[@]}" -eq 0 ]; then echo "no pairs of $group seeds a side" >&2; exit 1; fi
     echo "== R $runs a side: $rollouts rollouts per window and goal, ${#splits[@]} pair(s)"

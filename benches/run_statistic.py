@@ -4,14 +4,16 @@ that parts two seeds a few wild runs, which a robust statistic would set
 aside?
 
 From a benches/convergence.sh ladder of seeds at R 2 (its folders seed1,
-seed2, …), each group of G seeds that a split uses is combined: per evidence row (trial,
-window, goal) its 2·G runs' DTW distances, recovered from each seed's mean
-and sd (two runs lie at mean ± sd/√2), give one value by STATISTIC. That
-value is written as the mean of two of the group's seeds' folders (sd 0),
-and `bodygen pool` of the two computes the posteriors from it as BodyGen
-does. Then the two groups of each split (by default every way to choose two
-disjoint groups; `--splits`, benches/seed_splits.py) are compared: the mean share of trials with the same most
-probable target and r(ln P), per condition and stop, as one CSV row each.
+seed2, …), each group of G seeds that a split uses is combined: per
+evidence row (trial, window, goal) its 2·G runs' DTW distances, recovered
+from each seed's mean and sd (two runs lie at mean ± sd/√2), give one value
+by STATISTIC. That value is written as the mean of two of the group's
+seeds' folders (sd 0), and `bodygen pool` of the two computes the
+posteriors from it as BodyGen does. Then the two groups of each split (by
+default every way to choose two disjoint groups; `--splits`,
+benches/seed_splits.py) are compared: the mean share of trials with the
+same most probable target and r(ln P), per condition and stop, as one CSV
+row each.
 STATISTIC `mean` gives the ladder's own figures (a check). Also written:
 OUT/flips-STATISTIC-G.csv, per condition, stop and trial that the pairs
 do not all agree on, the share of the pairs that name different targets,
