@@ -9,7 +9,7 @@
 #   independent pools (R₀ the defaults' runs, 2); with SPLITS=all, every
 #   way to choose two disjoint groups of R/R₀ seeds (28, 210 and 35 pairs of
 #   eight seeds at R 2, 4 and 8); with SPLITS=draw:K, K of those ways drawn
-#   at random a level (any number of seeds; benches/seed_splits.py). Each
+#   at random a level (past eight seeds; benches/seed_splits.py). Each
 #   level's agreement is the mean over its pairs (every pair's rows in
 #   ladder-pairs.csv, named by their seeds: 1+2 v 3+4). The levels cost
 #   nothing beyond the runs: fresh runs of R 2,
