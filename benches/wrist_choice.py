@@ -37,6 +37,11 @@ def point(row, keypoint):
     return [float(row[f"{keypoint}.{a}"]) for a in "xyz"]
 
 
+def other_hand(hand):
+    """The keypoints' prefix of the hand that does not reach ("left" reaches: "r")."""
+    return "r" if hand == "left" else "l"
+
+
 def stop_frame(frames, stop):
     """As `inference::stop_frame`: the nearest frame, halves away from zero."""
     return math.floor((frames - 1) * stop + 0.5)
@@ -50,7 +55,7 @@ def wrist_travel(folder, manifest):
     travel = defaultdict(list)
     for m in manifest:
         frames = rows(folder, m["name"])
-        reaching, other = m["hand"][0], "r" if m["hand"] == "left" else "l"
+        reaching, other = m["hand"][0], other_hand(m["hand"])
         for stop in STOPS:
             f = stop_frame(len(frames), stop)
             gone = {h: math.dist(point(frames[f], f"{h}_wrist"), point(frames[0], f"{h}_wrist")) for h in "lr"}
@@ -63,7 +68,7 @@ def hold_free_arm(folder, noise_free, out, manifest):
     os.makedirs(out, exist_ok=True)
     shutil.copy(f"{folder}/manifest.csv", out)
     for m in manifest:
-        free = "r" if m["hand"] == "left" else "l"
+        free = other_hand(m["hand"])
         noisy, clean = rows(folder, m["name"]), rows(noise_free, m["name"])
         if len(noisy) != len(clean):
             raise SystemExit(f"{m['name']}: {len(noisy)} frames in {folder}, {len(clean)} in {noise_free}: not the same reaches")
