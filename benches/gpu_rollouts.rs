@@ -39,6 +39,7 @@ fn rollouts(c: &mut Criterion) {
             seed: 1,
             weights: [1.0, 0.5, 0.01, 0.001],
             speed_weight: 0.02,
+            idle_weight: 0.0,
             path_sample: None,
             final_states: false,
             control_skip: 1,

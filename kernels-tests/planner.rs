@@ -3,7 +3,8 @@
 //! determinism. Skipped only with `BODYGEN_SKIP_GPU_TESTS=1`.
 
 use bodygen::dynamics::Data;
-use bodygen::planner::{PlanConfig, Planner, ValueChoice};
+use bodygen::planner::goal::goal;
+use bodygen::planner::{PlanConfig, Planner, ValueChoice, Wrist};
 use bodygen::scene::Scene;
 
 mod support;
@@ -44,13 +45,15 @@ fn assert_cut_where_planned(
 fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
     let Some(ctx) = device() else { return };
     // The temperature in cost units, and relative to each pair's costs;
-    // antithetic noise (an even K) and noise drawn at knots.
-    for (env, relative_lambda, antithetic, noise_knots) in [
-        ("standing", None, false, 1),
-        ("obstacle", None, false, 1),
-        ("obstacle", Some(0.5), false, 1),
-        ("standing", Some(1.0), true, 1),
-        ("obstacle", Some(0.5), true, 2),
+    // antithetic noise (an even K) and noise drawn at knots; goals for
+    // either wrist, or for a named one with the idle wrist's cost.
+    for (env, relative_lambda, antithetic, noise_knots, idle_weight) in [
+        ("standing", None, false, 1, None),
+        ("obstacle", None, false, 1, None),
+        ("obstacle", Some(0.5), false, 1, None),
+        ("standing", Some(1.0), true, 1, None),
+        ("obstacle", Some(0.5), true, 2, None),
+        ("obstacle", Some(0.3), true, 1, Some(0.2)),
     ] {
         let scene = Scene::load(env, "female").expect("scene");
         // A mild temperature: with a sharp one, f32 rounding differences between the
@@ -68,6 +71,7 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
             noise: 0.3,
             // Each start's three goals draw one noise stream, as BodyGen's do.
             noise_share: 3,
+            idle_weight: idle_weight.unwrap_or(0.0),
             ..PlanConfig::default()
         };
         let planner =
@@ -79,9 +83,14 @@ fn plan_matches_the_mirror_and_repeats_bit_for_bit() {
         let mut second = starts.clone();
         second[lean] = 0.3;
         starts.extend(second);
+        let hands = match idle_weight {
+            Some(_) => [Some(Wrist::Right), Some(Wrist::Left), None],
+            None => [None; 3],
+        };
         let goals: Vec<[f32; 4]> = [2usize, 9, 16]
             .iter()
-            .map(|&i| scene.targets[i].as_vec3().extend(0.0).to_array())
+            .zip(hands)
+            .map(|(&i, hand)| goal(scene.targets[i].as_vec3(), hand))
             .collect();
         let gpu = planner
             .plan(&ctx, &starts, &goals, &config)
@@ -296,6 +305,102 @@ fn a_pair_planned_alone_draws_the_noise_of_its_place_in_a_bigger_call() {
     }
 }
 
+/// The planner reaches with the wrist a goal names, and the idle wrist's
+/// cost holds the other still: from the Standing start to the three
+/// targets of the table's left column, planned for the right wrist, the right
+/// wrist comes nearer every target than it does when either may reach (the
+/// left, nearer, then comes nearer than the right), and with p6 = 1 the left wrist ends nearer
+/// where it started relative to the platform than with p6 = 0, on average
+/// by more than half.
+#[test]
+fn a_plan_reaches_with_the_named_wrist_and_holds_the_other_still() {
+    let Some(ctx) = device() else { return };
+    let scene = Scene::load("standing", "female").expect("scene");
+    let model = &scene.model;
+    let config = PlanConfig {
+        samples: 32,
+        antithetic: true,
+        relative_lambda: Some(0.3),
+        iterations: 2,
+        noise: 0.2,
+        executed: 60,
+        ..PlanConfig::default()
+    };
+    let planner = Planner::new(&ctx, model, &config, 0.75).unwrap_or_else(|e| panic!("{e}"));
+    let mut d = Data::new(model);
+    bodygen::dynamics::kinematics(model, &mut d);
+    let start: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
+    // The table's left column, x −0.55 m.
+    let ids = [1usize, 7, 13];
+    let goals = |hand: Option<Wrist>| -> Vec<[f32; 4]> {
+        ids.iter()
+            .map(|&i| goal(scene.reach_point_of(i).as_vec3(), hand))
+            .collect()
+    };
+    let plan = |goals: &[[f32; 4]], idle_weight: f32| {
+        let config = PlanConfig {
+            idle_weight,
+            ..config.clone()
+        };
+        planner
+            .plan(&ctx, &start, goals, &config)
+            .unwrap_or_else(|e| panic!("{e}"))
+    };
+    let either = plan(&goals(None), 0.0);
+    let right = plan(&goals(Some(Wrist::Right)), 0.0);
+    let held = plan(&goals(Some(Wrist::Right)), 1.0);
+    let closest = |p: &bodygen::planner::Plan, pair: usize, wrist: Wrist| {
+        let reach = scene.reach_point_of(ids[pair]);
+        p.wrist_path(pair, wrist)
+            .iter()
+            .map(|w| (*w - reach).length())
+            .fold(f64::INFINITY, f64::min)
+    };
+    for (pair, id) in ids.iter().enumerate() {
+        let (named, free) = (
+            closest(&right, pair, Wrist::Right),
+            closest(&either, pair, Wrist::Right),
+        );
+        let nearer = closest(&either, pair, Wrist::Left);
+        assert!(
+            nearer < free,
+            "target {id}: when either may reach, the left wrist comes within {nearer:.3} m, the right {free:.3} m"
+        );
+        assert!(
+            named < free,
+            "target {id}: the named right wrist comes within {named:.3} m, the free one {free:.3} m"
+        );
+    }
+    // The left wrist's offset from the platform at the end less at the start, m.
+    let platform = model.body_id("platform").expect("platform");
+    let left = model.site_id("wrist_l").expect("wrist_l");
+    let start_offset = d.site_xpos[left] - d.xpos[platform];
+    let nv = model.nv();
+    let idle_travel = |p: &bodygen::planner::Plan| -> f64 {
+        (0..ids.len())
+            .map(|pair| {
+                let mut end = Data::new(model);
+                for (q, &x) in end
+                    .qpos
+                    .iter_mut()
+                    .zip(&p.final_states[pair * 2 * nv..][..nv])
+                {
+                    *q = f64::from(x);
+                }
+                bodygen::dynamics::kinematics(model, &mut end);
+                (end.site_xpos[left] - end.xpos[platform] - start_offset).length()
+            })
+            .sum::<f64>()
+            / ids.len() as f64
+    };
+    let (wandering, still) = (idle_travel(&right), idle_travel(&held));
+    eprintln!("the idle left wrist: {wandering:.3} m at p6 = 0, {still:.3} m at p6 = 1");
+    assert!(
+        still < 0.5 * wandering,
+        "the idle left wrist moves {still:.3} m with p6 = 1 against {wandering:.3} m without"
+    );
+}
+
 /// A configuration the planner cannot run (no samples, a negative or NaN
 /// noise, a zero temperature) is refused with what was asked, not planned.
 #[test]
@@ -508,13 +613,22 @@ fn pairs_finished_early_keep_their_plan_bit_for_bit() {
     for pair in 0..goals.len() {
         assert_eq!(&first.wrists[pair * q * 6..][..6], prefix(pair, 1));
     }
-    // w is the finished mark; a caller's goal may not carry one.
-    let mut marked = goals.clone();
-    marked[2][3] = 1.0;
-    let err = planner
-        .plan_pairs(&ctx, &starts, &marked, &config)
-        .expect_err("a goal with w set");
-    assert!(format!("{err}").contains("goal 2 has w = 1"), "{err}");
+    // w < 0 is the finished mark; a caller's goal may not carry one, nor a
+    // w that names no wrist.
+    for w in [bodygen::planner::goal::FINISHED, 0.5, 3.0, f32::NAN] {
+        let mut marked = goals.clone();
+        marked[2][3] = w;
+        let err = planner
+            .plan_pairs(&ctx, &starts, &marked, &config)
+            .expect_err("a goal whose w names no wrist");
+        let text = format!("{err}");
+        let why = if w.is_nan() {
+            "not finite"
+        } else {
+            "names the wrist"
+        };
+        assert!(text.contains("goal 2") && text.contains(why), "{err}");
+    }
 }
 
 /// The small obstacle plan of the early-stopping tests (K = 16, H = 5,

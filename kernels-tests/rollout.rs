@@ -8,13 +8,16 @@
 use bodygen::dynamics::{Data, step};
 use bodygen::gpu::rollout::{RolloutBatch, RolloutKernel, RolloutOutput, RolloutSetup, Split};
 use bodygen::model::Model;
+use bodygen::planner::Wrist;
+use bodygen::planner::goal::{FINISHED, goal};
 use bodygen::scene::Scene;
 
 mod support;
 use support::device;
 
-/// Two start states (rest, and leaning with the arms moving) × 3 goals × 7
-/// samples × 30 steps: 42 rollouts, not a multiple of the workgroup.
+/// Two start states (rest, and leaning with the arms moving) × 3 goals (for
+/// the nearer wrist, the right and the left, the idle wrist paying for its
+/// speed) × 7 samples × 30 steps: 42 rollouts, not a multiple of the workgroup.
 fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
     let nv = model.nv();
     let mut starts = Vec::new();
@@ -32,9 +35,9 @@ fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
     }
     starts.extend(moving.qpos.iter().chain(&moving.qvel).map(|&x| x as f32));
     assert_eq!(starts.len(), 2 * 2 * nv);
-    let goals: Vec<[f32; 4]> = [0, 8, 15]
+    let goals: Vec<[f32; 4]> = [(0, None), (8, Some(Wrist::Right)), (15, Some(Wrist::Left))]
         .iter()
-        .map(|&i| targets[i].as_vec3().extend(0.0).to_array())
+        .map(|&(i, hand)| goal(targets[i].as_vec3(), hand))
         .collect();
     let (horizon, nu) = (30usize, model.nu());
     let nominal = (0..2 * goals.len() * horizon * nu)
@@ -49,6 +52,7 @@ fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
         seed: 1234,
         weights: [1.0, 0.5, 0.01, 0.001],
         speed_weight: 0.02,
+        idle_weight: 0.05,
         path_sample: Some(0),
         final_states: true,
         control_skip: 1,
@@ -109,7 +113,7 @@ fn kernel_matches_its_cpu_mirror() {
     }
 }
 
-/// A goal whose w is set marks a finished pair: on the device and the
+/// A goal whose w is negative marks a finished pair: on the device and the
 /// mirror alike its rollouts write nothing (their NaN-filled outputs stay
 /// NaN), and the other pairs get what they get without the mark, bit for bit.
 #[test]
@@ -118,7 +122,7 @@ fn a_finished_pair_leaves_its_outputs_and_the_others_alone() {
     let (scene, setup) = setup("standing");
     let plain = batch(&scene.model, &scene.targets);
     let mut marked = plain.clone();
-    marked.goals[1][3] = 1.0;
+    marked.goals[1][3] = FINISHED;
     let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
     let run = |b: &RolloutBatch| {
         kernel
@@ -349,6 +353,7 @@ fn the_speed_cost_sums_both_wrists_squared_speeds() {
     let mut batch = batch(model, &scene.targets);
     batch.weights = [0.0; 4];
     batch.speed_weight = 0.25;
+    batch.idle_weight = 0.0;
     let h = model.options.timestep;
     let sites = [
         model.site_id("wrist_r").expect("wrist_r"),
@@ -394,6 +399,91 @@ fn the_speed_cost_sums_both_wrists_squared_speeds() {
             assert!(
                 (cost - by_hand).abs() <= 2e-3 * by_hand,
                 "{what} pair {pair}: cost {cost}, by hand {by_hand}"
+            );
+        }
+    }
+}
+
+/// The hand terms by hand: with only p1 and p6 set, the noise-free
+/// rollout's cost is p1 × Σ over physics steps of the distance of the wrist
+/// the goal names (of the nearer one where it names neither) plus p6 × Σ
+/// of the idle wrist's squared finite-difference speed relative to the
+/// platform's origin (none for a goal for either wrist), stepped by the f64
+/// reference from the same start and nominal controls; on the device as on
+/// the mirror. The three goals sit at one target, so the named wrist is
+/// what makes their costs differ.
+#[test]
+fn a_goal_for_one_wrist_pays_its_distance_and_the_idle_speed() {
+    let (scene, setup) = setup("standing");
+    let model = &scene.model;
+    let mut batch = batch(model, &scene.targets);
+    let target = scene.reach_point_of(4).as_vec3();
+    batch.goals = [None, Some(Wrist::Right), Some(Wrist::Left)]
+        .map(|hand| goal(target, hand))
+        .to_vec();
+    batch.weights = [1.0, 0.0, 0.0, 0.0];
+    batch.speed_weight = 0.0;
+    batch.idle_weight = 0.5;
+    let h = model.options.timestep;
+    let wrists = ["wrist_r", "wrist_l"].map(|s| model.site_id(s).expect("wrist site"));
+    let platform = model.body_id("platform").expect("platform");
+    let (nv, nu, steps) = (model.nv(), model.nu(), batch.horizon as usize);
+    let mut outputs = vec![(
+        "mirror",
+        setup.mirror(&batch, Split::WHOLE).expect("mirror"),
+    )];
+    if let Some(ctx) = device() {
+        let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
+        let gpu = kernel
+            .run(&ctx, &setup, &batch, None)
+            .unwrap_or_else(|e| panic!("{e}"));
+        outputs.push(("device", gpu));
+    }
+    for (what, out) in outputs {
+        for pair in 0..2 * batch.goals.len() {
+            let (item, g) = (pair / batch.goals.len(), pair % batch.goals.len());
+            let mut d = Data::new(model);
+            for j in 0..nv {
+                d.qpos[j] = f64::from(batch.starts[item * 2 * nv + j]);
+                d.qvel[j] = f64::from(batch.starts[item * 2 * nv + nv + j]);
+            }
+            bodygen::dynamics::kinematics(model, &mut d);
+            // Right-named goals leave the left wrist idle; left-named, the right.
+            let idle = |d: &Data| match g {
+                1 => Some(d.site_xpos[wrists[1]] - d.xpos[platform]),
+                2 => Some(d.site_xpos[wrists[0]] - d.xpos[platform]),
+                _ => None,
+            };
+            let mut last_idle = idle(&d);
+            let (mut distance, mut idle_speed) = (0.0, 0.0);
+            for t in 0..steps {
+                for a in 0..nu {
+                    d.ctrl[a] = f64::from(batch.nominal[(pair * steps + t) * nu + a]);
+                }
+                step(model, &mut d).expect("step");
+                let [r, l] = wrists.map(|s| (d.site_xpos[s] - target.as_dvec3()).length());
+                distance += match g {
+                    1 => r,
+                    2 => l,
+                    _ => r.min(l),
+                };
+                if let (Some(before), Some(now)) = (last_idle, idle(&d)) {
+                    idle_speed += ((now - before) / h).length_squared();
+                    last_idle = Some(now);
+                }
+            }
+            let by_hand = distance + f64::from(batch.idle_weight) * idle_speed;
+            let cost = f64::from(out.costs[pair * batch.samples as usize]);
+            eprintln!("{what} pair {pair}: cost {cost}, distance {distance}, idle {idle_speed}");
+            if g > 0 {
+                assert!(
+                    idle_speed > 0.1,
+                    "{what} pair {pair}: the idle wrist hardly moves ({idle_speed})"
+                );
+            }
+            assert!(
+                (cost - by_hand).abs() <= 2e-4 * by_hand,
+                "{what} pair {pair}: cost {cost}, by hand {by_hand} (distance {distance}, idle {idle_speed})"
             );
         }
     }

@@ -92,6 +92,7 @@ fn batch(model: &Model, targets: &[glam::DVec3]) -> RolloutBatch {
         seed: 4321,
         weights: [1.0, 0.5, 0.01, 0.001],
         speed_weight: 0.02,
+        idle_weight: 0.0,
         path_sample: Some(0),
         final_states: true,
         control_skip: 1,

@@ -154,6 +154,7 @@ fn batch(scene: &Scene) -> RolloutBatch {
         seed: 77,
         weights: [5.0, 0.1, 0.001, 0.0005],
         speed_weight: 0.5,
+        idle_weight: 0.0,
         path_sample: Some(0),
         final_states: true,
         control_skip: 3,

@@ -19,7 +19,9 @@ override NPAIR: u32 = MAX_PAIR;
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> model: GpuModel;
-// Goal positions (xyz, m), one per goal; w ≠ 0 marks a finished pair (its rollouts do nothing).
+// Goal positions (xyz, m), one per goal; w names the wrist the cost measures
+// (src/planner/goal.rs: 0 the nearer, 1 right, 2 left), and w < 0 marks a
+// finished pair (its rollouts do nothing).
 @group(0) @binding(2) var<storage, read> goals: array<vec4<f32>>;
 // Start states: per item, nv positions then nv velocities.
 @group(0) @binding(3) var<storage, read> starts: array<f32>;
@@ -541,6 +543,20 @@ fn value_features(goal: vec3<f32>, wr: vec3<f32>, wl: vec3<f32>) -> u32 {
 }
 // end specialize
 
+// The distance the cost pays for a goal whose w is `w`, from the right and
+// left wrists' distances to it (m): the wrist w names (1 right, 2 left), else
+// the nearer. Mirror: src/planner/goal.rs, `paid_distance`.
+fn paid_distance(w: f32, right: f32, left: f32) -> f32 {
+    return select(select(min(right, left), left, w == 2.0), right, w == 1.0);
+}
+
+// The idle wrist of a goal whose w is `w` (the left where w names the right,
+// else the right), less the platform's origin (m): what the idle cost holds
+// still, so that the walk carries the idle hand without paying for it.
+fn idle_offset(w: f32, sites: mat3x3<f32>) -> vec3<f32> {
+    return select(sites[0], sites[1], w == 1.0) - xpos[params.root_body];
+}
+
 // The wrist's distance to the goal, m, along the shortest path that clears
 // the wall (params.wall_*) over its top edge: where the straight path would
 // pass through the wall, the path over the edge, unfolded about it; else the
@@ -585,10 +601,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let sample = rollout % params.samples;
     let pair_index = rollout / params.samples;
     let goal_entry = goals[pair_index % params.goals];
-    // A goal with w set belongs to a finished pair (the planner stops
+    // A goal with w < 0 belongs to a finished pair (the planner stops
     // planning a pair once it has what its caller needs): its rollouts leave
     // every output as it was, and cost nothing but this test.
-    if goal_entry.w != 0.0 {
+    if goal_entry.w < 0.0 {
         return;
     }
     let goal = goal_entry.xyz;
@@ -608,6 +624,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     kinematics();
     // The wrists where the step before ended, for their speed (m/s).
     var last = site_positions();
+    // The idle wrist (the one the goal does not name; none where it names
+    // neither) relative to the platform, where the step before ended.
+    let idle_on = select(0.0, 1.0, goal_entry.w > 0.0);
+    var last_idle = idle_offset(goal_entry.w, last);
     let skip = max(params.control_skip, 1u);
     let end = params.step_offset + params.steps;
     // One pass per control interval (or the part of it in this dispatch):
@@ -639,13 +659,17 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             let wr = sites[0];
             let wl = sites[1];
             let head = sites[2];
-            let d = min(reach_distance(wr, goal), reach_distance(wl, goal));
+            let d = paid_distance(goal_entry.w, reach_distance(wr, goal), reach_distance(wl, goal));
             let vr = (wr - last[0]) / h;
             let vl = (wl - last[1]) / h;
             last = sites;
+            let idle = idle_offset(goal_entry.w, sites);
+            let vi = (idle - last_idle) / h;
+            last_idle = idle;
             let w = params.weights;
             cost += w.x * d - w.y * (head.z - params.table_height) + w.z * effort + w.w * contact
-                + params.speed_weight * (dot(vr, vr) + dot(vl, vl));
+                + params.speed_weight * (dot(vr, vr) + dot(vl, vl))
+                + params.idle_weight * idle_on * dot(vi, vi);
             if record && (t + 1u) % skip == 0u {
                 let at = (pair_index * params.horizon + control) * 6u;
                 paths[at] = wr.x; paths[at + 1u] = wr.y; paths[at + 2u] = wr.z;
@@ -657,7 +681,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if params.value_members > 0u && params.step_offset + params.steps == params.horizon * skip {
         let sites = site_positions();
         let nf4 = value_features(goal, sites[0], sites[1]);
-        let d = min(distance(sites[0], goal), distance(sites[1], goal));
+        let d = paid_distance(goal_entry.w, distance(sites[0], goal), distance(sites[1], goal));
         cost += params.value_weight * ensemble_value(params.value_members, nf4, params.value_kappa, d);
     }
     costs[local] = cost;

@@ -229,6 +229,7 @@ impl Runner {
             seed: 0,
             weights: batch.weights.weights,
             speed_weight: batch.weights.speed,
+            idle_weight: 0.0,
             path_sample: batch.record_wrists.then_some(0),
             final_states: true,
             control_skip: 1,

@@ -209,6 +209,7 @@ fn spread_like_rollouts(
         seed: plan.seed ^ 0x5eed,
         weights: plan.weights,
         speed_weight: plan.speed_weight,
+        idle_weight: plan.idle_weight,
         path_sample: None,
         final_states: true,
         control_skip: plan.control_skip,

@@ -73,6 +73,17 @@ struct Params {
     // and the weight of the terminal value in the rollout's cost.
     value_kappa: f32,
     value_weight: f32,
+    // Cost per physics step of the idle wrist's squared speed relative to
+    // root_body's origin, per (m/s)² (p6), where a goal names the reaching
+    // wrist (src/planner/goal.rs): the hand that does not reach stays where
+    // the walk carries it, as people's does, instead of wandering with the
+    // noise that no other term of the cost holds back.
+    idle_weight: f32,
+    // The body the actor hangs from (its parent is the world): the platform,
+    // whose origin moves with the walk.
+    root_body: u32,
+    pad0: u32,
+    pad1: u32,
     gravity: vec4<f32>,
     // Cost weights: p1 wrist distance, p2 head height, p3 effort, p4 contact force.
     weights: vec4<f32>,

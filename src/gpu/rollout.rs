@@ -26,7 +26,8 @@ pub(crate) const WORKGROUP: u32 = 64;
 pub struct RolloutBatch {
     /// Start states: per item, nv positions then nv velocities.
     pub starts: Vec<f32>,
-    /// Goal positions (xyz), m; w ≠ 0 marks a finished pair, whose rollouts leave every output as it was.
+    /// Goal positions (xyz), m, and the wrist each is for ([`crate::planner::goal`]);
+    /// w < 0 marks a finished pair, whose rollouts leave every output as it was.
     pub goals: Vec<[f32; 4]>,
     /// Nominal controls: per (item, goal), horizon × nu.
     pub nominal: Vec<f32>,
@@ -41,6 +42,9 @@ pub struct RolloutBatch {
     pub weights: [f32; 4],
     /// Cost p5 per physics step of each wrist's squared speed, per (m/s)².
     pub speed_weight: f32,
+    /// Cost p6 per physics step of the idle wrist's squared speed relative
+    /// to the platform, per (m/s)², for goals that name a wrist.
+    pub idle_weight: f32,
     /// The sample that runs noise-free and whose wrist paths are recorded.
     pub path_sample: Option<u32>,
     /// Whether to read back every rollout's final state.
@@ -96,6 +100,11 @@ impl RolloutSetup {
         let (wrist_r_body, wrist_r_pos) = site("wrist_r")?;
         let (wrist_l_body, wrist_l_pos) = site("wrist_l")?;
         let (head_body, head_pos) = site("head")?;
+        // The body the left wrist's chain hangs from: the actor's platform.
+        let mut root_body = wrist_l_body as usize;
+        while root_body != 0 && model.bodies[root_body].parent != 0 {
+            root_body = model.bodies[root_body].parent;
+        }
         let o = &model.options;
         let damped = o.euler_damp && model.joints.iter().any(|j| j.damping > 0.0);
         let flags = if o.contact { FLAG_CONTACT } else { 0 }
@@ -115,6 +124,7 @@ impl RolloutSetup {
             wrist_r_body,
             wrist_l_body,
             head_body,
+            root_body: root_body as u32,
             timestep: o.timestep as f32,
             contact_k: o.contact_stiffness as f32,
             contact_c: o.contact_damping as f32,
@@ -234,6 +244,7 @@ impl RolloutSetup {
         p.seed = batch.seed;
         p.weights = batch.weights;
         p.speed_weight = batch.speed_weight;
+        p.idle_weight = batch.idle_weight;
         p.path_sample = batch.path_sample.unwrap_or(NONE);
         p.control_skip = batch.control_skip.max(1);
         if batch.starts_per_pair {

@@ -33,8 +33,8 @@ pub(super) trait MppiBackend {
     fn current_states(&mut self) -> Result<Vec<f32>, Error>;
     /// Per pair: its nominal controls (horizon × nu, pair-major).
     fn nominals(&mut self) -> Result<Vec<f32>, Error>;
-    /// Replaces the goals with `goals` from the next iteration on, where w ≠
-    /// 0 marks a finished pair (its rollouts leave every output as it was).
+    /// Replaces the goals with `goals` from the next iteration on, where w < 0
+    /// marks a finished pair (its rollouts leave every output as it was).
     fn set_goals(&mut self, goals: &[[f32; 4]]) -> Result<(), Error>;
     /// Per pair: the noise-free cost of its nominal over the whole horizon,
     /// the value at its end included (nothing is executed).
@@ -74,6 +74,7 @@ pub(super) fn rollout_params(
     p.seed = seed;
     p.weights = config.weights;
     p.speed_weight = config.speed_weight;
+    p.idle_weight = config.idle_weight;
     p.path_sample = 0;
     p.control_skip = config.control_skip.max(1);
     p.flags |= FLAG_STARTS_PER_PAIR;

@@ -46,6 +46,15 @@ pub struct PlanConfig {
     /// effort costs (the arm stops short before it slows); paying for speed
     /// too makes the planner trade time against it, as a person does.
     pub speed_weight: f32,
+    /// p6: cost per physics step of the idle wrist's squared speed relative
+    /// to the actor's platform (the walk), per (m/s)², where a goal names
+    /// the reaching wrist ([`super::goal`]). Nothing else in the cost holds
+    /// the idle arm back but its effort, and MPPI's update hands it the
+    /// noise of whichever samples the reach picked: on the planner's own
+    /// reaches the idle wrist moved about its shoulder as far as the
+    /// reaching one did, so the wrist that moved farthest was the idle one
+    /// in most seated trials at the 35 % stop.
+    pub idle_weight: f32,
     /// q: executed controls.
     pub executed: u32,
     /// Seed of the noise.
@@ -98,6 +107,7 @@ impl Default for PlanConfig {
             iterations: 1,
             weights: [5.0, 0.1, 0.001, 0.0005],
             speed_weight: 0.0,
+            idle_weight: 0.0,
             executed: 10,
             seed: 1,
             value_weight: 1.0,
@@ -185,6 +195,10 @@ impl PlanConfig {
             (
                 !(self.speed_weight >= 0.0 && self.speed_weight.is_finite()),
                 format!("speed weight {} (finite, at least 0)", self.speed_weight),
+            ),
+            (
+                !(self.idle_weight >= 0.0 && self.idle_weight.is_finite()),
+                format!("idle weight {} (finite, at least 0)", self.idle_weight),
             ),
             (
                 self.tempo.is_some_and(|t| {

@@ -18,7 +18,7 @@ pub(super) struct MirrorBackend<'a> {
     pairs: usize,
     /// Executed controls per pair.
     executed: usize,
-    /// Per pair: its goal (w ≠ 0: finished).
+    /// Per pair: its goal (w < 0: finished).
     goals: Vec<[f32; 4]>,
     /// Per pair: the current state.
     current: Vec<f32>,

@@ -15,6 +15,7 @@ mod backend;
 pub mod config;
 mod device;
 mod for_scene;
+pub mod goal;
 mod mirror;
 pub mod mppi_loop;
 pub mod plan;
@@ -44,7 +45,8 @@ use tempo::References;
 pub struct Pairs<'a> {
     /// One start state per pair.
     pub starts: &'a [f32],
-    /// One goal per pair: reach point xyz, m, and 0.
+    /// One goal per pair: reach point xyz, m, and the wrist it is for
+    /// ([`goal::goal`]).
     pub goals: &'a [[f32; 4]],
     /// The nominal controls each pair starts from (horizon × nu each,
     /// pair-major): the warm start of a plan that goes on from an earlier
@@ -126,8 +128,8 @@ impl Planner {
     }
 
     /// Refuses what cannot be planned (`starts` not whole states, no goals,
-    /// an unusable `config`, values not finite, a goal carrying the finished
-    /// mark); else the pairs of every start with every goal.
+    /// an unusable `config`, values not finite, a goal whose w names no wrist,
+    /// the finished mark included); else the pairs of every start with every goal.
     fn check(
         &self,
         starts: &[f32],
@@ -154,12 +156,9 @@ impl Planner {
                 i / 4
             )));
         }
-        // The kernel reads w ≠ 0 as a finished pair's mark.
-        if let Some(i) = goals.iter().position(|g| g[3] != 0.0) {
-            return Err(Error::Invalid(format!(
-                "plan: goal {i} has w = {}; goals are (x, y, z, 0)",
-                goals[i][3]
-            )));
+        // w names the wrist; the kernel reads w < 0 as a finished pair's mark.
+        for (i, g) in goals.iter().enumerate() {
+            goal::hand_of(g).map_err(|e| Error::Invalid(format!("plan: goal {i}: {e}")))?;
         }
         Ok(starts.len() / (2 * nv) * goals.len())
     }

@@ -13,6 +13,7 @@ use crate::gpu::mirror::math::hash32;
 
 use super::backend::{Executed, MppiBackend};
 use super::config::PlanConfig;
+use super::goal::FINISHED;
 use super::plan::{ExecutedStates, Plan};
 use super::tempo::References;
 
@@ -80,7 +81,7 @@ pub(super) fn plan<B: MppiBackend>(
             planned[pair] = steps;
             finals[pair] = Some(current[pair * 2 * nv..][..2 * nv].to_vec());
             final_nominals[pair] = Some(nominals[pair * per_nominal..][..per_nominal].to_vec());
-            marked[pair][3] = 1.0;
+            marked[pair][3] = FINISHED;
         }
         if finals.iter().all(Option::is_some) {
             break;

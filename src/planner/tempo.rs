@@ -23,6 +23,9 @@
 
 use glam::Vec3;
 
+use super::goal::hand_of;
+use super::plan::Wrist;
+
 /// The reference a plan's goals move along ([`super::PlanConfig::tempo`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tempo {
@@ -119,7 +122,8 @@ pub struct References {
 impl References {
     /// For pairs starting at rest with their wrists at `wrists[i]` (right,
     /// left) toward `goals[i]`, each executed control lasting `control_dt`
-    /// s: each reach begins at the plan's start from the wrist nearer its goal.
+    /// s: each reach begins at the plan's start from the wrist its goal
+    /// names ([`super::goal`]), or the one nearer its goal.
     pub fn new(
         tempo: Tempo,
         wrists: &[[Vec3; 2]],
@@ -130,16 +134,14 @@ impl References {
             .iter()
             .zip(goals)
             .map(|([right, left], goal)| {
-                let goal = Vec3::new(goal[0], goal[1], goal[2]);
-                let nearer = if right.distance(goal) <= left.distance(goal) {
-                    *right
-                } else {
-                    *left
+                let point = Vec3::new(goal[0], goal[1], goal[2]);
+                let from = match hand_of(goal) {
+                    Ok(Some(Wrist::Right)) => *right,
+                    Ok(Some(Wrist::Left)) => *left,
+                    _ if right.distance(point) <= left.distance(point) => *right,
+                    _ => *left,
                 };
-                Onset {
-                    from: nearer,
-                    elapsed: 0.0,
-                }
+                Onset { from, elapsed: 0.0 }
             })
             .collect();
         References::under_way(tempo, &onsets, goals, control_dt)
@@ -192,6 +194,7 @@ impl References {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planner::goal::{FINISHED, goal};
 
     #[test]
     fn the_profile_is_minimum_jerk() {
@@ -208,7 +211,7 @@ mod tests {
     /// By hand: the right wrist at the origin, the left 1 m away; a goal
     /// 0.5 m along x, so the right wrist leads, over 1.3 × 1.15 s.
     #[test]
-    fn goals_move_from_the_nearer_wrist_on_the_profile() {
+    fn goals_move_from_the_named_or_nearer_wrist_on_the_profile() {
         let tempo = Tempo {
             scale: 1.3,
             lead: 0.1,
@@ -221,14 +224,19 @@ mod tests {
         assert!((half[0][0] - 0.25).abs() < 1e-6, "{half:?}");
         assert_eq!(&half[0][1..], &[0.0, 0.0, 0.0]);
         // A quarter of the way in time: 0.5 m × 6.625 / 64.
-        let quarter = refs.goals_at(t / 4.0 - 0.1, &[[0.5, 0.0, 0.0, 1.0]]);
+        let quarter = refs.goals_at(t / 4.0 - 0.1, &[[0.5, 0.0, 0.0, FINISHED]]);
         assert!((quarter[0][0] - 0.5 * 6.625 / 64.0).abs() < 1e-6);
-        assert_eq!(quarter[0][3], 1.0, "a finished pair stays marked");
+        assert_eq!(quarter[0][3], FINISHED, "a finished pair stays marked");
         // After the reference's end: the goal itself.
         assert_eq!(refs.goals_at(5.0, &[[0.5, 0.0, 0.0, 0.0]])[0][0], 0.5);
         // Nearer the left wrist, the reference starts there.
         let left = References::new(tempo, &wrists, &[[-1.5, 0.0, 0.0, 0.0]], 0.02);
         assert_eq!(left.goals_at(-0.1, &[[-1.5, 0.0, 0.0, 0.0]])[0][0], -1.0);
+        // A goal for the right wrist starts from it, however near the left is.
+        let right = goal(Vec3::new(-1.5, 0.0, 0.0), Some(Wrist::Right));
+        let named = References::new(tempo, &wrists, &[right], 0.02);
+        assert_eq!(named.goals_at(-0.1, &[right])[0][0], 0.0);
+        assert_eq!(named.goals_at(-0.1, &[right])[0][3], right[3]);
         // Control k ends (k + 1) × 20 ms in.
         let (tenth, at) = (
             refs.goals_for(9, &[[0.5, 0.0, 0.0, 0.0]]),

@@ -11,6 +11,7 @@ use crate::gpu::layout::{
     FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, MAX_BODY, MAX_DOF,
     NONE, Params,
 };
+use crate::planner::goal::paid_distance;
 
 /// The kernel's `var<private>` state of one invocation.
 struct Private {
@@ -410,13 +411,20 @@ fn solve(k: &Bindings, s: &mut Private) {
     }
 }
 
+/// `idle_offset` of the kernel: the wrist a goal with w `w` leaves idle (the
+/// left where w names the right, else the right) less the platform's origin.
+fn idle_offset(s: &Private, params: &Params, w: f32, [wr, wl]: [Vec3; 2]) -> Vec3 {
+    (if w == 1.0 { wl } else { wr }) - s.xpos[params.root_body as usize]
+}
+
 fn site(s: &Private, body: u32, pos: [f32; 4]) -> Vec3 {
     s.xpos[body as usize] + s.xmat[body as usize] * xyz(pos)
 }
 
 /// The buffers of one dispatch, as the kernel binds them.
 pub struct Buffers<'a> {
-    /// Goal positions (xyz); w ≠ 0 marks a finished pair, whose rollouts leave every output as it was.
+    /// Goal positions (xyz) and the wrist each is for ([`crate::planner::goal`]);
+    /// w < 0 marks a finished pair, whose rollouts leave every output as it was.
     pub goals: &'a [[f32; 4]],
     /// Start states: per item, nv positions then nv velocities.
     pub starts: &'a [f32],
@@ -594,8 +602,8 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     let sample = rollout % params.samples;
     let pair_index = rollout / params.samples;
     let goal_entry = io.goals[(pair_index % params.goals) as usize];
-    // A finished pair's rollouts leave every output as it was.
-    if goal_entry[3] != 0.0 {
+    // A finished pair's rollouts (w < 0) leave every output as it was.
+    if goal_entry[3] < 0.0 {
         return;
     }
     let goal = xyz(goal_entry);
@@ -619,6 +627,9 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     kinematics(k, s);
     // The wrists where the step before ended, for their speed (m/s).
     let [mut last_r, mut last_l, _] = site_positions(k, s);
+    // The idle wrist relative to the platform (none where the goal names neither).
+    let idle_on = if goal_entry[3] > 0.0 { 1.0 } else { 0.0 };
+    let mut last_idle = idle_offset(s, params, goal_entry[3], [last_r, last_l]);
     let skip = params.control_skip.max(1);
     let mut effort = 0.0;
     for t in params.step_offset..params.step_offset + params.steps {
@@ -638,15 +649,23 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
         integrate(k, s);
         kinematics(k, s);
         let [wr, wl, head] = site_positions(k, s);
-        let d = reach_distance(params, wr, goal).min(reach_distance(params, wl, goal));
+        let d = paid_distance(
+            goal_entry[3],
+            reach_distance(params, wr, goal),
+            reach_distance(params, wl, goal),
+        );
         let vr = (wr - last_r) / params.timestep;
         let vl = (wl - last_l) / params.timestep;
         (last_r, last_l) = (wr, wl);
+        let idle = idle_offset(s, params, goal_entry[3], [wr, wl]);
+        let vi = (idle - last_idle) / params.timestep;
+        last_idle = idle;
         let w = params.weights;
         cost += w[0] * d - w[1] * (head.z - params.table_height)
             + w[2] * effort
             + w[3] * contact
-            + params.speed_weight * (vr.dot(vr) + vl.dot(vl));
+            + params.speed_weight * (vr.dot(vr) + vl.dot(vl))
+            + params.idle_weight * idle_on * vi.dot(vi);
         if record && (t + 1) % skip == 0 {
             let at = ((pair_index * params.horizon + control) * 6) as usize;
             io.paths[at..at + 6].copy_from_slice(&[wr.x, wr.y, wr.z, wl.x, wl.y, wl.z]);
@@ -656,7 +675,7 @@ fn main(k: &Bindings, s: &mut Private, io: &mut Buffers, local: u32) {
     if params.value_members > 0 && params.step_offset + params.steps == params.horizon * skip {
         let [wr, wl, _] = site_positions(k, s);
         let x = value_features(k, s, goal, wr, wl);
-        let d = wr.distance(goal).min(wl.distance(goal));
+        let d = paid_distance(goal_entry[3], wr.distance(goal), wl.distance(goal));
         cost += params.value_weight
             * value::ensemble_value(
                 io.value_net,
