@@ -20,7 +20,7 @@ override NPAIR: u32 = MAX_PAIR;
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> model: GpuModel;
 // Goal positions (xyz, m), one per goal; w names the wrist the cost measures
-// (src/planner/goal.rs: 0 the nearer, 1 right, 2 left), and w < 0 marks a
+// (src/gpu/layout.rs, GOAL_*: 0 the nearer, 1 right, 2 left), and w < 0 marks a
 // finished pair (its rollouts do nothing).
 @group(0) @binding(2) var<storage, read> goals: array<vec4<f32>>;
 // Start states: per item, nv positions then nv velocities.
@@ -545,7 +545,7 @@ fn value_features(goal: vec3<f32>, wr: vec3<f32>, wl: vec3<f32>) -> u32 {
 
 // The distance the cost pays for a goal whose w is `w`, from the right and
 // left wrists' distances to it (m): the wrist w names (1 right, 2 left), else
-// the nearer. Mirror: src/planner/goal.rs, `paid_distance`.
+// the nearer (src/gpu/layout.rs: GOAL_RIGHT, GOAL_LEFT).
 fn paid_distance(w: f32, right: f32, left: f32) -> f32 {
     return select(select(min(right, left), left, w == 2.0), right, w == 1.0);
 }

@@ -25,6 +25,19 @@ pub const FLAG_EULERDAMP: u32 = 4;
 /// `Params.flags`: start states per (item, goal) pair.
 pub const FLAG_STARTS_PER_PAIR: u32 = 8;
 
+/// A goal's w (the rollout kernel's `goals[i].w`) where its cost pays
+/// whichever wrist is nearer it, step by step.
+pub const GOAL_EITHER: f32 = 0.0;
+/// A goal's w where its cost pays the right wrist (site `wrist_r`) and
+/// charges the left one's speed (p6).
+pub const GOAL_RIGHT: f32 = 1.0;
+/// A goal's w where its cost pays the left wrist (site `wrist_l`) and
+/// charges the right one's speed (p6).
+pub const GOAL_LEFT: f32 = 2.0;
+/// A finished pair's goal's w (the kernel reads any negative w so): its
+/// rollouts leave every output as it was.
+pub const GOAL_FINISHED: f32 = -1.0;
+
 /// Per-dispatch parameters (WGSL `Params`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

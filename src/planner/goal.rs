@@ -18,15 +18,8 @@ use glam::Vec3;
 
 use super::plan::Wrist;
 use crate::error::Error;
-
-/// w of a goal for whichever wrist is nearer it, step by step.
-const EITHER: f32 = 0.0;
-/// w of a goal for the right wrist (site `wrist_r`).
-const RIGHT: f32 = 1.0;
-/// w of a goal for the left wrist (site `wrist_l`).
-const LEFT: f32 = 2.0;
-/// w of a finished pair's goal (the kernel reads any negative w so).
-pub const FINISHED: f32 = -1.0;
+pub use crate::gpu::layout::GOAL_FINISHED as FINISHED;
+use crate::gpu::layout::{GOAL_EITHER as EITHER, GOAL_LEFT as LEFT, GOAL_RIGHT as RIGHT};
 
 /// The goal `point` (m) for `hand`'s wrist (`None`: the nearer wrist).
 pub fn goal(point: Vec3, hand: Option<Wrist>) -> [f32; 4] {
@@ -52,18 +45,6 @@ pub fn hand_of(goal: &[f32; 4]) -> Result<Option<Wrist>, Error> {
     }
 }
 
-/// The distance the cost pays for a goal with w `w`, from the right and
-/// left wrists' distances to it (m): the named wrist's, or the nearer one's.
-pub fn paid_distance(w: f32, right: f32, left: f32) -> f32 {
-    if w == RIGHT {
-        right
-    } else if w == LEFT {
-        left
-    } else {
-        right.min(left)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -79,12 +60,5 @@ mod tests {
         let finished = [0.0, 0.0, 0.0, FINISHED];
         assert!(hand_of(&finished).is_err_and(|e| e.to_string().contains("w = -1")));
         assert!(hand_of(&[0.0, 0.0, 0.0, 0.5]).is_err());
-    }
-
-    #[test]
-    fn the_cost_pays_the_named_wrist() {
-        assert_eq!(paid_distance(EITHER, 0.3, 0.2), 0.2);
-        assert_eq!(paid_distance(RIGHT, 0.3, 0.2), 0.3);
-        assert_eq!(paid_distance(LEFT, 0.1, 0.2), 0.2);
     }
 }

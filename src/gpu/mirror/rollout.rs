@@ -8,10 +8,9 @@ use super::math::{
 };
 use super::value;
 use crate::gpu::layout::{
-    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GpuModel, MAX_BODY, MAX_DOF,
-    NONE, Params,
+    FLAG_CONTACT, FLAG_EULERDAMP, FLAG_LIMIT, FLAG_STARTS_PER_PAIR, GOAL_LEFT, GOAL_RIGHT,
+    GpuModel, MAX_BODY, MAX_DOF, NONE, Params,
 };
-use crate::planner::goal::paid_distance;
 
 /// The kernel's `var<private>` state of one invocation.
 struct Private {
@@ -411,10 +410,22 @@ fn solve(k: &Bindings, s: &mut Private) {
     }
 }
 
+/// `paid_distance` of the kernel: for a goal whose w is `w`, from the right
+/// and left wrists' distances to it (m), the named wrist's, else the nearer's.
+fn paid_distance(w: f32, right: f32, left: f32) -> f32 {
+    if w == GOAL_RIGHT {
+        right
+    } else if w == GOAL_LEFT {
+        left
+    } else {
+        right.min(left)
+    }
+}
+
 /// `idle_offset` of the kernel: the wrist a goal with w `w` leaves idle (the
 /// left where w names the right, else the right) less the platform's origin.
 fn idle_offset(s: &Private, params: &Params, w: f32, [wr, wl]: [Vec3; 2]) -> Vec3 {
-    (if w == 1.0 { wl } else { wr }) - s.xpos[params.root_body as usize]
+    (if w == GOAL_RIGHT { wl } else { wr }) - s.xpos[params.root_body as usize]
 }
 
 fn site(s: &Private, body: u32, pos: [f32; 4]) -> Vec3 {
