@@ -122,6 +122,25 @@ fn a_value_folder_gives_each_scene_its_file_and_a_missing_one_is_refused_before_
     );
     assert_eq!(smoothing_of("bodygen_smoothing = 0").expect("none"), 0);
     assert!(smoothing_of("bodygen_smoothing = -1").is_err());
+    // Nor did its plans reach with the wrist it watched, or hold the other still.
+    use bodygen::inference::PlannedHand;
+    assert_eq!(old.experiment.models.bodygen_hand, PlannedHand::Nearer);
+    assert_eq!(old.experiment.models.bodygen_idle_weight, 0.0);
+    let hand_of = |line: &str| {
+        Experiment::parse(&format!("{text}{line}\n"), "v.toml").map(|e| e.models.bodygen())
+    };
+    let now = hand_of("").expect("default");
+    assert_eq!(now.hand, PlannedHand::Watched);
+    assert_eq!(now.plan.idle_weight, bodygen::inference::IDLE_WEIGHT);
+    let before = hand_of("bodygen_hand = \"nearer\"\nbodygen_idle_weight = 0").expect("nearer");
+    assert_eq!(
+        (before.hand, before.plan.idle_weight),
+        (PlannedHand::Nearer, 0.0)
+    );
+    let err = hand_of("bodygen_hand = \"left\"").expect_err("no such hand");
+    assert!(err.to_string().contains("watched"), "{err}");
+    let err = hand_of("bodygen_idle_weight = -1").expect_err("a negative weight");
+    assert!(err.to_string().contains("bodygen_idle_weight"), "{err}");
 
     // A folder laid out as scenes/values gives the very ensemble shipped.
     let dir = temp_dir("value-folder");

@@ -340,6 +340,14 @@ fn experiments_refuse_settings_that_mean_nothing() {
             "bodygen_speed_weight = -1",
         ),
         (
+            base("0.2, 0.5", actors, "bodygen_idle_weight = nan"),
+            "bodygen_idle_weight = NaN",
+        ),
+        (
+            base("0.2, 0.5", actors, "bodygen_hand = \"both\""),
+            "unknown variant `both`",
+        ),
+        (
             base("0.2, 0.5", actors, "bodygen_clock_scale = 0"),
             "bodygen_clock_scale = 0",
         ),

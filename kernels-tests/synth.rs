@@ -513,8 +513,8 @@ fn planned_set_of(dir: &Path, trials: &str, executed: u32, extra: &[&str]) {
 /// read back as the manifest says (frames, duration); they stand still for
 /// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 5 cm of
 /// the reach point (or 2 cm of the closest approach the manifest gives), and
-/// it ends within 10 cm of it; the reaching hand is the wrist that came
-/// nearer. A trial asked for alone is the same, byte for byte, as beside
+/// it ends within 10 cm of it; the reaching hand is the synthetic actor's
+/// for the target, and the wrist that came nearer. A trial asked for alone is the same, byte for byte, as beside
 /// another.
 #[test]
 fn the_planner_makes_a_positive_control() {
@@ -570,6 +570,11 @@ fn the_planner_makes_a_positive_control() {
             "{name}: {duration} s"
         );
         let wrist = |f: &bodygen::recording::Frame, j: usize| f.joints[j].expect("wrist").position;
+        let side = match bodygen::synth::side_hand(&scene, target).expect("a hand") {
+            bodygen::synth::Hand::Left => "left",
+            _ => "right",
+        };
+        assert_eq!(row["hand"], side, "{name}: the synthetic actor's hand");
         let reaching = if row["hand"] == "right" {
             joint::R_WRIST
         } else {

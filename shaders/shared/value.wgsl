@@ -6,7 +6,8 @@
 //   w1: 64 rows × FEATURE_VEC4S, b1: 16, w2: 64 rows × 16, b2: 16, w3: 16, b3: 1 (x),
 // and after the last member one vec4: the lowest and highest training target,
 // to which the value is clamped, and the baseline's cost per metre of the
-// nearer wrist's distance to the goal (added to the members' combination).
+// paid wrist's distance to the goal (the one the goal names, else the nearer;
+// added to the members' combination).
 // The importing kernel binds them as `value_net`, a texture of
 // VALUE_TEXTURE_WIDTH texels a row (vec4 i at (i mod width, i / width)), and
 // fills `value_x` with the features (zero-padded) before calling

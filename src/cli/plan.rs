@@ -14,11 +14,40 @@ use crate::error::Error;
 use crate::io::write_file;
 use crate::planner::{
     Plan, PlanConfig, Planner, Tempo, ValueChoice, Wrist, best_of_restarts, closest_approach,
+    goal::goal,
 };
 use crate::report::scene_view::scene_svg_with_paths;
 use crate::scene::Scene;
 use crate::scene::passage::passages_through_boxes;
 use crate::value::ValueEnsemble;
+
+/// Which wrist `bodygen plan` reaches with ([`crate::planner::goal`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum PlanHand {
+    /// Whichever is nearer the goal, step by step.
+    Nearer,
+    /// The synthetic actor's for the target ([`crate::synth::side_hand`]).
+    Side,
+    /// The right wrist.
+    Right,
+    /// The left wrist.
+    Left,
+}
+
+impl PlanHand {
+    /// The wrist a goal for target `id` of `scene` names (`None`: the nearer).
+    fn wrist(self, scene: &Scene, id: usize) -> Result<Option<Wrist>, Error> {
+        Ok(match self {
+            PlanHand::Nearer => None,
+            PlanHand::Right => Some(Wrist::Right),
+            PlanHand::Left => Some(Wrist::Left),
+            PlanHand::Side => Some(match crate::synth::side_hand(scene, id)? {
+                crate::synth::Hand::Left => Wrist::Left,
+                _ => Wrist::Right,
+            }),
+        })
+    }
+}
 
 /// `bodygen plan`'s flags.
 #[derive(Args, Debug)]
@@ -79,6 +108,16 @@ pub struct PlanArgs {
     /// Cost p5 per physics step of each wrist's squared speed, per (m/s)².
     #[arg(long, default_value_t = PlanConfig::default().speed_weight)]
     speed_weight: f32,
+    /// Which wrist reaches: "nearer" (the cost pays whichever wrist is nearer
+    /// the goal), "side" (the hand the synthetic actor reaches with for
+    /// each target, as BodyGen's inference and the positive control plan),
+    /// "right" or "left".
+    #[arg(long, value_enum, default_value_t = PlanHand::Nearer)]
+    hand: PlanHand,
+    /// Cost p6 per physics step of the idle wrist's squared speed relative
+    /// to the platform, per (m/s)², with a --hand other than "nearer".
+    #[arg(long, default_value_t = PlanConfig::default().idle_weight)]
+    idle_weight: f32,
     /// Reach at people's pace: each goal moves from the wrist to its target
     /// on a minimum-jerk profile over SCALE × (0.8 s + 0.7 s/m × the
     /// distance) (1.3 brings the neutral-start reaches to the synthetic
@@ -132,6 +171,7 @@ impl TryFrom<&PlanArgs> for PlanConfig {
         Ok(PlanConfig {
             weights,
             speed_weight: args.speed_weight,
+            idle_weight: args.idle_weight,
             noise: args.noise,
             platform_noise: args.platform_noise,
             lambda: args.lambda,
@@ -246,9 +286,13 @@ impl PlanArgs {
         let planner = Planner::for_scene(&ctx, &scene, &config, value.as_ref())?;
         let starts: Vec<f32> = d.qpos.iter().chain(&d.qvel).map(|&x| x as f32).collect();
         // Run-major: pair r · targets + g is run r to target g (each its own noise).
+        let hands = ids
+            .iter()
+            .map(|&i| self.hand.wrist(&scene, i))
+            .collect::<Result<Vec<_>, Error>>()?;
         let goals: Vec<[f32; 4]> = (0..restarts)
-            .flat_map(|_| ids.iter())
-            .map(|&i| scene.reach_point_of(i).as_vec3().extend(0.0).to_array())
+            .flat_map(|_| ids.iter().zip(&hands))
+            .map(|(&i, &hand)| goal(scene.reach_point_of(i).as_vec3(), hand))
             .collect();
         let t0 = std::time::Instant::now();
         let plan = planner.plan(&ctx, &starts, &goals, &config)?;

@@ -84,6 +84,11 @@ pub struct SynthArgs {
     /// [default: 0.2; 0.5 like plan].
     #[arg(long)]
     plan_noise: Option<f64>,
+    /// --source planner: cost p6 per physics step of the idle wrist's squared
+    /// speed relative to the platform, per (m/s)² [default: BodyGen's; 0
+    /// like plan].
+    #[arg(long)]
+    idle_weight: Option<f32>,
     /// --source planner: reach at people's pace, the goal moving on a
     /// minimum-jerk profile over SCALE × (0.8 s + 0.7 s/m × the distance)
     /// (`bodygen plan --tempo`) [default: 1.3, the synthetic actor's pace;
@@ -205,6 +210,7 @@ impl SynthArgs {
             ("--relative-lambda", self.relative_lambda.is_some()),
             ("--antithetic", self.antithetic.is_some()),
             ("--plan-noise", self.plan_noise.is_some()),
+            ("--idle-weight", self.idle_weight.is_some()),
             ("--tempo", self.tempo.is_some()),
             ("--value", self.value.is_some()),
             ("--executed", self.executed.is_some()),
@@ -357,6 +363,7 @@ impl StimulusSet {
         config.relative_lambda = args.relative_lambda.or(config.relative_lambda);
         config.antithetic = args.antithetic.unwrap_or(config.antithetic);
         config.noise = args.plan_noise.unwrap_or(config.noise);
+        config.idle_weight = args.idle_weight.unwrap_or(config.idle_weight);
         if let Some(scale) = args.tempo {
             config.tempo = Some(Tempo {
                 scale,

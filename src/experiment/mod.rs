@@ -247,6 +247,15 @@ pub struct Models {
     /// BodyGen's cost per physics step of each wrist's squared speed, per
     /// (m/s)² ([`crate::planner::PlanConfig::speed_weight`]).
     pub bodygen_speed_weight: f32,
+    /// Which wrist BodyGen's plans reach with: `watched` (the one it
+    /// compares) or `nearer` ([`crate::inference::PlannedHand`]). A
+    /// run.json written before the key existed reads as `nearer`.
+    pub bodygen_hand: crate::inference::PlannedHand,
+    /// BodyGen's cost per physics step of the idle wrist's squared speed
+    /// relative to the platform, per (m/s)², where its plans reach with the
+    /// watched wrist ([`crate::planner::PlanConfig::idle_weight`]). A
+    /// run.json written before the key existed reads as 0.
+    pub bodygen_idle_weight: f32,
     /// The value ensembles BodyGen's planners add at the horizon's end.
     pub bodygen_value: ValueSetting,
     /// How planned paths meet the observed frames (`matched` or `clock`).
@@ -304,6 +313,8 @@ impl Default for Models {
             bodygen_relative_lambda: b.plan.relative_lambda.unwrap_or(0.0),
             bodygen_weights: b.plan.weights,
             bodygen_speed_weight: b.plan.speed_weight,
+            bodygen_hand: b.hand,
+            bodygen_idle_weight: b.plan.idle_weight,
             // BodyGenConfig's `ValueChoice::None` (a test holds them equal).
             bodygen_value: ValueSetting::Shipped(false),
             bodygen_timing: b.timing,
@@ -423,6 +434,12 @@ impl Models {
                 "bodygen_speed_weight = {p5}: not a weight (finite, ≥ 0)"
             ));
         }
+        let p6 = self.bodygen_idle_weight;
+        if !(p6.is_finite() && p6 >= 0.0) {
+            return Err(format!(
+                "bodygen_idle_weight = {p6}: not a weight (finite, ≥ 0)"
+            ));
+        }
         Ok(())
     }
 
@@ -452,6 +469,7 @@ impl Models {
         crate::inference::BodyGenConfig {
             q: self.bodygen_q.clone(),
             runs: self.bodygen_runs,
+            hand: self.bodygen_hand,
             beta3: self.bodygen_beta3,
             timing: self.bodygen_timing,
             clock_scale: self.bodygen_clock_scale,
@@ -472,6 +490,7 @@ impl Models {
                     .then_some(self.bodygen_relative_lambda),
                 weights: self.bodygen_weights,
                 speed_weight: self.bodygen_speed_weight,
+                idle_weight: self.bodygen_idle_weight,
                 antithetic: self.bodygen_antithetic,
                 tempo: self.bodygen_tempo.map(|scale| crate::planner::Tempo {
                     scale,

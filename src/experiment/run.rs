@@ -286,6 +286,14 @@ pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
         models
             .entry("bodygen_smoothing")
             .or_insert(serde_json::Value::from(0));
+        // Nor, before its plans reached with the wrist it watches and held
+        // the other still, `bodygen_hand` and `bodygen_idle_weight`.
+        models
+            .entry("bodygen_hand")
+            .or_insert(serde_json::Value::from("nearer"));
+        models
+            .entry("bodygen_idle_weight")
+            .or_insert(serde_json::Value::from(0.0));
     }
     let settings: RunSettings = serde_json::from_value(json).map_err(not_ours)?;
     // What an experiment file must hold, a run.json must too: it is read as

@@ -11,7 +11,7 @@ use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
 use crate::ik::local_fit::{LocalFit, smoothed_until};
 use crate::ik::{IkFit, smoothed_velocity};
-use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, ValueChoice, Wrist};
+use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, ValueChoice, Wrist, goal};
 
 /// How a planned path is laid against an observed window's frames.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -82,6 +82,20 @@ impl Pace {
     }
 }
 
+/// Which wrist BodyGen's plans reach with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PlannedHand {
+    /// The wrist it watches (the active wrist): `Plan(g, w, s)` of the
+    /// paper. A plan in which either hand may serve the goal draws both
+    /// arms towards it, and the arm compared is then not the one the
+    /// observed reach is made with.
+    Watched,
+    /// Whichever wrist is nearer the goal, step by step (how BodyGen
+    /// planned before 2026-12-24).
+    Nearer,
+}
+
 /// Settings of the BodyGen likelihood.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BodyGenConfig {
@@ -89,6 +103,8 @@ pub struct BodyGenConfig {
     pub q: Vec<usize>,
     /// Planner runs per (window, goal).
     pub runs: u32,
+    /// Which wrist the plans reach with.
+    pub hand: PlannedHand,
     /// The planner (its `executed` is set per window). By default the
     /// planner whose reaches are validated against the synthetic actor's
     /// (`benches/human_speed.sh`): σ 0.2, its goals paced at 1.3 × people's
@@ -182,12 +198,14 @@ impl Default for BodyGenConfig {
         BodyGenConfig {
             q: vec![10],
             runs: 2,
+            hand: PlannedHand::Watched,
             plan: PlanConfig {
                 samples: 64,
                 iterations: 2,
                 relative_lambda: Some(0.3),
                 antithetic: true,
                 noise: 0.2,
+                idle_weight: IDLE_WEIGHT,
                 tempo: Some(Tempo::default()),
                 ..PlanConfig::default()
             },
@@ -202,6 +220,15 @@ impl Default for BodyGenConfig {
         }
     }
 }
+
+/// The idle wrist's cost in BodyGen's planner ([`PlanConfig::idle_weight`]),
+/// per (m/s)². On two draws of the positive control's 72 seated and
+/// Obstacle reaches it holds the idle wrist within 12–14 cm of where the
+/// walk carries it by the 80 % stop (57–68 cm without), so that the wrist
+/// that moved farthest by 35 % is the reaching one in 70 and 69 of 72
+/// (33 and 33 without); 1 and 5 hold it as well but cost most reaches
+/// their last 5 cm (docs/results.md, the planner reaches with one hand).
+pub const IDLE_WEIGHT: f32 = 0.1;
 
 /// [`BodyGenConfig::smoothing`]'s default, frames: a quadratic through nine
 /// frames (0.3 s at 30 fps) halves frame-to-frame noise and bends a
@@ -436,6 +463,8 @@ pub struct Window {
     /// Per point: where it is at frame `start − 1` and at each of the
     /// window's frames so far, m (the arm's on the active wrist's side).
     pub body: Vec<Vec<DVec3>>,
+    /// Which wrist its plans reach with ([`BodyGenConfig::hand`]).
+    pub hand: PlannedHand,
 }
 
 impl Window {
@@ -514,7 +543,13 @@ impl Window {
                 .collect(),
             points: body.points().to_vec(),
             body: by_point(&poses, body.points().len()),
+            hand: PlannedHand::Watched,
         }
+    }
+
+    /// The window with plans that reach with `hand`.
+    pub fn planned_with(self, hand: PlannedHand) -> Window {
+        Window { hand, ..self }
     }
 
     /// Frames it holds (`q` for a whole window).
@@ -530,7 +565,8 @@ impl Window {
     /// The pairs to plan for it: (states, goals), run-major then goal, so
     /// that one run's goals are consecutive pairs (and can share a noise
     /// stream, [`BodyGenConfig::common_noise`]); the start state at the
-    /// planner's pace ([`Pace::velocity_factor`]).
+    /// planner's pace ([`Pace::velocity_factor`]). Each goal is for the
+    /// wrist [`Window::hand`] names.
     pub fn pairs(
         &self,
         goals: &[(usize, DVec3)],
@@ -550,7 +586,11 @@ impl Window {
         for _ in 0..runs {
             for &(_, point) in goals {
                 states.extend_from_slice(&state);
-                targets.push(point.as_vec3().extend(0.0).to_array());
+                let wrist = match self.hand {
+                    PlannedHand::Watched => Some(self.planned_wrist()),
+                    PlannedHand::Nearer => None,
+                };
+                targets.push(goal::goal(point.as_vec3(), wrist));
             }
         }
         (states, targets)
@@ -804,7 +844,9 @@ pub fn evidence(
         planned.sort_unstable();
         let windows: Vec<Window> = planned
             .iter()
-            .map(|&(t, frames)| Window::of_fit(fit, t, q, frames, &body, config.smoothing))
+            .map(|&(t, frames)| {
+                Window::of_fit(fit, t, q, frames, &body, config.smoothing).planned_with(config.hand)
+            })
             .collect();
         let per_window = goals.len() * runs;
         let plan_config =
@@ -853,7 +895,8 @@ pub fn evidence(
                 rows.extend(w.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
             for &(_, m) in open.iter().filter(|&&(start, _)| start == t) {
-                let part = Window::of_fit(fit, t, q, m, &body, config.smoothing);
+                let part =
+                    Window::of_fit(fit, t, q, m, &body, config.smoothing).planned_with(config.hand);
                 rows.extend(part.evidence(plan, first, goals, runs, config.pace(), control_dt)?);
             }
         }
@@ -1239,6 +1282,7 @@ mod tests {
             at: vec![1.0 / 30.0, 2.0 / 30.0, 3.0 / 30.0],
             points: Vec::new(),
             body: Vec::new(),
+            hand: PlannedHand::Watched,
         };
         let executed = 8;
         // Goal 1's plan heads along x at 2.5 cm per control (right wrist, then
@@ -1325,6 +1369,7 @@ mod tests {
             at: (1..=3).map(|k| k as f64 / 30.0).collect(),
             points: vec![BodyPoint::Shoulder],
             body: vec![shoulder.clone()],
+            hand: PlannedHand::Watched,
         };
         // Two pairs whose right wrists go 2 cm along x a control, as observed.
         let mut plan = straight_plan(3, [0.02, 0.0, 0.0]);
@@ -1423,6 +1468,7 @@ mod tests {
             at: (1..=frames).map(|k| k as f64 / 30.0).collect(),
             points: Vec::new(),
             body: Vec::new(),
+            hand: PlannedHand::Watched,
         };
         let plan = Planned::wrists_only(straight_plan(8, [0.0, 0.025, 0.0]));
         let goals = [(7, DVec3::Y)];
@@ -1466,6 +1512,7 @@ mod tests {
             at: (1..=3).map(|k| k as f64 / 30.0).collect(),
             points: Vec::new(),
             body: Vec::new(),
+            hand: PlannedHand::Watched,
         };
         let plan = Planned::wrists_only(straight_plan(6, [0.015, 0.0, 0.0]));
         let goals = [(4, DVec3::X)];
@@ -1498,6 +1545,19 @@ mod tests {
         assert_eq!(states, [0.1, 0.2, 12.0, -24.0, 0.1, 0.2, 12.0, -24.0]);
         let (states, _) = window.pairs(&goals, 1, Timing::Matched.into());
         assert_eq!(states, window.state);
+        // Its goals are for the wrist it watches (IK's 1, the right), or
+        // for either where its plans reach with the nearer.
+        let (_, targets) = window.pairs(&goals, 2, pace);
+        let right = goal::goal(DVec3::X.as_vec3(), Some(Wrist::Right));
+        assert_eq!(targets, [right, right]);
+        let mut left = window.clone().planned_with(PlannedHand::Watched);
+        left.wrist = 0;
+        let (_, targets) = left.pairs(&goals, 1, pace);
+        assert_eq!(targets, [goal::goal(DVec3::X.as_vec3(), Some(Wrist::Left))]);
+        let (_, targets) = window
+            .planned_with(PlannedHand::Nearer)
+            .pairs(&goals, 1, pace);
+        assert_eq!(targets, [[1.0, 0.0, 0.0, 0.0]]);
     }
 
     #[test]

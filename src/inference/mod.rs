@@ -50,9 +50,9 @@ pub mod onset;
 
 pub use body::{BodyPoint, BodyPoints};
 pub use evidence::{
-    BodyGenConfig, Evidence, FitFrames, Pace, Planned, SMOOTHING, Timing, WarmStarts, Window,
-    control_dt, evidence, executed_for, open_window, plan_window_from, plan_windows, posterior,
-    posterior_of_sums, sums_at, window_pairs, window_starts,
+    BodyGenConfig, Evidence, FitFrames, IDLE_WEIGHT, Pace, Planned, PlannedHand, SMOOTHING, Timing,
+    WarmStarts, Window, control_dt, evidence, executed_for, open_window, plan_window_from,
+    plan_windows, posterior, posterior_of_sums, sums_at, window_pairs, window_starts,
 };
 pub use observer::{
     AtStops, BodyGen, Observation, Observer, StopPosterior, check_stops, reaching_path, stop_frame,

@@ -36,7 +36,7 @@ use crate::error::Error;
 use crate::heuristics::{Heuristic, active_wrist};
 use crate::ik::{FITTED, IkOptions, IkTracker};
 use crate::inference::{
-    BodyGenConfig, BodyPoints, Evidence, FitFrames, Observer, OnsetDetector, Window,
+    BodyGenConfig, BodyPoints, Evidence, FitFrames, Observer, OnsetDetector, PlannedHand, Window,
     posterior_of_sums,
 };
 use crate::recording::{JOINTS, Keypoint, MIN_CONFIDENCE, joint, keypoint_fault};
@@ -354,8 +354,12 @@ impl<'m> Stream<'m> {
         let held = self.kept.frames();
         let wrist = self.active_wrist();
         let onset = self.onsets[wrist].at(held.times[start - 1 - held.first]);
-        let smoothing = self.options.bodygen.as_ref().map_or(0, |b| b.smoothing);
-        Window::read(&held, start, q, q, wrist, onset, &self.body, smoothing)
+        let (smoothing, hand) = self
+            .options
+            .bodygen
+            .as_ref()
+            .map_or((0, PlannedHand::Watched), |b| (b.smoothing, b.hand));
+        Window::read(&held, start, q, q, wrist, onset, &self.body, smoothing).planned_with(hand)
     }
 
     /// Folds a planned window's evidence rows into the sums.

@@ -588,6 +588,32 @@ fn lift_over_boxes(
         .collect()
 }
 
+/// The hand that reaches for target `target` (1–18) of `scene` where the
+/// trial does not say ([`Hand::Auto`]): the one on the target's side of the
+/// torso's frame in the actor's start pose. The planner's reaches of the
+/// positive control ([`planned`]) use it too, so both stimulus sets reach
+/// for a target with the same hand.
+pub fn side_hand(scene: &Scene, target: usize) -> Result<Hand, Error> {
+    let model = &scene.model;
+    let goal_object = scene.targets.get(target.wrapping_sub(1)).ok_or_else(|| {
+        Error::Invalid(format!(
+            "target {target} does not exist: targets are 1 to {}",
+            scene.targets.len()
+        ))
+    })?;
+    let torso = model
+        .body_id("torso")
+        .ok_or_else(|| Error::Model("the actor has no torso".into()))?;
+    let mut d = Data::new(model);
+    kinematics(model, &mut d);
+    let lateral = (*goal_object - d.xpos[torso]).dot(d.xmat[torso].x_axis);
+    Ok(if lateral >= 0.0 {
+        Hand::Right
+    } else {
+        Hand::Left
+    })
+}
+
 /// Makes one reach of `scene`'s actor to target `target` (1–18).
 pub fn synthesize(
     scene: &Scene,
@@ -616,14 +642,9 @@ pub fn synthesize(
     };
     let q0 = model.qpos0();
     let mut d = Data::new(model);
-    let torso = model
-        .body_id("torso")
-        .ok_or_else(|| Error::Model("the actor has no torso".into()))?;
     let goal_object = scene.targets[target - 1];
-    let lateral = (goal_object - d.xpos[torso]).dot(d.xmat[torso].x_axis);
     let hand = match options.hand {
-        Hand::Auto if lateral >= 0.0 => Hand::Right,
-        Hand::Auto => Hand::Left,
+        Hand::Auto => side_hand(scene, target)?,
         h => h,
     };
     let wrist = usize::from(hand == Hand::Right);

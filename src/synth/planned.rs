@@ -11,7 +11,10 @@
 //! pace, no value, one run per target; or as `bodygen plan` runs it,
 //! [`PlannerSource::like_plan`]: K = 256, the shipped value, racing, five
 //! restarts per target, the cheapest kept), executed noise-free for
-//! [`executed_controls`] controls of 20 ms. Every target of a scene and
+//! [`executed_controls`] controls of 20 ms. It reaches with the hand the
+//! synthetic actor reaches with for the same target ([`super::side_hand`]):
+//! the cost pays that wrist's distance alone ([`crate::planner::goal`]), as
+//! inference plans for the wrist it watches. Every target of a scene and
 //! actor is planned in one planner call, however few are asked for (so a
 //! subset's reaches are the whole set's), and the pose after every executed
 //! control comes back from the device ([`Planner::plan_with_states`]).
@@ -27,13 +30,13 @@
 use glam::DVec3;
 use rand::SeedableRng;
 
-use super::{Hand, SynthTrial, observe};
+use super::{Hand, SynthTrial, observe, side_hand};
 use crate::dynamics::{Data, kinematics};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::ik::Markers;
 use crate::planner::{
-    ExecutedStates, Plan, PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts,
+    ExecutedStates, Plan, PlanConfig, Planner, ValueChoice, Wrist, best_of_restarts, goal::goal,
 };
 use crate::recording::{PANOPTIC_FPS, Recording};
 use crate::scene::Scene;
@@ -109,7 +112,8 @@ pub const HOLD_AFTER: f64 = 0.2;
 pub struct PlannedReach {
     /// Target id (1–18).
     pub target: usize,
-    /// The reaching hand: the wrist that comes nearer the reach point.
+    /// The reaching hand, the one the planner was asked to reach with: the
+    /// synthetic actor's for the same target ([`super::side_hand`]).
     pub hand: Hand,
     /// Joint positions: the start, then after each executed control.
     pub poses: Vec<Vec<f64>>,
@@ -196,9 +200,13 @@ pub fn plan_reaches(
     // Run-major: pair r · n + g − 1 is run r to target g of the scene's n,
     // as `bodygen plan`.
     let every: Vec<usize> = (1..=scene.targets.len()).collect();
+    let hands = every
+        .iter()
+        .map(|&i| side_hand(scene, i))
+        .collect::<Result<Vec<Hand>, Error>>()?;
     let goals: Vec<[f32; 4]> = (0..source.restarts)
-        .flat_map(|_| every.iter())
-        .map(|&i| scene.reach_point_of(i).as_vec3().extend(0.0).to_array())
+        .flat_map(|_| every.iter().zip(&hands))
+        .map(|(&i, &hand)| goal(scene.reach_point_of(i).as_vec3(), Some(planned_wrist(hand))))
         .collect();
     let (plan, states) = planner.plan_with_states(ctx, &start, &goals, &config)?;
     let kept = best_of_restarts(&plan, every.len());
@@ -209,8 +217,14 @@ pub fn plan_reaches(
         .iter()
         .map(|&target| {
             let pair = kept[target - 1];
-            let (hand, distances) =
-                nearer_wrist(&plan, pair, start_wrists, scene.reach_point_of(target));
+            let hand = hands[target - 1];
+            let distances = wrist_distances(
+                &plan,
+                pair,
+                start_wrists,
+                planned_wrist(hand),
+                scene.reach_point_of(target),
+            );
             PlannedReach {
                 target,
                 hand,
@@ -225,28 +239,33 @@ pub fn plan_reaches(
     Ok((reaches, notes))
 }
 
-/// The wrist that comes nearer `goal` (m) over pair `pair`'s executed
-/// reach, and its distances to `goal` from the start on, m.
-fn nearer_wrist(
+/// The planner's wrist of a reaching hand (`Auto` never comes back from
+/// [`side_hand`]).
+fn planned_wrist(hand: Hand) -> Wrist {
+    if hand == Hand::Left {
+        Wrist::Left
+    } else {
+        Wrist::Right
+    }
+}
+
+/// Pair `pair`'s `wrist` distances to `goal` (m) over its executed reach,
+/// from the start on (the start's wrists `start_wrists`: left, right), m.
+fn wrist_distances(
     plan: &Plan,
     pair: usize,
     start_wrists: [DVec3; 2],
+    wrist: Wrist,
     goal: DVec3,
-) -> (Hand, Vec<f64>) {
-    let distances = |start: DVec3, wrist: Wrist| -> Vec<f64> {
-        std::iter::once(start)
-            .chain(plan.wrist_path(pair, wrist))
-            .map(|p| (p - goal).length())
-            .collect()
+) -> Vec<f64> {
+    let start = match wrist {
+        Wrist::Left => start_wrists[0],
+        Wrist::Right => start_wrists[1],
     };
-    let left = distances(start_wrists[0], Wrist::Left);
-    let right = distances(start_wrists[1], Wrist::Right);
-    let closest = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    if closest(&right) <= closest(&left) {
-        (Hand::Right, right)
-    } else {
-        (Hand::Left, left)
-    }
+    std::iter::once(start)
+        .chain(plan.wrist_path(pair, wrist))
+        .map(|p| (p - goal).length())
+        .collect()
 }
 
 /// The start pose, then pair `pair`'s pose after each of its `planned`
