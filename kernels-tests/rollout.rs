@@ -298,11 +298,7 @@ fn mirror_follows_the_f64_reference() {
         let (nv, nu, h) = (model.nv(), model.nu(), batch.horizon as usize);
         for item in 0..2 {
             for goal in 0..batch.goals.len() {
-                let mut d = Data::new(model);
-                for j in 0..nv {
-                    d.qpos[j] = f64::from(batch.starts[item * 2 * nv + j]);
-                    d.qvel[j] = f64::from(batch.starts[item * 2 * nv + nv + j]);
-                }
+                let mut d = start_of(model, &batch, item);
                 let pair = item * batch.goals.len() + goal;
                 let wrist = model.site_id("wrist_r").expect("wrist");
                 for t in 0..h {
@@ -341,6 +337,34 @@ fn mirror_follows_the_f64_reference() {
     }
 }
 
+/// `batch` run on the mirror, and on the device where there is one.
+fn on_mirror_and_device(
+    setup: &RolloutSetup,
+    batch: &RolloutBatch,
+) -> Vec<(&'static str, RolloutOutput)> {
+    let mut outputs = vec![("mirror", setup.mirror(batch, Split::WHOLE).expect("mirror"))];
+    if let Some(ctx) = device() {
+        let kernel = RolloutKernel::new(&ctx, setup).unwrap_or_else(|e| panic!("{e}"));
+        let gpu = kernel
+            .run(&ctx, setup, batch, None)
+            .unwrap_or_else(|e| panic!("{e}"));
+        outputs.push(("device", gpu));
+    }
+    outputs
+}
+
+/// The f64 reference's state of `batch`'s start `item`, its kinematics done.
+fn start_of(model: &Model, batch: &RolloutBatch, item: usize) -> Data {
+    let nv = model.nv();
+    let mut d = Data::new(model);
+    for j in 0..nv {
+        d.qpos[j] = f64::from(batch.starts[item * 2 * nv + j]);
+        d.qvel[j] = f64::from(batch.starts[item * 2 * nv + nv + j]);
+    }
+    bodygen::dynamics::kinematics(model, &mut d);
+    d
+}
+
 /// The speed term by hand: with only p5 set, the noise-free rollout's cost
 /// is p5 × Σ over physics steps of both wrists' squared finite-difference
 /// speeds, from the wrists of the start state (the f64 reference's
@@ -359,27 +383,12 @@ fn the_speed_cost_sums_both_wrists_squared_speeds() {
         model.site_id("wrist_r").expect("wrist_r"),
         model.site_id("wrist_l").expect("wrist_l"),
     ];
-    let (nv, steps) = (model.nv(), batch.horizon as usize);
-    let mut outputs = vec![(
-        "mirror",
-        setup.mirror(&batch, Split::WHOLE).expect("mirror"),
-    )];
-    if let Some(ctx) = device() {
-        let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
-        let gpu = kernel
-            .run(&ctx, &setup, &batch, None)
-            .unwrap_or_else(|e| panic!("{e}"));
-        outputs.push(("device", gpu));
-    }
+    let steps = batch.horizon as usize;
+    let outputs = on_mirror_and_device(&setup, &batch);
     for (what, out) in outputs {
         for pair in 0..2 * batch.goals.len() {
             let item = pair / batch.goals.len();
-            let mut d = Data::new(model);
-            for j in 0..nv {
-                d.qpos[j] = f64::from(batch.starts[item * 2 * nv + j]);
-                d.qvel[j] = f64::from(batch.starts[item * 2 * nv + nv + j]);
-            }
-            bodygen::dynamics::kinematics(model, &mut d);
+            let d = start_of(model, &batch, item);
             let mut last = sites.map(|s| d.site_xpos[s]);
             let mut by_hand = 0.0;
             for t in 0..steps {
@@ -427,27 +436,12 @@ fn a_goal_for_one_wrist_pays_its_distance_and_the_idle_speed() {
     let h = model.options.timestep;
     let wrists = ["wrist_r", "wrist_l"].map(|s| model.site_id(s).expect("wrist site"));
     let platform = model.body_id("platform").expect("platform");
-    let (nv, nu, steps) = (model.nv(), model.nu(), batch.horizon as usize);
-    let mut outputs = vec![(
-        "mirror",
-        setup.mirror(&batch, Split::WHOLE).expect("mirror"),
-    )];
-    if let Some(ctx) = device() {
-        let kernel = RolloutKernel::new(&ctx, &setup).unwrap_or_else(|e| panic!("{e}"));
-        let gpu = kernel
-            .run(&ctx, &setup, &batch, None)
-            .unwrap_or_else(|e| panic!("{e}"));
-        outputs.push(("device", gpu));
-    }
+    let (nu, steps) = (model.nu(), batch.horizon as usize);
+    let outputs = on_mirror_and_device(&setup, &batch);
     for (what, out) in outputs {
         for pair in 0..2 * batch.goals.len() {
             let (item, g) = (pair / batch.goals.len(), pair % batch.goals.len());
-            let mut d = Data::new(model);
-            for j in 0..nv {
-                d.qpos[j] = f64::from(batch.starts[item * 2 * nv + j]);
-                d.qvel[j] = f64::from(batch.starts[item * 2 * nv + nv + j]);
-            }
-            bodygen::dynamics::kinematics(model, &mut d);
+            let mut d = start_of(model, &batch, item);
             // Right-named goals leave the left wrist idle; left-named, the right.
             let idle = |d: &Data| match g {
                 1 => Some(d.site_xpos[wrists[1]] - d.xpos[platform]),
