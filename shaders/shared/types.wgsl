@@ -75,7 +75,7 @@ struct Params {
     value_weight: f32,
     // Cost per physics step of the idle wrist's squared speed relative to
     // root_body's origin, per (m/s)² (p6), where a goal names the reaching
-    // wrist (src/planner/goal.rs): the hand that does not reach stays where
+    // wrist (GOAL_* in src/gpu/layout.rs): the hand that does not reach stays where
     // the walk carries it, as people's does, instead of wandering with the
     // noise that no other term of the cost holds back.
     idle_weight: f32,

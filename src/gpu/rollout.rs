@@ -26,7 +26,8 @@ pub(crate) const WORKGROUP: u32 = 64;
 pub struct RolloutBatch {
     /// Start states: per item, nv positions then nv velocities.
     pub starts: Vec<f32>,
-    /// Goal positions (xyz), m, and the wrist each is for ([`crate::planner::goal`]);
+    /// Goal positions (xyz), m, and the wrist each is for (w: `GOAL_*` of
+    /// [`crate::gpu::layout`]);
     /// w < 0 marks a finished pair, whose rollouts leave every output as it was.
     pub goals: Vec<[f32; 4]>,
     /// Nominal controls: per (item, goal), horizon × nu.

@@ -434,7 +434,8 @@ fn site(s: &Private, body: u32, pos: [f32; 4]) -> Vec3 {
 
 /// The buffers of one dispatch, as the kernel binds them.
 pub struct Buffers<'a> {
-    /// Goal positions (xyz) and the wrist each is for ([`crate::planner::goal`]);
+    /// Goal positions (xyz) and the wrist each is for (w: `GOAL_*` of
+    /// [`crate::gpu::layout`]);
     /// w < 0 marks a finished pair, whose rollouts leave every output as it was.
     pub goals: &'a [[f32; 4]],
     /// Start states: per item, nv positions then nv velocities.
