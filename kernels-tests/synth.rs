@@ -514,8 +514,8 @@ fn planned_set_of(dir: &Path, trials: &str, executed: u32, extra: &[&str]) {
 /// 0.3 s; 0.2 s before they end the reach arrives, its wrist within 5 cm of
 /// the reach point (or 2 cm of the closest approach the manifest gives), and
 /// it ends within 10 cm of it; the reaching hand is the synthetic actor's
-/// for the target, and the wrist that came nearer. A trial asked for alone is the same, byte for byte, as beside
-/// another.
+/// for the target, and the wrist that came nearer. A trial asked for alone
+/// is the same, byte for byte, as beside another.
 #[test]
 fn the_planner_makes_a_positive_control() {
     if gpu_tests_skipped() {

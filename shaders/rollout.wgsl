@@ -20,7 +20,7 @@ override NPAIR: u32 = MAX_PAIR;
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> model: GpuModel;
 // Goal positions (xyz, m), one per goal; w names the wrist the cost measures
-// (src/gpu/layout.rs, GOAL_*: 0 the nearer, 1 right, 2 left), and w < 0 marks a
+// (GOAL_EITHER, GOAL_RIGHT, GOAL_LEFT), and w < 0 (GOAL_FINISHED) marks a
 // finished pair (its rollouts do nothing).
 @group(0) @binding(2) var<storage, read> goals: array<vec4<f32>>;
 // Start states: per item, nv positions then nv velocities.
@@ -544,17 +544,16 @@ fn value_features(goal: vec3<f32>, wr: vec3<f32>, wl: vec3<f32>) -> u32 {
 // end specialize
 
 // The distance the cost pays for a goal whose w is `w`, from the right and
-// left wrists' distances to it (m): the wrist w names (1 right, 2 left), else
-// the nearer (src/gpu/layout.rs: GOAL_RIGHT, GOAL_LEFT).
+// left wrists' distances to it (m): the wrist w names, else the nearer.
 fn paid_distance(w: f32, right: f32, left: f32) -> f32 {
-    return select(select(min(right, left), left, w == 2.0), right, w == 1.0);
+    return select(select(min(right, left), left, w == GOAL_LEFT), right, w == GOAL_RIGHT);
 }
 
 // The idle wrist of a goal whose w is `w` (the left where w names the right,
 // else the right), less the platform's origin (m): what the idle cost holds
 // still, so that the walk carries the idle hand without paying for it.
 fn idle_offset(w: f32, sites: mat3x3<f32>) -> vec3<f32> {
-    return select(sites[0], sites[1], w == 1.0) - xpos[params.root_body];
+    return select(sites[0], sites[1], w == GOAL_RIGHT) - xpos[params.root_body];
 }
 
 // The wrist's distance to the goal, m, along the shortest path that clears

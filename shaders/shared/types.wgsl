@@ -1,5 +1,6 @@
 // Structs shared by the kernels and the host.
-// Keep in sync with src/gpu/layout.rs (checked by a test against naga's layout).
+// Keep in sync with src/gpu/layout.rs (its tests check the structs against
+// naga's layout and every constant here against the host's).
 
 const MAX_BODY: u32 = 16u;
 const MAX_DOF: u32 = 16u;
@@ -12,6 +13,13 @@ const FLAG_LIMIT: u32 = 2u;
 const FLAG_EULERDAMP: u32 = 4u;
 // Start states are per (item, goal) pair rather than per item.
 const FLAG_STARTS_PER_PAIR: u32 = 8u;
+
+// A goal's w: the wrist its cost pays (the nearer, the right or the left);
+// any negative w marks a finished pair, whose rollouts do nothing.
+const GOAL_EITHER: f32 = 0.0;
+const GOAL_RIGHT: f32 = 1.0;
+const GOAL_LEFT: f32 = 2.0;
+const GOAL_FINISHED: f32 = -1.0;
 
 struct Params {
     // First global rollout index of this dispatch, and how many it runs.
@@ -75,7 +83,7 @@ struct Params {
     value_weight: f32,
     // Cost per physics step of the idle wrist's squared speed relative to
     // root_body's origin, per (m/s)² (p6), where a goal names the reaching
-    // wrist (GOAL_* in src/gpu/layout.rs): the hand that does not reach stays where
+    // wrist (GOAL_RIGHT, GOAL_LEFT): the hand that does not reach stays where
     // the walk carries it, as people's does, instead of wandering with the
     // noise that no other term of the cost holds back.
     idle_weight: f32,

@@ -405,4 +405,43 @@ mod tests {
             );
         }
     }
+
+    /// Every constant of `shaders/shared/types.wgsl` holds the host's value:
+    /// the sizes, the flag bits and the goal's w encoding are written on both
+    /// sides, and a change to one alone would misread every buffer.
+    #[test]
+    fn shader_constants_match_the_host() {
+        use naga::{Expression, Literal};
+        let (module, _) =
+            crate::gpu::shaders::validate("rollout").unwrap_or_else(|e| panic!("{e}"));
+        let wgsl = |name: &str| {
+            let (_, c) = module
+                .constants
+                .iter()
+                .find(|(_, c)| c.name.as_deref() == Some(name))
+                .unwrap_or_else(|| panic!("no WGSL constant {name}"));
+            match module.global_expressions[c.init] {
+                Expression::Literal(Literal::U32(v)) => f64::from(v),
+                Expression::Literal(Literal::F32(v)) => f64::from(v),
+                ref e => panic!("{name} is {e:?}, not a u32 or f32 literal"),
+            }
+        };
+        let host = [
+            ("MAX_BODY", MAX_BODY as f64),
+            ("MAX_DOF", MAX_DOF as f64),
+            ("MAX_PAIR", MAX_PAIR as f64),
+            ("NONE", f64::from(NONE)),
+            ("FLAG_CONTACT", f64::from(FLAG_CONTACT)),
+            ("FLAG_LIMIT", f64::from(FLAG_LIMIT)),
+            ("FLAG_EULERDAMP", f64::from(FLAG_EULERDAMP)),
+            ("FLAG_STARTS_PER_PAIR", f64::from(FLAG_STARTS_PER_PAIR)),
+            ("GOAL_EITHER", f64::from(GOAL_EITHER)),
+            ("GOAL_RIGHT", f64::from(GOAL_RIGHT)),
+            ("GOAL_LEFT", f64::from(GOAL_LEFT)),
+            ("GOAL_FINISHED", f64::from(GOAL_FINISHED)),
+        ];
+        for (name, value) in host {
+            assert_eq!(wgsl(name), value, "{name}");
+        }
+    }
 }
