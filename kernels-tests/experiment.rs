@@ -1082,7 +1082,8 @@ fn refused_combining(dir: &Path, command: &str, args: &[&str], says: &str) {
 }
 
 /// `bodygen COMMAND` (pool or join) of `a` and `b` refuses `a` as its
-/// --out, and into `made`, which it made of them, writes nothing new.
+/// --out, and into `made`, which it made of them, writes nothing new and
+/// says that its trials were there already.
 fn combining_again(made: &Path, command: &str, a: &Path, b: &Path) {
     let o = bodygen(&[command, "--out", s(a), s(a), s(b)]);
     assert!(
@@ -1093,8 +1094,14 @@ fn combining_again(made: &Path, command: &str, a: &Path, b: &Path) {
     );
     let o = bodygen(&[command, "--out", s(made), s(a), s(b)]);
     let said = String::from_utf8_lossy(&o.stderr);
+    let trials = std::fs::read_dir(made.join("trials"))
+        .expect("trials")
+        .count();
     assert!(
-        o.status.success() && said.contains(&format!("{command}ed 0 trial(s)")),
+        o.status.success()
+            && said.contains(&format!(
+                "{command}ed {trials} trial(s) ({trials} of them there already, the same)"
+            )),
         "{said}"
     );
 }

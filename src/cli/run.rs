@@ -140,7 +140,8 @@ impl PoolArgs {
             .map(|d| format!("{} ({} runs)", d.seed, d.runs))
             .collect();
         eprintln!(
-            "pooled {n} trial(s) from BodyGen seeds {} into {}: {} runs a window and goal",
+            "pooled {} from BodyGen seeds {} into {}: {} runs a window and goal",
+            n.describe(),
             seeds.join(", "),
             self.out.display(),
             settings.experiment.models.bodygen_runs
@@ -175,7 +176,8 @@ impl JoinArgs {
             .map(usize::to_string)
             .collect();
         eprintln!(
-            "joined {n} trial(s) from {} run(s) into {}: BodyGen's windows of q {}",
+            "joined {} from {} run(s) into {}: BodyGen's windows of q {}",
+            n.describe(),
             self.runs.len(),
             self.out.display(),
             q.join(", ")

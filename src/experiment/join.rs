@@ -19,7 +19,9 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use super::pool::{check_undrawn, combined_inputs, finished_alike, window_length, write_combined};
+use super::pool::{
+    Written, check_undrawn, combined_inputs, finished_alike, window_length, write_combined,
+};
 use super::run::{RunSettings, TrialResult};
 use crate::error::Error;
 
@@ -107,13 +109,13 @@ fn join_trial(
 }
 
 /// Joins the BodyGen evidence of the whole runs in `folders` into `out`;
-/// returns how many trial files were written, and the join's settings.
+/// returns the trial files written and kept, and the join's settings.
 /// Everything is checked before anything is written: the folders' settings
 /// agree but for the window lengths, no q is in two of them, each holds the
 /// same finished trials, and those trials agree in all that BodyGen did not
 /// plan; what `out` already holds belongs to the same join and agrees byte
 /// for byte.
-pub fn join(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Error> {
+pub fn join(out: &Path, folders: &[PathBuf]) -> Result<(Written, RunSettings), Error> {
     let all = combined_inputs(out, folders, "join")?;
     let settings = joined_settings(folders, &all)?;
     let results = finished_alike(folders, &all, "join")?;
@@ -122,6 +124,6 @@ pub fn join(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
         let these: Vec<&TrialResult> = results.iter().map(|r| &r[i]).collect();
         joined.push(join_trial(&these[0].trial, folders, &these)?);
     }
-    let files = write_combined(out, &settings, &joined, "join")?;
-    Ok((files, settings))
+    let written = write_combined(out, &settings, &joined, "join")?;
+    Ok((written, settings))
 }

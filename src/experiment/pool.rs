@@ -217,14 +217,43 @@ fn pool_trial(
     Ok(out)
 }
 
+/// How many trial files a pool or join wrote into its `out`, and how many
+/// it found there already, the same byte for byte (a second pool or join of
+/// the same runs into one `out` writes none).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Written {
+    /// Trial files this pool or join wrote.
+    pub new: usize,
+    /// Trial files `out` held already, equal to what it would have written.
+    pub kept: usize,
+}
+
+impl Written {
+    /// The trials the folder now holds from these runs.
+    pub fn trials(self) -> usize {
+        self.new + self.kept
+    }
+
+    /// "N trial(s)", with how many of them were there already.
+    pub fn describe(self) -> String {
+        match self.kept {
+            0 => format!("{} trial(s)", self.new),
+            kept => format!(
+                "{} trial(s) ({kept} of them there already, the same)",
+                self.trials()
+            ),
+        }
+    }
+}
+
 /// Pools the BodyGen evidence of the whole runs in `folders` into `out`;
-/// returns how many trial files were written, and the pool's settings.
+/// returns the trial files written and kept, and the pool's settings.
 /// Everything is checked before anything is written: the folders' settings
 /// agree but for the seed and runs, no seed is in two of them, each holds
 /// the same finished trials, and those trials agree in all that draws
 /// nothing; what `out` already holds belongs to the same pool and agrees byte
 /// for byte.
-pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Error> {
+pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(Written, RunSettings), Error> {
     let all = combined_inputs(out, folders, "pool")?;
     let settings = pooled_settings(folders, &all)?;
     let results = finished_alike(folders, &all, "pool")?;
@@ -235,8 +264,8 @@ pub fn pool(out: &Path, folders: &[PathBuf]) -> Result<(usize, RunSettings), Err
         let name = &these[0].trial;
         pooled.push(pool_trial(name, folders, &these, &draws, &settings)?);
     }
-    let files = write_combined(out, &settings, &pooled, "pool")?;
-    Ok((files, settings))
+    let written = write_combined(out, &settings, &pooled, "pool")?;
+    Ok((written, settings))
 }
 
 /// The settings of each of `folders`, to be combined into `out` by `verb`:
@@ -335,7 +364,7 @@ pub(super) fn write_combined(
     settings: &RunSettings,
     trials: &[TrialResult],
     verb: &str,
-) -> Result<usize, Error> {
+) -> Result<Written, Error> {
     let mut made = Vec::with_capacity(trials.len());
     for trial in trials {
         let name = &trial.trial;
@@ -376,11 +405,14 @@ pub(super) fn write_combined(
             .map_err(|e| Error::io(out.join("trials"), e))?;
         claim(out, settings, true)?;
     }
-    let files = writes.len();
+    let written = Written {
+        new: writes.len(),
+        kept: trials.len() - writes.len(),
+    };
     for (path, bytes) in writes {
         write_file(&path, &bytes)?;
     }
-    Ok(files)
+    Ok(written)
 }
 
 #[cfg(test)]
