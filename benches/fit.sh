@@ -19,9 +19,9 @@
 #                             seed and q, WORK/s<seed> their join; finished
 #                             trials are reused (`--resume`), so the runs
 #                             can be made over several sittings. On 2
-#                             cores (lavapipe) one q of one seed takes 38–53
-#                             minutes beside the other seed's: 2–2.5 hours
-#                             for both seeds' grids.
+#                             cores (lavapipe) one q of one seed takes 31–35
+#                             minutes beside the other seed's: about 1.7
+#                             hours for both seeds' grids.
 # Environment: SUBJECTS (30), SEED (the observers', 1), MIX (the observers'
 # default), REPLAN (1), Q (the grid, "8 10 12"), BODYGEN (the binary to run,
 # not built: a copy keeps a long run safe from rebuilds).
