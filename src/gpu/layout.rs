@@ -443,5 +443,14 @@ mod tests {
         for (name, value) in host {
             assert_eq!(wgsl(name), value, "{name}");
         }
+        let declared: Vec<&str> = include_str!("../../shaders/shared/types.wgsl")
+            .lines()
+            .filter_map(|l| l.strip_prefix("const ")?.split(':').next())
+            .collect();
+        let listed: Vec<&str> = host.iter().map(|(n, _)| *n).collect();
+        assert_eq!(
+            declared, listed,
+            "the host lists every constant of types.wgsl"
+        );
     }
 }
