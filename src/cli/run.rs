@@ -140,8 +140,7 @@ impl PoolArgs {
             .map(|d| format!("{} ({} runs)", d.seed, d.runs))
             .collect();
         eprintln!(
-            "pooled {} from BodyGen seeds {} into {}: {} runs a window and goal",
-            n.describe(),
+            "pooled {n} from BodyGen seeds {} into {}: {} runs a window and goal",
             seeds.join(", "),
             self.out.display(),
             settings.experiment.models.bodygen_runs
@@ -176,8 +175,7 @@ impl JoinArgs {
             .map(usize::to_string)
             .collect();
         eprintln!(
-            "joined {} from {} run(s) into {}: BodyGen's windows of q {}",
-            n.describe(),
+            "joined {n} from {} run(s) into {}: BodyGen's windows of q {}",
             self.runs.len(),
             self.out.display(),
             q.join(", ")

@@ -233,12 +233,15 @@ impl Written {
     pub fn trials(self) -> usize {
         self.new + self.kept
     }
+}
 
-    /// "N trial(s)", with how many of them were there already.
-    pub fn describe(self) -> String {
+/// "N trial(s)", with how many of them were there already.
+impl std::fmt::Display for Written {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self.kept {
-            0 => format!("{} trial(s)", self.new),
-            kept => format!(
+            0 => write!(f, "{} trial(s)", self.new),
+            kept => write!(
+                f,
                 "{} trial(s) ({kept} of them there already, the same)",
                 self.trials()
             ),
