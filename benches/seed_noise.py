@@ -12,12 +12,13 @@ Standing run and an Obstacle run); `--targets` keeps the trials of those
 recorded targets and `--conditions` those conditions (a subset run against
 the same trials of a whole one). Per trial and stop from `--from` on, the
 two leading targets of the seeds' mean log-posterior; their gap there (the
-model's), and the difference between the two seeds' gaps between the same two
-targets (the draw's), both in nats (β3 × metres of summed mean DTW). Printed
-per condition (and over them all): trials × stops, the median draw, the median gap and their
-ratio (a smaller ratio: fewer near ties that a draw flips) with its 95 %
-bootstrap interval over the cells, the share with
-the same most probable target, and the mean P(true target) over both seeds.
+model's), and the difference between the two seeds' gaps between the same
+two targets (the draw's), both in nats (β3 × metres of summed mean DTW).
+Printed per condition (and over them all): trials × stops, the median
+draw, the median gap and their ratio (a smaller ratio: fewer near ties that
+a draw flips) with its 95 % bootstrap interval over the cells, the share
+with the same most probable target, and the mean P(true target) over both
+seeds.
 """
 
 import argparse
