@@ -159,7 +159,7 @@ fn bodygen_posteriors_equal_the_offline_evidence_when_frames_wait_for_their_wind
     );
     assert_eq!(keys(&raw), keys(&cold));
     assert_ne!(raw, cold, "smoothing changes the evidence");
-    // BodyGen's defaults (paced, σ 0.2, no value) but for K and q.
+    // BodyGen's defaults (paced, σ 0.1, no value) but for K and q.
     let defaults = BodyGenConfig::default();
     let at_defaults = stream_equals_offline(
         &ctx,

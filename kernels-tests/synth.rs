@@ -643,7 +643,7 @@ fn the_planner_makes_a_positive_control() {
 
 /// The positive control's reaches are at people's pace by default, as
 /// BodyGen's inference plans: the same two targets, planned with the goal
-/// moving from the wrist on a minimum-jerk profile (σ 0.2, no value), take
+/// moving from the wrist on a minimum-jerk profile (σ 0.1, no value), take
 /// at least twice as long to cover half the way to their reach points as
 /// with `--planner plan`, which races to a goal standing at the target.
 #[test]

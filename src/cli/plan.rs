@@ -121,8 +121,8 @@ pub struct PlanArgs {
     /// Reach at people's pace: each goal moves from the wrist to its target
     /// on a minimum-jerk profile over SCALE × (0.8 s + 0.7 s/m × the
     /// distance) (1.3 brings the neutral-start reaches to the synthetic
-    /// actor's pace; measured with `--value none --noise 0.2`). Without it
-    /// the goal stands at the target and the planner races there.
+    /// actor's pace; measured with `--value none`, `--noise` 0.2 and 0.1).
+    /// Without it the goal stands at the target and the planner races there.
     #[arg(long, value_name = "SCALE")]
     tempo: Option<f32>,
     /// With --tempo: how far ahead of each executed control the goal is

@@ -56,7 +56,7 @@ pub struct SynthArgs {
     #[arg(long, value_delimiter = ',', requires = "experiment")]
     trials: Vec<String>,
     /// --source planner: whose defaults the planner starts from: BodyGen's
-    /// inference's (K 64 in antithetic pairs, λ 0.3 relative, σ 0.2, at
+    /// inference's (K 64 in antithetic pairs, λ 0.3 relative, σ 0.1, at
     /// people's pace, no value, one run per target) or `bodygen plan`'s (K
     /// 256, λ 0.05 in cost units, σ 0.5, racing, the shipped value, five
     /// runs per target); the flags below change them [default: inference].

@@ -107,12 +107,16 @@ pub struct BodyGenConfig {
     pub hand: PlannedHand,
     /// The planner (its `executed` is set per window). By default the
     /// planner whose reaches are validated against the synthetic actor's
-    /// (`benches/human_speed.sh`): σ 0.2, its goals paced at 1.3 × people's
+    /// (`benches/human_speed.sh`): σ 0.1, its goals paced at 1.3 × people's
     /// reach duration ([`Tempo`], each window's reference from the observed
     /// onset), no value. On the positive control and on Experiment 1 it
     /// gives the true target more probability than the racing planner, and
     /// two seeds agree far more (docs/results.md, the positive control and
-    /// human speed).
+    /// human speed). σ 0.1 rather than 0.2 halves the noise MPPI averages
+    /// into each plan: over Experiment 1 two seeds' draw between the two
+    /// leading targets falls by a third and the true target keeps its
+    /// probability, at the same pace and cost (docs/results.md, seed
+    /// agreement).
     pub plan: PlanConfig,
     /// The value ensemble the planner adds at the horizon's end (none by
     /// default: the shipped ensembles were trained for the racing planner,
@@ -204,7 +208,7 @@ impl Default for BodyGenConfig {
                 iterations: 2,
                 relative_lambda: Some(0.3),
                 antithetic: true,
-                noise: 0.2,
+                noise: 0.1,
                 idle_weight: IDLE_WEIGHT,
                 tempo: Some(Tempo::default()),
                 ..PlanConfig::default()

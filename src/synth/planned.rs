@@ -7,7 +7,7 @@
 //! Each reach is the planner as BodyGen's inference runs it, from the
 //! scene's neutral start, standing still ([`PlannerSource::of`] its
 //! settings, as `bodygen synth` makes it: K = 64 in antithetic pairs, H =
-//! 15, two MPPI iterations per control, σ 0.2, the goal moving at people's
+//! 15, two MPPI iterations per control, σ 0.1, the goal moving at people's
 //! pace, no value, one run per target; or as `bodygen plan` runs it,
 //! [`PlannerSource::like_plan`]: K = 256, the shipped value, racing, five
 //! restarts per target, the cheapest kept), executed noise-free for
