@@ -141,6 +141,17 @@ fn a_value_folder_gives_each_scene_its_file_and_a_missing_one_is_refused_before_
     assert!(err.to_string().contains("watched"), "{err}");
     let err = hand_of("bodygen_idle_weight = -1").expect_err("a negative weight");
     assert!(err.to_string().contains("bodygen_idle_weight"), "{err}");
+    // Nor could it place a window's reference by the distance gone.
+    use bodygen::inference::ReferencePhase;
+    assert_eq!(
+        old.experiment.models.bodygen_reference_phase,
+        ReferencePhase::Elapsed
+    );
+    let travelled =
+        hand_of("bodygen_reference_phase = \"travelled\"").expect("placed by the distance gone");
+    assert_eq!(travelled.pace().phase, ReferencePhase::Travelled);
+    let err = hand_of("bodygen_reference_phase = \"gone\"").expect_err("no such phase");
+    assert!(err.to_string().contains("travelled"), "{err}");
 
     // A folder laid out as scenes/values gives the very ensemble shipped.
     let dir = temp_dir("value-folder");

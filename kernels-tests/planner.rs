@@ -1047,7 +1047,8 @@ fn a_reach_under_way_goes_on_from_its_onset() {
     };
     let (going_on, from_rest) = (travel(Some(&begun)), travel(None));
     let observed = (glam::DVec3::from_array(window.observed[5]) - window.from).length();
-    // 2026-12-23: observed 0.176 m, from the onset 0.139 m, from rest 0.024 m.
+    // 2026-12-25 (lead 0.1 s, the reference placed by the distance gone):
+    // observed 0.176 m, from the onset 0.121 m, from rest 0.010 m.
     eprintln!(
         "over 0.2 s from 40 % along: observed {observed:.3} m, from the onset {going_on:.3} m, from rest {from_rest:.3} m"
     );

@@ -269,7 +269,7 @@ def test_plan_gives_wrist_paths_and_refuses_unknown_settings(scene):
     with pytest.raises(ValueError, match="tempo_lead without tempo"):
         bodygen.plan(scene, targets=[5], tempo_lead=0.1)
     defaults = bodygen.plan_defaults()
-    assert defaults["samples"] > 0 and defaults["tempo"] is None and defaults["tempo_lead"] == 0.2
+    assert defaults["samples"] > 0 and defaults["tempo"] is None and defaults["tempo_lead"] == 0.1
     # f32 settings as the decimals they were written as.
     assert defaults["weights"] == [5.0, 0.1, 0.001, 0.0005] and defaults["lambda_"] == 0.05
 

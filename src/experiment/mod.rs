@@ -263,6 +263,11 @@ pub struct Models {
     /// Under clock timing, planner seconds per observed second
     /// ([`crate::inference::Pace`]).
     pub bodygen_clock_scale: f64,
+    /// Where each window's paced reference stands at its start: `elapsed`
+    /// (by the time since the observed onset) or `travelled` (by how far
+    /// the wrist has gone; [`crate::inference::ReferencePhase`]). A
+    /// run.json written before the key existed reads as `elapsed`.
+    pub bodygen_reference_phase: crate::inference::ReferencePhase,
     /// Every goal of one planner run draws the same noise (common random numbers).
     pub bodygen_common_noise: bool,
     /// BodyGen's planner draws its samples in antithetic pairs
@@ -319,6 +324,7 @@ impl Default for Models {
             bodygen_value: ValueSetting::Shipped(false),
             bodygen_timing: b.timing,
             bodygen_clock_scale: b.clock_scale,
+            bodygen_reference_phase: b.reference_phase,
             bodygen_common_noise: b.common_noise,
             bodygen_antithetic: b.plan.antithetic,
             bodygen_warm_start: b.warm_start,
@@ -473,6 +479,7 @@ impl Models {
             beta3: self.bodygen_beta3,
             timing: self.bodygen_timing,
             clock_scale: self.bodygen_clock_scale,
+            reference_phase: self.bodygen_reference_phase,
             common_noise: self.bodygen_common_noise,
             warm_start: self.bodygen_warm_start,
             body_points: self.bodygen_body_points.clone(),

@@ -294,6 +294,11 @@ pub fn read_settings(dir: &Path) -> Result<RunSettings, Error> {
         models
             .entry("bodygen_idle_weight")
             .or_insert(serde_json::Value::from(0.0));
+        // Nor, before a window's reference could be placed by the distance
+        // gone, `bodygen_reference_phase`.
+        models
+            .entry("bodygen_reference_phase")
+            .or_insert(serde_json::Value::from("elapsed"));
     }
     let settings: RunSettings = serde_json::from_value(json).map_err(not_ours)?;
     // What an experiment file must hold, a run.json must too: it is read as

@@ -5,7 +5,7 @@
 use glam::DVec3;
 
 use super::body::{BodyPoint, BodyPoints, by_point};
-use super::onset::{ObservedOnset, OnsetDetector};
+use super::onset::{ObservedOnset, OnsetDetector, ReferencePhase};
 use crate::error::Error;
 use crate::gpu::context::GpuContext;
 use crate::heuristics::active_wrist;
@@ -52,6 +52,8 @@ pub struct Pace {
     /// Planner seconds per observed second under clock timing (1: eq. 3 as
     /// the paper writes it); matched timing does not read it.
     pub clock_scale: f64,
+    /// Where each window's paced reference stands at its start.
+    pub phase: ReferencePhase,
 }
 
 impl From<Timing> for Pace {
@@ -59,6 +61,7 @@ impl From<Timing> for Pace {
         Pace {
             timing,
             clock_scale: 1.0,
+            phase: ReferencePhase::default(),
         }
     }
 }
@@ -128,6 +131,10 @@ pub struct BodyGenConfig {
     pub timing: Timing,
     /// Under clock timing, planner seconds per observed second ([`Pace`]).
     pub clock_scale: f64,
+    /// Where each window's paced reference stands at the window's start: by
+    /// the time since the observed onset, or by how far the wrist has gone
+    /// ([`ReferencePhase`]).
+    pub reference_phase: ReferencePhase,
     /// Every goal of one run of a window draws the same noise (common random
     /// numbers, [`PlanConfig::noise_share`]): the posterior rests on the
     /// differences between goals, which then come from the goals, not from
@@ -169,6 +176,7 @@ impl BodyGenConfig {
         Pace {
             timing: self.timing,
             clock_scale: self.clock_scale,
+            phase: self.reference_phase,
         }
     }
 
@@ -217,6 +225,7 @@ impl Default for BodyGenConfig {
             beta3: 20.0,
             timing: Timing::Matched,
             clock_scale: 1.0,
+            reference_phase: ReferencePhase::Travelled,
             common_noise: true,
             warm_start: false,
             body_points: Vec::new(),
@@ -1522,8 +1531,8 @@ mod tests {
         let goals = [(4, DVec3::X)];
         let at_scale = |clock_scale| {
             let pace = Pace {
-                timing: Timing::Clock,
                 clock_scale,
+                ..Timing::Clock.into()
             };
             window
                 .evidence(&plan, 0, &goals, 1, pace, 0.02)
@@ -1540,8 +1549,8 @@ mod tests {
         // The plans cover the window at the planner's pace, and start from
         // the observed velocities at that pace.
         let pace = Pace {
-            timing: Timing::Clock,
             clock_scale: 0.25,
+            ..Timing::Clock.into()
         };
         assert_eq!(pace.planner_seconds(0.4), 0.1);
         assert_eq!(Pace::from(Timing::Matched).planner_seconds(0.4), 0.4);

@@ -57,7 +57,7 @@ pub use evidence::{
 pub use observer::{
     AtStops, BodyGen, Observation, Observer, StopPosterior, check_stops, reaching_path, stop_frame,
 };
-pub use onset::{ONSET_DISTANCE, ObservedOnset, OnsetDetector};
+pub use onset::{ONSET_DISTANCE, ObservedOnset, OnsetDetector, ReferencePhase};
 
 /// The heuristics named in `models` (`distance`, `linh`, `paramh`, with
 /// their default parameters), and whether `bodygen` is among them.

@@ -2,9 +2,11 @@
 //! ([`crate::planner::PlanConfig::tempo`]). Inference plans each window from
 //! the observed state mid-reach; a reference starting from rest there would
 //! brake a wrist already moving. So each window's paced plans follow the
-//! reference of a reach begun where the wrist rested, timed so that it lies
-//! [`ONSET_DISTANCE`] along when the observed wrist did: the reach a person
-//! heading for that goal would be making by now.
+//! reference of a reach begun where the wrist rested: the reach a person
+//! heading for that goal would be making by now. Where that reference
+//! stands at the window's start is [`ReferencePhase`]'s choice: as long
+//! after it lay [`ONSET_DISTANCE`] along as the observed wrist has been
+//! going, or as far along as the observed wrist has gone.
 //!
 //! The onset is found frame by frame ([`OnsetDetector`]), so offline
 //! inference and a stream, which keeps only its recent frames, find the same.
@@ -25,6 +27,27 @@ pub const ONSET_DISTANCE: f64 = 0.05;
 /// one frame's noise alone would be a third of [`ONSET_DISTANCE`].
 pub const REST_FRAMES: usize = 3;
 
+/// Where a window's paced reference stands at the window's start
+/// ([`ObservedOnset::for_goal`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReferencePhase {
+    /// As long after it lay [`ONSET_DISTANCE`] along as the observed wrist
+    /// has been going since it did: the time since the onset.
+    Elapsed,
+    /// As far from the rest as the observed wrist has gone. The reference's
+    /// law (one minimum-jerk stroke from the rest) is not the actor's (a
+    /// walk, then the arm), so by time it lies up to 10 cm ahead of the
+    /// observed wrist mid-reach, most for far goals, whose plans then race
+    /// to catch up; placed by distance, each goal's reference starts where
+    /// the wrist is and moves at the speed a reach to that goal has there.
+    /// Under clock timing that is what parts a near target from the one
+    /// behind it without leaning to the near one (docs/results.md, seed
+    /// agreement: the reference placed by the distance gone).
+    #[default]
+    Travelled,
+}
+
 /// The observed reach's onset as of one frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObservedOnset {
@@ -39,25 +62,33 @@ pub struct ObservedOnset {
 impl ObservedOnset {
     /// Where the reference of a paced plan toward `goal` (m), from a window
     /// whose start state has the wrist at `from`, begins ([`Onset`]): from
-    /// the rest, as far along as the observed reach has been going (in
-    /// planner seconds, `pace`) plus the time the reference takes to its
-    /// first [`ONSET_DISTANCE`]; where the reach has not begun, from
-    /// `from`, now.
+    /// the rest, and by [`Pace::phase`] either as far along as the observed
+    /// reach has been going (in planner seconds, `pace`) plus the time the
+    /// reference takes to its first [`ONSET_DISTANCE`], or as far along as
+    /// the reference takes to lie as far from the rest as `from` does (at
+    /// the goal, where that is as far as the goal or farther); where the
+    /// reach has not begun, from `from`, now.
     pub fn for_goal(&self, from: DVec3, goal: DVec3, tempo: Tempo, pace: Pace) -> Onset {
-        match self.moving_for {
-            None => Onset {
+        let Some(moving_for) = self.moving_for else {
+            return Onset {
                 from: from.as_vec3(),
                 elapsed: 0.0,
-            },
-            Some(moving_for) => {
-                let distance = (goal - self.rest).length();
-                let share = ONSET_DISTANCE / distance.max(ONSET_DISTANCE);
-                let to_onset = min_jerk_phase(share) * tempo.duration(distance);
-                Onset {
-                    from: self.rest.as_vec3(),
-                    elapsed: (pace.planner_seconds(moving_for) + to_onset) as f32,
-                }
+            };
+        };
+        let distance = (goal - self.rest).length();
+        let phase_at = |gone: f64| min_jerk_phase(gone / distance.max(gone).max(1e-9));
+        let elapsed = match pace.phase {
+            ReferencePhase::Elapsed => {
+                pace.planner_seconds(moving_for)
+                    + phase_at(ONSET_DISTANCE) * tempo.duration(distance)
             }
+            ReferencePhase::Travelled => {
+                phase_at((from - self.rest).length()) * tempo.duration(distance)
+            }
+        };
+        Onset {
+            from: self.rest.as_vec3(),
+            elapsed: elapsed as f32,
         }
     }
 }
@@ -197,9 +228,9 @@ mod tests {
     }
 
     /// By hand: a reach to a goal 0.5 m from the rest at tempo 1.3 lasts
-    /// 1.3 × 1.15 s; it lies 5 cm (a tenth) along at τ with s(τ) = 0.1;
-    /// the observed reach has been going for 0.2 s (0.1 s in planner
-    /// seconds at a clock scale of 0.5).
+    /// 1.3 × 1.15 s; placed by the time since the onset, it lies 5 cm (a
+    /// tenth) along at τ with s(τ) = 0.1, and the observed reach has been
+    /// going for 0.2 s (0.1 s in planner seconds at a clock scale of 0.5).
     #[test]
     fn a_goal_s_reference_is_as_far_along_as_the_observed_reach() {
         let tempo = Tempo::default();
@@ -211,15 +242,33 @@ mod tests {
         let from = DVec3::new(0.1, 0.0, 0.0);
         let tau = min_jerk_phase(0.1);
         assert!((min_jerk(tau) - 0.1).abs() < 1e-12);
-        let matched = onset.for_goal(from, goal, tempo, Timing::Matched.into());
+        let by_time = |timing: Timing| Pace {
+            phase: ReferencePhase::Elapsed,
+            ..timing.into()
+        };
+        let matched = onset.for_goal(from, goal, tempo, by_time(Timing::Matched));
         assert_eq!(matched.from, glam::Vec3::ZERO);
         assert!((f64::from(matched.elapsed) - (0.2 + tau * 1.3 * 1.15)).abs() < 1e-6);
         let clock = Pace {
-            timing: Timing::Clock,
             clock_scale: 0.5,
+            ..by_time(Timing::Clock)
         };
         let slowed = onset.for_goal(from, goal, tempo, clock);
         assert!((f64::from(slowed.elapsed) - (0.1 + tau * 1.3 * 1.15)).abs() < 1e-6);
+        // Placed by the distance gone: the wrist 0.1 m from the rest (a
+        // fifth of the way) meets the reference where it lies a fifth
+        // along, whatever the time since the onset or the clock's scale.
+        let travelled = Pace {
+            phase: ReferencePhase::Travelled,
+            ..clock
+        };
+        let by_distance = onset.for_goal(from, goal, tempo, travelled);
+        assert_eq!(by_distance.from, glam::Vec3::ZERO);
+        let fifth = min_jerk_phase(0.2) * 1.3 * 1.15;
+        assert!((f64::from(by_distance.elapsed) - fifth).abs() < 1e-6);
+        // Past the goal's distance, at the goal: its reference stands there.
+        let beyond = onset.for_goal(DVec3::new(0.0, 0.7, 0.0), goal, tempo, travelled);
+        assert!((f64::from(beyond.elapsed) - 1.3 * 1.15).abs() < 1e-6);
         // Not begun: from the window's wrist, now.
         let at_rest = ObservedOnset {
             moving_for: None,

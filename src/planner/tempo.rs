@@ -40,11 +40,17 @@ impl Default for Tempo {
     /// The setting that brings the planner's neutral-start reaches to the
     /// synthetic actor's pace in every scene (docs/results.md, a goal that
     /// moves at people's pace): the actor's walk and arm take longer than
-    /// its arm's law alone where it steps, hence a scale above 1.
+    /// its arm's law alone where it steps, hence a scale above 1. A lead of
+    /// 0.1 s is what the wrist trails the goal by: a plan that starts on its
+    /// reference mid-reach then moves as far as the reference does (1.05 ×
+    /// the observed travel over a window, where 0.2 s ran 1.35 × ahead and
+    /// 0 s fell behind), and the neutral-start reaches keep the same pace
+    /// (docs/results.md, seed agreement: the reference placed by the
+    /// distance gone).
     fn default() -> Self {
         Tempo {
             scale: 1.3,
-            lead: 0.2,
+            lead: 0.1,
         }
     }
 }
