@@ -26,9 +26,12 @@ pub enum Timing {
     /// plan's speed. It was chosen when the planner reached about three times
     /// faster than people, where clock times made the DTW mostly measure
     /// speed. With plans paced as people move ([`Tempo`]) it stays the
-    /// default: on 12 trials a condition of Experiment 1 the clock is level
-    /// with it, ahead late in Obstacle and behind seated and early
-    /// (docs/results.md, inference with the paced planner).
+    /// default for now: with each window's reference placed by the distance
+    /// gone ([`ReferencePhase::Travelled`]) the clock gives the true target
+    /// more over Experiment 1 (less seated) and its seeds agree more, but it
+    /// is not yet measured on the positive control, which the choice of the
+    /// default also reads (docs/results.md, the reference placed by the
+    /// distance gone).
     #[default]
     Matched,
 }
