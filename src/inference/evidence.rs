@@ -17,22 +17,25 @@ use crate::planner::{Onset, Pairs, Plan, PlanConfig, Planner, Tempo, ValueChoice
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Timing {
-    /// At the frames' own times (the paper's form).
+    /// At the frames' own times (the paper's form), the default. With plans
+    /// paced as people move ([`Tempo`]) and each window's reference placed
+    /// by the distance gone ([`ReferencePhase::Travelled`]) it keeps the
+    /// speed, which tells a near target from the far one behind it on the
+    /// same line: over Experiment 1 and the positive control it gives the
+    /// true target more than matched timing, and two seeds agree on the
+    /// most probable target in 89–97 % of trials from half the reach on
+    /// (docs/results.md, seed agreement and the positive control). It plans
+    /// every pair over the whole window, so it costs more than matched.
+    #[default]
     Clock,
     /// Over the stretch of the plan that takes the wrist as far from the
     /// window's start as the observed wrist went, scaled to the frames' times.
     /// A still window (before the reach starts) then says nothing, and a
     /// moving one says which way the plan to each goal heads, whatever the
-    /// plan's speed. It was chosen when the planner reached about three times
-    /// faster than people, where clock times made the DTW mostly measure
-    /// speed. With plans paced as people move ([`Tempo`]) it stays the
-    /// default for now: with each window's reference placed by the distance
-    /// gone ([`ReferencePhase::Travelled`]) the clock gives the true target
-    /// more over Experiment 1 (less seated) and its seeds agree more, but it
-    /// is not yet measured on the positive control, which the choice of the
-    /// default also reads (docs/results.md, the reference placed by the
-    /// distance gone).
-    #[default]
+    /// plan's speed. It was the default while the planner reached about
+    /// three times faster than people, where clock times made the DTW
+    /// mostly measure speed; each pair stops being planned once its wrist
+    /// has gone the observed distance.
     Matched,
 }
 
@@ -226,7 +229,7 @@ impl Default for BodyGenConfig {
             },
             value: ValueChoice::None,
             beta3: 20.0,
-            timing: Timing::Matched,
+            timing: Timing::Clock,
             clock_scale: 1.0,
             reference_phase: ReferencePhase::Travelled,
             common_noise: true,
