@@ -6,17 +6,20 @@
 //!
 //! ```sh
 //! cargo run --release --example window_travel -- STIMULI/standing-male-t09.csv … \
-//!     [--timing clock|matched] [--lead 0.2] [--phase elapsed|travelled] [--out rows.csv]
+//!     [--timing clock|matched] [--lead 0.2] [--phase elapsed|travelled] [--all-goals] [--out rows.csv]
 //! ```
 //!
 //! Each recording is named as `bodygen synth` names them,
 //! `<environment>-<actor>-t<NN>`; its goals are the true target's column of
-//! the fixed 3 × 6 layout (ids `c`, `c + 6`, `c + 12`). One planner run per
-//! (window, goal), the rest at BodyGen's defaults. Printed: over the windows
-//! that start after the observed onset and see the wrist move 5 cm or more,
-//! the median ratio of the true goal's plan travel and of its reference's to
-//! the observed travel; and how often the true goal has the least DTW
-//! distance, per window and over each trial's windows up to the 80 % stop.
+//! the fixed 3 × 6 layout (ids `c`, `c + 6`, `c + 12`), or with
+//! `--all-goals` all 18. One planner run per (window, goal), the rest at
+//! BodyGen's defaults. Printed: over the windows that start after the
+//! observed onset and see the wrist move 5 cm or more, the median ratio of
+//! the true goal's plan travel and of its reference's to the observed
+//! travel; and how often the true goal has the least DTW distance, per
+//! window and over each trial's windows up to the 80 % stop. `--out` adds
+//! which way the observed and each planned wrist went over each window
+//! (`benches/walk_split.py windows` reads it).
 
 use std::path::PathBuf;
 
@@ -51,6 +54,9 @@ struct Args {
     /// Window length, frames.
     #[arg(long, default_value_t = 10)]
     q: usize,
+    /// Plan every target of the layout, not only the true target's column.
+    #[arg(long)]
+    all_goals: bool,
     /// Every (trial, window, goal) row, as CSV.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -79,6 +85,10 @@ struct Row {
     planned: f64,
     reference: f64,
     dtw: f64,
+    /// Where the observed and the planned wrist end the window, less where
+    /// the window starts, m (world frame): which way each went.
+    observed_step: DVec3,
+    planned_step: DVec3,
 }
 
 fn main() -> Result<(), Error> {
@@ -109,7 +119,7 @@ fn main() -> Result<(), Error> {
     })?;
     let mut rows = Vec::new();
     for path in &args.recordings {
-        rows.extend(trial_rows(&ctx, path, &config, args.q)?);
+        rows.extend(trial_rows(&ctx, path, &config, args.q, args.all_goals)?);
     }
     if let Some(out) = &args.out {
         let mut w = csv::Writer::from_path(out).map_err(|e| Error::Invalid(e.to_string()))?;
@@ -123,6 +133,12 @@ fn main() -> Result<(), Error> {
             "planned",
             "reference",
             "dtw",
+            "observed_dx",
+            "observed_dy",
+            "observed_dz",
+            "planned_dx",
+            "planned_dy",
+            "planned_dz",
         ])
         .map_err(|e| Error::Invalid(e.to_string()))?;
         for r in &rows {
@@ -136,6 +152,12 @@ fn main() -> Result<(), Error> {
                 format!("{:.5}", r.planned),
                 format!("{:.5}", r.reference),
                 format!("{:.5}", r.dtw),
+                format!("{:.5}", r.observed_step.x),
+                format!("{:.5}", r.observed_step.y),
+                format!("{:.5}", r.observed_step.z),
+                format!("{:.5}", r.planned_step.x),
+                format!("{:.5}", r.planned_step.y),
+                format!("{:.5}", r.planned_step.z),
             ])
             .map_err(|e| Error::Invalid(e.to_string()))?;
         }
@@ -151,6 +173,7 @@ fn trial_rows(
     path: &std::path::Path,
     config: &BodyGenConfig,
     q: usize,
+    all_goals: bool,
 ) -> Result<Vec<Row>, Error> {
     let name = path
         .file_stem()
@@ -174,7 +197,12 @@ fn trial_rows(
     let fit = ik::fit(&scene.model, &recording, &ik::IkOptions::default())?;
     let planner = Planner::with_value_choice(ctx, &scene, &config.plan, &config.value)?;
     let column = (truth - 1) % 6 + 1;
-    let goals: Vec<(usize, DVec3)> = [column, column + 6, column + 12]
+    let ids: Vec<usize> = if all_goals {
+        (1..=18).collect()
+    } else {
+        vec![column, column + 6, column + 12]
+    };
+    let goals: Vec<(usize, DVec3)> = ids
         .iter()
         .map(|&id| (id, scene.reach_point_of(id)))
         .collect();
@@ -214,6 +242,7 @@ fn trial_rows(
             let duration = tempo.duration((point - from).length());
             let along = |t: f64| from + (point - from) * min_jerk(t / duration);
             let elapsed = f64::from(onset.elapsed);
+            let planned_end = path(g)[steps - 1];
             rows.push(Row {
                 trial: name.clone(),
                 window: k,
@@ -221,7 +250,9 @@ fn trial_rows(
                 goal: id,
                 truth,
                 observed: (observed_end - window.from).length(),
-                planned: (path(g)[steps - 1] - window.from).length(),
+                planned: (planned_end - window.from).length(),
+                observed_step: observed_end - window.from,
+                planned_step: planned_end - window.from,
                 reference: (along(elapsed + pace.planner_seconds(span)) - along(elapsed)).length(),
                 dtw: evidence[g].mean,
             });
@@ -281,7 +312,7 @@ fn summarise(rows: &[Row]) {
         truth_rows.len()
     );
     println!(
-        "true goal's DTW least of its column: {windows_least} of {} windows after the onset; {trials_least} of {} trials, summed to the 80 % stop",
+        "true goal's DTW least of its goals: {windows_least} of {} windows after the onset; {trials_least} of {} trials, summed to the 80 % stop",
         moving_windows.len(),
         trials.len()
     );
