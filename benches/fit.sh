@@ -19,9 +19,10 @@
 #                             seed and q, WORK/s<seed> their join; finished
 #                             trials are reused (`--resume`), so the runs
 #                             can be made over several sittings. On 2
-#                             cores (lavapipe) one q of one seed takes 31–35
-#                             minutes beside the other seed's: about 1.7
-#                             hours for both seeds' grids.
+#                             cores (lavapipe), at the clock default, q 10
+#                             of one seed takes about an hour beside the
+#                             other seed's (q 8 1.25 times that, q 12 0.83
+#                             times): about 3.4 hours for both seeds' grids.
 # Environment: SUBJECTS (30), SEED (the observers', 1), MIX (the observers'
 # default), REPLAN (1), Q (the grid, "8 10 12"), BODYGEN (the binary to run,
 # not built: a copy keeps a long run safe from rebuilds).
